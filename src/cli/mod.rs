@@ -1,0 +1,1 @@
+//! The command-line layer over the core: argument parsing, files, progress bars.

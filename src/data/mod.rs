@@ -1,0 +1,1 @@
+//! The challenge's data formats in and out, and synthetic data sets.

@@ -1,0 +1,17 @@
+//! The data model: stops, stations, routes, travel matrices and zones. Constructors validate
+//! and return [`DomainError`]s that name the offending stop or field; everything downstream
+//! relies on these invariants.
+
+pub mod error;
+pub mod geo;
+pub mod matrix;
+pub mod route;
+pub mod stop;
+pub mod zone;
+
+pub use error::DomainError;
+pub use geo::{haversine_m, LatLng};
+pub use matrix::TravelMatrix;
+pub use route::{check_order, HistoricalRoute, Quality, RouteInstance};
+pub use stop::{Station, Stop, TimeWindow, ZoneId};
+pub use zone::{assign_zones, station_zone, zone_ancestors, zone_sequence, ZoneAssignment};

@@ -1,0 +1,262 @@
+//! Route instances (what dispatch sends) and historical routes (what a driver drove).
+
+use super::error::DomainError;
+use super::matrix::TravelMatrix;
+use super::stop::{Station, Stop};
+use serde::{Deserialize, Serialize};
+use std::collections::HashSet;
+
+/// The challenge's route quality label.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum Quality {
+    High,
+    Medium,
+    Low,
+}
+
+impl Quality {
+    pub const ALL: [Quality; 3] = [Quality::High, Quality::Medium, Quality::Low];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Quality::High => "High",
+            Quality::Medium => "Medium",
+            Quality::Low => "Low",
+        }
+    }
+}
+
+impl std::str::FromStr for Quality {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "High" => Ok(Quality::High),
+            "Medium" => Ok(Quality::Medium),
+            "Low" => Ok(Quality::Low),
+            other => Err(format!(
+                "unknown route quality `{other}` (expected High, Medium or Low)"
+            )),
+        }
+    }
+}
+
+/// One day's route to plan: the station at node 0, then the stops (nodes 1..=n).
+///
+/// Invariants (checked by [`RouteInstance::new`]): stop ids are unique and differ from the
+/// station's id; a matrix, when present, is (n+1) x (n+1) in node order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RouteInstance {
+    pub route_id: String,
+    pub station: Station,
+    /// Node 0 is the station itself (its zone is always `None`), then the stops.
+    nodes: Vec<Stop>,
+    travel: Option<TravelMatrix>,
+    /// `YYYY-MM-DD`, when known.
+    pub date: Option<String>,
+    /// `hh:mm:ss` UTC, when known.
+    pub departure_time: Option<String>,
+}
+
+impl RouteInstance {
+    pub fn new(
+        route_id: impl Into<String>,
+        station: Station,
+        stops: Vec<Stop>,
+        travel: Option<TravelMatrix>,
+    ) -> Result<Self, DomainError> {
+        let mut seen: HashSet<&str> = HashSet::with_capacity(stops.len() + 1);
+        seen.insert(station.id.as_str());
+        for (index, stop) in stops.iter().enumerate() {
+            if stop.id.is_empty() {
+                return Err(DomainError::EmptyStopId { index });
+            }
+            if !seen.insert(stop.id.as_str()) {
+                return Err(DomainError::DuplicateStop {
+                    stop: stop.id.clone(),
+                });
+            }
+        }
+        if let Some(matrix) = &travel {
+            if matrix.len() != stops.len() + 1 {
+                return Err(DomainError::MatrixSizeMismatch {
+                    expected: stops.len() + 1,
+                    found: matrix.len(),
+                });
+            }
+        }
+        let depot = Stop {
+            id: station.id.clone(),
+            location: station.location,
+            zone: None,
+            service_time_s: None,
+            time_window: None,
+        };
+        let mut nodes = Vec::with_capacity(stops.len() + 1);
+        nodes.push(depot);
+        nodes.extend(stops);
+        Ok(RouteInstance {
+            route_id: route_id.into(),
+            station,
+            nodes,
+            travel,
+            date: None,
+            departure_time: None,
+        })
+    }
+
+    /// All nodes, station first.
+    pub fn nodes(&self) -> &[Stop] {
+        &self.nodes
+    }
+
+    /// The drop-offs (nodes 1..=n).
+    pub fn stops(&self) -> &[Stop] {
+        &self.nodes[1..]
+    }
+
+    /// Number of nodes including the station.
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// True when the route has no drop-offs.
+    pub fn is_empty(&self) -> bool {
+        self.nodes.len() == 1
+    }
+
+    pub fn travel(&self) -> Option<&TravelMatrix> {
+        self.travel.as_ref()
+    }
+
+    /// Node index of a stop id (0 for the station).
+    pub fn index_of(&self, id: &str) -> Option<usize> {
+        self.nodes.iter().position(|s| s.id == id)
+    }
+}
+
+/// A route as driven: the instance, the order the driver took and the quality label.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HistoricalRoute {
+    pub instance: RouteInstance,
+    /// Node indices in driven order, starting with 0 (the station), each node exactly once.
+    driven: Vec<usize>,
+    pub label: Option<Quality>,
+}
+
+impl HistoricalRoute {
+    pub fn new(
+        instance: RouteInstance,
+        driven: Vec<usize>,
+        label: Option<Quality>,
+    ) -> Result<Self, DomainError> {
+        check_order(&instance, &driven)?;
+        Ok(HistoricalRoute {
+            instance,
+            driven,
+            label,
+        })
+    }
+
+    /// The driven order as node indices, station first.
+    pub fn driven(&self) -> &[usize] {
+        &self.driven
+    }
+}
+
+/// Checks that `order` is a permutation of the instance's nodes starting at the station.
+pub fn check_order(instance: &RouteInstance, order: &[usize]) -> Result<(), DomainError> {
+    let len = instance.len();
+    match order.first() {
+        Some(0) => {}
+        Some(&first) => return Err(DomainError::OrderNotFromStation { first }),
+        None => {
+            return Err(DomainError::OrderMissing {
+                stop: instance.station.id.clone(),
+            })
+        }
+    }
+    let mut seen = vec![false; len];
+    for &node in order {
+        if node >= len {
+            return Err(DomainError::OrderUnknown { node, len });
+        }
+        if std::mem::replace(&mut seen[node], true) {
+            return Err(DomainError::OrderDuplicate {
+                node,
+                stop: instance.nodes[node].id.clone(),
+            });
+        }
+    }
+    if let Some(missing) = seen.iter().position(|&s| !s) {
+        return Err(DomainError::OrderMissing {
+            stop: instance.nodes[missing].id.clone(),
+        });
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    pub(crate) fn three_stop_instance() -> RouteInstance {
+        let station = Station::new("ST", "DXX1", 47.0, -122.0).unwrap();
+        let stops = vec![
+            Stop::new("AA", 47.01, -122.0, Some("A-1.1A".into())).unwrap(),
+            Stop::new("NA", 47.02, -122.0, None).unwrap(),
+            Stop::new("CC", 47.03, -122.0, Some("A-1.2A".into())).unwrap(),
+        ];
+        RouteInstance::new("RouteID_x", station, stops, None).unwrap()
+    }
+
+    #[test]
+    fn station_is_node_zero() {
+        let r = three_stop_instance();
+        assert_eq!(r.len(), 4);
+        assert_eq!(r.nodes()[0].id, "ST");
+        assert_eq!(r.index_of("NA"), Some(2));
+    }
+
+    #[test]
+    fn rejects_duplicate_stops_and_wrong_matrix_size() {
+        let station = Station::new("ST", "D", 0.0, 0.0).unwrap();
+        let a = Stop::new("AA", 0.0, 0.0, None).unwrap();
+        let err =
+            RouteInstance::new("r", station.clone(), vec![a.clone(), a.clone()], None).unwrap_err();
+        assert_eq!(err, DomainError::DuplicateStop { stop: "AA".into() });
+        let m = TravelMatrix::from_rows(vec![vec![0.0]]).unwrap();
+        let err = RouteInstance::new("r", station, vec![a], Some(m)).unwrap_err();
+        assert_eq!(
+            err,
+            DomainError::MatrixSizeMismatch {
+                expected: 2,
+                found: 1
+            }
+        );
+    }
+
+    #[test]
+    fn driven_order_must_be_a_permutation_from_the_station() {
+        let r = three_stop_instance();
+        assert!(HistoricalRoute::new(r.clone(), vec![0, 2, 1, 3], Some(Quality::High)).is_ok());
+        assert_eq!(
+            check_order(&r, &[1, 0, 2, 3]).unwrap_err(),
+            DomainError::OrderNotFromStation { first: 1 }
+        );
+        assert_eq!(
+            check_order(&r, &[0, 1, 1, 3]).unwrap_err(),
+            DomainError::OrderDuplicate {
+                node: 1,
+                stop: "AA".into()
+            }
+        );
+        assert_eq!(
+            check_order(&r, &[0, 1, 2]).unwrap_err(),
+            DomainError::OrderMissing { stop: "CC".into() }
+        );
+        assert_eq!(
+            check_order(&r, &[0, 1, 2, 9]).unwrap_err(),
+            DomainError::OrderUnknown { node: 9, len: 4 }
+        );
+    }
+}

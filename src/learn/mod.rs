@@ -1,0 +1,1 @@
+//! The zone model, the two-stage router and the structured perceptron.

@@ -1,0 +1,1 @@
+//! The Amazon Last Mile Routing Research Challenge score (`SCORE.md`).
