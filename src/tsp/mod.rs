@@ -4,6 +4,18 @@
 //! station), a [`Budget`], a seed and an optional warm-start tour in; the best tour found
 //! and its statistics out. Budgets, seeds and cancellation are passed in, never global.
 
+mod construct;
+mod exact;
+mod ils;
+mod local_search;
+mod neighbors;
+
+pub use construct::Construction;
+pub use exact::{HeldKarp, HELD_KARP_MAX_N};
+pub use ils::{IlsConfig, IteratedLocalSearch, DEFAULT_ITERATIONS};
+pub use local_search::MoveSet;
+pub use neighbors::Neighbors;
+
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -174,12 +186,74 @@ pub enum TspError {
     BadWarmStart { n: usize },
     #[error("cost matrix is empty")]
     Empty,
+    #[error("exact solver takes at most {max} nodes, got {n}")]
+    TooLargeForExact { n: usize, max: usize },
 }
 
 /// The one solver interface the rest of routelore calls. Implementations are pure
 /// (no global state) and deterministic for a given request without a deadline.
 pub trait TspSolver: Send + Sync {
     fn solve(&self, request: &SolveRequest<'_>) -> Result<Solution, TspError>;
+}
+
+/// The solver routelore uses: n <= 3 trivially, n <= [`DefaultSolver::exact_max_n`] by
+/// Held-Karp (proven optimal), larger n by [`IteratedLocalSearch`].
+#[derive(Debug, Clone)]
+pub struct DefaultSolver {
+    /// Largest n solved exactly (at most [`HELD_KARP_MAX_N`]); 12 by default (< 1 ms).
+    pub exact_max_n: usize,
+    pub ils: IteratedLocalSearch,
+}
+
+impl Default for DefaultSolver {
+    fn default() -> Self {
+        DefaultSolver {
+            exact_max_n: 12,
+            ils: IteratedLocalSearch::default(),
+        }
+    }
+}
+
+impl TspSolver for DefaultSolver {
+    fn solve(&self, request: &SolveRequest<'_>) -> Result<Solution, TspError> {
+        let n = check_request(request)?;
+        if n <= self.exact_max_n.min(HELD_KARP_MAX_N) {
+            HeldKarp.solve(request)
+        } else {
+            self.ils.solve(request)
+        }
+    }
+}
+
+/// Validates the request (non-empty matrix, warm start a tour of it); returns n.
+pub(crate) fn check_request(request: &SolveRequest<'_>) -> Result<usize, TspError> {
+    let n = request.costs.n();
+    if n == 0 {
+        return Err(TspError::Empty);
+    }
+    match request.warm_start {
+        Some(tour) if !is_valid_tour(tour, n) => Err(TspError::BadWarmStart { n }),
+        _ => Ok(n),
+    }
+}
+
+/// The optimal tour for n <= 3 (for n = 3, the cheaper of the two directions).
+pub(crate) fn trivial_solution(costs: &CostMatrix, started: Instant) -> Solution {
+    let n = costs.n();
+    let mut tour: Vec<usize> = (0..n).collect();
+    if n == 3 && costs.tour_cost(&[0, 2, 1]) < costs.tour_cost(&tour) {
+        tour = vec![0, 2, 1];
+    }
+    Solution {
+        cost: costs.tour_cost(&tour),
+        tour,
+        stats: SolveStats {
+            iterations: 0,
+            elapsed: started.elapsed(),
+            stopped_by_budget: false,
+            proven_optimal: true,
+        },
+    }
 }
 
 /// Checks that `tour` is a permutation of 0..n starting at 0.
@@ -217,5 +291,45 @@ mod tests {
         assert!(!b.expired());
         flag.store(true, Ordering::Relaxed);
         assert!(b.expired());
+    }
+}
+
+#[cfg(test)]
+mod default_solver_tests {
+    use super::*;
+
+    #[test]
+    fn dispatches_small_instances_to_the_exact_solver() {
+        let costs = CostMatrix::from_fn(9, |i, j| ((i * 5 + j * 3) % 7) as f64 + 1.0).unwrap();
+        let sol = DefaultSolver::default()
+            .solve(&SolveRequest::new(&costs, Budget::default(), 0))
+            .unwrap();
+        assert!(sol.stats.proven_optimal);
+        assert!(is_valid_tour(&sol.tour, 9));
+    }
+
+    #[test]
+    fn large_instances_use_local_search_with_the_default_iteration_count() {
+        let costs = CostMatrix::from_fn(40, |i, j| ((i * 37 + j * 11) % 29) as f64).unwrap();
+        let sol = DefaultSolver::default()
+            .solve(&SolveRequest::new(&costs, Budget::default(), 0))
+            .unwrap();
+        assert!(!sol.stats.proven_optimal);
+        assert_eq!(sol.stats.iterations, DEFAULT_ITERATIONS);
+        assert!(is_valid_tour(&sol.tour, 40));
+    }
+
+    #[test]
+    fn trivial_sizes() {
+        for n in 1..=3 {
+            let costs = CostMatrix::from_fn(n, |i, j| (i * 3 + j) as f64).unwrap();
+            let sol = DefaultSolver::default()
+                .solve(&SolveRequest::new(&costs, Budget::default(), 0))
+                .unwrap();
+            assert!(is_valid_tour(&sol.tour, n));
+        }
+        let empty = CostMatrix::new(0, vec![]).unwrap();
+        let err = DefaultSolver::default().solve(&SolveRequest::new(&empty, Budget::default(), 0));
+        assert_eq!(err, Err(TspError::Empty));
     }
 }
