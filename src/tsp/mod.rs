@@ -9,6 +9,8 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 use thiserror::Error;
 
+pub mod tsplib;
+
 /// A dense n x n asymmetric cost matrix, row-major: `cost(i, j)` is the cost of arc i -> j.
 /// Finite entries only (checked by [`CostMatrix::new`]); the diagonal is never read.
 #[derive(Debug, Clone, PartialEq)]
