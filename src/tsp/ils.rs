@@ -24,6 +24,9 @@ pub struct IlsConfig {
     pub construction: Construction,
     /// Longest segment a kick moves (each of the two swapped segments is 1..=this long).
     pub kick_max_segment: usize,
+    /// Record-to-record acceptance: a kicked local optimum replaces the current tour if it
+    /// costs at most best + this many mean arc costs (0 = accept ties and improvements).
+    pub accept_margin: f64,
     /// Kicks when the budget sets no limit at all (no deadline, iterations or cancel flag).
     pub default_iterations: u64,
 }
@@ -34,7 +37,8 @@ impl Default for IlsConfig {
             neighbors: 8,
             moves: MoveSet::default(),
             construction: Construction::Greedy,
-            kick_max_segment: 30,
+            kick_max_segment: 50,
+            accept_margin: 0.0,
             default_iterations: DEFAULT_ITERATIONS,
         }
     }
@@ -110,6 +114,7 @@ impl Run<'_> {
         let mut saved = engine.tour.clone();
         let mut saved_cost = engine.cost;
         let eps = 1e-9 * best_cost.abs().max(1e-9);
+        let margin = self.config.accept_margin * best_cost.abs() / engine.n() as f64;
         while self.iterations < limit {
             if self.budget.expired() {
                 return self.keep_best(engine, &best, best_cost, true);
@@ -126,7 +131,7 @@ impl Run<'_> {
             if !finished {
                 return self.keep_best(engine, &best, best_cost, true);
             }
-            if engine.cost <= saved_cost + eps {
+            if engine.cost <= saved_cost + eps || engine.cost <= best_cost + margin {
                 saved.copy_from_slice(&engine.tour);
                 saved_cost = engine.cost;
             } else {

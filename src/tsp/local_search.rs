@@ -170,9 +170,9 @@ impl<'a> Engine<'a> {
         if self.n < 5 {
             return false;
         }
-        (self.moves.or3opt && self.try_or3opt(a))
+        (self.moves.or3opt && (self.try_or3opt(a) || self.try_or3opt_in(a)))
             || (self.moves.or_opt && self.try_or_opt(a))
-            || (self.moves.two_opt && self.try_two_opt(a))
+            || (self.moves.two_opt && (self.try_two_opt(a) || self.try_two_opt_in(a)))
     }
 
     /// Sequential search for `a b..c d..e f` -> `a d..e b..c f`: new arcs a->d (d a cheap
@@ -209,6 +209,53 @@ impl<'a> Engine<'a> {
             }
             let e = self.pred(f);
             let gain = g2 + self.arc(e, f) - self.arc(e, b);
+            if gain > self.eps {
+                return Some(([c, d, e, f], gain));
+            }
+        }
+        None
+    }
+
+    /// The mirror search (arcs sharing heads): new arc e->b (e a cheap predecessor of b),
+    /// then c->f (c a cheap predecessor of f = succ(e)), then a->d closes, a = pred(b).
+    fn try_or3opt_in(&mut self, b: usize) -> bool {
+        let a = self.pred(b);
+        let g0 = self.arc(a, b);
+        let found = self
+            .nb
+            .pred(b)
+            .iter()
+            .map(|&e| (e, g0 - self.arc(e, b)))
+            .take_while(|&(_, g1)| g1 > self.eps)
+            .filter(|&(e, _)| e != a)
+            .find_map(|(e, g1)| self.close_or3opt_in(a, b, e, g1));
+        let Some(([c, d, e, f], gain)) = found else {
+            return false;
+        };
+        self.exchange(a, c, e);
+        self.cost -= gain;
+        for v in [a, b, c, d, e, f] {
+            self.activate(v);
+        }
+        true
+    }
+
+    fn close_or3opt_in(&self, a: usize, b: usize, e: usize, g1: f64) -> Option<([usize; 4], f64)> {
+        let f = self.succ(e);
+        let off_e = self.offset(a, e);
+        let g1 = g1 + self.arc(e, f);
+        for &c in self.nb.pred(f) {
+            let g2 = g1 - self.arc(c, f);
+            if g2 <= self.eps {
+                break;
+            }
+            // c must lie in [b, e): d = succ(c) then starts a non-empty segment up to e.
+            let off_c = self.offset(a, c);
+            if off_c == 0 || off_c >= off_e {
+                continue;
+            }
+            let d = self.succ(c);
+            let gain = g2 + self.arc(c, d) - self.arc(a, d);
             if gain > self.eps {
                 return Some(([c, d, e, f], gain));
             }
@@ -319,6 +366,40 @@ impl<'a> Engine<'a> {
             return true;
         }
         false
+    }
+
+    /// 2-opt `pc c..pa a` -> `pc pa..c a` with new arc c->a from a's predecessor list (the
+    /// mirror of [`Self::try_two_opt`], finding moves its candidate lists miss).
+    fn try_two_opt_in(&mut self, a: usize) -> bool {
+        let pa = self.pred(a);
+        if !self.symmetric && self.prefix_stale {
+            self.rebuild_prefix();
+        }
+        let g0 = self.arc(pa, a);
+        let found = self
+            .nb
+            .pred(a)
+            .iter()
+            .map(|&c| (c, g0 - self.arc(c, a)))
+            .take_while(|&(_, g1)| g1 > self.eps)
+            .filter(|&(c, _)| c != pa)
+            .find_map(|(c, g1)| {
+                let pc = self.pred(c);
+                let mut gain = g1 + self.arc(pc, c) - self.arc(pc, pa);
+                if !self.symmetric {
+                    gain -= self.path_bwd(c, pa) - self.path_fwd(c, pa);
+                }
+                (gain > self.eps).then_some((c, pc, gain))
+            });
+        let Some((c, pc, gain)) = found else {
+            return false;
+        };
+        self.reverse_path(c, pa);
+        self.cost -= gain;
+        for v in [a, pa, c, pc] {
+            self.activate(v);
+        }
+        true
     }
 
     /// New arcs a -> x from a's successor list with positive partial gain
