@@ -38,7 +38,7 @@ impl Default for IlsConfig {
             moves: MoveSet::default(),
             construction: Construction::Greedy,
             kick_max_segment: 50,
-            accept_margin: 0.0,
+            accept_margin: 0.3,
             default_iterations: DEFAULT_ITERATIONS,
         }
     }

@@ -182,6 +182,10 @@ impl<'a> Engine<'a> {
         let found = self
             .first_arcs(a, b)
             .find_map(|(d, g1)| self.close_or3opt(a, b, d, g1));
+        self.apply_or3opt(a, b, found)
+    }
+
+    fn apply_or3opt(&mut self, a: usize, b: usize, found: Option<([usize; 4], f64)>) -> bool {
         let Some(([c, d, e, f], gain)) = found else {
             return false;
         };
@@ -228,19 +232,11 @@ impl<'a> Engine<'a> {
             .map(|&e| (e, g0 - self.arc(e, b)))
             .take_while(|&(_, g1)| g1 > self.eps)
             .filter(|&(e, _)| e != a)
-            .find_map(|(e, g1)| self.close_or3opt_in(a, b, e, g1));
-        let Some(([c, d, e, f], gain)) = found else {
-            return false;
-        };
-        self.exchange(a, c, e);
-        self.cost -= gain;
-        for v in [a, b, c, d, e, f] {
-            self.activate(v);
-        }
-        true
+            .find_map(|(e, g1)| self.close_or3opt_in(a, e, g1));
+        self.apply_or3opt(a, b, found)
     }
 
-    fn close_or3opt_in(&self, a: usize, b: usize, e: usize, g1: f64) -> Option<([usize; 4], f64)> {
+    fn close_or3opt_in(&self, a: usize, e: usize, g1: f64) -> Option<([usize; 4], f64)> {
         let f = self.succ(e);
         let off_e = self.offset(a, e);
         let g1 = g1 + self.arc(e, f);
