@@ -17,11 +17,19 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-enum Command {}
+enum Command {
+    /// Solve one TSPLIB instance (.tsp / .atsp).
+    Tsp(cli::tsp::TspArgs),
+    /// Solve every TSPLIB instance in a directory at several budgets; Markdown table.
+    TspBench(cli::tsp_bench::TspBenchArgs),
+}
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result: Result<(), Box<dyn std::error::Error>> = match cli.command {};
+    let result: Result<(), Box<dyn std::error::Error>> = match cli.command {
+        Command::Tsp(args) => cli::tsp::run(args),
+        Command::TspBench(args) => cli::tsp_bench::run(args),
+    };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {

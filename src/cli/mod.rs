@@ -1,1 +1,4 @@
 //! The command-line layer over the core: argument parsing, files, progress bars.
+
+pub mod tsp;
+pub mod tsp_bench;

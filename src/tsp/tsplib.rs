@@ -672,30 +672,14 @@ mod tests {
         paths
     }
 
-    /// Exact Held-Karp optimum of a small instance (the reference the GEO tests need).
+    /// The exact optimum of a small instance (the reference the GEO tests need).
     fn held_karp(costs: &CostMatrix) -> f64 {
-        let n = costs.n();
-        let m = n - 1;
-        let full = 1usize << m;
-        let mut best = vec![f64::INFINITY; full * m];
-        for j in 0..m {
-            best[(1 << j) * m + j] = costs.cost(0, j + 1);
-        }
-        for set in 1..full {
-            for last in (0..m).filter(|&l| set & (1 << l) != 0) {
-                let here = best[set * m + last];
-                if !here.is_finite() {
-                    continue;
-                }
-                for next in (0..m).filter(|&x| set & (1 << x) == 0) {
-                    let cell = &mut best[(set | 1 << next) * m + next];
-                    *cell = cell.min(here + costs.cost(last + 1, next + 1));
-                }
-            }
-        }
-        (0..m)
-            .map(|l| best[(full - 1) * m + l] + costs.cost(l + 1, 0))
-            .fold(f64::INFINITY, f64::min)
+        use crate::tsp::{Budget, HeldKarp, SolveRequest, TspSolver};
+        let solution = HeldKarp
+            .solve(&SolveRequest::new(costs, Budget::default(), 0))
+            .unwrap();
+        assert!(solution.stats.proven_optimal);
+        solution.cost
     }
 
     #[test]
