@@ -24,6 +24,9 @@ pub struct IlsConfig {
     pub construction: Construction,
     /// Longest segment a kick moves (each of the two swapped segments is 1..=this long).
     pub kick_max_segment: usize,
+    /// Every this many kicks, one swaps segments of up to n/2 nodes (escapes deep basins
+    /// that local kicks cannot leave); 0 disables.
+    pub long_kick_every: u64,
     /// Record-to-record acceptance: a kicked local optimum replaces the current tour if it
     /// costs at most best + this many mean arc costs (0 = accept ties and improvements).
     pub accept_margin: f64,
@@ -39,6 +42,7 @@ impl Default for IlsConfig {
             construction: Construction::Greedy,
             kick_max_segment: 50,
             accept_margin: 0.3,
+            long_kick_every: 20,
             default_iterations: DEFAULT_ITERATIONS,
         }
     }
@@ -169,7 +173,14 @@ impl Run<'_> {
     /// Swaps two adjacent random segments of 1..=kick_max_segment nodes at a random place.
     fn kick(&mut self, engine: &mut Engine<'_>) {
         let n = engine.n();
-        let max_seg = self.config.kick_max_segment.clamp(1, (n - 2) / 2);
+        let long =
+            self.config.long_kick_every > 0 && self.iterations % self.config.long_kick_every == 0;
+        let max_seg = if long {
+            n
+        } else {
+            self.config.kick_max_segment
+        };
+        let max_seg = max_seg.clamp(1, (n - 2) / 2);
         let start = self.rng.gen_range(0..n);
         let l1 = self.rng.gen_range(1..=max_seg);
         let l2 = self.rng.gen_range(1..=max_seg);
