@@ -1,1 +1,0 @@
-//! The Amazon Last Mile Routing Research Challenge score (`SCORE.md`).

@@ -1,0 +1,19 @@
+//! The Amazon Last Mile Routing Research Challenge score (`SCORE.md`).
+//!
+//! - [`route_score`]: one route on node indices (`SD * ERP / E`, the full ERP programme);
+//! - [`validate_proposal`]: id-level checks, naming the offending stop;
+//! - [`score_all`] / [`score_route`]: a data set, with invalid proposals reported;
+//! - [`ZoneTimes`] / [`zone_score`]: the same score on zone sequences.
+
+mod erp;
+mod report;
+mod validate;
+mod zone;
+
+pub use erp::{
+    erp_with_edits, extended, route_score, score_normalised, sequence_deviation, NormalisedTimes,
+    GAP_PENALTY,
+};
+pub use report::{score_all, score_route, RouteInput, RouteScore, ScoreError, ScoreReport};
+pub use validate::{validate_proposal, InvalidReason};
+pub use zone::{zone_score, ZoneTimes};

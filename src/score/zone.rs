@@ -1,0 +1,145 @@
+//! The zone score: the route score applied to zone sequences, with the mean stop-to-stop
+//! travel time between two zones standing in for `t` (`SCORE.md`, "Over a data set").
+
+use super::erp::{score_normalised, NormalisedTimes};
+use super::validate::{validate_proposal, InvalidReason};
+use crate::domain::{TravelMatrix, ZoneId};
+use std::collections::HashMap;
+
+/// A route's zone-level travel times, built once and reused for every proposal.
+#[derive(Debug, Clone)]
+pub struct ZoneTimes {
+    /// The route's zones in order of first appearance by node index (the station's first).
+    zones: Vec<ZoneId>,
+    index: HashMap<ZoneId, usize>,
+    /// The zone of each node, as an index into `zones`.
+    node_zone: Vec<usize>,
+    matrix: TravelMatrix,
+    normalised: NormalisedTimes,
+}
+
+impl ZoneTimes {
+    /// From the zone of every node (node 0 the station's zone node) and the route's matrix.
+    ///
+    /// Entry (a, b) is the mean of `t(i, j)` over nodes i in zone a and j in zone b, i != j;
+    /// a zone of one node has 0 on the diagonal (no stop-to-stop pair inside it).
+    ///
+    /// # Panics
+    /// When `zones` and `t` differ in length.
+    pub fn new(zones: &[ZoneId], t: &TravelMatrix) -> Self {
+        assert_eq!(zones.len(), t.len(), "one zone per node of the matrix");
+        let mut index: HashMap<ZoneId, usize> = HashMap::new();
+        let mut distinct = Vec::new();
+        let node_zone: Vec<usize> = zones
+            .iter()
+            .map(|zone| {
+                *index.entry(zone.clone()).or_insert_with(|| {
+                    distinct.push(zone.clone());
+                    distinct.len() - 1
+                })
+            })
+            .collect();
+        let matrix = mean_zone_times(&node_zone, distinct.len(), t);
+        let normalised = NormalisedTimes::new(&matrix);
+        ZoneTimes {
+            zones: distinct,
+            index,
+            node_zone,
+            matrix,
+            normalised,
+        }
+    }
+
+    /// The route's zones; row/column k of [`Self::matrix`] is `zones()[k]`.
+    pub fn zones(&self) -> &[ZoneId] {
+        &self.zones
+    }
+
+    /// The zone-level mean travel times.
+    pub fn matrix(&self) -> &TravelMatrix {
+        &self.matrix
+    }
+
+    /// The zone score of two node orders (station first, each a permutation of the nodes):
+    /// the route score of their zone sequences (zones in order of first visit).
+    ///
+    /// # Panics
+    /// When an order names a node outside the route.
+    pub fn score_orders(&self, actual_order: &[usize], proposed_order: &[usize]) -> f64 {
+        let actual = self.zone_indices(actual_order);
+        let proposed = self.zone_indices(proposed_order);
+        score_normalised(&actual, &proposed, &self.normalised)
+    }
+
+    /// The zone score of two zone sequences given as ids (stage 1's output). The proposal
+    /// must list the actual sequence's zones, each once, station zone first.
+    pub fn score_sequences<A, P>(&self, actual: &[A], proposed: &[P]) -> Result<f64, InvalidReason>
+    where
+        A: AsRef<str>,
+        P: AsRef<str>,
+    {
+        let positions = validate_proposal(actual, proposed)?;
+        let actual_index = actual
+            .iter()
+            .map(|zone| {
+                self.index
+                    .get(zone.as_ref())
+                    .copied()
+                    .ok_or_else(|| InvalidReason::UnknownStop {
+                        stop: zone.as_ref().to_owned(),
+                    })
+            })
+            .collect::<Result<Vec<usize>, _>>()?;
+        let proposed_index: Vec<usize> = positions.iter().map(|&k| actual_index[k]).collect();
+        Ok(score_normalised(
+            &actual_index,
+            &proposed_index,
+            &self.normalised,
+        ))
+    }
+
+    /// Zone indices in order of first visit (as [`crate::domain::zone_sequence`], on
+    /// indices so that scoring needs no string work).
+    fn zone_indices(&self, order: &[usize]) -> Vec<usize> {
+        let mut seen = vec![false; self.zones.len()];
+        order
+            .iter()
+            .map(|&node| self.node_zone[node])
+            .filter(|&zone| !std::mem::replace(&mut seen[zone], true))
+            .collect()
+    }
+}
+
+/// The zone score of two node orders with the route's zones per node and travel matrix.
+/// Builds the zone matrix each call; keep a [`ZoneTimes`] to score many proposals.
+pub fn zone_score(
+    actual_order: &[usize],
+    proposed_order: &[usize],
+    zones: &[ZoneId],
+    t: &TravelMatrix,
+) -> f64 {
+    ZoneTimes::new(zones, t).score_orders(actual_order, proposed_order)
+}
+
+fn mean_zone_times(node_zone: &[usize], zone_count: usize, t: &TravelMatrix) -> TravelMatrix {
+    let mut sum = vec![0.0; zone_count * zone_count];
+    let mut pairs = vec![0usize; zone_count * zone_count];
+    for (i, &a) in node_zone.iter().enumerate() {
+        for (j, &b) in node_zone.iter().enumerate() {
+            if i != j {
+                sum[a * zone_count + b] += t.get(i, j);
+                pairs[a * zone_count + b] += 1;
+            }
+        }
+    }
+    let means = sum
+        .iter()
+        .zip(&pairs)
+        .map(|(&s, &p)| if p == 0 { 0.0 } else { s / p as f64 })
+        .collect();
+    // Means of finite non-negative times are finite and non-negative: always a valid matrix.
+    match TravelMatrix::from_flat(zone_count, means) {
+        Ok(matrix) => matrix,
+        Err(err) => unreachable!("mean travel times form a valid matrix: {err}"),
+    }
+}
