@@ -17,3 +17,6 @@ pub use erp::{
 pub use report::{score_all, score_route, RouteInput, RouteScore, ScoreError, ScoreReport};
 pub use validate::{validate_proposal, InvalidReason};
 pub use zone::{zone_score, ZoneTimes};
+
+#[cfg(test)]
+mod sample_tests;

@@ -143,3 +143,63 @@ fn mean_zone_times(node_zone: &[usize], zone_count: usize, t: &TravelMatrix) -> 
         Err(err) => unreachable!("mean travel times form a valid matrix: {err}"),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn zones(ids: &[&str]) -> Vec<ZoneId> {
+        ids.iter().map(|z| z.to_string()).collect()
+    }
+
+    /// Station s, then stops in zones a, a, b. t(i, j) = 10 i + j off the diagonal.
+    fn route() -> (Vec<ZoneId>, TravelMatrix) {
+        let t = TravelMatrix::from_flat(
+            4,
+            (0..16)
+                .map(|k| {
+                    if k / 4 == k % 4 {
+                        0.0
+                    } else {
+                        (10 * (k / 4) + k % 4) as f64
+                    }
+                })
+                .collect(),
+        )
+        .unwrap();
+        (zones(&["s", "a", "a", "b"]), t)
+    }
+
+    #[test]
+    fn zone_matrix_is_the_mean_stop_to_stop_time() {
+        let (zones, t) = route();
+        let zt = ZoneTimes::new(&zones, &t);
+        assert_eq!(zt.zones(), &["s", "a", "b"]);
+        let m = zt.matrix();
+        // s -> a: t(0,1), t(0,2) = 1, 2; a -> a: t(1,2), t(2,1) = 12, 21; a -> b: 13, 23.
+        assert_eq!((m.get(0, 1), m.get(1, 1), m.get(1, 2)), (1.5, 16.5, 18.0));
+        // One-node zones have no inner pair.
+        assert_eq!((m.get(0, 0), m.get(2, 2)), (0.0, 0.0));
+        assert_eq!((m.get(2, 0), m.get(2, 1)), (30.0, 31.5));
+    }
+
+    #[test]
+    fn zone_score_compares_first_visit_zone_sequences() {
+        let (zones, t) = route();
+        // Same zone sequence (s, a, b) whatever the order inside zone a.
+        assert_eq!(zone_score(&[0, 1, 2, 3], &[0, 2, 1, 3], &zones, &t), 0.0);
+        // Three zones: two drop-off zones, n = 2 gives SD = 0 whatever the order.
+        assert_eq!(zone_score(&[0, 1, 2, 3], &[0, 3, 1, 2], &zones, &t), 0.0);
+        let four = TravelMatrix::from_flat(5, (0..25).map(|k| (k % 7) as f64).collect()).unwrap();
+        let zones = self::zones(&["s", "a", "b", "c", "a"]);
+        let zt = ZoneTimes::new(&zones, &four);
+        let score = zt.score_orders(&[0, 1, 4, 2, 3], &[0, 2, 1, 3, 4]);
+        let by_ids = zt.score_sequences(&["s", "a", "b", "c"], &["s", "b", "a", "c"]);
+        assert!(score > 0.0);
+        assert_eq!(by_ids, Ok(score));
+        assert_eq!(
+            zt.score_sequences(&["s", "a", "b", "c"], &["s", "b", "c"]),
+            Err(InvalidReason::MissingStop { stop: "a".into() })
+        );
+    }
+}
