@@ -8,12 +8,13 @@ use std::collections::{BTreeMap, HashMap};
 use thiserror::Error;
 
 /// One route of a data set to score.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct RouteInput<'a> {
     /// The driven order of stop ids, station first.
     pub actual: &'a [String],
-    /// The proposed order, station first; `None` when the proposal file lacks the route.
-    pub proposed: Option<&'a [String]>,
+    /// The proposed order, station first, or why there is none to check (the file lacks
+    /// the route: [`InvalidReason::MissingRoute`]; its positions are unusable).
+    pub proposed: Result<&'a [String], InvalidReason>,
     /// The route's travel times; row/column k is the stop `travel_ids[k]`.
     pub travel: &'a TravelMatrix,
     pub travel_ids: &'a [String],
@@ -74,10 +75,10 @@ impl ScoreReport {
 /// Scores one route: validates the proposal against the actual order, then scores it.
 pub fn score_route(route_id: &str, input: &RouteInput) -> Result<RouteScore, ScoreError> {
     let actual = actual_in_matrix(route_id, input)?;
-    let checked = match input.proposed {
-        None => Err(InvalidReason::MissingRoute),
-        Some(proposed) => validate_proposal(input.actual, proposed),
-    };
+    let checked = input
+        .proposed
+        .clone()
+        .and_then(|proposed| validate_proposal(input.actual, proposed));
     Ok(match checked {
         Ok(positions) => {
             let proposed: Vec<usize> = positions.iter().map(|&k| actual[k]).collect();

@@ -76,7 +76,10 @@ fn score_sample(
         let (ids, travel) = &sample.travel[route];
         let input = RouteInput {
             actual,
-            proposed: proposals.get(route).map(Vec::as_slice),
+            proposed: proposals
+                .get(route)
+                .map(Vec::as_slice)
+                .ok_or(InvalidReason::MissingRoute),
             travel,
             travel_ids: ids,
             invalid_score: invalid.get(route).copied(),
@@ -164,7 +167,7 @@ fn an_actual_order_that_disagrees_with_the_matrix_is_an_error() {
     wrong[3] = "??".into();
     let input = RouteInput {
         actual: &wrong,
-        proposed: Some(actual),
+        proposed: Ok(actual),
         travel,
         travel_ids: ids,
         invalid_score: None,

@@ -17,6 +17,9 @@ pub enum InvalidReason {
     UnknownStop { stop: String },
     #[error("the proposal starts at `{first}`, not at the station")]
     NotFromStation { first: String },
+    /// The proposal's positions do not order its stops (missing, fractional, repeated).
+    #[error("unusable positions: {problem}")]
+    BadPositions { problem: String },
 }
 
 /// Checks `proposed` against the actual order `actual_ids` (station first, ids distinct)
