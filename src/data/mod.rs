@@ -1,1 +1,26 @@
 //! The challenge's data formats in and out, and synthetic data sets.
+//!
+//! - [`input`]: files or in-memory bodies, gzip by magic bytes, `NaN` -> `null`;
+//! - [`challenge`]: typed records of `route_data`, `actual_sequences`, `package_data`,
+//!   `invalid_sequence_scores`, and the `proposed_sequences` writer;
+//! - [`travel`]: the streaming `travel_times.json` reader;
+//! - [`dataset`]: the join into [`crate::domain::HistoricalRoute`]s / instances, with issues.
+
+pub mod challenge;
+pub mod dataset;
+pub mod error;
+pub mod input;
+pub mod travel;
+
+pub use challenge::{
+    read_actual_sequences, read_invalid_scores, read_package_data, read_proposed_sequences,
+    read_route_data, write_proposed_sequences, PackageData, RouteData, SequenceFile, Sequences,
+};
+pub use dataset::{
+    load_dataset, load_instances, load_instances_from_files, DataFile, DataIssue, Dataset,
+    Instances, LoadOptions, Problem,
+};
+pub use error::DataError;
+pub use travel::{
+    for_each_travel_times, travel_times_from_value, RouteTravelTimes, TravelTimesReader,
+};

@@ -128,6 +128,18 @@ impl RouteInstance {
         self.travel.as_ref()
     }
 
+    /// Attaches (or replaces) the travel matrix, which must be in node order.
+    pub fn set_travel(&mut self, travel: TravelMatrix) -> Result<(), DomainError> {
+        if travel.len() != self.nodes.len() {
+            return Err(DomainError::MatrixSizeMismatch {
+                expected: self.nodes.len(),
+                found: travel.len(),
+            });
+        }
+        self.travel = Some(travel);
+        Ok(())
+    }
+
     /// Node index of a stop id (0 for the station).
     pub fn index_of(&self, id: &str) -> Option<usize> {
         self.nodes.iter().position(|s| s.id == id)
