@@ -1,1 +1,2 @@
 //! The challenge's data formats in and out, and synthetic data sets.
+pub mod synth;
