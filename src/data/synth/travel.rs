@@ -14,9 +14,9 @@ const ARTERIAL_EXTRA_SPEED: f64 = 10.0;
 /// Trip length (m) at which half the arterial speed-up is reached.
 const ARTERIAL_HALF_M: f64 = 4_000.0;
 /// Relative slow-down when driving against the local one-way direction (and speed-up with it).
-const ONE_WAY_STRENGTH: f64 = 0.18;
+const ONE_WAY_STRENGTH: f64 = 0.25;
 /// Standard deviation of the per-arc multiplicative noise.
-const ARC_NOISE: f64 = 0.15;
+const ARC_NOISE: f64 = 0.22;
 
 /// A node of a route as the travel model sees it.
 #[derive(Debug, Clone, Copy)]
