@@ -22,6 +22,8 @@ enum Command {
     Tsp(cli::tsp::TspArgs),
     /// Solve every TSPLIB instance in a directory at several budgets; Markdown table.
     TspBench(cli::tsp_bench::TspBenchArgs),
+    /// Write a synthetic data set in the challenge's formats.
+    Synth(cli::synth::SynthArgs),
 }
 
 fn main() -> ExitCode {
@@ -29,6 +31,7 @@ fn main() -> ExitCode {
     let result: Result<(), Box<dyn std::error::Error>> = match cli.command {
         Command::Tsp(args) => cli::tsp::run(args),
         Command::TspBench(args) => cli::tsp_bench::run(args),
+        Command::Synth(args) => cli::synth::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

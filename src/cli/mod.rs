@@ -1,4 +1,5 @@
 //! The command-line layer over the core: argument parsing, files, progress bars.
 
+pub mod synth;
 pub mod tsp;
 pub mod tsp_bench;

@@ -24,3 +24,4 @@ pub use error::DataError;
 pub use travel::{
     for_each_travel_times, travel_times_from_value, RouteTravelTimes, TravelTimesReader,
 };
+pub mod synth;
