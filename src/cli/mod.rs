@@ -1,1 +1,2 @@
 //! The command-line layer over the core: argument parsing, files, progress bars.
+pub mod inspect;

@@ -355,14 +355,15 @@ fn build_instance(
         let mut built =
             Stop::new(id, lat, lng, stop.zone_id.clone()).map_err(|e| invalid(id, e))?;
         if let Some(stop_packages) = packages.and_then(|p| p.get(id)) {
-            built = with_packages(built, stop_packages).unwrap_or_else(|(kept, message)| {
+            let (with, problem) = with_packages(built, stop_packages);
+            built = with;
+            if let Some(message) = problem {
                 let problem = Problem::InvalidPackage {
                     stop: id.clone(),
                     message,
                 };
                 issues.push(issue(route_id, DataFile::PackageData, problem));
-                kept
-            });
+            }
         }
         stops.push(built);
     }
@@ -402,23 +403,37 @@ fn check_package_stops(
 }
 
 /// A stop's service time is the sum of its packages' planned service times; its time window
-/// is the intersection of its packages' windows (all are delivered in one visit). On a bad
-/// window the stop keeps its service time and the error message is returned with it.
+/// is the intersection of its packages' windows (all are delivered in one visit). What does
+/// not validate is left out and described in the returned message.
 fn with_packages(
-    stop: Stop,
+    mut stop: Stop,
     packages: &BTreeMap<String, PackageRecord>,
-) -> Result<Stop, (Stop, String)> {
+) -> (Stop, Option<String>) {
     let service: Vec<f64> = packages
         .values()
         .filter_map(|p| p.planned_service_time_seconds)
         .collect();
-    let stop = if service.is_empty() {
-        stop
-    } else {
-        let fallback = stop.clone();
-        stop.with_service_time(service.iter().sum())
-            .map_err(|e| (fallback, e.to_string()))?
+    if !service.is_empty() {
+        match stop.clone().with_service_time(service.iter().sum()) {
+            Ok(with_service) => stop = with_service,
+            Err(e) => return (stop, Some(e.to_string())),
+        }
+    }
+    let window = match package_window(packages) {
+        Ok(Some(window)) => window,
+        Ok(None) => return (stop, None),
+        Err(message) => return (stop, Some(message)),
     };
+    match stop.clone().with_time_window(window.0, window.1) {
+        Ok(with_window) => (with_window, None),
+        Err(e) => (stop, Some(format!("packages' time windows: {e}"))),
+    }
+}
+
+/// The intersection of the packages' complete time windows (`None` when none has one).
+fn package_window(
+    packages: &BTreeMap<String, PackageRecord>,
+) -> Result<Option<(i64, i64)>, String> {
     let mut window: Option<(i64, i64)> = None;
     for (package_id, package) in packages {
         let Some(tw) = &package.time_window else {
@@ -429,24 +444,14 @@ fn with_packages(
         };
         let parse = |t: &str| super::challenge::parse_utc_timestamp(t);
         let (Some(start), Some(end)) = (parse(start), parse(end)) else {
-            return Err((
-                stop,
-                format!("package {package_id}: unreadable time window"),
-            ));
+            return Err(format!("package {package_id}: unreadable time window"));
         };
         window = Some(match window {
             None => (start, end),
             Some((s, e)) => (s.max(start), e.min(end)),
         });
     }
-    match window {
-        None => Ok(stop),
-        Some((start, end)) => {
-            let fallback = stop.clone();
-            stop.with_time_window(start, end)
-                .map_err(|e| (fallback, format!("packages' time windows: {e}")))
-        }
-    }
+    Ok(window)
 }
 
 fn attach_driven_orders(

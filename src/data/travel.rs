@@ -86,6 +86,9 @@ impl MatrixBuilder {
         }
         self.row_index.insert(from.clone(), self.rows.len());
         self.rows.push(from);
+        // Rows usually have every known column: make room once, not per entry.
+        self.values
+            .resize(self.row_start + self.columns.len(), f64::NAN);
     }
 
     /// Sets the entry for column `to`, the `position`-th key of its row.
@@ -121,6 +124,12 @@ impl MatrixBuilder {
             return;
         }
         let width = self.columns.len();
+        if self.row_spans.is_empty() {
+            // The first row tells the size: allocate the square once (no doubling slack
+            // left in the matrices a caller keeps).
+            self.values
+                .reserve_exact((width * width).saturating_sub(self.values.len()));
+        }
         self.values.resize(self.row_start + width, f64::NAN);
         self.row_spans.push((self.row_start, width));
     }
@@ -147,7 +156,9 @@ impl MatrixBuilder {
             .map(|(c, _)| String::from_utf8_lossy(c).into_owned())
             .collect();
         let times = if in_row_order {
-            self.values
+            let mut values = self.values;
+            values.shrink_to_fit();
+            values
         } else {
             let mut times = vec![f64::NAN; n * n];
             for (r, &(start, width)) in self.row_spans.iter().enumerate() {

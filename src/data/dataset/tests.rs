@@ -273,3 +273,34 @@ fn the_real_data_set_loads_with_only_missing_file_issues() {
     );
     assert_eq!(data.routes.iter().filter(|r| r.label.is_none()).count(), 6);
 }
+
+#[test]
+fn disjoint_package_windows_keep_the_service_time_and_report() {
+    let window = |start: &str, end: &str| PackageRecord {
+        planned_service_time_seconds: Some(10.0),
+        time_window: Some(crate::data::challenge::TimeWindowRecord {
+            start_time_utc: Some(start.into()),
+            end_time_utc: Some(end.into()),
+        }),
+        ..PackageRecord::default()
+    };
+    let packages: BTreeMap<String, PackageRecord> = [
+        (
+            "P1".to_string(),
+            window("2018-07-27 08:00:00", "2018-07-27 09:00:00"),
+        ),
+        (
+            "P2".to_string(),
+            window("2018-07-27 10:00:00", "2018-07-27 11:00:00"),
+        ),
+    ]
+    .into();
+    let stop = Stop::new("AA", 1.0, 1.0, None).unwrap();
+    let (stop, problem) = with_packages(stop, &packages);
+    assert_eq!(stop.service_time_s, Some(20.0));
+    assert_eq!(stop.time_window, None);
+    assert!(problem.unwrap().contains("time window"));
+    let bad = [("P".to_string(), window("yesterday", "2018-07-27 11:00:00"))].into();
+    let (_, problem) = with_packages(Stop::new("AA", 1.0, 1.0, None).unwrap(), &bad);
+    assert!(problem.unwrap().contains("unreadable"));
+}
