@@ -18,6 +18,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Load a data set and report counts and inconsistencies, or benchmark travel_times parsing.
+    Inspect(cli::inspect::InspectArgs),
     /// Score proposed stop sequences against the driven ones (the LMRRC score).
     Score(cli::score::ScoreArgs),
 }
@@ -25,6 +27,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), Box<dyn std::error::Error>> = match cli.command {
+        Command::Inspect(args) => cli::inspect::run(args),
         Command::Score(args) => cli::score::run(args),
     };
     match result {
