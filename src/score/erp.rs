@@ -66,6 +66,10 @@ impl NormalisedTimes {
 /// When `proposed` names a node that `actual` does not contain, or a node outside `t`.
 /// Validate id-level input with [`super::validate_proposal`] first.
 pub fn route_score(actual: &[usize], proposed: &[usize], t: &TravelMatrix) -> f64 {
+    if sequence_deviation(actual, proposed) == 0.0 {
+        // The driven order (or its reverse) scores 0: skip normalising the matrix.
+        return 0.0;
+    }
     score_normalised(actual, proposed, &NormalisedTimes::new(t))
 }
 

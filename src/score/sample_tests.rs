@@ -2,74 +2,55 @@
 //! the independent Python transcription `scripts/score_reference.py` (committed fixture).
 
 use super::*;
+use crate::data::input::open_path;
+use crate::data::travel::{for_each_travel_times, TravelTimesReader};
+use crate::data::{read_actual_sequences, read_proposed_sequences, read_route_data, Sequences};
 use crate::domain::TravelMatrix;
-use serde::Deserialize;
 use std::collections::BTreeMap;
+use std::path::Path;
 
 const SAMPLE: &str = "../shared/data/lmrrc/sample";
 const FIXTURE: &str = "tests/fixtures/score";
 
-#[derive(Deserialize)]
-struct Actual {
-    actual: BTreeMap<String, usize>,
-}
-
-#[derive(Deserialize)]
-struct Proposed {
-    proposed: BTreeMap<String, usize>,
-}
-
-fn read<T: serde::de::DeserializeOwned>(path: &str) -> T {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
-
-fn in_position_order(positions: &BTreeMap<String, usize>) -> Vec<String> {
-    let mut ids: Vec<(&String, &usize)> = positions.iter().collect();
-    ids.sort_by_key(|&(_, &k)| k);
-    ids.into_iter().map(|(id, _)| id.clone()).collect()
+fn open(path: &str) -> Box<dyn std::io::Read> {
+    open_path(Path::new(path)).unwrap()
 }
 
 struct Sample {
-    actual: BTreeMap<String, Vec<String>>,
+    actual: Sequences,
     travel: BTreeMap<String, (Vec<String>, TravelMatrix)>,
 }
 
 fn sample() -> Sample {
-    let actual: BTreeMap<String, Actual> = read(&format!("{SAMPLE}/actual_sequences.json"));
-    let times: BTreeMap<String, BTreeMap<String, BTreeMap<String, f64>>> =
-        read(&format!("{SAMPLE}/travel_times.json"));
-    let travel = times
-        .into_iter()
-        .map(|(route, rows)| {
-            let ids: Vec<String> = rows.keys().cloned().collect();
-            let matrix = ids
-                .iter()
-                .map(|from| ids.iter().map(|to| rows[from][to]).collect())
-                .collect();
-            (route, (ids, TravelMatrix::from_rows(matrix).unwrap()))
-        })
-        .collect();
+    let actual = read_actual_sequences(open(&format!("{SAMPLE}/actual_sequences.json"))).unwrap();
+    assert!(actual.invalid.is_empty());
+    let path = format!("{SAMPLE}/travel_times.json");
+    let mut reader = TravelTimesReader::new(open(&path), path);
+    let mut travel = BTreeMap::new();
+    for_each_travel_times(
+        &mut reader,
+        |_| true,
+        |times| {
+            let matrix = TravelMatrix::from_flat(times.len(), times.times).unwrap();
+            travel.insert(times.route_id, (times.stops, matrix));
+            Ok(())
+        },
+    )
+    .unwrap();
     Sample {
-        actual: actual
-            .into_iter()
-            .map(|(route, a)| (route, in_position_order(&a.actual)))
-            .collect(),
+        actual: actual.sequences,
         travel,
     }
 }
 
-fn fixture_proposals() -> BTreeMap<String, Vec<String>> {
-    let proposed: BTreeMap<String, Proposed> =
-        read(&format!("{FIXTURE}/sample_proposed_sequences.json"));
-    proposed
-        .into_iter()
-        .map(|(route, p)| (route, in_position_order(&p.proposed)))
-        .collect()
+fn fixture_proposals() -> Sequences {
+    let path = format!("{FIXTURE}/sample_proposed_sequences.json");
+    read_proposed_sequences(open(&path)).unwrap().sequences
 }
 
 fn score_sample(
     sample: &Sample,
-    proposals: &BTreeMap<String, Vec<String>>,
+    proposals: &Sequences,
     invalid: &BTreeMap<String, f64>,
 ) -> ScoreReport {
     score_all(sample.actual.iter().map(|(route, actual)| {
@@ -92,7 +73,8 @@ fn score_sample(
 #[test]
 fn random_proposals_match_the_reference_transcription() {
     let sample = sample();
-    let expected: BTreeMap<String, f64> = read(&format!("{FIXTURE}/sample_expected_scores.json"));
+    let expected: BTreeMap<String, f64> =
+        serde_json::from_reader(open(&format!("{FIXTURE}/sample_expected_scores.json"))).unwrap();
     let report = score_sample(&sample, &fixture_proposals(), &BTreeMap::new());
     assert_eq!(report.routes.len(), 5);
     for (route, want) in &expected {
@@ -186,20 +168,10 @@ fn an_actual_order_that_disagrees_with_the_matrix_is_an_error() {
     ));
 }
 
-#[derive(Deserialize)]
-struct RouteStops {
-    stops: BTreeMap<String, StopZone>,
-}
-
-#[derive(Deserialize)]
-struct StopZone {
-    zone_id: Option<String>,
-}
-
 #[test]
 fn zone_scores_of_sample_routes() {
     let sample = sample();
-    let routes: BTreeMap<String, RouteStops> = read(&format!("{SAMPLE}/route_data.json"));
+    let routes = read_route_data(open(&format!("{SAMPLE}/route_data.json"))).unwrap();
     let proposals = fixture_proposals();
     for (route, (ids, travel)) in &sample.travel {
         // Zones per matrix node; a stop without a zone (the station too) is its own zone.
