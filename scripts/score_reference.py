@@ -12,6 +12,9 @@ quadratic tuple copies. Used to check routelore's Rust implementation, never by 
       (an invalid proposal gets its invalid score, or null without one).
   score_reference.py random-proposals --actual A.json --travel-times T.json[.gz] --seed S
       prints proposed_sequences.json: a uniformly random stop order per route, station first.
+  score_reference.py compare --rust R.json --reference P.json
+      compares `routelore score --json` output R with this script's output P: prints the
+      number of routes and the largest absolute difference; exits 1 when routes differ.
 """
 
 import argparse
@@ -146,6 +149,16 @@ def random_command(args):
     print()
 
 
+def compare_command(args):
+    rust = load(args.rust)["routes"]
+    reference = load(args.reference)
+    if set(rust) != set(reference):
+        print(f"route sets differ: {len(rust)} vs {len(reference)}")
+        sys.exit(1)
+    diff = max(abs(rust[r]["score"] - reference[r]) for r in reference if reference[r] is not None)
+    print(json.dumps({"routes": len(reference), "max_abs_diff": diff}))
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     commands = parser.add_subparsers(dest="command", required=True)
@@ -160,6 +173,10 @@ def main():
     r.add_argument("--travel-times", required=True)
     r.add_argument("--seed", type=int, required=True)
     r.set_defaults(run=random_command)
+    c = commands.add_parser("compare")
+    c.add_argument("--rust", required=True)
+    c.add_argument("--reference", required=True)
+    c.set_defaults(run=compare_command)
     args = parser.parse_args()
     args.run(args)
 
