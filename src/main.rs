@@ -24,6 +24,10 @@ enum Command {
     TspBench(cli::tsp_bench::TspBenchArgs),
     /// Write a synthetic data set in the challenge's formats.
     Synth(cli::synth::SynthArgs),
+    /// Load a data set and report counts and inconsistencies, or benchmark travel_times parsing.
+    Inspect(cli::inspect::InspectArgs),
+    /// Score proposed stop sequences against the driven ones (the LMRRC score).
+    Score(cli::score::ScoreArgs),
 }
 
 fn main() -> ExitCode {
@@ -32,6 +36,8 @@ fn main() -> ExitCode {
         Command::Tsp(args) => cli::tsp::run(args),
         Command::TspBench(args) => cli::tsp_bench::run(args),
         Command::Synth(args) => cli::synth::run(args),
+        Command::Inspect(args) => cli::inspect::run(args),
+        Command::Score(args) => cli::score::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
