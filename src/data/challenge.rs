@@ -10,7 +10,7 @@ use super::input::{decompressed, open_path, NanToNull};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::io::{Read, Write};
+use std::io::{BufReader, Read, Write};
 use std::path::Path;
 
 /// `route_data.json`: route id -> route.
@@ -115,13 +115,19 @@ pub enum SequenceProblem {
 /// Reads any of the files above through gzip detection and the `NaN` rewrite.
 pub fn read_json<T: DeserializeOwned>(reader: impl Read, name: &str) -> Result<T, DataError> {
     let input = decompressed(reader).map_err(|e| DataError::io(name, e))?;
-    serde_json::from_reader(NanToNull::new(input)).map_err(|e| DataError::json(name, e))
+    parse_json(input).map_err(|e| DataError::json(name, e))
 }
 
 /// Reads a file (plain or gzip) with [`read_json`], errors naming the path.
 pub fn read_json_file<T: DeserializeOwned>(path: &Path) -> Result<T, DataError> {
     let input = open_path(path)?;
-    serde_json::from_reader(NanToNull::new(input)).map_err(|e| DataError::json(path.display(), e))
+    parse_json(input).map_err(|e| DataError::json(path.display(), e))
+}
+
+/// serde_json pulls single bytes from its reader: a `BufReader` on top of the `NaN`
+/// rewrite makes each of those a slice index, not a call through the adapter.
+fn parse_json<T: DeserializeOwned>(input: impl Read) -> Result<T, serde_json::Error> {
+    serde_json::from_reader(BufReader::with_capacity(1 << 16, NanToNull::new(input)))
 }
 
 fn from_value<T: DeserializeOwned>(value: serde_json::Value, name: &str) -> Result<T, DataError> {

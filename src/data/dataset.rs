@@ -194,8 +194,7 @@ pub fn load_dataset(dir: &Path, options: &LoadOptions) -> Result<Dataset, DataEr
 }
 
 fn read_actual_file(path: &Path) -> Result<SequencePositions, DataError> {
-    let bytes = std::fs::read(path).map_err(|e| DataError::io(path.display(), e))?;
-    super::challenge::read_actual_positions(&bytes[..]).map_err(|e| e.named(path.display()))
+    super::challenge::read_actual_positions(open_path(path)?).map_err(|e| e.named(path.display()))
 }
 
 /// Apply-time instances from `new_route_data` (no `route_score`), optional travel times
