@@ -829,6 +829,13 @@ mod tests {
     }
 
     proptest::proptest! {
+        /// The fast path is exact: bit-for-bit what the standard library parses.
+        #[test]
+        fn float_parser_matches_std(text in r"-?[0-9]{1,18}(\.[0-9]{1,12})?([eE][+-]?[0-9]{1,3})?") {
+            let expected: f64 = text.parse().unwrap();
+            proptest::prop_assert_eq!(parse_f64(text.as_bytes()).map(f64::to_bits), Some(expected.to_bits()));
+        }
+
         /// No input panics: text over the format's alphabet, read whole and one byte at a time.
         #[test]
         fn never_panics(text in r#"[{}:,"A-C0-9.eN \\-]{0,60}"#, prefix in 0usize..3) {
@@ -838,6 +845,33 @@ mod tests {
             let mut reader = TravelTimesReader::new(Trickle(input.as_bytes()), "t");
             reader.buf = vec![0; 1];
             let _ = for_each_travel_times(&mut reader, |id| id.len() % 2 == 0, |_| Ok(()));
+        }
+    }
+
+    #[test]
+    fn real_sample_agrees_with_serde_json_entry_by_entry() {
+        let text = std::fs::read("../shared/data/lmrrc/sample/travel_times.json").unwrap();
+        let ours: Vec<RouteTravelTimes> = TravelTimesReader::new(&text[..], "sample")
+            .collect::<Result<_>>()
+            .unwrap();
+        let value: serde_json::Value = serde_json::from_slice(&text).unwrap();
+        let theirs = travel_times_from_value(&value).unwrap();
+        assert_eq!(ours.len(), 5);
+        for (a, b) in ours.iter().zip(&theirs) {
+            assert_eq!(a.route_id, b.route_id);
+            assert!(a.is_square() && a.missing_off_diagonal().0 == 0);
+            let index_in_b: HashMap<&str, usize> = b
+                .stops
+                .iter()
+                .enumerate()
+                .map(|(k, s)| (s.as_str(), k))
+                .collect();
+            for (i, from) in a.stops.iter().enumerate() {
+                for (j, to) in a.stops.iter().enumerate() {
+                    let expected = b.get(index_in_b[from.as_str()], index_in_b[to.as_str()]);
+                    assert_eq!(a.get(i, j).to_bits(), expected.to_bits(), "{from}->{to}");
+                }
+            }
         }
     }
 
