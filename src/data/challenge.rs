@@ -271,6 +271,45 @@ pub fn write_proposed_sequences(
     out.flush().map_err(io)
 }
 
+/// Runs a reader-level function on a file (plain or gzip), errors naming the path.
+fn on_file<T>(
+    path: &Path,
+    read: impl FnOnce(Box<dyn Read>) -> Result<T, DataError>,
+) -> Result<T, DataError> {
+    read(open_path(path)?).map_err(|e| e.named(path.display()))
+}
+
+pub fn read_route_data_file(path: &Path) -> Result<RouteData, DataError> {
+    on_file(path, read_route_data)
+}
+
+pub fn read_actual_sequences_file(path: &Path) -> Result<SequenceFile, DataError> {
+    on_file(path, read_actual_sequences)
+}
+
+pub fn read_actual_positions_file(path: &Path) -> Result<SequencePositions, DataError> {
+    on_file(path, read_actual_positions)
+}
+
+pub fn read_proposed_sequences_file(path: &Path) -> Result<SequenceFile, DataError> {
+    on_file(path, read_proposed_sequences)
+}
+
+pub fn read_package_data_file(path: &Path) -> Result<PackageData, DataError> {
+    on_file(path, read_package_data)
+}
+
+pub fn read_invalid_scores_file(path: &Path) -> Result<InvalidScores, DataError> {
+    on_file(path, read_invalid_scores)
+}
+
+/// [`write_proposed_sequences`] to a new file (plain JSON).
+pub fn write_proposed_sequences_file(path: &Path, sequences: &Sequences) -> Result<(), DataError> {
+    let file = std::fs::File::create(path).map_err(|e| DataError::io(path.display(), e))?;
+    write_proposed_sequences(std::io::BufWriter::new(file), sequences)
+        .map_err(|e| e.named(path.display()))
+}
+
 /// `YYYY-MM-DD hh:mm:ss` (UTC) -> seconds since the Unix epoch.
 pub fn parse_utc_timestamp(text: &str) -> Option<i64> {
     let (date, time) = text.trim().split_once([' ', 'T'])?;
@@ -364,6 +403,35 @@ mod tests {
         let back = read_proposed_sequences(&out[..]).unwrap();
         assert_eq!(back.sequences, sequences);
         assert!(back.invalid.is_empty());
+    }
+
+    #[test]
+    fn file_variants_read_gzip_and_name_the_path() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("route_data.json.gz");
+        let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        gz.write_all(ROUTE_DATA.as_bytes()).unwrap();
+        std::fs::write(&path, gz.finish().unwrap()).unwrap();
+        assert_eq!(
+            read_route_data_file(&path).unwrap(),
+            read_route_data(ROUTE_DATA.as_bytes()).unwrap()
+        );
+        let proposed = dir.path().join("proposed_sequences.json");
+        let sequences: Sequences = [("R".to_string(), vec!["ST".to_string()])].into();
+        write_proposed_sequences_file(&proposed, &sequences).unwrap();
+        assert_eq!(
+            read_proposed_sequences_file(&proposed).unwrap().sequences,
+            sequences
+        );
+        std::fs::write(&proposed, "{\"R\":").unwrap();
+        let err = read_proposed_sequences_file(&proposed).unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("proposed_sequences.json: invalid JSON"),
+            "{err}"
+        );
+        let missing = read_invalid_scores_file(&dir.path().join("nope.json")).unwrap_err();
+        assert!(matches!(missing, DataError::Io { .. }));
     }
 
     #[test]

@@ -9,8 +9,8 @@
 //!   only the matrix; a problem in `package_data` drops only the affected stops' extras.
 
 use super::challenge::{
-    order_by_position, read_json_file, PackageData, PackageRecord, RouteData, RouteRecord,
-    SequencePositions,
+    order_by_position, read_actual_positions_file, read_json_file, PackageData, PackageRecord,
+    RouteData, RouteRecord, SequencePositions,
 };
 use super::error::DataError;
 use super::input::{find_file, open_path};
@@ -157,7 +157,7 @@ pub fn load_dataset(dir: &Path, options: &LoadOptions) -> Result<Dataset, DataEr
         })
     };
     let route_data: RouteData = read_json_file(&required("route_data.json")?)?;
-    let actual = read_actual_file(&required("actual_sequences.json")?)?;
+    let actual = read_actual_positions_file(&required("actual_sequences.json")?)?;
     let packages = match find_file(dir, "package_data.json").filter(|_| options.package_data) {
         Some(path) => Some(read_json_file::<PackageData>(&path)?),
         None => None,
@@ -191,10 +191,6 @@ pub fn load_dataset(dir: &Path, options: &LoadOptions) -> Result<Dataset, DataEr
         routes: routes.into_values().collect(),
         issues,
     })
-}
-
-fn read_actual_file(path: &Path) -> Result<SequencePositions, DataError> {
-    super::challenge::read_actual_positions(open_path(path)?).map_err(|e| e.named(path.display()))
 }
 
 /// Apply-time instances from `new_route_data` (no `route_score`), optional travel times

@@ -13,8 +13,10 @@ pub mod input;
 pub mod travel;
 
 pub use challenge::{
-    read_actual_sequences, read_invalid_scores, read_package_data, read_proposed_sequences,
-    read_route_data, write_proposed_sequences, PackageData, RouteData, SequenceFile, Sequences,
+    read_actual_sequences, read_actual_sequences_file, read_invalid_scores,
+    read_invalid_scores_file, read_package_data, read_package_data_file, read_proposed_sequences,
+    read_proposed_sequences_file, read_route_data, read_route_data_file, write_proposed_sequences,
+    write_proposed_sequences_file, PackageData, RouteData, SequenceFile, Sequences,
 };
 pub use dataset::{
     load_dataset, load_instances, load_instances_from_files, DataFile, DataIssue, Dataset,
