@@ -41,11 +41,11 @@ const CAPACITIES: [(f64, f64); 3] = [
     (4_247_527.0, 0.24),
     (3_539_605.75, 0.01),
 ];
-/// Stray thresholds for the labels: below the first High, below the second Medium. Set at
+/// Stray thresholds for the labels: below the first High, below the second Medium. Set near
 /// the default configuration's 50% and 90% quantiles: about half the routes are High and
 /// one in ten is Low (the real data: 49% High, 49% Medium, 2% Low).
-const STRAY_HIGH: f64 = 0.37;
-const STRAY_MEDIUM: f64 = 0.9;
+const STRAY_HIGH: f64 = 0.4;
+const STRAY_MEDIUM: f64 = 1.0;
 
 /// Parameters of a synthetic data set. `Default` gives a small but realistic set.
 #[derive(Debug, Clone, PartialEq)]
@@ -545,7 +545,7 @@ impl RouteBuilder<'_> {
                     .collect(),
             })
             .collect();
-        let reenter = 0.01 + 0.12 * sloppiness;
+        let reenter = 0.02 + 0.18 * sloppiness;
         let mut k = 0;
         while k + 2 < visits.len() {
             if visits[k].nodes.len() >= 4 && rng.gen_bool(reenter) {

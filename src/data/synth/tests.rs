@@ -330,3 +330,52 @@ fn calendar_dates() {
     assert_eq!(civil_from_days(17_760), (2018, 8, 17));
     assert_eq!(civil_from_days(11_016), (2000, 2, 29));
 }
+
+#[test]
+fn a_written_set_loads_back_through_the_challenge_readers_without_issues() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = small(17);
+    write_dataset(&config, dir.path()).unwrap();
+    let loaded = crate::data::load_dataset(dir.path(), &crate::data::LoadOptions::all()).unwrap();
+    assert!(loaded.issues.is_empty(), "{:?}", loaded.issues);
+    let synth = Synth::new(config).unwrap();
+    let mut expected: Vec<SynthRoute> = synth.routes().collect();
+    expected.sort_by(|a, b| a.route_id.cmp(&b.route_id));
+    assert_eq!(loaded.routes.len(), expected.len());
+    for (got, want) in loaded.routes.iter().zip(&expected) {
+        let mine = want.to_historical().unwrap();
+        assert_eq!(got.instance.route_id, want.route_id);
+        assert_eq!(got.instance.station, mine.instance.station);
+        assert_eq!(got.instance.travel(), mine.instance.travel());
+        assert_eq!(got.driven(), mine.driven());
+        assert_eq!(got.label, mine.label);
+        assert_eq!(got.instance.date, mine.instance.date);
+        assert_eq!(got.instance.departure_time, mine.instance.departure_time);
+        for ((a, b), node) in got
+            .instance
+            .nodes()
+            .iter()
+            .zip(mine.instance.nodes())
+            .zip(&want.nodes)
+            .skip(1)
+        {
+            assert_eq!(
+                (&a.id, a.location, &a.zone, a.time_window),
+                (&b.id, b.location, &b.zone, b.time_window)
+            );
+            // The reader sums the packages' planned service times; the generator writes
+            // the stop's planned time on each package, as the real files do.
+            let summed = b.service_time_s.unwrap() * node.packages.len() as f64;
+            assert!(
+                (a.service_time_s.unwrap() - summed).abs() < 1e-6,
+                "{}",
+                a.id
+            );
+        }
+    }
+    let file = std::fs::File::open(dir.path().join("invalid_sequence_scores.json")).unwrap();
+    let scores = crate::data::read_invalid_scores(file).unwrap();
+    for route in &expected {
+        assert_eq!(scores[&route.route_id], Some(route.invalid_score));
+    }
+}
