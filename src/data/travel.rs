@@ -403,6 +403,8 @@ impl<R: Read> TravelTimesReader<R> {
     /// A string token; the opening quote must come next (after whitespace).
     #[inline]
     fn string(&mut self) -> Result<Token> {
+        // A key pinned by a row entry that failed to parse is released here.
+        self.mark = None;
         if self.next_non_ws()? != Some(b'"') {
             return Err(self.syntax("expected a string"));
         }
