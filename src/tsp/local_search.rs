@@ -325,8 +325,20 @@ impl<'a> Engine<'a> {
         removed: f64,
         outside: impl Fn(usize) -> bool,
     ) -> Option<(usize, f64)> {
-        let via_pred = self.nb.pred(first).iter().map(|&u| (u, self.succ(u)));
-        let via_succ = self.nb.succ(last).iter().map(|&v| (self.pred(v), v));
+        // Positive-gain pruning (as in Lin-Kernighan): the list's new arc alone must cost
+        // less than the arcs removed, so the sorted lists stop early.
+        let via_pred = self
+            .nb
+            .pred(first)
+            .iter()
+            .take_while(move |&&u| removed - self.arc(u, first) > self.eps)
+            .map(|&u| (u, self.succ(u)));
+        let via_succ = self
+            .nb
+            .succ(last)
+            .iter()
+            .take_while(move |&&v| removed - self.arc(last, v) > self.eps)
+            .map(|&v| (self.pred(v), v));
         via_pred
             .chain(via_succ)
             .filter(|&(u, _)| outside(u))
