@@ -28,7 +28,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let optima = parse_optima(&std::fs::read_to_string(
         "../shared/data/tsplib/optima.tsv",
     )?)?;
-    let solver = DefaultSolver::default();
+    let mut solver = DefaultSolver::default();
+    // Tuning experiments: override IlsConfig knobs from the environment.
+    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
+    let cfg = &mut solver.ils.config;
+    if let Some(v) = env("ACCEPT_MARGIN") {
+        cfg.accept_margin = v;
+    }
+    if let Some(v) = env("KICK_MAX") {
+        cfg.kick_max_segment = v as usize;
+    }
+    if let Some(v) = env("LONG_EVERY") {
+        cfg.long_kick_every = v as u64;
+    }
+    if let Some(v) = env("STALL") {
+        cfg.stall_kicks = v as u64;
+    }
+    if let Some(v) = env("NEIGHBORS") {
+        cfg.neighbors = v as usize;
+    }
     let (mut sum_gap, mut max_gap, mut count, mut sum_cpu) = (0.0, 0.0f64, 0, 0.0);
     for file in &args[2..] {
         let inst = read_instance(Path::new(file))?;

@@ -30,6 +30,10 @@ pub struct IlsConfig {
     /// Record-to-record acceptance: a kicked local optimum replaces the current tour if it
     /// costs at most best + this many mean arc costs (0 = accept ties and improvements).
     pub accept_margin: f64,
+    /// After this many kicks without a new best, the acceptance margin doubles (and again
+    /// after each further such stretch, up to [`MAX_MARGIN_DOUBLINGS`] times), letting a
+    /// stagnating search cross higher ridges; a new best resets it. 0 disables.
+    pub stall_kicks: u64,
     /// Kicks when the budget sets no limit at all (no deadline, iterations or cancel flag).
     pub default_iterations: u64,
 }
@@ -42,11 +46,15 @@ impl Default for IlsConfig {
             construction: Construction::Greedy,
             kick_max_segment: 50,
             accept_margin: 0.3,
+            stall_kicks: 2_000,
             long_kick_every: 20,
             default_iterations: DEFAULT_ITERATIONS,
         }
     }
 }
+
+/// How often a stagnating search doubles its acceptance margin (see [`IlsConfig::stall_kicks`]).
+pub const MAX_MARGIN_DOUBLINGS: u64 = 4;
 
 /// Kicks run when a request gives no budget limit: enough to reach ~1% on 200-400 node
 /// TSPLIB instances, a few tens of milliseconds.
@@ -118,7 +126,8 @@ impl Run<'_> {
         let mut saved = engine.tour.clone();
         let mut saved_cost = engine.cost;
         let eps = 1e-9 * best_cost.abs().max(1e-9);
-        let margin = self.config.accept_margin * best_cost.abs() / engine.n() as f64;
+        let base_margin = self.config.accept_margin * best_cost.abs() / engine.n() as f64;
+        let mut last_best = 0;
         while self.iterations < limit {
             if self.budget.expired() {
                 return self.keep_best(engine, &best, best_cost, true);
@@ -131,10 +140,12 @@ impl Run<'_> {
                 engine.cost = engine.exact_cost();
                 best.copy_from_slice(&engine.tour);
                 best_cost = engine.cost;
+                last_best = self.iterations;
             }
             if !finished {
                 return self.keep_best(engine, &best, best_cost, true);
             }
+            let margin = base_margin * self.margin_factor(self.iterations - last_best);
             if engine.cost <= saved_cost + eps || engine.cost <= best_cost + margin {
                 saved.copy_from_slice(&engine.tour);
                 saved_cost = engine.cost;
@@ -159,6 +170,14 @@ impl Run<'_> {
     ) -> bool {
         engine.restore(best, cost);
         by_budget
+    }
+
+    /// 2^(stretches of `stall_kicks` kicks without a new best), capped.
+    fn margin_factor(&self, since_best: u64) -> f64 {
+        match self.config.stall_kicks {
+            0 => 1.0,
+            stall => (1u64 << (since_best / stall).min(MAX_MARGIN_DOUBLINGS)) as f64,
+        }
     }
 
     fn iteration_limit(&self) -> u64 {

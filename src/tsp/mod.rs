@@ -12,7 +12,7 @@ mod neighbors;
 
 pub use construct::Construction;
 pub use exact::{HeldKarp, HELD_KARP_MAX_N};
-pub use ils::{IlsConfig, IteratedLocalSearch, DEFAULT_ITERATIONS};
+pub use ils::{IlsConfig, IteratedLocalSearch, DEFAULT_ITERATIONS, MAX_MARGIN_DOUBLINGS};
 pub use local_search::MoveSet;
 pub use neighbors::Neighbors;
 
