@@ -44,6 +44,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(v) = env("STALL") {
         cfg.stall_kicks = v as u64;
     }
+    if let Some(v) = env("LK_DEPTH") {
+        cfg.moves.lk_depth = v as usize;
+    }
     if let Some(v) = env("NEIGHBORS") {
         cfg.neighbors = v as usize;
     }

@@ -6,7 +6,9 @@
 //!   positive-gain criterion on successor lists;
 //! - Or-opt: a segment of 1..=3 nodes moved elsewhere, inserted forward or reversed;
 //! - 2-opt: the reversed path is priced in O(1) from prefix sums of forward and backward
-//!   arc costs (recomputed lazily after a move).
+//!   arc costs (recomputed lazily after a move);
+//! - symmetric costs only: a short Lin-Kernighan chain of 2-opt steps (3 by default:
+//!   deeper chains cost more reversals than their extra gains repay per CPU second).
 
 use super::{Budget, CostMatrix, Neighbors};
 use std::collections::VecDeque;
@@ -19,6 +21,8 @@ pub struct MoveSet {
     /// Longest Or-opt segment.
     pub or_opt_max_len: usize,
     pub two_opt: bool,
+    /// Symmetric costs only: deepest Lin-Kernighan chain of 2-opt steps (0 disables).
+    pub lk_depth: usize,
 }
 
 impl Default for MoveSet {
@@ -28,6 +32,7 @@ impl Default for MoveSet {
             or_opt: true,
             or_opt_max_len: 3,
             two_opt: true,
+            lk_depth: 3,
         }
     }
 }
@@ -48,6 +53,10 @@ pub(crate) struct Engine<'a> {
     queue: VecDeque<usize>,
     queued: Vec<bool>,
     buf: Vec<usize>,
+    /// Position ranges reversed by the current LK chain (for undo).
+    lk_steps: Vec<(usize, usize)>,
+    /// Edges the current LK chain added (they must not be removed again).
+    lk_added: Vec<(usize, usize)>,
 }
 
 impl<'a> Engine<'a> {
@@ -79,6 +88,8 @@ impl<'a> Engine<'a> {
             queue: VecDeque::with_capacity(n),
             queued: vec![false; n],
             buf: Vec::with_capacity(n),
+            lk_steps: Vec::new(),
+            lk_added: Vec::new(),
         };
         e.reindex();
         e
@@ -173,6 +184,112 @@ impl<'a> Engine<'a> {
         (self.moves.or3opt && (self.try_or3opt(a) || self.try_or3opt_in(a)))
             || (self.moves.or_opt && self.try_or_opt(a))
             || (self.moves.two_opt && (self.try_two_opt(a) || self.try_two_opt_in(a)))
+            || (self.symmetric
+                && self.moves.lk_depth > 1
+                && (self.try_lk(a, false) || self.try_lk(a, true)))
+    }
+
+    /// Successor of v when walking the tour forward (`rev` false) or backward.
+    #[inline]
+    fn next_in(&self, v: usize, rev: bool) -> usize {
+        if rev {
+            self.pred(v)
+        } else {
+            self.succ(v)
+        }
+    }
+
+    /// Lin-Kernighan move from t1 (symmetric costs): remove t1-t2, t2 = next(t1), then
+    /// repeatedly add t2-t3 (t3 a neighbour of t2) and remove t4-t3 (t4 = prev(t3)), a
+    /// 2-opt step that makes t4 the new next(t1). Greedy choice per level (largest
+    /// c(t4, t3) - c(t2, t3)), positive partial gain, added edges never removed; the
+    /// chain is cut back to its best prefix, or undone if no prefix improves.
+    fn try_lk(&mut self, t1: usize, rev: bool) -> bool {
+        self.lk_steps.clear();
+        self.lk_added.clear();
+        let mut rev = rev;
+        let mut t2 = self.next_in(t1, rev);
+        let mut g = self.arc(t1, t2);
+        let (mut best_gain, mut best_len) = (self.eps, 0);
+        for _ in 0..self.moves.lk_depth {
+            let Some((t3, t4, g1)) = self.lk_choice(t1, t2, g, rev) else {
+                break;
+            };
+            self.lk_added.push((t2, t3));
+            rev = self.lk_reverse(t2, t4, rev);
+            g = g1 + self.arc(t4, t3);
+            let gain = g - self.arc(t4, t1);
+            if gain > best_gain {
+                (best_gain, best_len) = (gain, self.lk_steps.len());
+            }
+            t2 = t4;
+        }
+        while self.lk_steps.len() > best_len {
+            if let Some((i, j)) = self.lk_steps.pop() {
+                self.reverse(i, j);
+            }
+        }
+        if best_len == 0 {
+            return false;
+        }
+        self.cost -= best_gain;
+        self.activate(t1);
+        for k in 0..self.lk_added.len().min(best_len) {
+            let (x, y) = self.lk_added[k];
+            self.activate(x);
+            self.activate(y);
+        }
+        for v in [self.succ(t1), self.pred(t1)] {
+            self.activate(v);
+        }
+        true
+    }
+
+    /// The next LK step from t2: (t3, t4, partial gain after adding t2-t3).
+    fn lk_choice(&self, t1: usize, t2: usize, g: f64, rev: bool) -> Option<(usize, usize, f64)> {
+        let after_t2 = self.next_in(t2, rev);
+        let mut best: Option<(usize, usize, f64)> = None;
+        let mut best_score = f64::NEG_INFINITY;
+        for &t3 in self.nb.succ(t2) {
+            let g1 = g - self.arc(t2, t3);
+            if g1 <= self.eps {
+                break;
+            }
+            if t3 == t1 || t3 == after_t2 {
+                continue;
+            }
+            let t4 = self.next_in(t3, !rev);
+            if self.lk_is_added(t4, t3) {
+                continue;
+            }
+            let score = self.arc(t4, t3) - self.arc(t2, t3);
+            if score > best_score {
+                (best, best_score) = (Some((t3, t4, g1)), score);
+            }
+        }
+        best
+    }
+
+    fn lk_is_added(&self, x: usize, y: usize) -> bool {
+        self.lk_added
+            .iter()
+            .any(|&(a, b)| (a, b) == (x, y) || (a, b) == (y, x))
+    }
+
+    /// Reverses the path t2 .. t4 (in the walking direction), or its complement when
+    /// shorter (which flips the walking direction); records the positions for undo and
+    /// returns the new direction.
+    fn lk_reverse(&mut self, t2: usize, t4: usize, rev: bool) -> bool {
+        let (x, y) = if rev { (t4, t2) } else { (t2, t4) };
+        let len = self.offset(x, y) + 1;
+        let (i, j, flipped) = if 2 * len > self.n {
+            (self.pos[self.succ(y)], self.pos[self.pred(x)], true)
+        } else {
+            (self.pos[x], self.pos[y], false)
+        };
+        self.reverse(i, j);
+        self.lk_steps.push((i, j));
+        rev ^ flipped
     }
 
     /// Sequential search for `a b..c d..e f` -> `a d..e b..c f`: new arcs a->d (d a cheap
@@ -523,5 +640,58 @@ impl<'a> Engine<'a> {
         (0..n)
             .map(|p| self.arc(self.tour[p], self.tour[(p + 1) % n]))
             .sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::Rng as _;
+
+    fn euclidean(n: usize, seed: u64) -> CostMatrix {
+        let mut rng = crate::rng::seeded(seed);
+        let pts: Vec<(f64, f64)> = (0..n)
+            .map(|_| (rng.gen_range(0.0..100.0), rng.gen_range(0.0..100.0)))
+            .collect();
+        CostMatrix::from_fn(n, |i, j| {
+            ((pts[i].0 - pts[j].0).powi(2) + (pts[i].1 - pts[j].1).powi(2)).sqrt()
+        })
+        .unwrap()
+    }
+
+    fn local_optimum(costs: &CostMatrix, moves: MoveSet) -> (f64, f64) {
+        let nb = Neighbors::build(costs, 8);
+        let start: Vec<usize> = (0..costs.n()).collect();
+        let mut engine = Engine::new(costs, &nb, moves, &start);
+        engine.activate_all();
+        assert!(engine.optimize(&Budget::default()));
+        (engine.cost, engine.exact_cost())
+    }
+
+    #[test]
+    fn lin_kernighan_keeps_the_incremental_cost_exact_and_helps() {
+        let (mut with_lk, mut without) = (0.0, 0.0);
+        for seed in 0..6 {
+            let costs = euclidean(120, seed);
+            let (cost, exact) = local_optimum(&costs, MoveSet::default());
+            assert!((cost - exact).abs() < 1e-6 * exact, "{cost} vs {exact}");
+            with_lk += exact;
+            let only_lk = MoveSet {
+                or3opt: false,
+                or_opt: false,
+                ..MoveSet::default()
+            };
+            let (cost, exact) = local_optimum(&costs, only_lk);
+            assert!((cost - exact).abs() < 1e-6 * exact, "{cost} vs {exact}");
+            without += local_optimum(
+                &costs,
+                MoveSet {
+                    lk_depth: 0,
+                    ..MoveSet::default()
+                },
+            )
+            .1;
+        }
+        assert!(with_lk < without, "{with_lk} vs {without}");
     }
 }
