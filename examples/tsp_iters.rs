@@ -47,6 +47,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(v) = env("LK_DEPTH") {
         cfg.moves.lk_depth = v as usize;
     }
+    if let Some(v) = env("TWO_OPT") {
+        cfg.moves.two_opt = v != 0.0;
+    }
     if let Some(v) = env("NEIGHBORS") {
         cfg.neighbors = v as usize;
     }

@@ -4,7 +4,8 @@
 //! a local "double bridge" kick (two adjacent short segments swapped, an orientation
 //! preserving 3-opt move, so only a few arcs change), local search from the kicked nodes
 //! only (don't-look bits), and acceptance if the new tour is no worse than the current one
-//! (ties accepted: ATSP instances have large plateaus). The best tour is kept.
+//! (ties accepted: ATSP instances have large plateaus) or within a margin of the best, a
+//! margin that grows while the search stagnates. The best tour is kept.
 
 use super::construct::{construct, Construction};
 use super::local_search::{Engine, MoveSet};
