@@ -1,0 +1,292 @@
+//! One route instance seen by the learning code: its zones interned to small integers
+//! (local ids, the station's zone node first), zone centroids and travel times. Built once
+//! per route, so no inner loop hashes a zone string.
+
+use crate::domain::{assign_zones, haversine_m, LatLng, RouteInstance, ZoneId};
+use std::collections::HashMap;
+
+/// Zone distances below this (metres or seconds) count as this, so that `1/d` stays finite.
+pub const MIN_ZONE_DISTANCE: f64 = 1.0;
+
+/// The zones of one route instance. Local zone 0 is the station's zone node
+/// (`station:<code>`); the others are numbered in order of their first node.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InstanceZones {
+    names: Vec<ZoneId>,
+    node_zone: Vec<usize>,
+    members: Vec<Vec<usize>>,
+    filled: Vec<usize>,
+}
+
+impl InstanceZones {
+    /// Applies the nearest-zone rule ([`assign_zones`]) and interns the zones.
+    pub fn new(instance: &RouteInstance) -> Self {
+        let assignment = assign_zones(instance);
+        let mut index: HashMap<&str, usize> = HashMap::new();
+        let mut names: Vec<ZoneId> = Vec::new();
+        let mut members: Vec<Vec<usize>> = Vec::new();
+        let mut node_zone = Vec::with_capacity(assignment.zones.len());
+        for (node, zone) in assignment.zones.iter().enumerate() {
+            let fresh = names.len();
+            let z = *index.entry(zone.as_str()).or_insert(fresh);
+            if z == fresh {
+                names.push(zone.clone());
+                members.push(Vec::new());
+            }
+            members[z].push(node);
+            node_zone.push(z);
+        }
+        InstanceZones {
+            names,
+            node_zone,
+            members,
+            filled: assignment.filled,
+        }
+    }
+
+    /// Number of zones, the station's zone node included.
+    pub fn len(&self) -> usize {
+        self.names.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.names.is_empty()
+    }
+
+    /// Zone names by local id (index 0 is the station's zone node).
+    pub fn names(&self) -> &[ZoneId] {
+        &self.names
+    }
+
+    /// Local zone id of every node (node 0, the station, has zone 0).
+    pub fn node_zone(&self) -> &[usize] {
+        &self.node_zone
+    }
+
+    /// Nodes of each zone.
+    pub fn members(&self) -> &[Vec<usize>] {
+        &self.members
+    }
+
+    /// Nodes that had no zone and took the nearest zoned stop's zone.
+    pub fn filled(&self) -> &[usize] {
+        &self.filled
+    }
+
+    /// Local zone ids in order of first visit along a node order (starting at the station).
+    pub fn sequence(&self, order: &[usize]) -> Vec<usize> {
+        let mut seen = vec![false; self.names.len()];
+        order
+            .iter()
+            .map(|&node| self.node_zone[node])
+            .filter(|&z| !std::mem::replace(&mut seen[z], true))
+            .collect()
+    }
+
+    /// Local zone id of a zone name.
+    pub fn local_id(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+
+    /// Zone centroids: the mean lat/lng of the zone's stops (flat-earth mean, as in the
+    /// paper); the station's own coordinates for the station's zone node.
+    pub fn centroids(&self, instance: &RouteInstance) -> Vec<LatLng> {
+        let nodes = instance.nodes();
+        let mut out: Vec<LatLng> = self
+            .members
+            .iter()
+            .map(|members| {
+                let k = members.len().max(1) as f64;
+                let (lat, lng) = members.iter().fold((0.0, 0.0), |(la, ln), &i| {
+                    (la + nodes[i].location.lat, ln + nodes[i].location.lng)
+                });
+                LatLng {
+                    lat: lat / k,
+                    lng: lng / k,
+                }
+            })
+            .collect();
+        if let Some(first) = out.first_mut() {
+            *first = instance.station.location;
+        }
+        out
+    }
+
+    /// The m x m zone distance `d_ab` (row-major, diagonal 0): the mean travel time from
+    /// a's nodes to b's nodes when the route has a matrix, else the great-circle distance
+    /// between centroids in metres. Floored at [`MIN_ZONE_DISTANCE`] off the diagonal.
+    pub fn distances(&self, instance: &RouteInstance) -> Vec<f64> {
+        let m = self.len();
+        let mut d = match instance.travel() {
+            Some(matrix) => self.mean_zone_travel(|i, j| matrix.get(i, j)),
+            None => {
+                let c = self.centroids(instance);
+                (0..m * m)
+                    .map(|k| haversine_m(c[k / m], c[k % m]))
+                    .collect()
+            }
+        };
+        for (k, v) in d.iter_mut().enumerate() {
+            *v = if k / m == k % m {
+                0.0
+            } else {
+                v.max(MIN_ZONE_DISTANCE)
+            };
+        }
+        d
+    }
+
+    /// Mean of `t(i, j)` over node pairs of distinct zones, per zone pair (m x m).
+    pub fn mean_zone_travel(&self, t: impl Fn(usize, usize) -> f64) -> Vec<f64> {
+        let m = self.len();
+        let n = self.node_zone.len();
+        let mut sum = vec![0.0; m * m];
+        let mut count = vec![0u32; m * m];
+        for i in 0..n {
+            let zi = self.node_zone[i];
+            for j in 0..n {
+                let zj = self.node_zone[j];
+                if zi != zj {
+                    sum[zi * m + zj] += t(i, j);
+                    count[zi * m + zj] += 1;
+                }
+            }
+        }
+        sum.iter()
+            .zip(&count)
+            .map(|(&s, &c)| if c == 0 { 0.0 } else { s / f64::from(c) })
+            .collect()
+    }
+}
+
+/// Travel times between the nodes of a route in seconds: the route's matrix, or the
+/// great-circle distance over a speed when it has none.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TravelTimes {
+    n: usize,
+    seconds: Vec<f64>,
+    mean: f64,
+}
+
+/// Default speed for routes without a matrix: 8 m/s (29 km/h) over great-circle distance,
+/// i.e. about 11 m/s of urban road speed with a typical 1.35 detour factor. Only the
+/// reported travel time depends on it: stage 2 divides by the mean travel time.
+pub const DEFAULT_SPEED_MPS: f64 = 8.0;
+
+impl TravelTimes {
+    pub fn new(instance: &RouteInstance, speed_mps: f64) -> Self {
+        let n = instance.len();
+        let seconds = match instance.travel() {
+            Some(matrix) => matrix.as_slice().to_vec(),
+            None => {
+                let nodes = instance.nodes();
+                let speed = if speed_mps > 0.0 {
+                    speed_mps
+                } else {
+                    DEFAULT_SPEED_MPS
+                };
+                (0..n * n)
+                    .map(|k| haversine_m(nodes[k / n].location, nodes[k % n].location) / speed)
+                    .collect()
+            }
+        };
+        let mean = if n < 2 {
+            0.0
+        } else {
+            let diag: f64 = (0..n).map(|i| seconds[i * n + i]).sum();
+            (seconds.iter().sum::<f64>() - diag) / (n * (n - 1)) as f64
+        };
+        TravelTimes { n, seconds, mean }
+    }
+
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Seconds from node i to node j.
+    #[inline]
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        self.seconds[i * self.n + j]
+    }
+
+    /// Mean off-diagonal travel time in seconds.
+    pub fn mean(&self) -> f64 {
+        self.mean
+    }
+
+    /// Travel time divided by the mean off-diagonal travel time (one typical hop = 1).
+    #[inline]
+    pub fn normalised(&self, i: usize, j: usize) -> f64 {
+        let scale = if self.mean > 0.0 { self.mean } else { 1.0 };
+        self.get(i, j) / scale
+    }
+
+    /// Seconds along a closed tour (back to its first node).
+    pub fn tour_seconds(&self, tour: &[usize]) -> f64 {
+        closed_arcs(tour).map(|(i, j)| self.get(i, j)).sum()
+    }
+}
+
+/// The arcs of a closed tour, the return to its first node included.
+pub fn closed_arcs(tour: &[usize]) -> impl Iterator<Item = (usize, usize)> + '_ {
+    let back = match (tour.last(), tour.first()) {
+        (Some(&last), Some(&first)) if tour.len() > 1 => Some((last, first)),
+        _ => None,
+    };
+    tour.windows(2).map(|w| (w[0], w[1])).chain(back)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::domain::route::tests::three_stop_instance;
+
+    #[test]
+    fn zones_are_interned_with_the_station_first_and_the_nearest_zone_rule_applied() {
+        let r = three_stop_instance();
+        let z = InstanceZones::new(&r);
+        assert_eq!(z.names(), ["station:DXX1", "A-1.1A", "A-1.2A"]);
+        // NA (node 2) had no zone and took AA's (the nearer stop, ties to the lower index).
+        assert_eq!(z.node_zone(), [0, 1, 1, 2]);
+        assert_eq!(z.filled(), [2]);
+        assert_eq!(z.sequence(&[0, 3, 1, 2]), vec![0, 2, 1]);
+    }
+
+    #[test]
+    fn centroid_is_the_mean_of_the_zone_stops_and_the_station_keeps_its_own() {
+        let r = three_stop_instance();
+        let c = InstanceZones::new(&r).centroids(&r);
+        assert_eq!(c[0], r.station.location);
+        assert!((c[1].lat - 47.015).abs() < 1e-12);
+        assert!((c[2].lat - 47.03).abs() < 1e-12);
+    }
+
+    #[test]
+    fn zone_distance_is_the_mean_travel_time_between_their_nodes_with_a_matrix() {
+        let z = InstanceZones::new(&three_stop_instance());
+        let t = |i: usize, j: usize| (10 * i + j) as f64;
+        let d = z.mean_zone_travel(t);
+        // zone 1 = nodes {1, 2}, zone 2 = node {3}: (13 + 23) / 2.
+        assert_eq!(d[3 + 2], 18.0);
+        assert_eq!(d[2 * 3 + 1], (31.0 + 32.0) / 2.0);
+    }
+
+    #[test]
+    fn travel_times_without_matrix_use_the_speed_and_the_mean_normalises() {
+        let r = three_stop_instance();
+        let t = TravelTimes::new(&r, 10.0);
+        let metres = haversine_m(r.nodes()[0].location, r.nodes()[1].location);
+        assert!((t.get(0, 1) - metres / 10.0).abs() < 1e-9);
+        let mean: f64 = (0..4)
+            .flat_map(|i| (0..4).map(move |j| (i, j)))
+            .filter(|(i, j)| i != j)
+            .map(|(i, j)| t.normalised(i, j))
+            .sum::<f64>()
+            / 12.0;
+        assert!((mean - 1.0).abs() < 1e-12);
+        assert_eq!(
+            closed_arcs(&[0, 2, 1]).collect::<Vec<_>>(),
+            [(0, 2), (2, 1), (1, 0)]
+        );
+    }
+}

@@ -1,0 +1,393 @@
+//! Two-stage routing of one instance: the zone order (stage 1), then the stop order with
+//! zone penalties (stage 2).
+
+use super::instance::{InstanceZones, TravelTimes};
+use super::model::{Model, StationModel};
+use super::stage1::{ZoneFeatures, ZoneMethod};
+use super::stage2::{travel_costs, ClassCounts, ZoneOrderIndex};
+use super::zone_model::RouteTransitions;
+use super::{solve_tour, LearnError, SolveBudget};
+use crate::domain::{RouteInstance, ZoneId};
+use crate::rng::derive_seed;
+use crate::tsp::TspSolver;
+use serde::{Deserialize, Serialize};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+/// How the stop order is chosen.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopMethod {
+    /// TSP on travel time alone; no zones (stage 1 is skipped).
+    TravelTime,
+    /// Zone penalties with given weights `(w0, w_same, ..., w_far)`, e.g.
+    /// [`super::stage2::PAPER_PENALTIES`].
+    Penalties([f64; 7]),
+    /// The station's learned stage-2 weights.
+    Sop,
+}
+
+/// What to route with.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RouteOptions {
+    pub zones: ZoneMethod,
+    pub stops: StopMethod,
+    /// Budget of each of the two TSP calls.
+    pub budget: SolveBudget,
+    pub seed: u64,
+}
+
+impl Default for RouteOptions {
+    /// The learned method on both stages.
+    fn default() -> Self {
+        RouteOptions {
+            zones: ZoneMethod::Sop,
+            stops: StopMethod::Sop,
+            budget: SolveBudget::default(),
+            seed: 0,
+        }
+    }
+}
+
+/// Something the caller should know about how a route was planned.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum RouteWarning {
+    /// Stops without a zone took the zone of the nearest zoned stop.
+    ZonelessStops { stops: Vec<String> },
+    /// No stop has a zone: all are in one zone, stage 1 is trivial.
+    NoZones,
+    /// The model has no history for this station: stage 1 used distance, stage 2 the
+    /// fallback weights.
+    UnseenStation { station: String },
+    /// Zones no training route of the station visited (their transitions are estimated
+    /// from the pseudo-count, or the hierarchy with backoff).
+    UnseenZones { zones: Vec<String> },
+    /// A given zone order missed zones of the route (they were appended) or named others.
+    GivenZoneOrderMismatch {
+        missing: Vec<String>,
+        unknown: Vec<String>,
+    },
+}
+
+impl std::fmt::Display for RouteWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RouteWarning::ZonelessStops { stops } => write!(
+                f,
+                "{} stop(s) without a zone took the nearest zoned stop's zone: {}",
+                stops.len(),
+                stops.join(", ")
+            ),
+            RouteWarning::NoZones => write!(f, "no stop has a zone; zone order not used"),
+            RouteWarning::UnseenStation { station } => write!(
+                f,
+                "station `{station}` is not in the model: zone order by distance, fallback weights"
+            ),
+            RouteWarning::UnseenZones { zones } => write!(
+                f,
+                "{} zone(s) never seen in training: {}",
+                zones.len(),
+                zones.join(", ")
+            ),
+            RouteWarning::GivenZoneOrderMismatch { missing, unknown } => write!(
+                f,
+                "given zone order misses {missing:?} (appended) and names unknown zones {unknown:?}"
+            ),
+        }
+    }
+}
+
+/// The planned route.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RoutePlan {
+    /// Node indices, starting with the station (0).
+    pub order: Vec<usize>,
+    /// Stage 1's zone order, station's zone node first (empty for `travel_time`).
+    pub zone_order: Vec<ZoneId>,
+    /// The zones of `order` in order of first visit, station's zone node first.
+    pub zone_sequence: Vec<ZoneId>,
+    /// Arc classes of `order` relative to `zone_order` (`None` for `travel_time`).
+    pub class_counts: Option<ClassCounts>,
+    /// Travel time of the closed tour in seconds (great-circle over the model's speed when
+    /// the route has no matrix).
+    pub travel_time_s: f64,
+    pub warnings: Vec<RouteWarning>,
+}
+
+/// Routes instances with a model and a TSP oracle.
+#[derive(Clone, Copy)]
+pub struct Router<'a> {
+    pub model: &'a Model,
+    pub solver: &'a dyn TspSolver,
+}
+
+impl<'a> Router<'a> {
+    pub fn new(model: &'a Model, solver: &'a dyn TspSolver) -> Self {
+        Router { model, solver }
+    }
+
+    pub fn route(
+        &self,
+        instance: &RouteInstance,
+        options: &RouteOptions,
+        cancel: Option<&Arc<AtomicBool>>,
+    ) -> Result<RoutePlan, LearnError> {
+        let zones = InstanceZones::new(instance);
+        let mut warnings = zone_warnings(instance, &zones);
+        let station = self.model.stations.get(&instance.station.code);
+        let travel = TravelTimes::new(instance, self.model.params.speed_mps);
+        let stage2_seed = derive_seed(options.seed, 2);
+        let (order, zone_tour, counts) = match &options.stops {
+            StopMethod::TravelTime => {
+                let costs = travel_costs(&travel)?;
+                let order = solve_tour(
+                    self.solver,
+                    &costs,
+                    &options.budget,
+                    cancel,
+                    stage2_seed,
+                    None,
+                )?;
+                (order, Vec::new(), None)
+            }
+            stops => {
+                let zone_tour =
+                    self.zone_tour(instance, &zones, station, options, cancel, &mut warnings)?;
+                let w = match stops {
+                    StopMethod::Penalties(w) => *w,
+                    _ => station.map_or(self.model.fallback, |s| s.weights).stage2,
+                };
+                let index = ZoneOrderIndex::new(&zone_tour, zones.node_zone(), zones.len());
+                let costs = index.costs(&travel, &w)?;
+                let order = solve_tour(
+                    self.solver,
+                    &costs,
+                    &options.budget,
+                    cancel,
+                    stage2_seed,
+                    None,
+                )?;
+                let counts = index.class_counts(&order);
+                (order, zone_tour, Some(counts))
+            }
+        };
+        let name = |z: usize| zones.names()[z].clone();
+        Ok(RoutePlan {
+            travel_time_s: travel.tour_seconds(&order),
+            zone_sequence: zones.sequence(&order).into_iter().map(name).collect(),
+            zone_order: zone_tour.into_iter().map(name).collect(),
+            class_counts: counts,
+            order,
+            warnings,
+        })
+    }
+
+    /// Stage 1: the zone tour (local zone ids from the station's 0).
+    fn zone_tour(
+        &self,
+        instance: &RouteInstance,
+        zones: &InstanceZones,
+        station: Option<&StationModel>,
+        options: &RouteOptions,
+        cancel: Option<&Arc<AtomicBool>>,
+        warnings: &mut Vec<RouteWarning>,
+    ) -> Result<Vec<usize>, LearnError> {
+        if let ZoneMethod::Given(order) = &options.zones {
+            return Ok(given_zone_tour(zones, order, warnings));
+        }
+        let weights = match (&options.zones, station) {
+            (ZoneMethod::Distance, _) => None,
+            (_, None) => {
+                warnings.push(RouteWarning::UnseenStation {
+                    station: instance.station.code.clone(),
+                });
+                None
+            }
+            (method, Some(s)) => {
+                let unseen = s.zone_model.unseen_zones(zones.names());
+                if !unseen.is_empty() {
+                    warnings.push(RouteWarning::UnseenZones {
+                        zones: unseen.iter().map(|&z| zones.names()[z].clone()).collect(),
+                    });
+                }
+                Some(method.fixed_weights().unwrap_or(s.weights.stage1))
+            }
+        };
+        let features = zone_features(self.model, instance, zones, station, None);
+        let costs = match weights {
+            Some(w) => features.costs(w)?,
+            None => features.distance_costs()?,
+        };
+        let seed = derive_seed(options.seed, 1);
+        Ok(solve_tour(
+            self.solver,
+            &costs,
+            &options.budget,
+            cancel,
+            seed,
+            None,
+        )?)
+    }
+}
+
+/// Stage 1's inputs for an instance; `exclude` removes a route's own counts (leave-one-out).
+pub(crate) fn zone_features(
+    model: &Model,
+    instance: &RouteInstance,
+    zones: &InstanceZones,
+    station: Option<&StationModel>,
+    exclude: Option<&RouteTransitions>,
+) -> ZoneFeatures {
+    let m = zones.len();
+    let log_p = match station {
+        Some(s) => s
+            .zone_model
+            .log_probabilities(zones.names(), &model.params.zone_model, exclude),
+        None => vec![0.0; m * m],
+    };
+    ZoneFeatures::new(m, zones.distances(instance), log_p)
+}
+
+fn zone_warnings(instance: &RouteInstance, zones: &InstanceZones) -> Vec<RouteWarning> {
+    let mut warnings = Vec::new();
+    if instance.stops().iter().all(|s| s.zone.is_none()) && !instance.is_empty() {
+        warnings.push(RouteWarning::NoZones);
+    } else if !zones.filled().is_empty() {
+        warnings.push(RouteWarning::ZonelessStops {
+            stops: zones
+                .filled()
+                .iter()
+                .map(|&i| instance.nodes()[i].id.clone())
+                .collect(),
+        });
+    }
+    warnings
+}
+
+/// The local zone tour of a given zone order; zones it misses are appended in id order.
+fn given_zone_tour(
+    zones: &InstanceZones,
+    order: &[String],
+    warnings: &mut Vec<RouteWarning>,
+) -> Vec<usize> {
+    let mut tour = vec![0];
+    let mut unknown = Vec::new();
+    for name in order {
+        match zones.local_id(name) {
+            Some(0) => {}
+            Some(z) if !tour.contains(&z) => tour.push(z),
+            Some(_) => {}
+            None => unknown.push(name.clone()),
+        }
+    }
+    let missing: Vec<usize> = (1..zones.len()).filter(|z| !tour.contains(z)).collect();
+    if !missing.is_empty() || !unknown.is_empty() {
+        warnings.push(RouteWarning::GivenZoneOrderMismatch {
+            missing: missing.iter().map(|&z| zones.names()[z].clone()).collect(),
+            unknown,
+        });
+    }
+    tour.extend(missing);
+    tour
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::learn::model::{driven_zone_cycle, ModelParams};
+    use crate::learn::stage2::PAPER_PENALTIES;
+    use crate::learn::testutil::{history, route, BruteForce, DRIVEN_ZONES, ZONES};
+
+    fn plan(model: &Model, day: usize, zones: ZoneMethod, stops: StopMethod) -> RoutePlan {
+        let options = RouteOptions {
+            zones,
+            stops,
+            ..RouteOptions::default()
+        };
+        Router::new(model, &BruteForce)
+            .route(&route(day).instance, &options, None)
+            .unwrap()
+    }
+
+    fn driven_zone_names() -> Vec<String> {
+        std::iter::once("station:DTS1".to_string())
+            .chain(DRIVEN_ZONES.iter().map(|&z| ZONES[z].0.to_string()))
+            .collect()
+    }
+
+    #[test]
+    fn markov_reproduces_the_drivers_zone_order_and_distance_does_not() {
+        let model = Model::from_history(&history(), ModelParams::default());
+        let markov = plan(
+            &model,
+            1,
+            ZoneMethod::Markov,
+            StopMethod::Penalties(PAPER_PENALTIES),
+        );
+        assert_eq!(markov.zone_order, driven_zone_names());
+        let distance = plan(
+            &model,
+            1,
+            ZoneMethod::Distance,
+            StopMethod::Penalties(PAPER_PENALTIES),
+        );
+        assert_ne!(distance.zone_order, driven_zone_names());
+        assert!(markov.warnings.is_empty(), "{:?}", markov.warnings);
+        // With penalties this steep the stop order follows the zone order.
+        assert_eq!(markov.zone_sequence, markov.zone_order);
+        let counts = markov.class_counts.unwrap();
+        assert_eq!(counts.same + counts.next, 9);
+    }
+
+    #[test]
+    fn given_zone_order_and_travel_time_and_the_zone_sequence() {
+        let model = Model::from_history(&history(), ModelParams::default());
+        let given = ZoneMethod::Given(driven_zone_cycle(&route(2)));
+        let p = plan(&model, 2, given, StopMethod::Penalties(PAPER_PENALTIES));
+        assert_eq!(p.zone_order, driven_zone_names());
+        let tt = plan(&model, 2, ZoneMethod::Sop, StopMethod::TravelTime);
+        assert!(tt.zone_order.is_empty() && tt.class_counts.is_none());
+        assert!(tt.travel_time_s <= p.travel_time_s + 1e-9);
+        let travel = TravelTimes::new(&route(2).instance, model.params.speed_mps);
+        assert!((tt.travel_time_s - travel.tour_seconds(&tt.order)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn warns_about_zoneless_stops_unseen_zones_and_stations() {
+        let routes = history();
+        let model = Model::from_history(&routes[1..], ModelParams::default());
+        let p = plan(&model, 0, ZoneMethod::Markov, StopMethod::Sop);
+        assert_eq!(
+            p.warnings,
+            [RouteWarning::ZonelessStops {
+                stops: vec!["N0".into()]
+            }]
+        );
+        let mut other = routes[2].clone();
+        other.instance.station.code = "DNEW".into();
+        let options = RouteOptions {
+            zones: ZoneMethod::Sop,
+            ..RouteOptions::default()
+        };
+        let p = Router::new(&model, &BruteForce)
+            .route(&other.instance, &options, None)
+            .unwrap();
+        assert_eq!(
+            p.warnings,
+            [RouteWarning::UnseenStation {
+                station: "DNEW".into()
+            }]
+        );
+        let partial = Model::from_history(&routes[..0], ModelParams::default());
+        assert!(partial.stations.is_empty());
+        let given = ZoneMethod::Given(vec!["A-1.2B".into(), "Z-9".into()]);
+        let p = plan(&model, 1, given, StopMethod::Sop);
+        assert!(matches!(
+            &p.warnings[0],
+            RouteWarning::GivenZoneOrderMismatch { missing, unknown }
+                if missing.len() == 3 && unknown == &["Z-9"]
+        ));
+        assert_eq!(p.zone_order[1], "A-1.2B");
+    }
+}

@@ -1,0 +1,525 @@
+//! Training: zone counts, then the structured perceptron for stage 1 `(w_d, w_p)`, then for
+//! stage 2 (the six penalties, `w0` fixed), per station, sequential and deterministic.
+//!
+//! Stage 2 trains on the zone orders stage 1 *predicts* (with the learned stage-1 weights
+//! and, by default, leave-one-out counts), as it will see them at inference.
+
+use super::instance::{InstanceZones, TravelTimes};
+use super::model::{driven_zone_cycle, Model, ModelParams, StationModel, Weights};
+use super::perceptron::{Direction, Perceptron};
+use super::router::zone_features;
+use super::stage1::ZoneFeatures;
+use super::stage2::ZoneOrderIndex;
+use super::{solve_tour, LearnError, SolveBudget};
+use crate::domain::HistoricalRoute;
+use crate::rng::{derive_seed, seeded};
+use crate::tsp::TspSolver;
+use rand::seq::SliceRandom;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+/// Every knob of training; each can be measured by `evaluate`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct TrainOptions {
+    /// Epochs of each stage's perceptron (the paper: 1).
+    pub stage1_epochs: usize,
+    pub stage2_epochs: usize,
+    /// Learning rates delta.
+    pub stage1_rate: f64,
+    pub stage2_rate: f64,
+    /// Starting weights of both stages.
+    pub initial: Weights,
+    pub seed: u64,
+    /// Shuffle the routes of a station every epoch (seeded).
+    pub shuffle: bool,
+    /// Return the average of the weights over all steps instead of the last.
+    pub averaged: bool,
+    /// Estimate p without the training route's own counts (METHOD.md: the default).
+    pub leave_one_out: bool,
+    /// Start every TSP call from the route's previous prediction.
+    pub warm_start: bool,
+    /// Budget of each TSP call.
+    pub budget: SolveBudget,
+}
+
+impl Default for TrainOptions {
+    fn default() -> Self {
+        TrainOptions {
+            stage1_epochs: 1,
+            stage2_epochs: 1,
+            stage1_rate: 1e-3,
+            stage2_rate: 1e-3,
+            initial: Weights::default(),
+            seed: 0,
+            shuffle: true,
+            averaged: false,
+            leave_one_out: true,
+            warm_start: true,
+            budget: SolveBudget::default(),
+        }
+    }
+}
+
+/// Which part of training a progress report is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Phase {
+    /// The stage-1 perceptron.
+    Stage1,
+    /// Predicting the zone orders stage 2 trains on.
+    ZoneOrders,
+    /// The stage-2 perceptron.
+    Stage2,
+}
+
+/// One progress report: `done` of `total` TSP calls of the whole training.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainProgress<'a> {
+    pub station: &'a str,
+    pub phase: Phase,
+    /// Epoch within the phase, from 0.
+    pub epoch: usize,
+    pub done: usize,
+    pub total: usize,
+    /// Mistakes (updates) so far in this epoch.
+    pub mistakes: usize,
+}
+
+/// Receives progress reports (e.g. a progress bar, or an HTTP job's status).
+pub trait Progress {
+    fn report(&self, progress: &TrainProgress<'_>);
+}
+
+/// Ignores progress.
+pub struct NoProgress;
+
+impl Progress for NoProgress {
+    fn report(&self, _: &TrainProgress<'_>) {}
+}
+
+impl<F: Fn(&TrainProgress<'_>)> Progress for F {
+    fn report(&self, progress: &TrainProgress<'_>) {
+        self(progress)
+    }
+}
+
+/// Trains a model on historical routes: counts, then both perceptrons per station.
+pub fn train(
+    routes: &[HistoricalRoute],
+    params: ModelParams,
+    options: &TrainOptions,
+    solver: &dyn TspSolver,
+    progress: &dyn Progress,
+    cancel: Option<&Arc<AtomicBool>>,
+) -> Result<Model, LearnError> {
+    if routes.is_empty() {
+        return Err(LearnError::NoRoutes);
+    }
+    check_options(options)?;
+    let mut model = Model::from_history(routes, params);
+    let mut by_station: BTreeMap<&str, Vec<&HistoricalRoute>> = BTreeMap::new();
+    for route in routes {
+        by_station
+            .entry(route.instance.station.code.as_str())
+            .or_default()
+            .push(route);
+    }
+    let calls_per_route = options.stage1_epochs + 1 + options.stage2_epochs;
+    let mut trainer = Trainer {
+        model: &model,
+        options,
+        solver,
+        progress,
+        cancel,
+        done: 0,
+        total: routes.len() * calls_per_route,
+    };
+    let mut learned = BTreeMap::new();
+    for (index, (code, station_routes)) in by_station.iter().enumerate() {
+        let Some(station) = model.stations.get(*code) else {
+            continue;
+        };
+        let seed = derive_seed(options.seed, index as u64);
+        let weights = trainer.station(code, station, station_routes, seed)?;
+        learned.insert(code.to_string(), weights);
+    }
+    for (code, weights) in learned {
+        if let Some(station) = model.stations.get_mut(&code) {
+            station.weights = weights;
+        }
+    }
+    model.update_fallback();
+    model.train_options = Some(options.clone());
+    Ok(model)
+}
+
+fn check_options(options: &TrainOptions) -> Result<(), LearnError> {
+    for (field, rate) in [
+        ("stage1_rate", options.stage1_rate),
+        ("stage2_rate", options.stage2_rate),
+    ] {
+        if !rate.is_finite() || rate < 0.0 {
+            return Err(LearnError::InvalidOption {
+                field,
+                reason: format!("{rate} is not a finite non-negative number"),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// One training example of stage 1.
+struct ZoneExample<'r> {
+    route: &'r HistoricalRoute,
+    zones: InstanceZones,
+    features: ZoneFeatures,
+    truth: Vec<usize>,
+}
+
+struct Trainer<'a> {
+    model: &'a Model,
+    options: &'a TrainOptions,
+    solver: &'a dyn TspSolver,
+    progress: &'a dyn Progress,
+    cancel: Option<&'a Arc<AtomicBool>>,
+    done: usize,
+    total: usize,
+}
+
+impl Trainer<'_> {
+    fn station(
+        &mut self,
+        code: &str,
+        station: &StationModel,
+        routes: &[&HistoricalRoute],
+        seed: u64,
+    ) -> Result<Weights, LearnError> {
+        let examples: Vec<ZoneExample> = routes
+            .iter()
+            .map(|route| self.zone_example(station, route))
+            .collect();
+        let stage1 = self.stage1(code, &examples, derive_seed(seed, 1))?;
+        let zone_tours = self.predict_zone_orders(code, &examples, stage1, derive_seed(seed, 2))?;
+        let stage2 = self.stage2(code, &examples, &zone_tours, derive_seed(seed, 3))?;
+        Ok(Weights { stage1, stage2 })
+    }
+
+    fn zone_example<'r>(
+        &self,
+        station: &StationModel,
+        route: &'r HistoricalRoute,
+    ) -> ZoneExample<'r> {
+        let zones = InstanceZones::new(&route.instance);
+        let exclude = self.options.leave_one_out.then(|| {
+            let weight = self.model.params.zone_model.labels.weight(route.label);
+            station
+                .zone_model
+                .transitions(&driven_zone_cycle(route), weight)
+        });
+        let features = zone_features(
+            self.model,
+            &route.instance,
+            &zones,
+            Some(station),
+            exclude.as_ref(),
+        );
+        let truth = zones.sequence(route.driven());
+        ZoneExample {
+            route,
+            zones,
+            features,
+            truth,
+        }
+    }
+
+    fn stage1(
+        &mut self,
+        code: &str,
+        examples: &[ZoneExample],
+        seed: u64,
+    ) -> Result<[f64; 2], LearnError> {
+        let o = self.options;
+        let mut perceptron =
+            Perceptron::new(o.initial.stage1, o.stage1_rate, Direction::TowardsTruth)
+                .non_negative();
+        let mut warm: Vec<Option<Vec<usize>>> = vec![None; examples.len()];
+        for epoch in 0..o.stage1_epochs {
+            let mut mistakes = 0;
+            for (step, r) in self
+                .epoch_order(examples.len(), seed, epoch)
+                .into_iter()
+                .enumerate()
+            {
+                let ex = &examples[r];
+                let costs = ex.features.costs(perceptron.current())?;
+                let call_seed = derive_seed(seed, (epoch * examples.len() + step) as u64);
+                let tour = self.solve(&costs, call_seed, warm[r].as_deref())?;
+                let wrong = tour != ex.truth;
+                perceptron.step(wrong, &ex.features.phi(&ex.truth), &ex.features.phi(&tour));
+                mistakes += usize::from(wrong);
+                warm[r] = Some(tour);
+                self.tick(code, super::train::Phase::Stage1, epoch, mistakes)?;
+            }
+        }
+        Ok(perceptron.result(o.averaged))
+    }
+
+    /// Stage 1's predictions with the learned weights: the zone orders stage 2 trains on.
+    fn predict_zone_orders(
+        &mut self,
+        code: &str,
+        examples: &[ZoneExample],
+        w: [f64; 2],
+        seed: u64,
+    ) -> Result<Vec<Vec<usize>>, LearnError> {
+        let mut tours = Vec::with_capacity(examples.len());
+        for (r, ex) in examples.iter().enumerate() {
+            let costs = ex.features.costs(w)?;
+            tours.push(self.solve(&costs, derive_seed(seed, r as u64), None)?);
+            self.tick(code, Phase::ZoneOrders, 0, 0)?;
+        }
+        Ok(tours)
+    }
+
+    fn stage2(
+        &mut self,
+        code: &str,
+        examples: &[ZoneExample],
+        zone_tours: &[Vec<usize>],
+        seed: u64,
+    ) -> Result<[f64; 7], LearnError> {
+        let o = self.options;
+        let mut fixed = [false; 7];
+        fixed[0] = true;
+        let mut perceptron = Perceptron::new(
+            o.initial.stage2,
+            o.stage2_rate,
+            Direction::AwayFromPrediction,
+        )
+        .with_fixed(fixed);
+        let mut warm: Vec<Option<Vec<usize>>> = vec![None; examples.len()];
+        for epoch in 0..o.stage2_epochs {
+            let mut mistakes = 0;
+            for (step, r) in self
+                .epoch_order(examples.len(), seed, epoch)
+                .into_iter()
+                .enumerate()
+            {
+                let ex = &examples[r];
+                let travel = TravelTimes::new(&ex.route.instance, self.model.params.speed_mps);
+                let index =
+                    ZoneOrderIndex::new(&zone_tours[r], ex.zones.node_zone(), ex.zones.len());
+                let costs = index.costs(&travel, &perceptron.current())?;
+                let call_seed = derive_seed(seed, (epoch * examples.len() + step) as u64);
+                let tour = self.solve(&costs, call_seed, warm[r].as_deref())?;
+                let truth = ex.route.driven();
+                let wrong = tour.as_slice() != truth;
+                perceptron.step(
+                    wrong,
+                    &index.phi(&travel, truth),
+                    &index.phi(&travel, &tour),
+                );
+                mistakes += usize::from(wrong);
+                warm[r] = Some(tour);
+                self.tick(code, Phase::Stage2, epoch, mistakes)?;
+            }
+        }
+        Ok(perceptron.result(o.averaged))
+    }
+
+    /// The visiting order of an epoch: shuffled with a seeded RNG, or the input order.
+    fn epoch_order(&self, n: usize, seed: u64, epoch: usize) -> Vec<usize> {
+        let mut order: Vec<usize> = (0..n).collect();
+        if self.options.shuffle {
+            order.shuffle(&mut seeded(derive_seed(seed, u64::MAX - epoch as u64)));
+        }
+        order
+    }
+
+    fn solve(
+        &self,
+        costs: &crate::tsp::CostMatrix,
+        seed: u64,
+        warm: Option<&[usize]>,
+    ) -> Result<Vec<usize>, LearnError> {
+        self.check_cancel()?;
+        let warm = warm.filter(|_| self.options.warm_start);
+        let tour = solve_tour(
+            self.solver,
+            costs,
+            &self.options.budget,
+            self.cancel,
+            seed,
+            warm,
+        )?;
+        self.check_cancel()?;
+        Ok(tour)
+    }
+
+    fn check_cancel(&self) -> Result<(), LearnError> {
+        match self.cancel {
+            Some(flag) if flag.load(Ordering::Relaxed) => Err(LearnError::Cancelled),
+            _ => Ok(()),
+        }
+    }
+
+    fn tick(
+        &mut self,
+        station: &str,
+        phase: Phase,
+        epoch: usize,
+        mistakes: usize,
+    ) -> Result<(), LearnError> {
+        self.done += 1;
+        self.progress.report(&TrainProgress {
+            station,
+            phase,
+            epoch,
+            done: self.done,
+            total: self.total,
+            mistakes,
+        });
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::learn::testutil::{history, BruteForce};
+    use std::cell::RefCell;
+
+    fn options() -> TrainOptions {
+        TrainOptions {
+            stage1_epochs: 2,
+            stage2_epochs: 2,
+            stage1_rate: 0.05,
+            stage2_rate: 0.05,
+            ..TrainOptions::default()
+        }
+    }
+
+    #[test]
+    fn training_is_deterministic_and_reports_every_call() {
+        let routes = history();
+        let calls = RefCell::new(Vec::new());
+        let record = |p: &TrainProgress<'_>| calls.borrow_mut().push((p.phase, p.done, p.total));
+        let a = train(
+            &routes,
+            ModelParams::default(),
+            &options(),
+            &BruteForce,
+            &record,
+            None,
+        )
+        .unwrap();
+        let b = train(
+            &routes,
+            ModelParams::default(),
+            &options(),
+            &BruteForce,
+            &NoProgress,
+            None,
+        )
+        .unwrap();
+        assert_eq!(a, b);
+        let calls = calls.into_inner();
+        assert_eq!(calls.len(), 4 * 5);
+        assert_eq!(calls.last(), Some(&(Phase::Stage2, 20, 20)));
+        assert_eq!(a.train_options, Some(options()));
+        let w = a.stations["DTS1"].weights;
+        assert!(w.stage1.iter().all(|&v| v >= 0.0));
+        assert_eq!(w.stage2[0], options().initial.stage2[0]);
+        assert_eq!(a.fallback, w);
+    }
+
+    #[test]
+    fn the_perceptron_moves_towards_the_markov_weight_when_distance_misleads() {
+        // The drivers' zone order crosses itself: distance alone mispredicts it, the
+        // transition counts (leave-one-out: three other identical routes) predict it.
+        let routes = history();
+        let opts = TrainOptions {
+            initial: Weights {
+                stage1: [1.0, 0.0],
+                ..Weights::default()
+            },
+            stage1_epochs: 3,
+            stage2_epochs: 0,
+            stage1_rate: 0.5,
+            shuffle: false,
+            ..TrainOptions::default()
+        };
+        let m = train(
+            &routes,
+            ModelParams::default(),
+            &opts,
+            &BruteForce,
+            &NoProgress,
+            None,
+        )
+        .unwrap();
+        let w = m.stations["DTS1"].weights.stage1;
+        assert!(w[1] > 0.0, "{w:?}");
+        // With the learned weights, stage 1 reproduces the driven zone order.
+        let ex_zones = InstanceZones::new(&routes[1].instance);
+        let station = &m.stations["DTS1"];
+        let f = zone_features(&m, &routes[1].instance, &ex_zones, Some(station), None);
+        let tour = solve_tour(
+            &BruteForce,
+            &f.costs(w).unwrap(),
+            &SolveBudget::default(),
+            None,
+            0,
+            None,
+        )
+        .unwrap();
+        assert_eq!(tour, ex_zones.sequence(routes[1].driven()));
+    }
+
+    #[test]
+    fn cancellation_stops_training() {
+        let flag = Arc::new(AtomicBool::new(true));
+        let err = train(
+            &history(),
+            ModelParams::default(),
+            &options(),
+            &BruteForce,
+            &NoProgress,
+            Some(&flag),
+        )
+        .unwrap_err();
+        assert!(matches!(err, LearnError::Cancelled));
+        let bad = TrainOptions {
+            stage1_rate: f64::NAN,
+            ..options()
+        };
+        assert!(matches!(
+            train(
+                &history(),
+                ModelParams::default(),
+                &bad,
+                &BruteForce,
+                &NoProgress,
+                None
+            ),
+            Err(LearnError::InvalidOption {
+                field: "stage1_rate",
+                ..
+            })
+        ));
+        assert!(matches!(
+            train(
+                &[],
+                ModelParams::default(),
+                &options(),
+                &BruteForce,
+                &NoProgress,
+                None
+            ),
+            Err(LearnError::NoRoutes)
+        ));
+    }
+}
