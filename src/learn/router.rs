@@ -137,20 +137,8 @@ impl<'a> Router<'a> {
         let mut warnings = zone_warnings(instance, &zones);
         let station = self.model.stations.get(&instance.station.code);
         let travel = TravelTimes::new(instance, self.model.params.speed_mps);
-        let stage2_seed = derive_seed(options.seed, 2);
-        let (order, zone_tour, counts) = match &options.stops {
-            StopMethod::TravelTime => {
-                let costs = travel_costs(&travel)?;
-                let order = solve_tour(
-                    self.solver,
-                    &costs,
-                    &options.budget,
-                    cancel,
-                    stage2_seed,
-                    None,
-                )?;
-                (order, Vec::new(), None)
-            }
+        let (costs, zone_tour, index) = match &options.stops {
+            StopMethod::TravelTime => (travel_costs(&travel)?, Vec::new(), None),
             stops => {
                 let zone_tour =
                     self.zone_tour(instance, &zones, station, options, cancel, &mut warnings)?;
@@ -159,19 +147,12 @@ impl<'a> Router<'a> {
                     _ => station.map_or(self.model.fallback, |s| s.weights).stage2,
                 };
                 let index = ZoneOrderIndex::new(&zone_tour, zones.node_zone(), zones.len());
-                let costs = index.costs(&travel, &w)?;
-                let order = solve_tour(
-                    self.solver,
-                    &costs,
-                    &options.budget,
-                    cancel,
-                    stage2_seed,
-                    None,
-                )?;
-                let counts = index.class_counts(&order);
-                (order, zone_tour, Some(counts))
+                (index.costs(&travel, &w)?, zone_tour, Some(index))
             }
         };
+        let seed = derive_seed(options.seed, 2);
+        let order = solve_tour(self.solver, &costs, &options.budget, cancel, seed, None)?;
+        let counts = index.map(|index| index.class_counts(&order));
         let name = |z: usize| zones.names()[z].clone();
         Ok(RoutePlan {
             travel_time_s: travel.tour_seconds(&order),

@@ -13,7 +13,7 @@ use super::stage2::ZoneOrderIndex;
 use super::{solve_tour, LearnError, SolveBudget};
 use crate::domain::HistoricalRoute;
 use crate::rng::{derive_seed, seeded};
-use crate::tsp::TspSolver;
+use crate::tsp::{CostMatrix, TspError, TspSolver};
 use rand::seq::SliceRandom;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -179,6 +179,15 @@ struct ZoneExample<'r> {
     truth: Vec<usize>,
 }
 
+/// What one perceptron run iterates over.
+struct Epochs<'a> {
+    station: &'a str,
+    phase: Phase,
+    epochs: usize,
+    examples: usize,
+    seed: u64,
+}
+
 struct Trainer<'a> {
     model: &'a Model,
     options: &'a TrainOptions,
@@ -242,29 +251,28 @@ impl Trainer<'_> {
         seed: u64,
     ) -> Result<[f64; 2], LearnError> {
         let o = self.options;
-        let mut perceptron =
-            Perceptron::new(o.initial.stage1, o.stage1_rate, Direction::TowardsTruth)
-                .non_negative();
-        let mut warm: Vec<Option<Vec<usize>>> = vec![None; examples.len()];
-        for epoch in 0..o.stage1_epochs {
-            let mut mistakes = 0;
-            for (step, r) in self
-                .epoch_order(examples.len(), seed, epoch)
-                .into_iter()
-                .enumerate()
-            {
+        let perceptron = Perceptron::new(o.initial.stage1, o.stage1_rate, Direction::TowardsTruth)
+            .non_negative();
+        let epochs = Epochs {
+            station: code,
+            phase: Phase::Stage1,
+            epochs: o.stage1_epochs,
+            examples: examples.len(),
+            seed,
+        };
+        self.run_perceptron(
+            &epochs,
+            perceptron,
+            |r, w| Ok(((), examples[r].features.costs(*w)?)),
+            |_, r, tour| {
                 let ex = &examples[r];
-                let costs = ex.features.costs(perceptron.current())?;
-                let call_seed = derive_seed(seed, (epoch * examples.len() + step) as u64);
-                let tour = self.solve(&costs, call_seed, warm[r].as_deref())?;
-                let wrong = tour != ex.truth;
-                perceptron.step(wrong, &ex.features.phi(&ex.truth), &ex.features.phi(&tour));
-                mistakes += usize::from(wrong);
-                warm[r] = Some(tour);
-                self.tick(code, super::train::Phase::Stage1, epoch, mistakes)?;
-            }
-        }
-        Ok(perceptron.result(o.averaged))
+                (
+                    ex.features.phi(&ex.truth),
+                    ex.features.phi(tour),
+                    tour != ex.truth,
+                )
+            },
+        )
     }
 
     /// Stage 1's predictions with the learned weights: the zone orders stage 2 trains on.
@@ -294,40 +302,69 @@ impl Trainer<'_> {
         let o = self.options;
         let mut fixed = [false; 7];
         fixed[0] = true;
-        let mut perceptron = Perceptron::new(
+        let perceptron = Perceptron::new(
             o.initial.stage2,
             o.stage2_rate,
             Direction::AwayFromPrediction,
         )
         .with_fixed(fixed);
-        let mut warm: Vec<Option<Vec<usize>>> = vec![None; examples.len()];
-        for epoch in 0..o.stage2_epochs {
+        let epochs = Epochs {
+            station: code,
+            phase: Phase::Stage2,
+            epochs: o.stage2_epochs,
+            examples: examples.len(),
+            seed,
+        };
+        let speed = self.model.params.speed_mps;
+        self.run_perceptron(
+            &epochs,
+            perceptron,
+            |r, w| {
+                let ex = &examples[r];
+                let travel = TravelTimes::new(&ex.route.instance, speed);
+                let index =
+                    ZoneOrderIndex::new(&zone_tours[r], ex.zones.node_zone(), ex.zones.len());
+                let costs = index.costs(&travel, w)?;
+                Ok(((travel, index), costs))
+            },
+            |(travel, index), r, tour| {
+                let truth = examples[r].route.driven();
+                let wrong = tour != truth;
+                (index.phi(travel, truth), index.phi(travel, tour), wrong)
+            },
+        )
+    }
+
+    /// The perceptron's epochs over one station's examples. `prepare` builds the costs of
+    /// example r for weights w (and a context), `features` returns Phi of the truth and of
+    /// the prediction and whether they differ.
+    fn run_perceptron<const N: usize, C>(
+        &mut self,
+        epochs: &Epochs<'_>,
+        mut perceptron: Perceptron<N>,
+        prepare: impl Fn(usize, &[f64; N]) -> Result<(C, CostMatrix), TspError>,
+        features: impl Fn(&C, usize, &[usize]) -> ([f64; N], [f64; N], bool),
+    ) -> Result<[f64; N], LearnError> {
+        let n = epochs.examples;
+        let mut warm: Vec<Option<Vec<usize>>> = vec![None; n];
+        for epoch in 0..epochs.epochs {
             let mut mistakes = 0;
             for (step, r) in self
-                .epoch_order(examples.len(), seed, epoch)
+                .epoch_order(n, epochs.seed, epoch)
                 .into_iter()
                 .enumerate()
             {
-                let ex = &examples[r];
-                let travel = TravelTimes::new(&ex.route.instance, self.model.params.speed_mps);
-                let index =
-                    ZoneOrderIndex::new(&zone_tours[r], ex.zones.node_zone(), ex.zones.len());
-                let costs = index.costs(&travel, &perceptron.current())?;
-                let call_seed = derive_seed(seed, (epoch * examples.len() + step) as u64);
+                let (context, costs) = prepare(r, &perceptron.current())?;
+                let call_seed = derive_seed(epochs.seed, (epoch * n + step) as u64);
                 let tour = self.solve(&costs, call_seed, warm[r].as_deref())?;
-                let truth = ex.route.driven();
-                let wrong = tour.as_slice() != truth;
-                perceptron.step(
-                    wrong,
-                    &index.phi(&travel, truth),
-                    &index.phi(&travel, &tour),
-                );
+                let (phi_true, phi_pred, wrong) = features(&context, r, &tour);
+                perceptron.step(wrong, &phi_true, &phi_pred);
                 mistakes += usize::from(wrong);
                 warm[r] = Some(tour);
-                self.tick(code, Phase::Stage2, epoch, mistakes)?;
+                self.tick(epochs.station, epochs.phase, epoch, mistakes)?;
             }
         }
-        Ok(perceptron.result(o.averaged))
+        Ok(perceptron.result(self.options.averaged))
     }
 
     /// The visiting order of an epoch: shuffled with a seeded RNG, or the input order.
@@ -341,7 +378,7 @@ impl Trainer<'_> {
 
     fn solve(
         &self,
-        costs: &crate::tsp::CostMatrix,
+        costs: &CostMatrix,
         seed: u64,
         warm: Option<&[usize]>,
     ) -> Result<Vec<usize>, LearnError> {

@@ -260,8 +260,8 @@ impl ZoneModel {
                 continue;
             }
             if let (Some(ka), Some(kb)) = (keys.model[a], keys.model[b]) {
-                let share = keys.multiplicity[keys.local[b]]
-                    - usize::from(keys.local[a] == keys.local[b]);
+                let share =
+                    keys.multiplicity[keys.local[b]] - usize::from(keys.local[a] == keys.local[b]);
                 *slot = self.count_ids(level, ka, kb, exclude) / share.max(1) as f64;
                 total += *slot;
             }
