@@ -371,4 +371,36 @@ mod tests {
         ));
         assert_eq!(p.zone_order[1], "A-1.2B");
     }
+
+    #[test]
+    fn warns_about_zones_the_station_never_saw() {
+        let model = Model::from_history(&history(), ModelParams::default());
+        let base = route(1).instance;
+        let stops = base
+            .stops()
+            .iter()
+            .cloned()
+            .map(|mut s| {
+                if s.zone.as_deref() == Some("A-1.2B") {
+                    s.zone = Some("B-9.9A".into());
+                }
+                s
+            })
+            .collect();
+        let instance = RouteInstance::new("new", base.station.clone(), stops, None).unwrap();
+        let options = RouteOptions {
+            zones: ZoneMethod::MarkovDistance,
+            ..RouteOptions::default()
+        };
+        let p = Router::new(&model, &BruteForce)
+            .route(&instance, &options, None)
+            .unwrap();
+        assert_eq!(
+            p.warnings,
+            [RouteWarning::UnseenZones {
+                zones: vec!["B-9.9A".into()]
+            }]
+        );
+        assert_eq!(p.order.len(), instance.len());
+    }
 }

@@ -559,4 +559,46 @@ mod tests {
             Err(LearnError::NoRoutes)
         ));
     }
+
+    #[test]
+    fn trains_and_routes_real_sample_routes_with_the_default_solver() {
+        use crate::data::dataset::{load_dataset, LoadOptions};
+        use crate::learn::{RouteOptions, Router};
+        let dir = std::path::Path::new("../shared/data/lmrrc/sample");
+        let data = load_dataset(dir, &LoadOptions::all()).unwrap();
+        let (test, train_set) = data.routes.split_first().unwrap();
+        let solver = crate::tsp::DefaultSolver::default();
+        let opts = TrainOptions {
+            budget: SolveBudget {
+                iterations: Some(50),
+                millis: None,
+            },
+            stage1_rate: 0.01,
+            stage2_rate: 0.01,
+            ..TrainOptions::default()
+        };
+        let train_once = || {
+            train(
+                train_set,
+                ModelParams::default(),
+                &opts,
+                &solver,
+                &NoProgress,
+                None,
+            )
+            .unwrap()
+        };
+        let model = train_once();
+        assert_eq!(model, train_once());
+        let options = RouteOptions {
+            budget: opts.budget,
+            ..RouteOptions::default()
+        };
+        let plan = Router::new(&model, &solver)
+            .route(&test.instance, &options, None)
+            .unwrap();
+        crate::domain::check_order(&test.instance, &plan.order).unwrap();
+        assert!(plan.travel_time_s > 0.0);
+        assert_eq!(plan.zone_order.len(), plan.zone_sequence.len());
+    }
 }
