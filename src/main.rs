@@ -17,11 +17,28 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-enum Command {}
+enum Command {
+    /// Solve one TSPLIB instance (.tsp / .atsp).
+    Tsp(cli::tsp::TspArgs),
+    /// Solve every TSPLIB instance in a directory at several budgets; Markdown table.
+    TspBench(cli::tsp_bench::TspBenchArgs),
+    /// Write a synthetic data set in the challenge's formats.
+    Synth(cli::synth::SynthArgs),
+    /// Load a data set and report counts and inconsistencies, or benchmark travel_times parsing.
+    Inspect(cli::inspect::InspectArgs),
+    /// Score proposed stop sequences against the driven ones (the LMRRC score).
+    Score(cli::score::ScoreArgs),
+}
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result: Result<(), Box<dyn std::error::Error>> = match cli.command {};
+    let result: Result<(), Box<dyn std::error::Error>> = match cli.command {
+        Command::Tsp(args) => cli::tsp::run(args),
+        Command::TspBench(args) => cli::tsp_bench::run(args),
+        Command::Synth(args) => cli::synth::run(args),
+        Command::Inspect(args) => cli::inspect::run(args),
+        Command::Score(args) => cli::score::run(args),
+    };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {

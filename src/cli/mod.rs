@@ -1,1 +1,7 @@
 //! The command-line layer over the core: argument parsing, files, progress bars.
+
+pub mod inspect;
+pub mod score;
+pub mod synth;
+pub mod tsp;
+pub mod tsp_bench;

@@ -24,6 +24,12 @@ pub struct IlsConfig {
     pub construction: Construction,
     /// Longest segment a kick moves (each of the two swapped segments is 1..=this long).
     pub kick_max_segment: usize,
+    /// Every this many kicks, one swaps segments of up to n/2 nodes (escapes deep basins
+    /// that local kicks cannot leave); 0 disables.
+    pub long_kick_every: u64,
+    /// Record-to-record acceptance: a kicked local optimum replaces the current tour if it
+    /// costs at most best + this many mean arc costs (0 = accept ties and improvements).
+    pub accept_margin: f64,
     /// Kicks when the budget sets no limit at all (no deadline, iterations or cancel flag).
     pub default_iterations: u64,
 }
@@ -34,7 +40,9 @@ impl Default for IlsConfig {
             neighbors: 8,
             moves: MoveSet::default(),
             construction: Construction::Greedy,
-            kick_max_segment: 30,
+            kick_max_segment: 50,
+            accept_margin: 0.3,
+            long_kick_every: 20,
             default_iterations: DEFAULT_ITERATIONS,
         }
     }
@@ -110,6 +118,7 @@ impl Run<'_> {
         let mut saved = engine.tour.clone();
         let mut saved_cost = engine.cost;
         let eps = 1e-9 * best_cost.abs().max(1e-9);
+        let margin = self.config.accept_margin * best_cost.abs() / engine.n() as f64;
         while self.iterations < limit {
             if self.budget.expired() {
                 return self.keep_best(engine, &best, best_cost, true);
@@ -126,7 +135,7 @@ impl Run<'_> {
             if !finished {
                 return self.keep_best(engine, &best, best_cost, true);
             }
-            if engine.cost <= saved_cost + eps {
+            if engine.cost <= saved_cost + eps || engine.cost <= best_cost + margin {
                 saved.copy_from_slice(&engine.tour);
                 saved_cost = engine.cost;
             } else {
@@ -164,7 +173,14 @@ impl Run<'_> {
     /// Swaps two adjacent random segments of 1..=kick_max_segment nodes at a random place.
     fn kick(&mut self, engine: &mut Engine<'_>) {
         let n = engine.n();
-        let max_seg = self.config.kick_max_segment.clamp(1, (n - 2) / 2);
+        let long =
+            self.config.long_kick_every > 0 && self.iterations % self.config.long_kick_every == 0;
+        let max_seg = if long {
+            n
+        } else {
+            self.config.kick_max_segment
+        };
+        let max_seg = max_seg.clamp(1, (n - 2) / 2);
         let start = self.rng.gen_range(0..n);
         let l1 = self.rng.gen_range(1..=max_seg);
         let l2 = self.rng.gen_range(1..=max_seg);
