@@ -10,8 +10,8 @@ use routelore::domain::HistoricalRoute;
 use routelore::learn::model::ModelParams;
 use routelore::learn::stage2::PAPER_PENALTIES;
 use routelore::learn::{
-    train, Backoff, InstanceZones, NoProgress, RouteOptions, Router, SolveBudget, StopMethod,
-    TrainOptions, ZoneMethod,
+    train, Backoff, InstanceZones, LearnError, NoProgress, RouteOptions, Router, SolveBudget,
+    StopMethod, TrainOptions, ZoneMethod,
 };
 use routelore::score::{route_score, zone_score};
 use routelore::tsp::DefaultSolver;
@@ -110,8 +110,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let t = Instant::now();
         let scores: Vec<(f64, f64)> = test_set
             .par_iter()
-            .filter(|r| r.instance.travel().is_some())
-            .map(|r| {
+            .filter_map(|r| r.instance.travel().map(|t| (r, t)))
+            .map(|(r, t)| {
                 let zones = if name.starts_with("given") {
                     ZoneMethod::Given(routelore::learn::model::driven_zone_cycle(r))
                 } else {
@@ -123,20 +123,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     budget,
                     seed: 0,
                 };
-                let plan = router.route(&r.instance, &options, None).expect("route");
-                let t = r.instance.travel().expect("matrix");
+                let plan = router.route(&r.instance, &options, None)?;
                 let iz = InstanceZones::new(&r.instance);
                 let names: Vec<String> = iz
                     .node_zone()
                     .iter()
                     .map(|&z| iz.names()[z].clone())
                     .collect();
-                (
+                Ok((
                     route_score(r.driven(), &plan.order, t),
                     zone_score(r.driven(), &plan.order, &names, t),
-                )
+                ))
             })
-            .collect();
+            .collect::<Result<_, LearnError>>()?;
         let n = scores.len() as f64;
         let stop: f64 = scores.iter().map(|s| s.0).sum::<f64>() / n;
         let zone: f64 = scores.iter().map(|s| s.1).sum::<f64>() / n;
