@@ -24,6 +24,16 @@ pub struct IlsConfig {
     pub construction: Construction,
     /// Longest segment a kick moves (each of the two swapped segments is 1..=this long).
     pub kick_max_segment: usize,
+    /// Every this many kicks, one swaps segments of up to n/2 nodes (escapes deep basins
+    /// that local kicks cannot leave); 0 disables.
+    pub long_kick_every: u64,
+    /// Record-to-record acceptance: a kicked local optimum replaces the current tour if it
+    /// costs at most best + this many mean arc costs (0 = accept ties and improvements).
+    pub accept_margin: f64,
+    /// After this many kicks without a new best, the acceptance margin doubles (and again
+    /// after each further such stretch, up to [`MAX_MARGIN_DOUBLINGS`] times), letting a
+    /// stagnating search cross higher ridges; a new best resets it. 0 disables.
+    pub stall_kicks: u64,
     /// Kicks when the budget sets no limit at all (no deadline, iterations or cancel flag).
     pub default_iterations: u64,
 }
@@ -34,11 +44,17 @@ impl Default for IlsConfig {
             neighbors: 8,
             moves: MoveSet::default(),
             construction: Construction::Greedy,
-            kick_max_segment: 30,
+            kick_max_segment: 50,
+            accept_margin: 0.3,
+            stall_kicks: 2_000,
+            long_kick_every: 20,
             default_iterations: DEFAULT_ITERATIONS,
         }
     }
 }
+
+/// How often a stagnating search doubles its acceptance margin (see [`IlsConfig::stall_kicks`]).
+pub const MAX_MARGIN_DOUBLINGS: u64 = 4;
 
 /// Kicks run when a request gives no budget limit: enough to reach ~1% on 200-400 node
 /// TSPLIB instances, a few tens of milliseconds.
@@ -110,6 +126,8 @@ impl Run<'_> {
         let mut saved = engine.tour.clone();
         let mut saved_cost = engine.cost;
         let eps = 1e-9 * best_cost.abs().max(1e-9);
+        let base_margin = self.config.accept_margin * best_cost.abs() / engine.n() as f64;
+        let mut last_best = 0;
         while self.iterations < limit {
             if self.budget.expired() {
                 return self.keep_best(engine, &best, best_cost, true);
@@ -122,11 +140,13 @@ impl Run<'_> {
                 engine.cost = engine.exact_cost();
                 best.copy_from_slice(&engine.tour);
                 best_cost = engine.cost;
+                last_best = self.iterations;
             }
             if !finished {
                 return self.keep_best(engine, &best, best_cost, true);
             }
-            if engine.cost <= saved_cost + eps {
+            let margin = base_margin * self.margin_factor(self.iterations - last_best);
+            if engine.cost <= saved_cost + eps || engine.cost <= best_cost + margin {
                 saved.copy_from_slice(&engine.tour);
                 saved_cost = engine.cost;
             } else {
@@ -152,6 +172,14 @@ impl Run<'_> {
         by_budget
     }
 
+    /// 2^(stretches of `stall_kicks` kicks without a new best), capped.
+    fn margin_factor(&self, since_best: u64) -> f64 {
+        match self.config.stall_kicks {
+            0 => 1.0,
+            stall => (1u64 << (since_best / stall).min(MAX_MARGIN_DOUBLINGS)) as f64,
+        }
+    }
+
     fn iteration_limit(&self) -> u64 {
         let b = self.budget;
         match b.max_iterations {
@@ -164,7 +192,14 @@ impl Run<'_> {
     /// Swaps two adjacent random segments of 1..=kick_max_segment nodes at a random place.
     fn kick(&mut self, engine: &mut Engine<'_>) {
         let n = engine.n();
-        let max_seg = self.config.kick_max_segment.clamp(1, (n - 2) / 2);
+        let long =
+            self.config.long_kick_every > 0 && self.iterations % self.config.long_kick_every == 0;
+        let max_seg = if long {
+            n
+        } else {
+            self.config.kick_max_segment
+        };
+        let max_seg = max_seg.clamp(1, (n - 2) / 2);
         let start = self.rng.gen_range(0..n);
         let l1 = self.rng.gen_range(1..=max_seg);
         let l2 = self.rng.gen_range(1..=max_seg);
