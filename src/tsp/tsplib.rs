@@ -480,7 +480,8 @@ fn tour_nodes(
     dimension: Option<usize>,
 ) -> Result<Vec<usize>, TsplibError> {
     let limit = dimension.unwrap_or(usize::MAX);
-    let mut seen = vec![false; dimension.unwrap_or(0)];
+    // A set, not a bitmap: without DIMENSION a node id can be arbitrarily large.
+    let mut seen = std::collections::HashSet::new();
     let mut tour = Vec::new();
     for &(line, text) in lines {
         for token in text.split_whitespace() {
@@ -488,10 +489,7 @@ fn tour_nodes(
                 return Ok(tour);
             }
             let k = node_index(line, TOUR_SECTION, token, limit)?;
-            if k >= seen.len() {
-                seen.resize(k + 1, false);
-            }
-            if std::mem::replace(&mut seen[k], true) {
+            if !seen.insert(k) {
                 return Err(TsplibError::DuplicateNode {
                     line,
                     section: TOUR_SECTION,
@@ -844,6 +842,8 @@ EDGE_WEIGHT_TYPE: GEO\nDISPLAY_DATA_TYPE: COORD_DISPLAY\nNODE_COORD_SECTION
         .unwrap();
         assert_eq!(tour.tour, vec![0, 2, 1, 3]);
         assert_eq!(tour.dimension, Some(4));
+        let huge = parse_tour("TOUR_SECTION\n1 1000000000000 -1\n").unwrap();
+        assert_eq!(huge.tour, vec![0, 999_999_999_999]);
     }
 
     #[test]
