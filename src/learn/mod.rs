@@ -7,7 +7,8 @@
 //! - [`stage2`]: the stop order with zone-order penalties and its features;
 //! - [`router`]: both stages for one route instance;
 //! - [`perceptron`], [`train`]: the structured perceptron for both stages;
-//! - [`model`]: the versioned JSON model artifact.
+//! - [`model`]: the versioned JSON model artifact;
+//! - [`split`], [`protocol`]: the evaluation protocol (train/test split, method names, scoring).
 //!
 //! Training and routing take the TSP oracle as `&dyn TspSolver`: the method treats it as
 //! a black box.
@@ -15,7 +16,9 @@
 pub mod instance;
 pub mod model;
 pub mod perceptron;
+pub mod protocol;
 pub mod router;
+pub mod split;
 pub mod stage1;
 pub mod stage2;
 pub mod train;
@@ -26,7 +29,9 @@ pub(crate) mod testutil;
 
 pub use instance::{InstanceZones, TravelTimes};
 pub use model::{Model, ModelError, ModelParams, StationModel, TrainingSummary, Weights};
+pub use protocol::{HeldOutRoute, MethodSpec, TrainingLabels};
 pub use router::{RouteOptions, RoutePlan, RouteWarning, Router, StopMethod};
+pub use split::{split_routes, Split, SplitSpec};
 pub use stage1::ZoneMethod;
 pub use stage2::{ArcClass, ClassCounts};
 pub use train::{train, NoProgress, Progress, TrainOptions, TrainProgress};

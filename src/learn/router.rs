@@ -164,6 +164,22 @@ impl<'a> Router<'a> {
         })
     }
 
+    /// Stage 1 alone: the zone order (station's zone node first) and the warnings, as
+    /// [`Router::route`] would compute it (same seed stream).
+    pub fn zone_order(
+        &self,
+        instance: &RouteInstance,
+        options: &RouteOptions,
+        cancel: Option<&Arc<AtomicBool>>,
+    ) -> Result<(Vec<ZoneId>, Vec<RouteWarning>), LearnError> {
+        let zones = InstanceZones::new(instance);
+        let mut warnings = zone_warnings(instance, &zones);
+        let station = self.model.stations.get(&instance.station.code);
+        let tour = self.zone_tour(instance, &zones, station, options, cancel, &mut warnings)?;
+        let names = tour.into_iter().map(|z| zones.names()[z].clone()).collect();
+        Ok((names, warnings))
+    }
+
     /// Stage 1: the zone tour (local zone ids from the station's 0).
     fn zone_tour(
         &self,

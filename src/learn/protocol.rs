@@ -1,0 +1,249 @@
+//! The evaluation protocol's vocabulary: method names (`sop/paper`, `travel_time`, ...),
+//! the stage-2 weight rows and training-label sets of the paper's tables, and the
+//! challenge score of one held-out route.
+
+use super::instance::InstanceZones;
+use super::model::driven_zone_cycle;
+use super::stage1::ZoneMethod;
+use super::stage2::{PAPER_PENALTIES, PAPER_PENALTIES_MILD};
+use super::StopMethod;
+use crate::domain::{HistoricalRoute, Quality, TravelMatrix, ZoneId};
+use crate::score::{route_score, ZoneTimes};
+use std::fmt;
+use std::str::FromStr;
+use thiserror::Error;
+
+/// The stage-1 methods `evaluate` compares, by name.
+pub const STAGE1_METHODS: [&str; 4] = ["distance", "markov", "markov_distance", "sop"];
+
+/// The stage-2 weight rows: the paper's two hand-set rows and the learned one.
+pub const WEIGHT_ROWS: [&str; 3] = ["mild", "paper", "sop"];
+
+/// The stage-1 method of a name in [`STAGE1_METHODS`].
+pub fn zone_method(name: &str) -> Option<ZoneMethod> {
+    match name {
+        "distance" => Some(ZoneMethod::Distance),
+        "markov" => Some(ZoneMethod::Markov),
+        "markov_distance" => Some(ZoneMethod::MarkovDistance),
+        "sop" => Some(ZoneMethod::Sop),
+        _ => None,
+    }
+}
+
+/// The stage-2 method of a name in [`WEIGHT_ROWS`]: `mild` (2, 1, 1.5, 2, 1.5, 2, 2),
+/// `paper` (2, 1, 2, 4, 2, 4, 6), `sop` (learned).
+pub fn stop_method(name: &str) -> Option<StopMethod> {
+    match name {
+        "mild" => Some(StopMethod::Penalties(PAPER_PENALTIES_MILD)),
+        "paper" => Some(StopMethod::Penalties(PAPER_PENALTIES)),
+        "sop" => Some(StopMethod::Sop),
+        _ => None,
+    }
+}
+
+/// A routing method by name: `travel_time`, or `<stage1>/<weights>` such as `sop/paper`
+/// (see [`STAGE1_METHODS`] and [`WEIGHT_ROWS`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MethodSpec {
+    pub zones: ZoneMethod,
+    pub stops: StopMethod,
+    name: String,
+}
+
+#[derive(Debug, Error, PartialEq)]
+#[error("method `{method}`: {reason} (expected `travel_time` or `<stage1>/<weights>` with stage1 one of {stage1:?} and weights one of {weights:?}, e.g. `sop/paper`)", stage1 = STAGE1_METHODS, weights = WEIGHT_ROWS)]
+pub struct MethodError {
+    pub method: String,
+    pub reason: String,
+}
+
+impl MethodSpec {
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+}
+
+impl fmt::Display for MethodSpec {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.name)
+    }
+}
+
+impl FromStr for MethodSpec {
+    type Err = MethodError;
+
+    fn from_str(text: &str) -> Result<Self, MethodError> {
+        let error = |reason: String| MethodError {
+            method: text.to_owned(),
+            reason,
+        };
+        if text == "travel_time" {
+            return Ok(MethodSpec {
+                zones: ZoneMethod::Distance,
+                stops: StopMethod::TravelTime,
+                name: text.to_owned(),
+            });
+        }
+        let (stage1, weights) = text
+            .split_once('/')
+            .ok_or_else(|| error("no `/` between the stage-1 method and the weights".into()))?;
+        let zones = zone_method(stage1)
+            .ok_or_else(|| error(format!("unknown stage-1 method `{stage1}`")))?;
+        let stops =
+            stop_method(weights).ok_or_else(|| error(format!("unknown weights `{weights}`")))?;
+        Ok(MethodSpec {
+            zones,
+            stops,
+            name: text.to_owned(),
+        })
+    }
+}
+
+/// Which training routes' labels a model counts (the paper's High / High+Medium / all).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum TrainingLabels {
+    High,
+    HighMedium,
+    All,
+}
+
+impl TrainingLabels {
+    pub const ALL: [TrainingLabels; 3] = [
+        TrainingLabels::High,
+        TrainingLabels::HighMedium,
+        TrainingLabels::All,
+    ];
+
+    /// Whether a route with this label trains (unlabelled routes only with `All`).
+    pub fn admits(self, label: Option<Quality>) -> bool {
+        match self {
+            TrainingLabels::High => label == Some(Quality::High),
+            TrainingLabels::HighMedium => {
+                matches!(label, Some(Quality::High | Quality::Medium))
+            }
+            TrainingLabels::All => true,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            TrainingLabels::High => "High",
+            TrainingLabels::HighMedium => "High+Medium",
+            TrainingLabels::All => "all",
+        }
+    }
+}
+
+/// Scores proposals for one held-out route (which must have a travel matrix).
+pub struct HeldOutRoute<'r> {
+    pub route: &'r HistoricalRoute,
+    matrix: &'r TravelMatrix,
+    zone_times: ZoneTimes,
+    driven_zones: Vec<ZoneId>,
+}
+
+impl<'r> HeldOutRoute<'r> {
+    /// `None` when the route has no travel matrix (it cannot be scored).
+    pub fn new(route: &'r HistoricalRoute) -> Option<Self> {
+        let matrix = route.instance.travel()?;
+        let zones = InstanceZones::new(&route.instance);
+        let node_zones: Vec<ZoneId> = zones
+            .node_zone()
+            .iter()
+            .map(|&z| zones.names()[z].clone())
+            .collect();
+        Some(HeldOutRoute {
+            route,
+            matrix,
+            zone_times: ZoneTimes::new(&node_zones, matrix),
+            driven_zones: driven_zone_cycle(route),
+        })
+    }
+
+    /// The stop score of a proposed node order (station first).
+    pub fn stop_score(&self, order: &[usize]) -> f64 {
+        route_score(self.route.driven(), order, self.matrix)
+    }
+
+    /// The zone score of a stage-1 zone order (station's zone node first); an order that is
+    /// not a permutation of the driven zones scores as the worst case, 1.
+    pub fn zone_score(&self, zone_order: &[ZoneId]) -> f64 {
+        self.zone_times
+            .score_sequences(&self.driven_zones, zone_order)
+            .unwrap_or(1.0)
+    }
+
+    /// The driven zone order (the true-zone-order diagnostic's input).
+    pub fn driven_zones(&self) -> &[ZoneId] {
+        &self.driven_zones
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::synth::{Synth, SynthConfig};
+
+    #[test]
+    fn parses_method_names_and_explains_bad_ones() {
+        let m: MethodSpec = "sop/paper".parse().unwrap();
+        assert_eq!(m.zones, ZoneMethod::Sop);
+        assert_eq!(m.stops, StopMethod::Penalties(PAPER_PENALTIES));
+        assert_eq!(m.to_string(), "sop/paper");
+        let t: MethodSpec = "travel_time".parse().unwrap();
+        assert_eq!(t.stops, StopMethod::TravelTime);
+        for name in STAGE1_METHODS {
+            for w in WEIGHT_ROWS {
+                assert!(format!("{name}/{w}").parse::<MethodSpec>().is_ok());
+            }
+        }
+        let err = "sop".parse::<MethodSpec>().unwrap_err();
+        assert!(err.to_string().contains("no `/`"), "{err}");
+        let err = "tsp/paper".parse::<MethodSpec>().unwrap_err();
+        assert!(err.to_string().contains("unknown stage-1 method `tsp`"));
+        let err = "sop/heavy".parse::<MethodSpec>().unwrap_err();
+        assert!(err.to_string().contains("unknown weights `heavy`"));
+    }
+
+    #[test]
+    fn label_sets_nest() {
+        use TrainingLabels::*;
+        let admitted = |set: TrainingLabels| {
+            [
+                Some(Quality::High),
+                Some(Quality::Medium),
+                Some(Quality::Low),
+                None,
+            ]
+            .into_iter()
+            .filter(|&l| set.admits(l))
+            .count()
+        };
+        assert_eq!(
+            (admitted(High), admitted(HighMedium), admitted(All)),
+            (1, 2, 4)
+        );
+    }
+
+    #[test]
+    fn the_driven_order_scores_zero_and_a_wrong_zone_order_more() {
+        let config = SynthConfig {
+            stations: 1,
+            routes_per_station: 1,
+            min_stops: 50,
+            max_stops: 60,
+            mean_stops: 55.0,
+            ..SynthConfig::default()
+        };
+        let routes = Synth::new(config).unwrap().historical_routes().unwrap();
+        let held = HeldOutRoute::new(&routes[0]).unwrap();
+        assert_eq!(held.stop_score(routes[0].driven()), 0.0);
+        assert_eq!(held.zone_score(held.driven_zones()), 0.0);
+        // (A full reversal scores 0: the challenge's sequence deviation only sees jumps.)
+        let mut swapped = held.driven_zones().to_vec();
+        assert!(swapped.len() > 4, "{swapped:?}");
+        swapped.swap(1, 3);
+        assert!(held.zone_score(&swapped) > 0.0);
+        assert_eq!(held.zone_score(&swapped[1..]), 1.0);
+    }
+}
