@@ -28,6 +28,12 @@ enum Command {
     Inspect(cli::inspect::InspectArgs),
     /// Score proposed stop sequences against the driven ones (the LMRRC score).
     Score(cli::score::ScoreArgs),
+    /// Learn a model from driven routes (optionally the training part of a split).
+    Train(cli::train::TrainArgs),
+    /// Propose stop sequences for new routes with a model (proposed_sequences.json).
+    Route(cli::route::RouteArgs),
+    /// Train on a split's training part and score every method on its test part.
+    Evaluate(cli::evaluate::EvaluateArgs),
 }
 
 fn main() -> ExitCode {
@@ -38,6 +44,9 @@ fn main() -> ExitCode {
         Command::Synth(args) => cli::synth::run(args),
         Command::Inspect(args) => cli::inspect::run(args),
         Command::Score(args) => cli::score::run(args),
+        Command::Train(args) => cli::train::run(args),
+        Command::Route(args) => cli::route::run(args),
+        Command::Evaluate(args) => cli::evaluate::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,415 @@
+//! `routelore evaluate`: the paper's tables on a held-out split. Trains what each method
+//! needs on the training part (counts and stage-1 weights for each training-label set,
+//! both stages with all labels), routes the test part with every method on all cores and
+//! scores it with the challenge score.
+
+use super::learning::{
+    load_split, progress_bar, solve_budget, train_stations, training_calls, DataArgs, TrainFlags,
+};
+use rayon::prelude::*;
+use routelore::domain::{HistoricalRoute, ZoneId};
+use routelore::learn::protocol::{stop_method, zone_method, STAGE1_METHODS, WEIGHT_ROWS};
+use routelore::learn::{
+    HeldOutRoute, LearnError, Model, RouteOptions, Router, SolveBudget, SplitSpec, StopMethod,
+    TrainingLabels, ZoneMethod,
+};
+use routelore::tsp::DefaultSolver;
+use serde_json::{json, Map, Value};
+use std::collections::BTreeMap;
+use std::error::Error;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// The diagnostic column: stage 2 with the driven zone order.
+const GIVEN: &str = "true_zone_order";
+
+#[derive(clap::Args)]
+pub struct EvaluateArgs {
+    #[command(flatten)]
+    data: DataArgs,
+    /// `chronological:F` or `random:F:SEED`.
+    #[arg(long, default_value = "chronological:0.8")]
+    split: SplitSpec,
+    #[command(flatten)]
+    train: TrainFlags,
+    /// TSP iterations per routing call on the test part; the solver's default if unset.
+    #[arg(long)]
+    iterations: Option<u64>,
+    /// Millisecond cap per routing call on the test part.
+    #[arg(long)]
+    budget_ms: Option<u64>,
+    /// Also write the means as JSON here.
+    #[arg(long)]
+    json: Option<PathBuf>,
+}
+
+/// The default method's held-out scores (what `POST /route` returns with the model).
+pub struct DefaultScore {
+    pub routes: usize,
+    pub stop_score: f64,
+    pub zone_score: f64,
+    pub seconds_per_route: f64,
+}
+
+/// Scores the router's default method on the test routes that have travel times.
+pub fn score_default(model: &Model, test: &[HistoricalRoute], budget: SolveBudget) -> DefaultScore {
+    let solver = DefaultSolver::default();
+    let router = Router::new(model, &solver);
+    let held: Vec<HeldOutRoute> = test.iter().filter_map(HeldOutRoute::new).collect();
+    let scores: Vec<(f64, f64, f64)> = held
+        .par_iter()
+        .filter_map(|h| default_scores(&router, h, budget).ok())
+        .collect();
+    let n = scores.len().max(1) as f64;
+    DefaultScore {
+        routes: scores.len(),
+        stop_score: scores.iter().map(|s| s.0).sum::<f64>() / n,
+        zone_score: scores.iter().map(|s| s.1).sum::<f64>() / n,
+        seconds_per_route: scores.iter().map(|s| s.2).sum::<f64>() / n,
+    }
+}
+
+/// (stop score, zone score, seconds) of the default method on one route.
+fn default_scores(
+    router: &Router<'_>,
+    held: &HeldOutRoute<'_>,
+    budget: SolveBudget,
+) -> Result<(f64, f64, f64), LearnError> {
+    let options = RouteOptions {
+        budget,
+        ..RouteOptions::default()
+    };
+    let started = Instant::now();
+    let plan = router.route(&held.route.instance, &options, None)?;
+    let seconds = started.elapsed().as_secs_f64();
+    Ok((
+        held.stop_score(&plan.order),
+        held.zone_score(&plan.zone_order),
+        seconds,
+    ))
+}
+
+/// Every score of one test route.
+struct RouteResult {
+    station: String,
+    /// `"<labels>/<stage1>"` -> zone score of stage 1's zone order.
+    zone: BTreeMap<String, f64>,
+    /// `"travel_time"` or `"<stage1>/<weights>"` -> stop score.
+    stop: BTreeMap<String, f64>,
+    default_stop: f64,
+    default_zone: f64,
+    default_seconds: f64,
+    seconds: f64,
+}
+
+pub fn run(args: EvaluateArgs) -> Result<(), Box<dyn Error>> {
+    let started = Instant::now();
+    let split = load_split(&args.data, Some(&args.split))?;
+    let held: Vec<HeldOutRoute> = split.test.iter().filter_map(HeldOutRoute::new).collect();
+    eprintln!(
+        "split {}: {} training route(s), {} test route(s), {} with travel times (scored); loaded in {:.1} s",
+        args.split,
+        split.train.len(),
+        split.test.len(),
+        held.len(),
+        started.elapsed().as_secs_f64()
+    );
+    let train_started = Instant::now();
+    let models = train_models(&split.train, &args.train)?;
+    let train_seconds = train_started.elapsed().as_secs_f64();
+    eprintln!("trained {} model(s) in {train_seconds:.1} s", models.len());
+    let budget = solve_budget(args.iterations, args.budget_ms);
+    let route_started = Instant::now();
+    let bar = progress_bar(held.len() as u64, "test routes");
+    let results: Vec<RouteResult> = held
+        .par_iter()
+        .map(|h| {
+            let result = evaluate_route(&models, h, budget);
+            bar.inc(1);
+            result
+        })
+        .collect::<Result<_, _>>()?;
+    bar.finish_and_clear();
+    let route_seconds = route_started.elapsed().as_secs_f64();
+    let all: Vec<&RouteResult> = results.iter().collect();
+    print_tables("all stations", &all);
+    let mut per_station: BTreeMap<&str, Vec<&RouteResult>> = BTreeMap::new();
+    for r in &results {
+        per_station.entry(r.station.as_str()).or_default().push(r);
+    }
+    for (code, rs) in &per_station {
+        print_tables(code, rs);
+    }
+    print_weights(&models);
+    println!(
+        "\nTraining {train_seconds:.1} s; routing and scoring {route_seconds:.1} s wall ({} threads); total {:.1} s.",
+        rayon::current_num_threads(),
+        started.elapsed().as_secs_f64()
+    );
+    if let Some(path) = &args.json {
+        let mut doc = summary_json(&all);
+        doc["per_station"] = Value::Object(
+            per_station
+                .iter()
+                .map(|(code, rs)| (code.to_string(), summary_json(rs)))
+                .collect::<Map<String, Value>>(),
+        );
+        doc["weights"] = weights_json(&models);
+        doc["train_seconds"] = json!(train_seconds);
+        doc["split"] = json!(args.split.to_string());
+        std::fs::write(path, serde_json::to_string_pretty(&doc)?)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// One model per training-label set: all labels train both stages, the others stage 1
+/// (their counts and stage-1 weights are all the zone-score table needs).
+fn train_models(
+    train: &[HistoricalRoute],
+    flags: &TrainFlags,
+) -> Result<Vec<(TrainingLabels, Model)>, Box<dyn Error>> {
+    let jobs: Vec<(TrainingLabels, Vec<HistoricalRoute>, _)> = TrainingLabels::ALL
+        .iter()
+        .map(|&labels| {
+            let routes: Vec<HistoricalRoute> = train
+                .iter()
+                .filter(|r| labels.admits(r.label))
+                .cloned()
+                .collect();
+            let mut options = flags.options();
+            if labels != TrainingLabels::All {
+                options.stage2_epochs = 0;
+            }
+            (labels, routes, options)
+        })
+        .collect();
+    let calls = jobs
+        .iter()
+        .map(|(_, routes, options)| training_calls(routes.len(), options))
+        .sum();
+    let bar = progress_bar(calls, "training TSP calls");
+    let mut models = Vec::new();
+    for (labels, routes, options) in jobs {
+        if routes.is_empty() {
+            return Err(format!("no training route has labels {}", labels.name()).into());
+        }
+        models.push((
+            labels,
+            train_stations(&routes, flags.params(), &options, &bar)?,
+        ));
+    }
+    bar.finish_and_clear();
+    Ok(models)
+}
+
+fn evaluate_route(
+    models: &[(TrainingLabels, Model)],
+    held: &HeldOutRoute<'_>,
+    budget: SolveBudget,
+) -> Result<RouteResult, LearnError> {
+    let started = Instant::now();
+    let solver = DefaultSolver::default();
+    let instance = &held.route.instance;
+    let base = RouteOptions {
+        budget,
+        ..RouteOptions::default()
+    };
+    let mut zone = BTreeMap::new();
+    let mut zone_orders: Vec<(&str, Vec<ZoneId>)> = Vec::new();
+    for (labels, model) in models {
+        let router = Router::new(model, &solver);
+        for name in STAGE1_METHODS {
+            let options = RouteOptions {
+                zones: zone_method(name).unwrap_or(ZoneMethod::Distance),
+                ..base.clone()
+            };
+            let (order, _) = router.zone_order(instance, &options, None)?;
+            zone.insert(format!("{}/{name}", labels.name()), held.zone_score(&order));
+            if *labels == TrainingLabels::All {
+                zone_orders.push((name, order));
+            }
+        }
+    }
+    zone_orders.push((GIVEN, held.driven_zones().to_vec()));
+    let model = models
+        .iter()
+        .find(|(labels, _)| *labels == TrainingLabels::All)
+        .map(|(_, m)| m)
+        .ok_or(LearnError::NoRoutes)?;
+    let router = Router::new(model, &solver);
+    let mut stop = BTreeMap::new();
+    let mut stop_score = |key: String, zones: ZoneMethod, stops: StopMethod| {
+        let options = RouteOptions {
+            zones,
+            stops,
+            ..base.clone()
+        };
+        let plan = router.route(instance, &options, None)?;
+        stop.insert(key, held.stop_score(&plan.order));
+        Ok::<(), LearnError>(())
+    };
+    stop_score(
+        "travel_time".into(),
+        ZoneMethod::Distance,
+        StopMethod::TravelTime,
+    )?;
+    for (name, order) in &zone_orders {
+        for w in WEIGHT_ROWS {
+            let stops = stop_method(w).unwrap_or(StopMethod::Sop);
+            stop_score(
+                format!("{name}/{w}"),
+                ZoneMethod::Given(order.clone()),
+                stops,
+            )?;
+        }
+    }
+    let (default_stop, default_zone, default_seconds) = default_scores(&router, held, budget)?;
+    Ok(RouteResult {
+        station: instance.station.code.clone(),
+        zone,
+        stop,
+        default_stop,
+        default_zone,
+        default_seconds,
+        seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+fn mean(results: &[&RouteResult], value: impl Fn(&RouteResult) -> f64) -> f64 {
+    results.iter().map(|r| value(r)).sum::<f64>() / results.len().max(1) as f64
+}
+
+fn mean_of(results: &[&RouteResult], key: &str, stop: bool) -> f64 {
+    mean(results, |r| {
+        let map = if stop { &r.stop } else { &r.zone };
+        map.get(key).copied().unwrap_or(f64::NAN)
+    })
+}
+
+fn print_tables(title: &str, results: &[&RouteResult]) {
+    println!("\n### {title}: {} test route(s)\n", results.len());
+    println!("Zone score of stage 1's zone order, by training labels:\n");
+    println!("| training labels | {} |", STAGE1_METHODS.join(" | "));
+    println!("| --- |{}", " --- |".repeat(STAGE1_METHODS.len()));
+    for labels in TrainingLabels::ALL {
+        let cells: Vec<String> = STAGE1_METHODS
+            .iter()
+            .map(|m| {
+                format!(
+                    "{:.4}",
+                    mean_of(results, &format!("{}/{m}", labels.name()), false)
+                )
+            })
+            .collect();
+        println!("| {} | {} |", labels.name(), cells.join(" | "));
+    }
+    let columns: Vec<&str> = STAGE1_METHODS.iter().copied().chain([GIVEN]).collect();
+    println!("\nStop score, stage-2 weights x stage-1 method (all labels):\n");
+    println!("| weights | {} |", columns.join(" | "));
+    println!("| --- |{}", " --- |".repeat(columns.len()));
+    for w in WEIGHT_ROWS {
+        let cells: Vec<String> = columns
+            .iter()
+            .map(|m| format!("{:.4}", mean_of(results, &format!("{m}/{w}"), true)))
+            .collect();
+        println!("| {} | {} |", weights_label(w), cells.join(" | "));
+    }
+    println!(
+        "\n`travel_time` (no zones): {:.4}. Default method (sop/sop): stop {:.4}, zone {:.4}, {:.4} s per route; all methods {:.3} s per route.",
+        mean_of(results, "travel_time", true),
+        mean(results, |r| r.default_stop),
+        mean(results, |r| r.default_zone),
+        mean(results, |r| r.default_seconds),
+        mean(results, |r| r.seconds),
+    );
+}
+
+fn weights_label(row: &str) -> &'static str {
+    match row {
+        "mild" => "mild (2,1,1.5,2,1.5,2,2)",
+        "paper" => "paper (2,1,2,4,2,4,6)",
+        _ => "sop (learned)",
+    }
+}
+
+fn print_weights(models: &[(TrainingLabels, Model)]) {
+    println!("\nLearned weights:\n");
+    println!("| labels | station | training routes | stage 1 (w_d, w_p) | stage 2 (w0, same, next, next2, prev, prev2, far) |");
+    println!("| --- | --- | --- | --- | --- |");
+    for (labels, model) in models {
+        for (code, s) in &model.stations {
+            let w = s.weights;
+            let stage2: Vec<String> = w.stage2.iter().map(|v| format!("{v:.3}")).collect();
+            let stage2 = if *labels == TrainingLabels::All {
+                stage2.join(", ")
+            } else {
+                "(not trained)".into()
+            };
+            println!(
+                "| {} | {code} | {} | {:.3}, {:.3} | {stage2} |",
+                labels.name(),
+                s.routes,
+                w.stage1[0],
+                w.stage1[1]
+            );
+        }
+    }
+}
+
+fn summary_json(results: &[&RouteResult]) -> Value {
+    let keys = |stop: bool| -> Vec<String> {
+        results
+            .first()
+            .map(|r| if stop { &r.stop } else { &r.zone })
+            .map(|m| m.keys().cloned().collect())
+            .unwrap_or_default()
+    };
+    let zone_all: Map<String, Value> = STAGE1_METHODS
+        .iter()
+        .map(|m| {
+            (
+                m.to_string(),
+                json!(mean_of(results, &format!("all/{m}"), false)),
+            )
+        })
+        .collect();
+    let zone_by_labels: Map<String, Value> = keys(false)
+        .into_iter()
+        .map(|k| {
+            let v = mean_of(results, &k, false);
+            (k, json!(v))
+        })
+        .collect();
+    let stop: Map<String, Value> = keys(true)
+        .into_iter()
+        .map(|k| {
+            let v = mean_of(results, &k, true);
+            (k, json!(v))
+        })
+        .collect();
+    json!({
+        "zone_score": zone_all,
+        "zone_score_by_labels": zone_by_labels,
+        "stop_score": stop,
+        "default": {
+            "zone_score": mean(results, |r| r.default_zone),
+            "stop_score": mean(results, |r| r.default_stop),
+        },
+        "routes_scored": results.len(),
+        "seconds_per_route": mean(results, |r| r.default_seconds),
+    })
+}
+
+fn weights_json(models: &[(TrainingLabels, Model)]) -> Value {
+    let mut out = Map::new();
+    for (labels, model) in models {
+        let stations: Map<String, Value> = model
+            .stations
+            .iter()
+            .map(|(code, s)| (code.clone(), json!(s.weights)))
+            .collect();
+        out.insert(labels.name().to_string(), Value::Object(stations));
+    }
+    Value::Object(out)
+}

@@ -1,0 +1,248 @@
+//! What `train`, `route` and `evaluate` share: training flags, data loading with the split,
+//! stations trained in parallel, progress bars.
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+use routelore::data::{load_dataset, LoadOptions};
+use routelore::domain::{HistoricalRoute, Quality};
+use routelore::learn::{
+    split_routes, train, Backoff, LabelWeights, LearnError, Model, ModelParams, SolveBudget, Split,
+    SplitSpec, TrainOptions, TrainProgress,
+};
+use routelore::tsp::DefaultSolver;
+use std::collections::BTreeMap;
+use std::error::Error;
+use std::path::PathBuf;
+
+/// Where the routes come from and how they are split.
+#[derive(clap::Args, Clone)]
+pub struct DataArgs {
+    /// A model-build directory (route_data.json, actual_sequences.json, travel_times.json,
+    /// each plain or .gz).
+    #[arg(long)]
+    pub data: PathBuf,
+    /// Only these station codes (comma-separated).
+    #[arg(long, value_delimiter = ',')]
+    pub stations: Option<Vec<String>>,
+}
+
+/// Every training option (defaults: `TrainOptions::default()`).
+#[derive(clap::Args, Clone)]
+pub struct TrainFlags {
+    /// Perceptron epochs of each stage.
+    #[arg(long, default_value_t = 1)]
+    pub epochs: usize,
+    /// Learning rate delta of both stages.
+    #[arg(long, default_value_t = 1e-3)]
+    pub learning_rate: f64,
+    /// Weight of each label's routes in the zone counts, e.g. `High=1,Medium=1,Low=0`
+    /// (0 excludes a label; unlisted labels keep 1).
+    #[arg(long, value_parser = parse_label_weights)]
+    pub label_weights: Option<LabelWeights>,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Return the averaged perceptron's weights.
+    #[arg(long)]
+    pub averaged: bool,
+    /// Count each training route's own transitions when it is the example (off by default:
+    /// leave-one-out, METHOD.md).
+    #[arg(long)]
+    pub no_leave_one_out: bool,
+    /// Start each TSP call from scratch instead of the route's previous prediction.
+    #[arg(long)]
+    pub no_warm_start: bool,
+    /// Unseen zone transitions: `none` (pseudo-count) or `hierarchy` (zone-id ancestors).
+    #[arg(long, default_value = "none", value_parser = parse_backoff)]
+    pub backoff: Backoff,
+    /// Transition pseudo-count alpha.
+    #[arg(long, default_value_t = 0.1)]
+    pub alpha: f64,
+    /// TSP iterations (local-search kicks) per training call; the solver's default if unset.
+    #[arg(long)]
+    pub train_iterations: Option<u64>,
+    /// Cap in milliseconds per training TSP call (makes training depend on the machine).
+    #[arg(long)]
+    pub train_budget_ms: Option<u64>,
+}
+
+impl TrainFlags {
+    pub fn params(&self) -> ModelParams {
+        let mut params = ModelParams::default();
+        params.zone_model.backoff = self.backoff;
+        params.zone_model.alpha = self.alpha;
+        if let Some(labels) = self.label_weights {
+            params.zone_model.labels = labels;
+        }
+        params
+    }
+
+    pub fn options(&self) -> TrainOptions {
+        TrainOptions {
+            stage1_epochs: self.epochs,
+            stage2_epochs: self.epochs,
+            stage1_rate: self.learning_rate,
+            stage2_rate: self.learning_rate,
+            seed: self.seed,
+            averaged: self.averaged,
+            leave_one_out: !self.no_leave_one_out,
+            warm_start: !self.no_warm_start,
+            budget: SolveBudget {
+                iterations: self.train_iterations,
+                millis: self.train_budget_ms,
+            },
+            ..TrainOptions::default()
+        }
+    }
+}
+
+fn parse_label_weights(text: &str) -> Result<LabelWeights, String> {
+    let mut weights = LabelWeights::default();
+    for part in text.split(',').filter(|p| !p.trim().is_empty()) {
+        let (label, value) = part
+            .split_once('=')
+            .ok_or_else(|| format!("`{part}`: expected LABEL=WEIGHT, e.g. High=1"))?;
+        let value: f64 = value
+            .trim()
+            .parse()
+            .ok()
+            .filter(|v: &f64| v.is_finite() && *v >= 0.0)
+            .ok_or_else(|| format!("`{part}`: weight is not a non-negative number"))?;
+        let quality: Quality = label
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{part}`: unknown label (High, Medium or Low)"))?;
+        match quality {
+            Quality::High => weights.high = value,
+            Quality::Medium => weights.medium = value,
+            Quality::Low => weights.low = value,
+        }
+    }
+    Ok(weights)
+}
+
+fn parse_backoff(text: &str) -> Result<Backoff, String> {
+    match text {
+        "none" => Ok(Backoff::None),
+        "hierarchy" => Ok(Backoff::Hierarchy),
+        _ => Err(format!("`{text}`: expected `none` or `hierarchy`")),
+    }
+}
+
+/// A TSP budget from the command line: iterations and/or a millisecond cap.
+pub fn solve_budget(iterations: Option<u64>, millis: Option<u64>) -> SolveBudget {
+    SolveBudget { iterations, millis }
+}
+
+/// Loads the data set (travel times included) and splits it; without a spec every route
+/// with stops trains and none tests.
+pub fn load_split(data: &DataArgs, spec: Option<&SplitSpec>) -> Result<Split, Box<dyn Error>> {
+    let dataset = load_dataset(
+        &data.data,
+        &LoadOptions {
+            stations: data.stations.clone(),
+            travel_times: true,
+            package_data: false,
+        },
+    )?;
+    if !dataset.issues.is_empty() {
+        eprintln!(
+            "{} data issue(s) (first: {})",
+            dataset.issues.len(),
+            dataset.issues[0]
+        );
+    }
+    let split = match spec {
+        Some(spec) => split_routes(dataset.routes, spec),
+        None => Split {
+            train: dataset
+                .routes
+                .into_iter()
+                .filter(|r| !r.instance.is_empty())
+                .collect(),
+            test: Vec::new(),
+        },
+    };
+    if split.train.is_empty() {
+        return Err(format!("no training routes in {}", data.data.display()).into());
+    }
+    Ok(split)
+}
+
+/// TSP calls training makes (what the progress bar counts).
+pub fn training_calls(routes: usize, options: &TrainOptions) -> u64 {
+    (routes * (options.stage1_epochs + 1 + options.stage2_epochs)) as u64
+}
+
+/// Trains each station on its own thread (stations are independent: counts and weights
+/// are per station), then joins them into one model. Each station gets the seed a
+/// one-station `train` would: deterministic whatever the thread count.
+pub fn train_stations(
+    routes: &[HistoricalRoute],
+    params: ModelParams,
+    options: &TrainOptions,
+    bar: &ProgressBar,
+) -> Result<Model, LearnError> {
+    let mut by_station: BTreeMap<&str, Vec<HistoricalRoute>> = BTreeMap::new();
+    for route in routes {
+        by_station
+            .entry(route.instance.station.code.as_str())
+            .or_default()
+            .push(route.clone());
+    }
+    let solver = DefaultSolver::default();
+    let trained: Vec<Model> = by_station
+        .par_iter()
+        .map(|(code, station_routes)| {
+            let last = std::cell::Cell::new(0usize);
+            let report = |p: &TrainProgress<'_>| {
+                bar.inc((p.done - last.replace(p.done)) as u64);
+                bar.set_message(format!("{code} {:?} epoch {}", p.phase, p.epoch + 1));
+            };
+            train(station_routes, params, options, &solver, &report, None)
+        })
+        .collect::<Result<_, _>>()?;
+    let mut model = Model::from_history(routes, params);
+    for station in trained {
+        for (code, learned) in station.stations {
+            if let Some(s) = model.stations.get_mut(&code) {
+                s.weights = learned.weights;
+            }
+        }
+    }
+    model.update_fallback();
+    model.train_options = Some(options.clone());
+    Ok(model)
+}
+
+/// A progress bar on stderr (hidden when stderr is not a terminal, by indicatif).
+pub fn progress_bar(len: u64, unit: &str) -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
+    let template =
+        format!("{{elapsed_precise}} [{{bar:30}}] {{pos}}/{{len}} {unit} ({{eta}} left) {{msg}}");
+    if let Ok(style) = ProgressStyle::with_template(&template) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_label_weights_and_backoff() {
+        let w = parse_label_weights("High=1, Medium=0.5,Low=0").unwrap();
+        assert_eq!((w.high, w.medium, w.low), (1.0, 0.5, 0.0));
+        assert!(parse_label_weights("Top=1")
+            .unwrap_err()
+            .contains("unknown label"));
+        assert!(parse_label_weights("High=-1")
+            .unwrap_err()
+            .contains("non-negative"));
+        assert!(parse_label_weights("High")
+            .unwrap_err()
+            .contains("LABEL=WEIGHT"));
+        assert_eq!(parse_backoff("hierarchy"), Ok(Backoff::Hierarchy));
+        assert!(parse_backoff("tree").is_err());
+    }
+}

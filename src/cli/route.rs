@@ -1,0 +1,120 @@
+//! `routelore route`: the challenge's model-apply step. Every route of `new_route_data`
+//! gets a valid proposal in `proposed_sequences.json`, routed on all cores.
+
+use super::learning::{progress_bar, solve_budget};
+use rayon::prelude::*;
+use routelore::data::{load_instances_from_files, write_proposed_sequences_file, Sequences};
+use routelore::domain::RouteInstance;
+use routelore::learn::{MethodSpec, Model, RouteOptions, Router};
+use routelore::tsp::DefaultSolver;
+use std::error::Error;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct RouteArgs {
+    /// A model written by `routelore train`.
+    #[arg(long)]
+    model: PathBuf,
+    /// new_route_data.json (the challenge's format, plain or .gz).
+    #[arg(long)]
+    route_data: PathBuf,
+    /// new_travel_times.json; without it, great-circle times at the model's speed.
+    #[arg(long)]
+    travel_times: Option<PathBuf>,
+    /// new_package_data.json (service times, time windows).
+    #[arg(long)]
+    package_data: Option<PathBuf>,
+    /// Where to write proposed_sequences.json.
+    #[arg(long)]
+    out: PathBuf,
+    /// `<stage1>/<weights>` (stage1: distance, markov, markov_distance, sop; weights: mild,
+    /// paper, sop) or `travel_time`; the router's default (`sop/sop`) if unset.
+    #[arg(long)]
+    method: Option<MethodSpec>,
+    /// TSP iterations per call (deterministic); the solver's default if unset.
+    #[arg(long)]
+    iterations: Option<u64>,
+    /// Millisecond cap per TSP call (two calls per route).
+    #[arg(long)]
+    budget_ms: Option<u64>,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+pub fn run(args: RouteArgs) -> Result<(), Box<dyn Error>> {
+    let model = Model::from_reader(std::io::BufReader::new(
+        std::fs::File::open(&args.model).map_err(|e| format!("{}: {e}", args.model.display()))?,
+    ))
+    .map_err(|e| format!("{}: {e}", args.model.display()))?;
+    let loaded = load_instances_from_files(
+        &args.route_data,
+        args.travel_times.as_deref(),
+        args.package_data.as_deref(),
+    )?;
+    for issue in &loaded.issues {
+        eprintln!("warning: {issue}");
+    }
+    let mut options = RouteOptions {
+        budget: solve_budget(args.iterations, args.budget_ms),
+        seed: args.seed,
+        ..RouteOptions::default()
+    };
+    if let Some(method) = &args.method {
+        options.zones = method.zones.clone();
+        options.stops = method.stops.clone();
+    }
+    let started = Instant::now();
+    let solver = DefaultSolver::default();
+    let router = Router::new(&model, &solver);
+    let bar = progress_bar(loaded.instances.len() as u64, "routes");
+    let routed: Vec<(String, Vec<String>, Vec<String>)> = loaded
+        .instances
+        .par_iter()
+        .map(|instance| {
+            let result = propose(&router, instance, &options);
+            bar.inc(1);
+            result
+        })
+        .collect();
+    bar.finish_and_clear();
+    let mut sequences = Sequences::new();
+    for (route, stops, warnings) in routed {
+        for warning in warnings {
+            eprintln!("warning: route {route}: {warning}");
+        }
+        sequences.insert(route, stops);
+    }
+    write_proposed_sequences_file(&args.out, &sequences)?;
+    eprintln!(
+        "{} route(s) routed in {:.1} s, written to {}",
+        sequences.len(),
+        started.elapsed().as_secs_f64(),
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// The stop ids in proposed order and the warnings. A route the router fails on keeps its
+/// input order (still a valid proposal) with a warning saying why.
+fn propose(
+    router: &Router<'_>,
+    instance: &RouteInstance,
+    options: &RouteOptions,
+) -> (String, Vec<String>, Vec<String>) {
+    let (order, warnings) = match router.route(instance, options, None) {
+        Ok(plan) => (
+            plan.order,
+            plan.warnings.iter().map(ToString::to_string).collect(),
+        ),
+        Err(err) => (
+            (0..instance.len()).collect(),
+            vec![format!("routing failed ({err}); proposing the input order")],
+        ),
+    };
+    let ids = order
+        .iter()
+        .map(|&i| instance.nodes()[i].id.clone())
+        .collect();
+    (instance.route_id.clone(), ids, warnings)
+}
