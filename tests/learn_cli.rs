@@ -1,0 +1,143 @@
+//! The learning commands on a small synthetic data set: train -> route -> score round trip,
+//! and evaluate's JSON.
+
+#![allow(clippy::unwrap_used)] // helpers of tests
+
+use std::ffi::OsStr;
+use std::path::Path;
+use std::process::{Command, Output};
+
+/// Runs the binary with arguments (strings or paths) and checks that it succeeded.
+fn routelore(args: &[&OsStr]) -> Output {
+    let out = Command::new(env!("CARGO_BIN_EXE_routelore"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+fn s(text: &str) -> &OsStr {
+    OsStr::new(text)
+}
+
+fn synth(dir: &Path) {
+    let mut args: Vec<&OsStr> = [
+        "synth",
+        "--stations",
+        "2",
+        "--routes-per-station",
+        "20",
+        "--mean-stops",
+        "25",
+        "--min-stops",
+        "15",
+        "--max-stops",
+        "40",
+        "--seed",
+        "5",
+        "--out",
+    ]
+    .map(s)
+    .to_vec();
+    args.push(dir.as_os_str());
+    routelore(&args);
+}
+
+#[test]
+fn train_route_score_round_trip_gives_every_route_a_valid_proposal() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    synth(&data);
+    let model = tmp.path().join("model.json");
+    routelore(&[
+        s("train"),
+        s("--split"),
+        s("chronological:0.8"),
+        s("--train-iterations"),
+        s("50"),
+        s("--iterations"),
+        s("50"),
+        s("--data"),
+        data.as_os_str(),
+        s("--out"),
+        model.as_os_str(),
+    ]);
+    let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&model).unwrap()).unwrap();
+    assert_eq!(doc["format_version"], 1);
+    // 16 of each station's 20 routes train; the 8 held-out ones are scored into the model.
+    assert_eq!(doc["training"]["routes"], 32);
+    assert_eq!(doc["metrics"]["default.routes_scored"], 8.0);
+    assert!(doc["metrics"]["default.stop_score"].as_f64().unwrap() < 0.2);
+
+    let proposed = tmp.path().join("proposed_sequences.json");
+    let (route_data, travel) = (data.join("route_data.json"), data.join("travel_times.json"));
+    routelore(&[
+        s("route"),
+        s("--iterations"),
+        s("50"),
+        s("--model"),
+        model.as_os_str(),
+        s("--route-data"),
+        route_data.as_os_str(),
+        s("--travel-times"),
+        travel.as_os_str(),
+        s("--out"),
+        proposed.as_os_str(),
+    ]);
+    let actual = data.join("actual_sequences.json");
+    let out = routelore(&[
+        s("score"),
+        s("--json"),
+        s("--actual"),
+        actual.as_os_str(),
+        s("--proposed"),
+        proposed.as_os_str(),
+        s("--travel-times"),
+        travel.as_os_str(),
+    ]);
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let routes = report["routes"].as_object().unwrap();
+    assert_eq!(routes.len(), 40);
+    assert!(routes.values().all(|r| r["valid"] == true), "{report}");
+}
+
+#[test]
+fn evaluate_writes_every_method_and_the_default() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    synth(&data);
+    let json = tmp.path().join("eval.json");
+    let out = routelore(&[
+        s("evaluate"),
+        s("--train-iterations"),
+        s("30"),
+        s("--iterations"),
+        s("30"),
+        s("--split"),
+        s("random:0.8:3"),
+        s("--data"),
+        data.as_os_str(),
+        s("--json"),
+        json.as_os_str(),
+    ]);
+    let tables = String::from_utf8_lossy(&out.stdout);
+    assert!(tables.contains("| High+Medium |"), "{tables}");
+    let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    for method in ["distance", "markov", "markov_distance", "sop"] {
+        assert!(doc["zone_score"][method].is_number(), "{doc}");
+        for w in ["mild", "paper", "sop"] {
+            assert!(doc["stop_score"][format!("{method}/{w}")].is_number());
+        }
+    }
+    assert!(doc["stop_score"]["travel_time"].is_number());
+    assert!(doc["default"]["stop_score"].is_number());
+    // Stratified per station and label: floor(0.8 n) of each group trains.
+    let scored = doc["routes_scored"].as_u64().unwrap();
+    assert!((8..=14).contains(&scored), "{scored}");
+    assert_eq!(doc["per_station"].as_object().unwrap().len(), 2);
+}
