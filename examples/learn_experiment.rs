@@ -2,7 +2,11 @@
 //! 20% per method. Options as `key=value` arguments, e.g.
 //! `cargo run --release --example learn_experiment -- stations=DBO1 backoff=hierarchy`.
 //! Keys: stations (comma list), backoff (none|hierarchy), loo (true|false),
-//! averaged (true|false), e1, e2 (epochs), r1, r2 (rates), iters (TSP iterations).
+//! averaged (true|false), e1, e2 (epochs), r1, r2 (rates), iters (TSP iterations when
+//! routing), train_iters (when training; default the TrainOptions default), feats (three
+//! 0/1 flags: learn the parent-level p, same-parent, neighbouring-id stage-1 features),
+//! val (true|false: choose stage 1's rate/epochs on validation), rates, epochs (grids),
+//! methods (all|sop: only the sop rows).
 
 use rayon::prelude::*;
 use routelore::data::dataset::{load_dataset, LoadOptions};
@@ -11,7 +15,7 @@ use routelore::learn::model::ModelParams;
 use routelore::learn::stage2::PAPER_PENALTIES;
 use routelore::learn::{
     train, Backoff, InstanceZones, LearnError, NoProgress, RouteOptions, Router, SolveBudget,
-    StopMethod, TrainOptions, ZoneMethod,
+    StopMethod, TrainOptions, Validation, ZoneMethod,
 };
 use routelore::score::{route_score, zone_score};
 use routelore::tsp::DefaultSolver;
@@ -38,6 +42,34 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         iterations: args.get("iters").map(|v| v.parse()).transpose()?,
         millis: None,
     };
+    let defaults = TrainOptions::default();
+    let train_budget = match args.get("train_iters") {
+        Some(v) => SolveBudget {
+            iterations: Some(v.parse()?),
+            millis: None,
+        },
+        None => defaults.budget,
+    };
+    let feats: Vec<bool> = get("feats", "000").chars().map(|c| c == '1').collect();
+    let mut stage1_features = defaults.stage1_features;
+    for (f, &v) in stage1_features.iter_mut().zip(&feats) {
+        *f = v;
+    }
+    let validation = match get("val", "default").as_str() {
+        "true" => Some(Validation {
+            rates: match args.get("rates") {
+                Some(v) => v.split(',').map(str::parse).collect::<Result<_, _>>()?,
+                None => Validation::default().rates,
+            },
+            epochs: match args.get("epochs") {
+                Some(v) => v.split(',').map(str::parse).collect::<Result<_, _>>()?,
+                None => Validation::default().epochs,
+            },
+            ..Validation::default()
+        }),
+        "false" => None,
+        _ => defaults.validation.clone(),
+    };
     let options = TrainOptions {
         stage1_epochs: get("e1", "1").parse()?,
         stage2_epochs: get("e2", "1").parse()?,
@@ -45,8 +77,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         stage2_rate: get("r2", "0.001").parse()?,
         averaged: get("averaged", "false").parse()?,
         leave_one_out: get("loo", "true").parse()?,
-        budget,
-        ..TrainOptions::default()
+        budget: train_budget,
+        stage1_features,
+        validation,
+        ..defaults
     };
     let t0 = Instant::now();
     let data = load_dataset(
@@ -70,8 +104,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     eprintln!("trained in {:.1?}", t1.elapsed());
     for (code, s) in &model.stations {
         eprintln!(
-            "  {code}: stage1 {:?} stage2 {:?}",
-            s.weights.stage1, s.weights.stage2
+            "  {code}: stage1 {:?} extra {:?} stage2 {:?} chosen {:?}",
+            s.weights.stage1, s.weights.stage1_extra, s.weights.stage2, s.stage1_setting
         );
     }
     let methods: Vec<(&str, ZoneMethod, StopMethod)> = vec![
@@ -103,12 +137,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             StopMethod::Penalties(PAPER_PENALTIES),
         ),
     ];
-    println!("| method | stop score | zone score | seconds |");
-    println!("| --- | --- | --- | --- |");
+    let only_sop = get("methods", "all") == "sop";
+    let methods: Vec<_> = methods
+        .into_iter()
+        .filter(|m| !only_sop || m.0.starts_with("sop"))
+        .collect();
+    println!("| method | stop score | zone score | seconds | per station stop/zone |");
+    println!("| --- | --- | --- | --- | --- |");
     let router = Router::new(&model, &solver);
     for (name, zones, stops) in methods {
         let t = Instant::now();
-        let scores: Vec<(f64, f64)> = test_set
+        let scores: Vec<(String, f64, f64)> = test_set
             .par_iter()
             .filter_map(|r| r.instance.travel().map(|t| (r, t)))
             .map(|(r, t)| {
@@ -131,17 +170,29 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     .map(|&z| iz.names()[z].clone())
                     .collect();
                 Ok((
+                    r.instance.station.code.clone(),
                     route_score(r.driven(), &plan.order, t),
                     zone_score(r.driven(), &plan.order, &names, t),
                 ))
             })
             .collect::<Result<_, LearnError>>()?;
         let n = scores.len() as f64;
-        let stop: f64 = scores.iter().map(|s| s.0).sum::<f64>() / n;
-        let zone: f64 = scores.iter().map(|s| s.1).sum::<f64>() / n;
+        let stop: f64 = scores.iter().map(|s| s.1).sum::<f64>() / n;
+        let zone: f64 = scores.iter().map(|s| s.2).sum::<f64>() / n;
+        let per_station: Vec<String> = stations
+            .iter()
+            .map(|code| {
+                let own: Vec<_> = scores.iter().filter(|s| &s.0 == code).collect();
+                let mean = |f: fn(&(String, f64, f64)) -> f64| {
+                    own.iter().map(|s| f(s)).sum::<f64>() / own.len().max(1) as f64
+                };
+                format!("{code} {:.4}/{:.4}", mean(|s| s.1), mean(|s| s.2))
+            })
+            .collect();
         println!(
-            "| {name} | {stop:.4} | {zone:.4} | {:.1} |",
-            t.elapsed().as_secs_f64()
+            "| {name} | {stop:.4} | {zone:.4} | {:.1} | {} |",
+            t.elapsed().as_secs_f64(),
+            per_station.join(", ")
         );
     }
     Ok(())

@@ -3,7 +3,8 @@
 
 use super::instance::{InstanceZones, DEFAULT_SPEED_MPS};
 use super::stage2::PAPER_PENALTIES;
-use super::train::TrainOptions;
+use super::stage1::{EXTRA_FEATURES, STAGE1_FEATURES};
+use super::train::{Stage1Setting, TrainOptions};
 use super::zone_model::{ZoneModel, ZoneModelParams};
 use crate::domain::{HistoricalRoute, ZoneId};
 use serde::{Deserialize, Serialize};
@@ -33,6 +34,27 @@ pub struct Weights {
     pub stage1: [f64; 2],
     /// `(w0, w_same, w_next, w_next2, w_prev, w_prev2, w_far)`.
     pub stage2: [f64; 7],
+    /// Stage-1 weights of the features beyond the paper, `(w_parent_p, w_same_parent,
+    /// w_neighbour_id)` ([`super::stage1::EXTRA_FEATURES`]); 0 (the paper's model) in
+    /// models written before they existed.
+    #[serde(default)]
+    pub stage1_extra: [f64; EXTRA_FEATURES],
+}
+
+impl Weights {
+    /// All stage-1 weights in feature order ([`super::stage1::STAGE1_FEATURES`]).
+    pub fn stage1_all(&self) -> [f64; STAGE1_FEATURES] {
+        let mut w = [0.0; STAGE1_FEATURES];
+        w[..2].copy_from_slice(&self.stage1);
+        w[2..].copy_from_slice(&self.stage1_extra);
+        w
+    }
+
+    /// Sets all stage-1 weights from feature order.
+    pub fn set_stage1_all(&mut self, w: [f64; STAGE1_FEATURES]) {
+        self.stage1.copy_from_slice(&w[..2]);
+        self.stage1_extra.copy_from_slice(&w[2..]);
+    }
 }
 
 impl Default for Weights {
@@ -41,6 +63,7 @@ impl Default for Weights {
         Weights {
             stage1: [1.0, 1.0],
             stage2: PAPER_PENALTIES,
+            stage1_extra: [0.0; EXTRA_FEATURES],
         }
     }
 }
@@ -69,6 +92,9 @@ pub struct StationModel {
     pub weights: Weights,
     /// Training routes of this station (all, whatever their label weight).
     pub routes: usize,
+    /// The stage-1 perceptron setting chosen on validation, when training chose one.
+    #[serde(default)]
+    pub stage1_setting: Option<Stage1Setting>,
 }
 
 /// The training data, summarised.
@@ -119,6 +145,7 @@ impl Model {
                     zone_model: ZoneModel::new(),
                     weights: Weights::default(),
                     routes: 0,
+                    stage1_setting: None,
                 });
             station.routes += 1;
             let weight = params.zone_model.labels.weight(route.label);
@@ -146,6 +173,7 @@ impl Model {
         let mut mean = Weights {
             stage1: [0.0; 2],
             stage2: [0.0; 7],
+            stage1_extra: [0.0; EXTRA_FEATURES],
         };
         for s in self.stations.values() {
             let share = s.routes as f64 / total as f64;
@@ -153,6 +181,9 @@ impl Model {
                 *m += share * w;
             }
             for (m, w) in mean.stage2.iter_mut().zip(&s.weights.stage2) {
+                *m += share * w;
+            }
+            for (m, w) in mean.stage1_extra.iter_mut().zip(&s.weights.stage1_extra) {
                 *m += share * w;
             }
         }

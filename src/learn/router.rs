@@ -2,8 +2,8 @@
 //! zone penalties (stage 2).
 
 use super::instance::{InstanceZones, TravelTimes};
-use super::model::{Model, StationModel};
-use super::stage1::{ZoneFeatures, ZoneMethod};
+use super::model::{Model, StationModel, Weights};
+use super::stage1::{zone_id_indicators, ZoneFeatures, ZoneMethod};
 use super::stage2::{travel_costs, ClassCounts, ZoneOrderIndex};
 use super::zone_model::RouteTransitions;
 use super::{solve_tour, LearnError, SolveBudget};
@@ -192,12 +192,19 @@ impl<'a> Router<'a> {
                         zones: unseen.iter().map(|&z| zones.names()[z].clone()).collect(),
                     });
                 }
-                Some(method.fixed_weights().unwrap_or(s.weights.stage1))
+                Some(match method.fixed_weights() {
+                    Some(w) => Weights {
+                        stage1: w,
+                        ..Weights::default()
+                    }
+                    .stage1_all(),
+                    None => s.weights.stage1_all(),
+                })
             }
         };
         let features = zone_features(self.model, instance, zones, station, None);
         let costs = match weights {
-            Some(w) => features.costs(w)?,
+            Some(w) => features.costs_all(&w)?,
             None => features.distance_costs()?,
         };
         let seed = derive_seed(options.seed, 1);
@@ -221,13 +228,22 @@ pub(crate) fn zone_features(
     exclude: Option<&RouteTransitions>,
 ) -> ZoneFeatures {
     let m = zones.len();
-    let log_p = match station {
-        Some(s) => s
-            .zone_model
-            .log_probabilities(zones.names(), &model.params.zone_model, exclude),
-        None => vec![0.0; m * m],
+    let Some(s) = station else {
+        return ZoneFeatures::new(m, zones.distances(instance), vec![0.0; m * m]);
     };
-    ZoneFeatures::new(m, zones.distances(instance), log_p)
+    let params = &model.params.zone_model;
+    let log_p = s
+        .zone_model
+        .log_probabilities(zones.names(), params, exclude);
+    let parent_p = s
+        .zone_model
+        .level_log_probabilities(zones.names(), 1, params, exclude);
+    let [same_parent, neighbour] = zone_id_indicators(zones.names());
+    ZoneFeatures::new(m, zones.distances(instance), log_p).with_extra([
+        parent_p,
+        same_parent,
+        neighbour,
+    ])
 }
 
 fn zone_warnings(instance: &RouteInstance, zones: &InstanceZones) -> Vec<RouteWarning> {

@@ -5,6 +5,7 @@
 //! `Phi(u, x) = [sum x_ab log d'_ab, sum x_ab log p_ab]` (METHOD.md).
 
 use super::instance::closed_arcs;
+use crate::domain::{zone_ancestors, ZoneId};
 use crate::tsp::{CostMatrix, TspError};
 use serde::{Deserialize, Serialize};
 
@@ -36,6 +37,17 @@ impl ZoneMethod {
     }
 }
 
+/// Number of stage-1 features: the paper's two (`log d'`, `log p`) and the
+/// [`EXTRA_FEATURES`] beyond it.
+pub const STAGE1_FEATURES: usize = 2 + EXTRA_FEATURES;
+
+/// Stage-1 features beyond the paper (the paper's future work), in weight order:
+/// `log p` of the transition between the zones' parents (`D-16.2C` -> `D-16.2`), a
+/// same-parent indicator, and a neighbouring-inner-id indicator (`D-16.2C` -> `D-16.2D`
+/// or `D-16.3C`). Arc features of the cost `c_ab = -sum_k w_k f_k(a, b)`, all with
+/// `w_k >= 0`: each says what drivers are expected to prefer.
+pub const EXTRA_FEATURES: usize = 3;
+
 /// The per-instance inputs of stage 1 over its m zones (station's zone node = 0).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ZoneFeatures {
@@ -46,6 +58,8 @@ pub struct ZoneFeatures {
     log_d: Vec<f64>,
     /// `log p_ab` (all zero when the station has no zone model).
     log_p: Vec<f64>,
+    /// The [`EXTRA_FEATURES`] arc matrices (m x m each; all zero unless set).
+    extra: [Vec<f64>; EXTRA_FEATURES],
 }
 
 impl ZoneFeatures {
@@ -57,7 +71,46 @@ impl ZoneFeatures {
             distance,
             log_d,
             log_p,
+            extra: std::array::from_fn(|_| vec![0.0; m * m]),
         }
+    }
+
+    /// With the features beyond the paper (each m x m, see [`EXTRA_FEATURES`]).
+    pub fn with_extra(mut self, extra: [Vec<f64>; EXTRA_FEATURES]) -> Self {
+        debug_assert!(extra.iter().all(|f| f.len() == self.m * self.m));
+        self.extra = extra;
+        self
+    }
+
+    /// Feature k of arc (a, b).
+    fn feature(&self, k: usize, index: usize) -> f64 {
+        match k {
+            0 => self.log_d[index],
+            1 => self.log_p[index],
+            _ => self.extra[k - 2][index],
+        }
+    }
+
+    /// `c_ab = -sum_k w_k f_k(a, b)` over all [`STAGE1_FEATURES`].
+    pub fn costs_all(&self, w: &[f64; STAGE1_FEATURES]) -> Result<CostMatrix, TspError> {
+        let m = self.m;
+        CostMatrix::from_fn(m, |a, b| {
+            let i = a * m + b;
+            -(0..STAGE1_FEATURES)
+                .map(|k| w[k] * self.feature(k, i))
+                .sum::<f64>()
+        })
+    }
+
+    /// `Phi(u, x)` over all [`STAGE1_FEATURES`].
+    pub fn phi_all(&self, tour: &[usize]) -> [f64; STAGE1_FEATURES] {
+        let m = self.m;
+        closed_arcs(tour).fold([0.0; STAGE1_FEATURES], |mut acc, (a, b)| {
+            for (k, v) in acc.iter_mut().enumerate() {
+                *v += self.feature(k, a * m + b);
+            }
+            acc
+        })
     }
 
     pub fn m(&self) -> usize {
@@ -86,6 +139,69 @@ impl ZoneFeatures {
                 acc[1] + self.log_p[a * m + b],
             ]
         })
+    }
+}
+
+/// The same-parent and neighbouring-inner-id indicators of the zones (m x m each; the
+/// station's zone node has neither).
+pub fn zone_id_indicators(zones: &[ZoneId]) -> [Vec<f64>; 2] {
+    let m = zones.len();
+    let parts: Vec<Option<ZoneIdParts>> = zones.iter().map(|z| ZoneIdParts::parse(z)).collect();
+    let parents: Vec<Option<&str>> = zones
+        .iter()
+        .map(|z| zone_ancestors(z).first().copied())
+        .collect();
+    let mut same = vec![0.0; m * m];
+    let mut adjacent = vec![0.0; m * m];
+    for a in 0..m {
+        for b in (0..m).filter(|&b| b != a) {
+            if parents[a].is_some() && parents[a] == parents[b] {
+                same[a * m + b] = 1.0;
+            }
+            if let (Some(x), Some(y)) = (&parts[a], &parts[b]) {
+                if x.neighbours(y) {
+                    adjacent[a * m + b] = 1.0;
+                }
+            }
+        }
+    }
+    [same, adjacent]
+}
+
+/// A zone id of the form `<prefix>.<number><letters>`, e.g. `D-16.2C` = (`D-16`, 2, `C`).
+#[derive(Debug, Clone, PartialEq)]
+struct ZoneIdParts<'a> {
+    prefix: &'a str,
+    number: u32,
+    letters: &'a str,
+}
+
+impl<'a> ZoneIdParts<'a> {
+    fn parse(zone: &'a str) -> Option<Self> {
+        let (prefix, inner) = zone.rsplit_once('.')?;
+        let digits = inner.len() - inner.trim_start_matches(|c: char| c.is_ascii_digit()).len();
+        let letters = &inner[digits..];
+        if digits == 0 || letters.len() != 1 || !letters.chars().all(|c| c.is_ascii_alphabetic())
+        {
+            return None;
+        }
+        Some(ZoneIdParts {
+            prefix,
+            number: inner[..digits].parse().ok()?,
+            letters,
+        })
+    }
+
+    /// Inner ids one step apart: the next letter in the same numbered block, or the same
+    /// letter in the next block (`D-16.2C` ~ `D-16.2D`, `D-16.3C`).
+    fn neighbours(&self, other: &Self) -> bool {
+        if self.prefix != other.prefix {
+            return false;
+        }
+        let letter = |p: &Self| p.letters.as_bytes()[0].to_ascii_uppercase() as i64;
+        let dl = (letter(self) - letter(other)).abs();
+        let dn = (self.number as i64 - other.number as i64).abs();
+        (dn == 0 && dl == 1) || (dn == 1 && dl == 0)
     }
 }
 
@@ -130,5 +246,51 @@ mod tests {
         assert!((c.cost(0, 2) - (-2.0 * ld[2] + 0.5 * 2.0)).abs() < 1e-12);
         assert!((c.tour_cost(&[0, 2, 1]) + 2.0 * phi[0] + 0.5 * phi[1]).abs() < 1e-9);
         assert_eq!(f.distance_costs().unwrap().cost(0, 2), 3.0);
+    }
+
+    #[test]
+    fn extra_features_enter_costs_and_phi_with_their_weights() {
+        let d = vec![0.0, 1.0, 3.0, 2.0, 0.0, 2.0, 1.0, 1.0, 0.0];
+        let lp: Vec<f64> = (0..9).map(|k| -(k as f64)).collect();
+        let parent: Vec<f64> = (0..9).map(|k| -0.5 * k as f64).collect();
+        let same = vec![0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0];
+        let plain = ZoneFeatures::new(3, d.clone(), lp.clone());
+        let f = plain.clone().with_extra([parent, same, vec![0.0; 9]]);
+        let tour = [0, 1, 2];
+        let phi = f.phi_all(&tour);
+        assert_eq!(&phi[..2], &plain.phi(&tour)[..]);
+        assert_eq!(phi[2], -0.5 * (1.0 + 5.0 + 6.0));
+        assert_eq!(phi[3], 1.0);
+        assert_eq!(phi[4], 0.0);
+        let w = [1.0, 2.0, 0.5, 3.0, 7.0];
+        let c = f.costs_all(&w).unwrap();
+        let dot: f64 = w.iter().zip(&phi).map(|(w, p)| w * p).sum();
+        assert!((c.tour_cost(&tour) + dot).abs() < 1e-9);
+        // With zero extra weights the costs are the paper's.
+        let paper = f.costs_all(&[1.0, 2.0, 0.0, 0.0, 0.0]).unwrap();
+        assert!((paper.cost(1, 2) - plain.costs([1.0, 2.0]).unwrap().cost(1, 2)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn zone_id_indicators_mark_siblings_and_neighbouring_inner_ids() {
+        let zones: Vec<ZoneId> = ["station:X", "D-16.2C", "D-16.2D", "D-16.3C", "D-16.2F", "E-1.2C"]
+            .iter()
+            .map(|z| z.to_string())
+            .collect();
+        let [same, adjacent] = zone_id_indicators(&zones);
+        let m = zones.len();
+        let at = |v: &[f64], a: usize, b: usize| v[a * m + b];
+        assert_eq!(at(&same, 1, 2), 1.0);
+        assert_eq!(at(&same, 1, 4), 1.0);
+        assert_eq!(at(&same, 1, 3), 0.0);
+        assert_eq!(at(&same, 0, 1), 0.0);
+        assert_eq!(at(&adjacent, 1, 2), 1.0);
+        assert_eq!(at(&adjacent, 2, 1), 1.0);
+        assert_eq!(at(&adjacent, 1, 3), 1.0);
+        assert_eq!(at(&adjacent, 2, 3), 0.0);
+        assert_eq!(at(&adjacent, 1, 4), 0.0);
+        assert_eq!(at(&adjacent, 1, 5), 0.0);
+        assert_eq!(at(&adjacent, 0, 1), 0.0);
+        assert!((0..m).all(|a| at(&same, a, a) == 0.0 && at(&adjacent, a, a) == 0.0));
     }
 }

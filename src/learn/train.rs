@@ -8,10 +8,12 @@ use super::instance::{InstanceZones, TravelTimes};
 use super::model::{driven_zone_cycle, Model, ModelParams, StationModel, Weights};
 use super::perceptron::{Direction, Perceptron};
 use super::router::zone_features;
-use super::stage1::ZoneFeatures;
+use super::stage1::{ZoneFeatures, EXTRA_FEATURES, STAGE1_FEATURES};
+use super::zone_model::ZoneModel;
 use super::stage2::ZoneOrderIndex;
 use super::{solve_tour, LearnError, SolveBudget};
-use crate::domain::HistoricalRoute;
+use crate::domain::{HistoricalRoute, ZoneId};
+use crate::score::ZoneTimes;
 use crate::rng::{derive_seed, seeded};
 use crate::tsp::{CostMatrix, TspError, TspSolver};
 use rand::seq::SliceRandom;
@@ -43,6 +45,62 @@ pub struct TrainOptions {
     pub warm_start: bool,
     /// Budget of each TSP call.
     pub budget: SolveBudget,
+    /// Which stage-1 features beyond the paper are learned
+    /// ([`super::stage1::EXTRA_FEATURES`]: parent-level `log p`, same parent, neighbouring
+    /// inner id); an unlearned one keeps its initial weight (0 by default: unused).
+    pub stage1_features: [bool; EXTRA_FEATURES],
+    /// Choose stage 1's rate, epochs and averaging per station on a validation part of the
+    /// training routes (never the test part), then retrain on all of them.
+    pub validation: Option<Validation>,
+}
+
+/// The stage-1 settings tried on the validation part, and how it is cut.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Validation {
+    /// The chronologically last fraction of each station's training routes (by date,
+    /// departure time, route id) is validation; the counts come from the rest only.
+    pub fraction: f64,
+    pub rates: Vec<f64>,
+    pub epochs: Vec<usize>,
+    pub averaged: Vec<bool>,
+}
+
+impl Default for Validation {
+    fn default() -> Self {
+        Validation {
+            fraction: 0.2,
+            rates: vec![1e-4, 1e-3, 1e-2],
+            epochs: vec![1, 3],
+            averaged: vec![false],
+        }
+    }
+}
+
+impl Validation {
+    fn settings(&self) -> Vec<Stage1Setting> {
+        let mut out = Vec::new();
+        for &rate in &self.rates {
+            for &epochs in &self.epochs {
+                for &averaged in &self.averaged {
+                    out.push(Stage1Setting {
+                        rate,
+                        epochs,
+                        averaged,
+                    });
+                }
+            }
+        }
+        out
+    }
+}
+
+/// One stage-1 perceptron setting; the one validation chose is kept in the station's model.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Stage1Setting {
+    pub rate: f64,
+    pub epochs: usize,
+    pub averaged: bool,
 }
 
 impl Default for TrainOptions {
@@ -59,6 +117,8 @@ impl Default for TrainOptions {
             leave_one_out: true,
             warm_start: true,
             budget: SolveBudget::default(),
+            stage1_features: [false; EXTRA_FEATURES],
+            validation: None,
         }
     }
 }
@@ -143,12 +203,13 @@ pub fn train(
             continue;
         };
         let seed = derive_seed(options.seed, index as u64);
-        let weights = trainer.station(code, station, station_routes, seed)?;
-        learned.insert(code.to_string(), weights);
+        let learned_station = trainer.station(code, station, station_routes, seed)?;
+        learned.insert(code.to_string(), learned_station);
     }
-    for (code, weights) in learned {
+    for (code, (weights, setting)) in learned {
         if let Some(station) = model.stations.get_mut(&code) {
             station.weights = weights;
+            station.stage1_setting = setting;
         }
     }
     model.update_fallback();
@@ -171,6 +232,24 @@ fn check_options(options: &TrainOptions) -> Result<(), LearnError> {
     Ok(())
 }
 
+/// The chronological order of the validation cut: date, departure time, route id.
+fn chronological_key(route: &HistoricalRoute) -> (&Option<String>, &Option<String>, &str) {
+    let i = &route.instance;
+    (&i.date, &i.departure_time, i.route_id.as_str())
+}
+
+/// The zone score's inputs of a route with travel times.
+fn zone_times(route: &HistoricalRoute) -> Option<ZoneTimes> {
+    let travel = route.instance.travel()?;
+    let zones = InstanceZones::new(&route.instance);
+    let names: Vec<ZoneId> = zones
+        .node_zone()
+        .iter()
+        .map(|&z| zones.names()[z].clone())
+        .collect();
+    Some(ZoneTimes::new(&names, travel))
+}
+
 /// One training example of stage 1.
 struct ZoneExample<'r> {
     route: &'r HistoricalRoute,
@@ -186,6 +265,9 @@ struct Epochs<'a> {
     epochs: usize,
     examples: usize,
     seed: u64,
+    averaged: bool,
+    /// Report progress (validation runs are not counted in the total).
+    report: bool,
 }
 
 struct Trainer<'a> {
@@ -205,24 +287,104 @@ impl Trainer<'_> {
         station: &StationModel,
         routes: &[&HistoricalRoute],
         seed: u64,
-    ) -> Result<Weights, LearnError> {
+    ) -> Result<(Weights, Option<Stage1Setting>), LearnError> {
+        let o = self.options;
         let examples: Vec<ZoneExample> = routes
             .iter()
-            .map(|route| self.zone_example(station, route))
+            .map(|route| self.zone_example(station, route, o.leave_one_out))
             .collect();
-        let stage1 = self.stage1(code, &examples, derive_seed(seed, 1))?;
+        let chosen = match &o.validation {
+            Some(v) => self.choose_stage1(code, station, routes, v, derive_seed(seed, 4))?,
+            None => None,
+        };
+        let setting = chosen.unwrap_or(Stage1Setting {
+            rate: o.stage1_rate,
+            epochs: o.stage1_epochs,
+            averaged: o.averaged,
+        });
+        let refs: Vec<&ZoneExample> = examples.iter().collect();
+        let stage1 = self.stage1(code, &refs, &setting, true, derive_seed(seed, 1))?;
         let zone_tours = self.predict_zone_orders(code, &examples, stage1, derive_seed(seed, 2))?;
         let stage2 = self.stage2(code, &examples, &zone_tours, derive_seed(seed, 3))?;
-        Ok(Weights { stage1, stage2 })
+        let mut weights = Weights {
+            stage2,
+            ..Weights::default()
+        };
+        weights.set_stage1_all(stage1);
+        Ok((weights, chosen))
+    }
+
+    /// The stage-1 setting with the best mean zone score on the chronologically last part
+    /// of the station's training routes, trained on the rest (counts from the rest only).
+    /// `None` when either part would be empty or no validation route has travel times.
+    fn choose_stage1(
+        &mut self,
+        code: &str,
+        station: &StationModel,
+        routes: &[&HistoricalRoute],
+        validation: &Validation,
+        seed: u64,
+    ) -> Result<Option<Stage1Setting>, LearnError> {
+        let mut sorted = routes.to_vec();
+        sorted.sort_by(|a, b| chronological_key(a).cmp(&chronological_key(b)));
+        let n = sorted.len();
+        let cut = ((1.0 - validation.fraction.clamp(0.0, 1.0)) * n as f64).floor() as usize;
+        let (fit, held) = sorted.split_at(cut.min(n));
+        let labels = &self.model.params.zone_model.labels;
+        let mut part = StationModel {
+            zone_model: ZoneModel::new(),
+            weights: station.weights,
+            routes: fit.len(),
+            stage1_setting: None,
+        };
+        for route in fit {
+            part.zone_model
+                .add_cycle(&driven_zone_cycle(route), labels.weight(route.label));
+        }
+        let fit_examples: Vec<ZoneExample> = fit
+            .iter()
+            .map(|r| self.zone_example(&part, r, self.options.leave_one_out))
+            .collect();
+        let held_examples: Vec<(ZoneExample, ZoneTimes)> = held
+            .iter()
+            .filter_map(|r| {
+                let times = zone_times(r)?;
+                Some((self.zone_example(&part, r, false), times))
+            })
+            .collect();
+        if fit_examples.is_empty() || held_examples.is_empty() {
+            return Ok(None);
+        }
+        let refs: Vec<&ZoneExample> = fit_examples.iter().collect();
+        let mut best: Option<(f64, Stage1Setting)> = None;
+        for setting in validation.settings() {
+            let w = self.stage1(code, &refs, &setting, false, seed)?;
+            let mut total = 0.0;
+            for (r, (ex, times)) in held_examples.iter().enumerate() {
+                let costs = ex.features.costs_all(&w)?;
+                let tour = self.solve(&costs, derive_seed(seed, r as u64), None)?;
+                let proposed: Vec<usize> = tour
+                    .iter()
+                    .flat_map(|&z| ex.zones.members()[z].iter().copied())
+                    .collect();
+                total += times.score_orders(ex.route.driven(), &proposed);
+            }
+            let score = total / held_examples.len() as f64;
+            if best.is_none_or(|(b, _)| score < b) {
+                best = Some((score, setting));
+            }
+        }
+        Ok(best.map(|(_, setting)| setting))
     }
 
     fn zone_example<'r>(
         &self,
         station: &StationModel,
         route: &'r HistoricalRoute,
+        leave_one_out: bool,
     ) -> ZoneExample<'r> {
         let zones = InstanceZones::new(&route.instance);
-        let exclude = self.options.leave_one_out.then(|| {
+        let exclude = leave_one_out.then(|| {
             let weight = self.model.params.zone_model.labels.weight(route.label);
             station
                 .zone_model
@@ -247,28 +409,41 @@ impl Trainer<'_> {
     fn stage1(
         &mut self,
         code: &str,
-        examples: &[ZoneExample],
+        examples: &[&ZoneExample],
+        setting: &Stage1Setting,
+        report: bool,
         seed: u64,
-    ) -> Result<[f64; 2], LearnError> {
+    ) -> Result<[f64; STAGE1_FEATURES], LearnError> {
         let o = self.options;
-        let perceptron = Perceptron::new(o.initial.stage1, o.stage1_rate, Direction::TowardsTruth)
-            .non_negative();
+        let mut fixed = [false; STAGE1_FEATURES];
+        for (f, learned) in fixed[2..].iter_mut().zip(o.stage1_features) {
+            *f = !learned;
+        }
+        let perceptron = Perceptron::new(
+            o.initial.stage1_all(),
+            setting.rate,
+            Direction::TowardsTruth,
+        )
+        .non_negative()
+        .with_fixed(fixed);
         let epochs = Epochs {
             station: code,
             phase: Phase::Stage1,
-            epochs: o.stage1_epochs,
+            epochs: setting.epochs,
             examples: examples.len(),
             seed,
+            averaged: setting.averaged,
+            report,
         };
         self.run_perceptron(
             &epochs,
             perceptron,
-            |r, w| Ok(((), examples[r].features.costs(*w)?)),
+            |r, w| Ok(((), examples[r].features.costs_all(w)?)),
             |_, r, tour| {
-                let ex = &examples[r];
+                let ex = examples[r];
                 (
-                    ex.features.phi(&ex.truth),
-                    ex.features.phi(tour),
+                    ex.features.phi_all(&ex.truth),
+                    ex.features.phi_all(tour),
                     tour != ex.truth,
                 )
             },
@@ -280,12 +455,12 @@ impl Trainer<'_> {
         &mut self,
         code: &str,
         examples: &[ZoneExample],
-        w: [f64; 2],
+        w: [f64; STAGE1_FEATURES],
         seed: u64,
     ) -> Result<Vec<Vec<usize>>, LearnError> {
         let mut tours = Vec::with_capacity(examples.len());
         for (r, ex) in examples.iter().enumerate() {
-            let costs = ex.features.costs(w)?;
+            let costs = ex.features.costs_all(&w)?;
             tours.push(self.solve(&costs, derive_seed(seed, r as u64), None)?);
             self.tick(code, Phase::ZoneOrders, 0, 0)?;
         }
@@ -314,6 +489,8 @@ impl Trainer<'_> {
             epochs: o.stage2_epochs,
             examples: examples.len(),
             seed,
+            averaged: o.averaged,
+            report: true,
         };
         let speed = self.model.params.speed_mps;
         self.run_perceptron(
@@ -361,10 +538,12 @@ impl Trainer<'_> {
                 perceptron.step(wrong, &phi_true, &phi_pred);
                 mistakes += usize::from(wrong);
                 warm[r] = Some(tour);
-                self.tick(epochs.station, epochs.phase, epoch, mistakes)?;
+                if epochs.report {
+                    self.tick(epochs.station, epochs.phase, epoch, mistakes)?;
+                }
             }
         }
-        Ok(perceptron.result(self.options.averaged))
+        Ok(perceptron.result(epochs.averaged))
     }
 
     /// The visiting order of an epoch: shuffled with a seeded RNG, or the input order.
@@ -514,6 +693,81 @@ mod tests {
         )
         .unwrap();
         assert_eq!(tour, ex_zones.sequence(routes[1].driven()));
+    }
+
+    fn with_travel_times(mut route: HistoricalRoute) -> HistoricalRoute {
+        let nodes = route.instance.nodes();
+        let n = nodes.len();
+        let data = (0..n * n)
+            .map(|k| crate::domain::haversine_m(nodes[k / n].location, nodes[k % n].location) / 10.0)
+            .collect();
+        let travel = crate::domain::TravelMatrix::from_flat(n, data).unwrap();
+        route.instance.set_travel(travel).unwrap();
+        route
+    }
+
+    fn distance_start() -> TrainOptions {
+        TrainOptions {
+            initial: Weights {
+                stage1: [1.0, 0.0],
+                ..Weights::default()
+            },
+            stage1_epochs: 2,
+            stage2_epochs: 0,
+            stage1_rate: 0.5,
+            shuffle: false,
+            ..TrainOptions::default()
+        }
+    }
+
+    #[test]
+    fn extra_stage1_features_are_learned_only_when_enabled_and_stay_non_negative() {
+        let routes = history();
+        let fit = |features| {
+            let opts = TrainOptions {
+                stage1_features: features,
+                ..distance_start()
+            };
+            train(&routes, ModelParams::default(), &opts, &BruteForce, &NoProgress, None)
+                .unwrap()
+                .stations["DTS1"]
+                .weights
+        };
+        assert_eq!(fit([false; EXTRA_FEATURES]).stage1_extra, [0.0; EXTRA_FEATURES]);
+        let w = fit([true; EXTRA_FEATURES]);
+        assert!(w.stage1_extra.iter().all(|&v| v >= 0.0), "{w:?}");
+        // The drivers alternate parents: the parent-level p learns that.
+        assert!(w.stage1_extra[0] > 0.0, "{w:?}");
+    }
+
+    #[test]
+    fn validation_chooses_the_rate_that_predicts_the_later_routes() {
+        let routes: Vec<HistoricalRoute> = history().into_iter().map(with_travel_times).collect();
+        let opts = TrainOptions {
+            validation: Some(Validation {
+                fraction: 0.25,
+                rates: vec![0.0, 0.5],
+                epochs: vec![2],
+                averaged: vec![false],
+            }),
+            ..distance_start()
+        };
+        let m = train(&routes, ModelParams::default(), &opts, &BruteForce, &NoProgress, None)
+            .unwrap();
+        let chosen = m.stations["DTS1"].stage1_setting;
+        assert_eq!(
+            chosen,
+            Some(Stage1Setting {
+                rate: 0.5,
+                epochs: 2,
+                averaged: false
+            })
+        );
+        assert!(m.stations["DTS1"].weights.stage1[1] > 0.0);
+        // Without travel times there is nothing to validate on: the options' setting.
+        let m = train(&history(), ModelParams::default(), &opts, &BruteForce, &NoProgress, None)
+            .unwrap();
+        assert_eq!(m.stations["DTS1"].stage1_setting, None);
     }
 
     #[test]

@@ -243,6 +243,55 @@ impl ZoneModel {
         out
     }
 
+    /// `log p` of the transition between the zones' keys at `level` (1: parents), the
+    /// paper's formula over the instance's distinct keys at that level (a key may follow
+    /// itself: two sibling zones in a row), for every pair of instance zones (m x m,
+    /// diagonal 0). A separate stage-1 feature, whatever the backoff.
+    pub fn level_log_probabilities(
+        &self,
+        zones: &[ZoneId],
+        level: usize,
+        params: &ZoneModelParams,
+        exclude: Option<&RouteTransitions>,
+    ) -> Vec<f64> {
+        let m = zones.len();
+        let mut out = vec![0.0; m * m];
+        if m < 2 || level >= LEVELS {
+            return out;
+        }
+        let keys = self.level_keys(zones, level);
+        let k = keys.multiplicity.len();
+        let mut model_of = vec![None; k];
+        for (z, &l) in keys.local.iter().enumerate() {
+            model_of[l] = keys.model[z];
+        }
+        let alpha = params.alpha.max(0.0);
+        let mut log_p = vec![0.0; k * k];
+        for a in 0..k {
+            let counts: Vec<f64> = (0..k)
+                .map(|b| match (model_of[a], model_of[b]) {
+                    (Some(x), Some(y)) => self.count_ids(level, x, y, exclude),
+                    _ => 0.0,
+                })
+                .collect();
+            let total = counts.iter().sum::<f64>() + alpha * k as f64;
+            for b in 0..k {
+                let p = if total > 0.0 {
+                    (counts[b] + alpha) / total
+                } else {
+                    1.0 / k as f64
+                };
+                log_p[a * k + b] = p.max(MIN_PROBABILITY).ln();
+            }
+        }
+        for a in 0..m {
+            for b in (0..m).filter(|&b| b != a) {
+                out[a * m + b] = log_p[keys.local[a] * k + keys.local[b]];
+            }
+        }
+        out
+    }
+
     /// Row a's counts at a level into `n` (each divided among the instance zones sharing the
     /// target's key), returning their sum.
     fn shared_counts(
@@ -484,6 +533,28 @@ mod tests {
                 .sum();
             assert!((row - 1.0).abs() < 1e-9, "row {a}: {row}");
         }
+    }
+
+    #[test]
+    fn parent_level_probabilities_follow_the_formula_over_the_parents() {
+        let m = history();
+        // Parents: s, A-1.1 (twice), A-2.1. Level-1 counts from: self 3, A-2.1 2,
+        // s 3 (one cycle ends in A-2.1 -> s); alpha 0.1 over 3 distinct parents.
+        let zones = cycle(&["s", "A-1.1A", "A-1.1B", "A-2.1A"]);
+        let lp = m.level_log_probabilities(&zones, 1, &paper_params(0.1), None);
+        let p = |a: usize, b: usize| lp[a * 4 + b].exp();
+        let total = 3.0 + 2.0 + 3.0 + 0.3;
+        assert!((p(1, 2) - 3.1 / total).abs() < 1e-12);
+        assert!((p(2, 1) - 3.1 / total).abs() < 1e-12);
+        assert!((p(1, 3) - 2.1 / total).abs() < 1e-12);
+        assert!((p(2, 0) - 3.1 / total).abs() < 1e-12);
+        assert_eq!(lp[0], 0.0);
+        // Leave-one-out takes the route's parent-level counts out.
+        let own = cycle(&["s", "A-1.1A", "A-1.1B"]);
+        let excluded = m.transitions(&own, 2.0);
+        let loo = m.level_log_probabilities(&zones, 1, &paper_params(0.1), Some(&excluded));
+        let p = |a: usize, b: usize| loo[a * 4 + b].exp();
+        assert!((p(1, 2) - 1.1 / (1.0 + 2.0 + 1.0 + 0.3)).abs() < 1e-12);
     }
 
     #[test]
