@@ -6,7 +6,8 @@
 //! routing), train_iters (when training; default the TrainOptions default), feats (three
 //! 0/1 flags: learn the parent-level p, same-parent, neighbouring-id stage-1 features),
 //! val (true|false: choose stage 1's rate/epochs on validation), rates, epochs (grids),
-//! methods (all|sop: only the sop rows).
+//! seed (training seed: shuffle order), val_counts (fit|all: validation routes' counts from the fitting part, or all training
+//! routes with leave-one-out), methods (all|sop: only the sop rows).
 
 use rayon::prelude::*;
 use routelore::data::dataset::{load_dataset, LoadOptions};
@@ -34,9 +35,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .map(str::to_owned)
         .collect();
     let mut params = ModelParams::default();
-    params.zone_model.backoff = match get("backoff", "none").as_str() {
+    params.zone_model.backoff = match get("backoff", "default").as_str() {
         "hierarchy" => Backoff::Hierarchy,
-        _ => Backoff::None,
+        "none" => Backoff::None,
+        _ => params.zone_model.backoff,
     };
     let budget = SolveBudget {
         iterations: args.get("iters").map(|v| v.parse()).transpose()?,
@@ -50,10 +52,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         },
         None => defaults.budget,
     };
-    let feats: Vec<bool> = get("feats", "000").chars().map(|c| c == '1').collect();
     let mut stage1_features = defaults.stage1_features;
-    for (f, &v) in stage1_features.iter_mut().zip(&feats) {
-        *f = v;
+    if let Some(feats) = args.get("feats") {
+        for (f, c) in stage1_features.iter_mut().zip(feats.chars()) {
+            *f = c == '1';
+        }
     }
     let validation = match get("val", "default").as_str() {
         "true" => Some(Validation {
@@ -64,6 +67,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             epochs: match args.get("epochs") {
                 Some(v) => v.split(',').map(str::parse).collect::<Result<_, _>>()?,
                 None => Validation::default().epochs,
+            },
+            all_counts: get("val_counts", "fit") == "all",
+            averaged: match get("avg", "false").as_str() {
+                "both" => vec![false, true],
+                _ => vec![false],
             },
             ..Validation::default()
         }),
@@ -80,6 +88,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         budget: train_budget,
         stage1_features,
         validation,
+        seed: get("seed", "0").parse()?,
         ..defaults
     };
     let t0 = Instant::now();

@@ -29,7 +29,9 @@ pub use model::{Model, ModelError, ModelParams, StationModel, TrainingSummary, W
 pub use router::{RouteOptions, RoutePlan, RouteWarning, Router, StopMethod};
 pub use stage1::ZoneMethod;
 pub use stage2::{ArcClass, ClassCounts};
-pub use train::{train, NoProgress, Progress, Stage1Setting, TrainOptions, TrainProgress, Validation};
+pub use train::{
+    train, NoProgress, Progress, Stage1Setting, TrainOptions, TrainProgress, Validation,
+};
 pub use zone_model::{Backoff, LabelWeights, ZoneModel, ZoneModelParams};
 
 use crate::tsp::{Budget, CostMatrix, SolveRequest, TspError, TspSolver};

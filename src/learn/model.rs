@@ -2,8 +2,8 @@
 //! weights, every parameter, a summary of the training data and held-out metrics.
 
 use super::instance::{InstanceZones, DEFAULT_SPEED_MPS};
-use super::stage2::PAPER_PENALTIES;
 use super::stage1::{EXTRA_FEATURES, STAGE1_FEATURES};
+use super::stage2::PAPER_PENALTIES;
 use super::train::{Stage1Setting, TrainOptions};
 use super::zone_model::{ZoneModel, ZoneModelParams};
 use crate::domain::{HistoricalRoute, ZoneId};
@@ -240,6 +240,17 @@ fn summarise(routes: &[HistoricalRoute]) -> TrainingSummary {
 mod tests {
     use super::*;
     use crate::learn::testutil::history;
+
+    #[test]
+    fn weights_without_the_extra_stage1_features_read_as_the_papers_model() {
+        let json = r#"{"stage1":[0.9,0.1],"stage2":[2,1,2,4,2,4,6]}"#;
+        let w: Weights = serde_json::from_str(json).unwrap();
+        assert_eq!(w.stage1_extra, [0.0; EXTRA_FEATURES]);
+        assert_eq!(w.stage1_all(), [0.9, 0.1, 0.0, 0.0, 0.0]);
+        let mut v = w;
+        v.set_stage1_all([1.0, 2.0, 3.0, 4.0, 5.0]);
+        assert_eq!((v.stage1, v.stage1_extra), ([1.0, 2.0], [3.0, 4.0, 5.0]));
+    }
 
     #[test]
     fn counts_the_driven_zone_cycles_and_summarises_the_data() {

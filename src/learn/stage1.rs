@@ -181,8 +181,7 @@ impl<'a> ZoneIdParts<'a> {
         let (prefix, inner) = zone.rsplit_once('.')?;
         let digits = inner.len() - inner.trim_start_matches(|c: char| c.is_ascii_digit()).len();
         let letters = &inner[digits..];
-        if digits == 0 || letters.len() != 1 || !letters.chars().all(|c| c.is_ascii_alphabetic())
-        {
+        if digits == 0 || letters.len() != 1 || !letters.chars().all(|c| c.is_ascii_alphabetic()) {
             return None;
         }
         Some(ZoneIdParts {
@@ -273,10 +272,17 @@ mod tests {
 
     #[test]
     fn zone_id_indicators_mark_siblings_and_neighbouring_inner_ids() {
-        let zones: Vec<ZoneId> = ["station:X", "D-16.2C", "D-16.2D", "D-16.3C", "D-16.2F", "E-1.2C"]
-            .iter()
-            .map(|z| z.to_string())
-            .collect();
+        let zones: Vec<ZoneId> = [
+            "station:X",
+            "D-16.2C",
+            "D-16.2D",
+            "D-16.3C",
+            "D-16.2F",
+            "E-1.2C",
+        ]
+        .iter()
+        .map(|z| z.to_string())
+        .collect();
         let [same, adjacent] = zone_id_indicators(&zones);
         let m = zones.len();
         let at = |v: &[f64], a: usize, b: usize| v[a * m + b];

@@ -9,18 +9,24 @@ use super::model::{driven_zone_cycle, Model, ModelParams, StationModel, Weights}
 use super::perceptron::{Direction, Perceptron};
 use super::router::zone_features;
 use super::stage1::{ZoneFeatures, EXTRA_FEATURES, STAGE1_FEATURES};
-use super::zone_model::ZoneModel;
 use super::stage2::ZoneOrderIndex;
+use super::zone_model::ZoneModel;
 use super::{solve_tour, LearnError, SolveBudget};
 use crate::domain::{HistoricalRoute, ZoneId};
-use crate::score::ZoneTimes;
 use crate::rng::{derive_seed, seeded};
+use crate::score::ZoneTimes;
 use crate::tsp::{CostMatrix, TspError, TspSolver};
 use rand::seq::SliceRandom;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
+
+/// The default iteration budget of a training TSP call. Measured on the three shared
+/// stations (BENCHMARKS.md, "Learning core"): 500 kicks learn the same stage-1 weights as
+/// the solver's default budget and a held-out stop score within noise (0.0401 vs 0.0405);
+/// one epoch of both stages over 352 routes takes seconds on one core.
+pub const TRAIN_ITERATIONS: u64 = 500;
 
 /// Every knob of training; each can be measured by `evaluate`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -43,7 +49,7 @@ pub struct TrainOptions {
     pub leave_one_out: bool,
     /// Start every TSP call from the route's previous prediction.
     pub warm_start: bool,
-    /// Budget of each TSP call.
+    /// Budget of each TSP call (default [`TRAIN_ITERATIONS`] iterations).
     pub budget: SolveBudget,
     /// Which stage-1 features beyond the paper are learned
     /// ([`super::stage1::EXTRA_FEATURES`]: parent-level `log p`, same parent, neighbouring
@@ -59,8 +65,13 @@ pub struct TrainOptions {
 #[serde(default)]
 pub struct Validation {
     /// The chronologically last fraction of each station's training routes (by date,
-    /// departure time, route id) is validation; the counts come from the rest only.
+    /// departure time, route id) is validation.
     pub fraction: f64,
+    /// Where the validation routes' transition probabilities come from: `false`, the
+    /// counts of the fitting part only (as the test part will see the training part, but
+    /// with less data); `true`, all training routes' counts with leave-one-out (as much
+    /// data as the final model, the same estimate training uses).
+    pub all_counts: bool,
     pub rates: Vec<f64>,
     pub epochs: Vec<usize>,
     pub averaged: Vec<bool>,
@@ -70,6 +81,7 @@ impl Default for Validation {
     fn default() -> Self {
         Validation {
             fraction: 0.2,
+            all_counts: false,
             rates: vec![1e-4, 1e-3, 1e-2],
             epochs: vec![1, 3],
             averaged: vec![false],
@@ -116,9 +128,12 @@ impl Default for TrainOptions {
             averaged: false,
             leave_one_out: true,
             warm_start: true,
-            budget: SolveBudget::default(),
-            stage1_features: [false; EXTRA_FEATURES],
-            validation: None,
+            budget: SolveBudget {
+                iterations: Some(TRAIN_ITERATIONS),
+                millis: None,
+            },
+            stage1_features: [true; EXTRA_FEATURES],
+            validation: Some(Validation::default()),
         }
     }
 }
@@ -330,17 +345,22 @@ impl Trainer<'_> {
         let n = sorted.len();
         let cut = ((1.0 - validation.fraction.clamp(0.0, 1.0)) * n as f64).floor() as usize;
         let (fit, held) = sorted.split_at(cut.min(n));
-        let labels = &self.model.params.zone_model.labels;
-        let mut part = StationModel {
-            zone_model: ZoneModel::new(),
-            weights: station.weights,
-            routes: fit.len(),
-            stage1_setting: None,
+        let part = if validation.all_counts {
+            station.clone()
+        } else {
+            let labels = &self.model.params.zone_model.labels;
+            let mut part = StationModel {
+                zone_model: ZoneModel::new(),
+                weights: station.weights,
+                routes: fit.len(),
+                stage1_setting: None,
+            };
+            for route in fit {
+                part.zone_model
+                    .add_cycle(&driven_zone_cycle(route), labels.weight(route.label));
+            }
+            part
         };
-        for route in fit {
-            part.zone_model
-                .add_cycle(&driven_zone_cycle(route), labels.weight(route.label));
-        }
         let fit_examples: Vec<ZoneExample> = fit
             .iter()
             .map(|r| self.zone_example(&part, r, self.options.leave_one_out))
@@ -349,7 +369,7 @@ impl Trainer<'_> {
             .iter()
             .filter_map(|r| {
                 let times = zone_times(r)?;
-                Some((self.zone_example(&part, r, false), times))
+                Some((self.zone_example(&part, r, validation.all_counts), times))
             })
             .collect();
         if fit_examples.is_empty() || held_examples.is_empty() {
@@ -699,7 +719,9 @@ mod tests {
         let nodes = route.instance.nodes();
         let n = nodes.len();
         let data = (0..n * n)
-            .map(|k| crate::domain::haversine_m(nodes[k / n].location, nodes[k % n].location) / 10.0)
+            .map(|k| {
+                crate::domain::haversine_m(nodes[k / n].location, nodes[k % n].location) / 10.0
+            })
             .collect();
         let travel = crate::domain::TravelMatrix::from_flat(n, data).unwrap();
         route.instance.set_travel(travel).unwrap();
@@ -728,12 +750,22 @@ mod tests {
                 stage1_features: features,
                 ..distance_start()
             };
-            train(&routes, ModelParams::default(), &opts, &BruteForce, &NoProgress, None)
-                .unwrap()
-                .stations["DTS1"]
+            train(
+                &routes,
+                ModelParams::default(),
+                &opts,
+                &BruteForce,
+                &NoProgress,
+                None,
+            )
+            .unwrap()
+            .stations["DTS1"]
                 .weights
         };
-        assert_eq!(fit([false; EXTRA_FEATURES]).stage1_extra, [0.0; EXTRA_FEATURES]);
+        assert_eq!(
+            fit([false; EXTRA_FEATURES]).stage1_extra,
+            [0.0; EXTRA_FEATURES]
+        );
         let w = fit([true; EXTRA_FEATURES]);
         assert!(w.stage1_extra.iter().all(|&v| v >= 0.0), "{w:?}");
         // The drivers alternate parents: the parent-level p learns that.
@@ -743,30 +775,46 @@ mod tests {
     #[test]
     fn validation_chooses_the_rate_that_predicts_the_later_routes() {
         let routes: Vec<HistoricalRoute> = history().into_iter().map(with_travel_times).collect();
-        let opts = TrainOptions {
+        let opts = |all_counts| TrainOptions {
             validation: Some(Validation {
                 fraction: 0.25,
+                all_counts,
                 rates: vec![0.0, 0.5],
                 epochs: vec![2],
                 averaged: vec![false],
             }),
             ..distance_start()
         };
-        let m = train(&routes, ModelParams::default(), &opts, &BruteForce, &NoProgress, None)
+        for all_counts in [false, true] {
+            let m = train(
+                &routes,
+                ModelParams::default(),
+                &opts(all_counts),
+                &BruteForce,
+                &NoProgress,
+                None,
+            )
             .unwrap();
-        let chosen = m.stations["DTS1"].stage1_setting;
-        assert_eq!(
-            chosen,
-            Some(Stage1Setting {
+            let chosen = m.stations["DTS1"].stage1_setting;
+            let expected = Stage1Setting {
                 rate: 0.5,
                 epochs: 2,
-                averaged: false
-            })
-        );
-        assert!(m.stations["DTS1"].weights.stage1[1] > 0.0);
+                averaged: false,
+            };
+            assert_eq!(chosen, Some(expected), "all_counts {all_counts}");
+            assert!(m.stations["DTS1"].weights.stage1[1] > 0.0);
+        }
+        let opts = opts(false);
         // Without travel times there is nothing to validate on: the options' setting.
-        let m = train(&history(), ModelParams::default(), &opts, &BruteForce, &NoProgress, None)
-            .unwrap();
+        let m = train(
+            &history(),
+            ModelParams::default(),
+            &opts,
+            &BruteForce,
+            &NoProgress,
+            None,
+        )
+        .unwrap();
         assert_eq!(m.stations["DTS1"].stage1_setting, None);
     }
 

@@ -61,9 +61,11 @@ impl LabelWeights {
 #[serde(rename_all = "snake_case")]
 pub enum Backoff {
     /// The paper's formula: an unseen transition gets the pseudo-count `alpha`.
-    #[default]
     None,
-    /// Back off through the zone-id hierarchy (see the module docs).
+    /// Back off through the zone-id hierarchy (see the module docs). The default: with the
+    /// stage-1 features beyond the paper and validation it improved the held-out zone score
+    /// on all three shared stations (BENCHMARKS.md, "Learning core").
+    #[default]
     Hierarchy,
 }
 
@@ -443,6 +445,7 @@ mod tests {
     fn paper_params(alpha: f64) -> ZoneModelParams {
         ZoneModelParams {
             alpha,
+            backoff: Backoff::None,
             ..ZoneModelParams::default()
         }
     }
