@@ -32,7 +32,7 @@ pub struct EvaluateArgs {
     split: SplitSpec,
     #[command(flatten)]
     train: TrainFlags,
-    /// TSP iterations per routing call on the test part; the solver's default if unset.
+    /// TSP iterations per routing call on the test part (default: the router's, 1,000).
     #[arg(long)]
     iterations: Option<u64>,
     /// Millisecond cap per routing call on the test part.

@@ -5,9 +5,11 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use routelore::data::{load_dataset, LoadOptions};
 use routelore::domain::{HistoricalRoute, Quality};
+use routelore::learn::stage1::EXTRA_FEATURES;
+use routelore::learn::train::TRAIN_ITERATIONS;
 use routelore::learn::{
-    split_routes, train, Backoff, LabelWeights, LearnError, Model, ModelParams, SolveBudget, Split,
-    SplitSpec, TrainOptions, TrainProgress,
+    split_routes, train, Backoff, LabelWeights, LearnError, Model, ModelParams, RouteOptions,
+    SolveBudget, Split, SplitSpec, TrainOptions, TrainProgress,
 };
 use routelore::tsp::DefaultSolver;
 use std::collections::BTreeMap;
@@ -32,9 +34,19 @@ pub struct TrainFlags {
     /// Perceptron epochs of each stage.
     #[arg(long, default_value_t = 1)]
     pub epochs: usize,
-    /// Learning rate delta of both stages.
+    /// Learning rate delta of stage 2, and of stage 1 with `--no-validation` (by default
+    /// stage 1's rate and epochs are chosen per station on a validation part of the
+    /// training routes).
     #[arg(long, default_value_t = 1e-3)]
     pub learning_rate: f64,
+    /// Use `--learning-rate` and `--epochs` for stage 1 instead of choosing them on the
+    /// chronologically last 20% of each station's training routes.
+    #[arg(long)]
+    pub no_validation: bool,
+    /// Learn only the paper's two stage-1 weights (no parent-level probability, same-parent
+    /// or neighbouring-inner-id features).
+    #[arg(long)]
+    pub no_extra_features: bool,
     /// Weight of each label's routes in the zone counts, e.g. `High=1,Medium=1,Low=0`
     /// (0 excludes a label; unlisted labels keep 1).
     #[arg(long, value_parser = parse_label_weights)]
@@ -52,14 +64,14 @@ pub struct TrainFlags {
     #[arg(long)]
     pub no_warm_start: bool,
     /// Unseen zone transitions: `none` (pseudo-count) or `hierarchy` (zone-id ancestors).
-    #[arg(long, default_value = "none", value_parser = parse_backoff)]
+    #[arg(long, default_value = "hierarchy", value_parser = parse_backoff)]
     pub backoff: Backoff,
     /// Transition pseudo-count alpha.
     #[arg(long, default_value_t = 0.1)]
     pub alpha: f64,
-    /// TSP iterations (local-search kicks) per training call; the solver's default if unset.
-    #[arg(long)]
-    pub train_iterations: Option<u64>,
+    /// TSP iterations (local-search kicks) per training call.
+    #[arg(long, default_value_t = TRAIN_ITERATIONS)]
+    pub train_iterations: u64,
     /// Cap in milliseconds per training TSP call (makes training depend on the machine).
     #[arg(long)]
     pub train_budget_ms: Option<u64>,
@@ -87,11 +99,22 @@ impl TrainFlags {
             leave_one_out: !self.no_leave_one_out,
             warm_start: !self.no_warm_start,
             budget: SolveBudget {
-                iterations: self.train_iterations,
+                iterations: Some(self.train_iterations),
                 millis: self.train_budget_ms,
             },
-            ..TrainOptions::default()
+            ..self.feature_and_validation_defaults()
         }
+    }
+
+    fn feature_and_validation_defaults(&self) -> TrainOptions {
+        let mut defaults = TrainOptions::default();
+        if self.no_validation {
+            defaults.validation = None;
+        }
+        if self.no_extra_features {
+            defaults.stage1_features = [false; EXTRA_FEATURES];
+        }
+        defaults
     }
 }
 
@@ -129,8 +152,13 @@ fn parse_backoff(text: &str) -> Result<Backoff, String> {
 }
 
 /// A TSP budget from the command line: iterations and/or a millisecond cap.
+/// The routing budget of one TSP call; without either limit, the router's default
+/// ([`RouteOptions::default`]: a fixed iteration count, deterministic).
 pub fn solve_budget(iterations: Option<u64>, millis: Option<u64>) -> SolveBudget {
-    SolveBudget { iterations, millis }
+    match (iterations, millis) {
+        (None, None) => RouteOptions::default().budget,
+        _ => SolveBudget { iterations, millis },
+    }
 }
 
 /// Loads the data set (travel times included) and splits it; without a spec every route

@@ -29,10 +29,10 @@ pub struct RouteArgs {
     #[arg(long)]
     out: PathBuf,
     /// `<stage1>/<weights>` (stage1: distance, markov, markov_distance, sop; weights: mild,
-    /// paper, sop) or `travel_time`; the router's default (`sop/sop`) if unset.
+    /// paper, sop) or `travel_time`; the router's default (`sop/paper`) if unset.
     #[arg(long)]
     method: Option<MethodSpec>,
-    /// TSP iterations per call (deterministic); the solver's default if unset.
+    /// TSP iterations per call (deterministic; default: the router's, 1,000).
     #[arg(long)]
     iterations: Option<u64>,
     /// Millisecond cap per TSP call (two calls per route).

@@ -4,7 +4,7 @@
 use super::instance::{InstanceZones, TravelTimes};
 use super::model::{Model, StationModel, Weights};
 use super::stage1::{zone_id_indicators, ZoneFeatures, ZoneMethod};
-use super::stage2::{travel_costs, ClassCounts, ZoneOrderIndex};
+use super::stage2::{travel_costs, ClassCounts, ZoneOrderIndex, PAPER_PENALTIES};
 use super::zone_model::RouteTransitions;
 use super::{solve_tour, LearnError, SolveBudget};
 use crate::domain::{RouteInstance, ZoneId};
@@ -37,13 +37,24 @@ pub struct RouteOptions {
     pub seed: u64,
 }
 
+/// TSP iterations (ILS kicks) per routing call by default: deterministic, about 18 ms per
+/// 100-220-stop route on one core, and within 0.001 of the 5,000-kick score on the real
+/// held-out routes (BENCHMARKS.md, "Learning core").
+pub const ROUTE_ITERATIONS: u64 = 1_000;
+
 impl Default for RouteOptions {
-    /// The learned method on both stages.
+    /// The product's default: the learned zone order (`sop`) with the paper's stage-2
+    /// penalties (2,1,2,4,2,4,6). Learned stage-2 weights lost to these penalties on every
+    /// measurement (held-out stop score 0.0409 vs 0.0382, and 0.0472 vs 0.0432 at other
+    /// settings), as METHOD.md predicts, so `StopMethod::Sop` stays an option, not the default.
     fn default() -> Self {
         RouteOptions {
             zones: ZoneMethod::Sop,
-            stops: StopMethod::Sop,
-            budget: SolveBudget::default(),
+            stops: StopMethod::Penalties(PAPER_PENALTIES),
+            budget: SolveBudget {
+                iterations: Some(ROUTE_ITERATIONS),
+                millis: None,
+            },
             seed: 0,
         }
     }
