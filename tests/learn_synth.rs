@@ -1,8 +1,13 @@
 //! End to end on synthetic data: the drivers' hidden zone order is learnable, so `sop`
 //! (trained on the chronological training part) beats `distance` by a wide margin on the
-//! held-out part, at both stages.
+//! held-out part, at both stages (measured at seed 11: zone score 0.039 vs 0.200, stop
+//! score 0.039 vs 0.093; seeds 12 and 13 give similar ratios).
+//!
+//! The territory is sized to the data, as `SynthConfig`'s docs ask: 48 zones and about 11
+//! zones per route, so the 32 training routes of a station see each preferred zone
+//! transition about 7 times.
 
-use routelore::data::synth::{Synth, SynthConfig};
+use routelore::data::synth::{Synth, SynthConfig, TerritoryShape};
 use routelore::learn::protocol::{stop_method, zone_method};
 use routelore::learn::{
     split_routes, train, HeldOutRoute, ModelParams, NoProgress, RouteOptions, Router, SolveBudget,
@@ -15,11 +20,16 @@ fn sop_recovers_the_latent_zone_order_better_than_distance() {
     let config = SynthConfig {
         stations: 3,
         routes_per_station: 40,
-        min_stops: 20,
-        max_stops: 45,
-        mean_stops: 30.0,
-        sd_stops: 6.0,
+        min_stops: 60,
+        max_stops: 100,
+        mean_stops: 80.0,
+        sd_stops: 8.0,
         seed: 11,
+        shape: TerritoryShape {
+            regions: (1, 1),
+            clusters: (2, 2),
+            zone_columns: 4,
+        },
         ..SynthConfig::default()
     };
     let routes = Synth::new(config).unwrap().historical_routes().unwrap();
@@ -34,9 +44,9 @@ fn sop_recovers_the_latent_zone_order_better_than_distance() {
         iterations: Some(40),
         millis: None,
     };
+    // The default learning rates: the test checks the method as shipped.
     let options = TrainOptions {
         budget,
-        stage1_rate: 0.01,
         ..TrainOptions::default()
     };
     let solver = DefaultSolver::default();
@@ -81,12 +91,12 @@ fn sop_recovers_the_latent_zone_order_better_than_distance() {
     };
     let (sop, distance) = (zone("sop"), zone("distance"));
     assert!(
-        sop < 0.9 * distance,
+        sop < 0.6 * distance,
         "zone score sop {sop} vs distance {distance}"
     );
     let (sop, distance) = (stop(ZoneMethod::Sop), stop(ZoneMethod::Distance));
     assert!(
-        sop < distance,
+        sop < 0.6 * distance,
         "stop score sop {sop} vs distance {distance}"
     );
 }

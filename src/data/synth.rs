@@ -3,12 +3,14 @@
 //! What the generator encodes (see README, "Synthetic data"):
 //! - each station (`DSY1`, `DSY2`, ...) has a territory: a grid of hierarchical zones
 //!   (`A-12.3B`), addresses clustered along a few streets inside each zone;
-//! - each route draws 30 to 250 stops (configurable) from a contiguous blob of zones;
+//! - each route draws 30 to 250 stops (configurable) from a run of consecutive zones of the
+//!   preferred order (a strip of the territory);
 //! - the driver visits the route's zones in the station's hidden preferred order
-//!   ([`Territory::preferred_order`]): a serpentine over regions and clusters with a
-//!   station-specific pattern inside clusters and deliberate detours, so that zone
-//!   transition counts beat centroid distances; noise swaps neighbouring zones (next2 and
-//!   prev jumps) and now and then re-enters a zone;
+//!   ([`Territory::preferred_order`]): lines of zones from the far side of the territory
+//!   back towards the station, each swept out on every other zone and back on the rest,
+//!   with deliberate detours; about twice as long as a plain sweep, so that zone
+//!   transition counts beat centroid distances by a wide margin; noise swaps neighbouring
+//!   zones (next2 and prev jumps) and now and then re-enters a zone;
 //! - inside a zone the order is nearest-neighbour by travel time, with a few swaps;
 //! - the quality label follows how far the route strays from the preferred order;
 //! - travel times are road-like and asymmetric ([`travel`]).
@@ -61,8 +63,12 @@ pub struct SynthConfig {
     pub sd_stops: f64,
     /// Mean drop-offs per zone of a route (the real data: about 7).
     pub stops_per_zone: f64,
+    /// Size the territory to the data: stage 1 learns zone transitions from counts, and a
+    /// station's routes see each preferred transition about
+    /// `routes x (mean_stops / stops_per_zone) / zones` times. The default (96 zones, about
+    /// 20 per route) gives about 10 at 50 routes per station.
     pub shape: TerritoryShape,
-    /// Share of clusters whose preferred zone order takes a deliberate detour.
+    /// Share of lines whose preferred zone order takes a deliberate detour.
     pub deviation_rate: f64,
     /// Share of drop-offs written without a zone (`null`).
     pub unzoned_rate: f64,
@@ -84,8 +90,8 @@ impl Default for SynthConfig {
             sd_stops: 45.0,
             stops_per_zone: 7.0,
             shape: TerritoryShape {
-                regions: (3, 2),
-                clusters: (3, 3),
+                regions: (2, 1),
+                clusters: (2, 2),
                 zone_columns: 4,
             },
             deviation_rate: 0.3,
@@ -406,7 +412,7 @@ impl RouteBuilder<'_> {
         let n = (wanted.max(0.0) as usize).clamp(config.min_stops, config.max_stops);
         let zone_count = ((n as f64 / config.stops_per_zone).ceil() as usize)
             .clamp(1, n.min(self.territory.zones.len()));
-        let zones = self.zone_blob(zone_count, &mut rng);
+        let zones = self.zone_run(zone_count, &mut rng);
         let per_zone = self.split_stops(&zones, n, &mut rng);
         let mut ids = two_letter_ids(n + 1, &mut rng);
         let station_id = ids.pop().unwrap_or_default();
@@ -450,25 +456,14 @@ impl RouteBuilder<'_> {
         out
     }
 
-    /// A contiguous set of zones grown from a random seed zone (Eden growth: a random
-    /// frontier cell joins at each step, which gives compact blobs).
-    fn zone_blob(&self, count: usize, rng: &mut Rng) -> Vec<usize> {
-        let t = self.territory;
-        let mut state = vec![0u8; t.zones.len()]; // 0 free, 1 frontier, 2 taken
-        let mut frontier = vec![rng.gen_range(0..t.zones.len())];
-        let mut blob = Vec::with_capacity(count);
-        while blob.len() < count && !frontier.is_empty() {
-            let zone = frontier.swap_remove(rng.gen_range(0..frontier.len()));
-            state[zone] = 2;
-            blob.push(zone);
-            for next in t.neighbours(zone) {
-                if state[next] == 0 {
-                    state[next] = 1;
-                    frontier.push(next);
-                }
-            }
-        }
-        blob
+    /// A run of `count` consecutive zones of the station's preferred order: a strip of the
+    /// territory. Runs start anywhere, so the routes of a station overlap and every
+    /// preferred transition recurs across them (about `routes x count / zones` times).
+    fn zone_run(&self, count: usize, rng: &mut Rng) -> Vec<usize> {
+        let order = self.territory.preferred_order();
+        let count = count.min(order.len());
+        let start = rng.gen_range(0..=order.len() - count);
+        order[start..start + count].to_vec()
     }
 
     /// Stops per zone: one each, the rest in proportion to the zones' densities.

@@ -96,7 +96,7 @@ pub struct Territory {
 
 impl Territory {
     /// Builds station `index`'s territory (code `DSY<index + 1>`) from the data set's seed.
-    /// `deviation_rate` is the share of clusters whose preferred order takes a deliberate
+    /// `deviation_rate` is the share of lines whose preferred order takes a deliberate
     /// detour (two zones swapped).
     pub fn generate(seed: u64, index: usize, shape: TerritoryShape, deviation_rate: f64) -> Self {
         let mut rng = seeded(derive_seed(seed, index as u64));
@@ -120,7 +120,7 @@ impl Territory {
             centre.0 + STATION_DISTANCE_M * bearing.cos(),
             centre.1 + STATION_DISTANCE_M * bearing.sin(),
         );
-        let preferred = preferred_order(&shape, deviation_rate, &mut rng);
+        let preferred = preferred_order(&shape, station_xy, deviation_rate, &mut rng);
         let mut rank = vec![0; preferred.len()];
         for (position, &zone) in preferred.iter().enumerate() {
             rank[zone] = position;
@@ -251,81 +251,65 @@ fn zone_id(shape: &TerritoryShape, (col, row): (usize, usize)) -> ZoneId {
     )
 }
 
-/// Cells of a w x h block in serpentine order (boustrophedon), row- or column-major, from
-/// a chosen corner; `comb` restarts every line from the same side instead of turning back.
-fn sweep(w: usize, h: usize, pattern: Sweep) -> Vec<(usize, usize)> {
-    let (outer, inner) = if pattern.column_major { (w, h) } else { (h, w) };
-    let mut cells = Vec::with_capacity(w * h);
-    for line in 0..outer {
-        let reverse = !pattern.comb && line % 2 == 1;
-        for step in 0..inner {
-            let step = if reverse { inner - 1 - step } else { step };
-            let (mut x, mut y) = if pattern.column_major {
-                (line, step)
-            } else {
-                (step, line)
-            };
-            if pattern.flip_x {
-                x = w - 1 - x;
-            }
-            if pattern.flip_y {
-                y = h - 1 - y;
-            }
-            cells.push((x, y));
+/// The station's preferred order, a fixed sweep that drivers learn and distance alone never
+/// picks. The territory is cut into lines (grid columns or rows, station-specific), and the
+/// lines are taken from the side farthest from the station towards it: drivers drive out
+/// to the far edge and work their way back. Each line is swept out and back: out on every
+/// other zone, back on the zones skipped (a tour about twice the length of a plain pass;
+/// think of a street delivered one side out and the other side back), from a
+/// station-specific end. A share `deviation_rate` of lines swap two zones two apart: a
+/// deliberate detour that only the drivers' history reveals.
+fn preferred_order(
+    shape: &TerritoryShape,
+    station_xy: (f64, f64),
+    deviation_rate: f64,
+    rng: &mut Rng,
+) -> Vec<usize> {
+    let (cols, rows) = shape.grid();
+    let along_columns = rng.gen_bool(0.5);
+    let flip_lines = rng.gen_bool(0.5);
+    let (lines, length) = if along_columns {
+        (cols, rows)
+    } else {
+        (rows, cols)
+    };
+    // Lines are columns (x = line) or rows (y = line); start from the one farthest away.
+    let station_line = if along_columns {
+        station_xy.0
+    } else {
+        station_xy.1
+    } / ZONE_SIZE_M;
+    let station_past_last_line = station_line > lines as f64 / 2.0;
+    let mut order = Vec::with_capacity(cols * rows);
+    for k in 0..lines {
+        let line = if station_past_last_line {
+            k
+        } else {
+            lines - 1 - k
+        };
+        let mut local: Vec<usize> = out_and_back(length)
+            .into_iter()
+            .map(|step| if flip_lines { length - 1 - step } else { step })
+            .map(|step| {
+                if along_columns {
+                    step * cols + line
+                } else {
+                    line * cols + step
+                }
+            })
+            .collect();
+        if local.len() >= 3 && rng.gen_bool(deviation_rate.clamp(0.0, 1.0)) {
+            let at = rng.gen_range(0..local.len() - 2);
+            local.swap(at, at + 2);
         }
-    }
-    cells
-}
-
-#[derive(Debug, Clone, Copy)]
-struct Sweep {
-    column_major: bool,
-    flip_x: bool,
-    flip_y: bool,
-    comb: bool,
-}
-
-impl Sweep {
-    fn random(rng: &mut Rng, comb: bool) -> Self {
-        Sweep {
-            column_major: rng.gen_bool(0.5),
-            flip_x: rng.gen_bool(0.5),
-            flip_y: rng.gen_bool(0.5),
-            comb,
-        }
-    }
-}
-
-/// The station's preferred order: regions in a serpentine, clusters of each region in a
-/// serpentine, and the zones of each cluster in a station-specific pattern (a serpentine,
-/// or a "comb" that restarts every row from the same side, which distance alone never
-/// chooses). A share of clusters swap two zones two apart: deliberate detours that only
-/// the drivers' history reveals.
-fn preferred_order(shape: &TerritoryShape, deviation_rate: f64, rng: &mut Rng) -> Vec<usize> {
-    let (cols, _) = shape.grid();
-    let region_sweep = Sweep::random(rng, false);
-    let cluster_sweep = Sweep::random(rng, false);
-    let comb = rng.gen_bool(0.5);
-    let zone_sweep = Sweep::random(rng, comb);
-    let mut order = Vec::with_capacity(cols * shape.grid().1);
-    for (rx, ry) in sweep(shape.regions.0, shape.regions.1, region_sweep) {
-        for (cx, cy) in sweep(shape.clusters.0, shape.clusters.1, cluster_sweep) {
-            let mut local: Vec<usize> = sweep(shape.zone_columns, ZONE_ROWS, zone_sweep)
-                .into_iter()
-                .map(|(zx, zy)| {
-                    let col = (rx * shape.clusters.0 + cx) * shape.zone_columns + zx;
-                    let row = (ry * shape.clusters.1 + cy) * ZONE_ROWS + zy;
-                    row * cols + col
-                })
-                .collect();
-            if local.len() >= 3 && rng.gen_bool(deviation_rate.clamp(0.0, 1.0)) {
-                let at = rng.gen_range(0..local.len() - 2);
-                local.swap(at, at + 2);
-            }
-            order.extend(local);
-        }
+        order.extend(local);
     }
     order
+}
+
+/// Positions 0..n out on the even ones and back on the odd ones: `0, 2, 4, 5, 3, 1`.
+fn out_and_back(n: usize) -> Vec<usize> {
+    (0..n).step_by(2).chain((1..n).step_by(2).rev()).collect()
 }
 
 #[cfg(test)]
@@ -372,19 +356,42 @@ mod tests {
     }
 
     #[test]
-    fn serpentine_and_comb_sweeps() {
-        let plain = Sweep {
-            column_major: false,
-            flip_x: false,
-            flip_y: false,
-            comb: false,
-        };
-        assert_eq!(sweep(2, 2, plain), vec![(0, 0), (1, 0), (1, 1), (0, 1)]);
-        let comb = Sweep {
-            comb: true,
-            ..plain
-        };
-        assert_eq!(sweep(2, 2, comb), vec![(0, 0), (1, 0), (0, 1), (1, 1)]);
+    fn lines_are_swept_out_and_back() {
+        assert_eq!(out_and_back(6), vec![0, 2, 4, 5, 3, 1]);
+        assert_eq!(out_and_back(3), vec![0, 2, 1]);
+        assert_eq!(out_and_back(1), vec![0]);
+    }
+
+    fn centre_distance(a: (f64, f64), b: (f64, f64)) -> f64 {
+        (a.0 - b.0).hypot(a.1 - b.1)
+    }
+
+    /// Length of a zone walk over cell centres (no station legs).
+    fn walk_length(t: &Territory, order: &[usize]) -> f64 {
+        order
+            .windows(2)
+            .map(|w| centre_distance(t.zones[w[0]].centre, t.zones[w[1]].centre))
+            .sum()
+    }
+
+    #[test]
+    fn preferred_order_starts_far_from_the_station_and_is_much_longer_than_a_plain_sweep() {
+        for index in 0..6 {
+            let t = Territory::generate(7, index, shape(), 0.3);
+            let order = t.preferred_order();
+            let from_station = |z: usize| centre_distance(t.zones[z].centre, t.station_xy);
+            let (first, last) = (order[0], order[order.len() - 1]);
+            assert!(from_station(first) > from_station(last), "station {index}");
+            // A plain serpentine over all cells (row by row, turning back each row) is at
+            // most one cell per step: the preferred walk is far longer.
+            let (cols, rows) = shape().grid();
+            let plain = (cols * rows - 1) as f64 * ZONE_SIZE_M;
+            let preferred = walk_length(&t, order);
+            assert!(
+                preferred > 1.6 * plain,
+                "station {index}: {preferred} vs {plain}"
+            );
+        }
     }
 
     #[test]

@@ -157,6 +157,14 @@ fn zone_changes(route: &SynthRoute) -> (usize, usize) {
     (same, total)
 }
 
+/// The true zone of every drop-off in driven order (also for unzoned stops).
+fn driven_zones(route: &SynthRoute) -> Vec<usize> {
+    route.driven[1..]
+        .iter()
+        .filter_map(|&i| route.nodes[i].zone)
+        .collect()
+}
+
 #[test]
 fn statistics_look_like_the_real_routes() {
     let config = SynthConfig {
@@ -174,10 +182,7 @@ fn statistics_look_like_the_real_routes() {
         let (s, t) = zone_changes(&route);
         same += s;
         total += t;
-        let visited: Vec<usize> = route.driven[1..]
-            .iter()
-            .filter_map(|&i| route.nodes[i].zone)
-            .collect();
+        let visited = driven_zones(&route);
         let distinct: HashSet<usize> = visited.iter().copied().collect();
         zones += distinct.len();
         entries += 1 + visited.windows(2).filter(|w| w[0] != w[1]).count();
@@ -251,10 +256,7 @@ fn transition_counts_recover_the_preferred_order() {
     let territory = &synth.territories()[0];
     let mut counts: HashMap<(usize, usize), usize> = HashMap::new();
     for route in synth.routes() {
-        let zones: Vec<usize> = route.driven[1..]
-            .iter()
-            .filter_map(|&i| route.nodes[i].zone)
-            .collect();
+        let zones = driven_zones(&route);
         for w in zones.windows(2).filter(|w| w[0] != w[1]) {
             *counts.entry((w[0], w[1])).or_default() += 1;
         }
@@ -285,6 +287,33 @@ fn transition_counts_recover_the_preferred_order() {
         beats_distance > 0,
         "the preferred order is not a nearest-cell walk"
     );
+}
+
+/// What stage 1 learns from: the zone transitions of a station's later routes must mostly
+/// have been driven in its earlier ones (the learner counts them per station); at the
+/// default size, 32 routes of a station.
+#[test]
+fn earlier_routes_cover_the_zone_transitions_of_later_ones() {
+    let config = SynthConfig {
+        stations: 1,
+        routes_per_station: 40,
+        seed: 6,
+        ..SynthConfig::default()
+    };
+    let synth = Synth::new(config).unwrap();
+    let transitions = |route: &SynthRoute| -> Vec<(usize, usize)> {
+        driven_zones(route)
+            .windows(2)
+            .filter(|w| w[0] != w[1])
+            .map(|w| (w[0], w[1]))
+            .collect()
+    };
+    let routes: Vec<SynthRoute> = synth.routes().collect();
+    let seen: HashSet<(usize, usize)> = routes[..32].iter().flat_map(transitions).collect();
+    let later: Vec<(usize, usize)> = routes[32..].iter().flat_map(transitions).collect();
+    let covered = later.iter().filter(|t| seen.contains(t)).count() as f64 / later.len() as f64;
+    // Measured 0.80 at this seed: the rest are the noise's one-off swaps and re-entries.
+    assert!(covered > 0.75, "covered share {covered}");
 }
 
 #[test]
