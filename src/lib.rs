@@ -8,11 +8,12 @@
 //! - [`learn`]: the zone model, the two-stage router and the structured perceptron.
 //!
 //! None of these modules knows about HTTP, databases or async runtimes; the service layer
-//! sits on top of them.
+//! sits on top of them: [`service`] (HTTP, database, async runtime).
 
 pub mod data;
 pub mod domain;
 pub mod learn;
 pub mod rng;
 pub mod score;
+pub mod service;
 pub mod tsp;

@@ -1,0 +1,533 @@
+openapi: 3.1.0
+info:
+  title: routelore
+  version: 0.1.0
+  summary: Delivery stop sequences learned from drivers' history.
+  description: |
+    Every error is an RFC 9457 `application/problem+json` document; `field` names the bad
+    field as a JSON path (`stops[3].lat`). Every response carries an `x-request-id` header
+    (the request's own, or a new one).
+  license:
+    name: MIT OR Apache-2.0
+    identifier: MIT OR Apache-2.0
+servers:
+  - url: http://127.0.0.1:8080
+paths:
+  /healthz:
+    get:
+      operationId: healthz
+      summary: The process is alive.
+      responses:
+        "200":
+          description: Alive.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [status]
+                properties:
+                  status: {type: string, const: ok}
+  /readyz:
+    get:
+      operationId: readyz
+      summary: Ready to route (database reachable, a model loaded, not draining).
+      responses:
+        "200":
+          description: Ready.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Readiness"}
+        "503":
+          description: Not ready; the body says why.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Readiness"}
+  /metrics:
+    get:
+      operationId: metrics
+      summary: Prometheus metrics (text exposition format).
+      responses:
+        "200":
+          description: Metrics.
+          content:
+            text/plain:
+              schema: {type: string}
+  /openapi.yaml:
+    get:
+      operationId: openapi
+      summary: This document.
+      responses:
+        "200":
+          description: The OpenAPI description.
+          content:
+            application/yaml:
+              schema: {type: string}
+  /route:
+    post:
+      operationId: route
+      summary: Sequence one route with the active model.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/RouteRequest"}
+      responses:
+        "200":
+          description: The recommended sequence.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/RouteResponse"}
+        "400": {$ref: "#/components/responses/MalformedJson"}
+        "413": {$ref: "#/components/responses/PayloadTooLarge"}
+        "415": {$ref: "#/components/responses/UnsupportedMediaType"}
+        "422": {$ref: "#/components/responses/InvalidField"}
+        "500": {$ref: "#/components/responses/Internal"}
+        "503": {$ref: "#/components/responses/Unavailable"}
+  /routes:
+    post:
+      operationId: routes
+      summary: Sequence a batch of routes; one bad route fails only its own entry.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              type: object
+              additionalProperties: false
+              required: [routes]
+              properties:
+                routes:
+                  type: array
+                  items: {$ref: "#/components/schemas/RouteRequest"}
+      responses:
+        "200":
+          description: One result per route, in request order.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [results]
+                properties:
+                  results:
+                    type: array
+                    items:
+                      oneOf:
+                        - type: object
+                          required: [route]
+                          additionalProperties: false
+                          properties:
+                            route: {$ref: "#/components/schemas/RouteResponse"}
+                        - type: object
+                          required: [error]
+                          additionalProperties: false
+                          properties:
+                            error: {$ref: "#/components/schemas/Problem"}
+        "400": {$ref: "#/components/responses/MalformedJson"}
+        "413": {$ref: "#/components/responses/PayloadTooLarge"}
+        "415": {$ref: "#/components/responses/UnsupportedMediaType"}
+        "422": {$ref: "#/components/responses/InvalidField"}
+        "500": {$ref: "#/components/responses/Internal"}
+        "503": {$ref: "#/components/responses/Unavailable"}
+  /history:
+    post:
+      operationId: storeHistory
+      summary: Store driven routes for training, in the challenge's file shapes; idempotent by route id.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/HistoryRequest"}
+      responses:
+        "200":
+          description: What was stored.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/HistoryResponse"}
+        "400": {$ref: "#/components/responses/MalformedJson"}
+        "413": {$ref: "#/components/responses/PayloadTooLarge"}
+        "415": {$ref: "#/components/responses/UnsupportedMediaType"}
+        "422": {$ref: "#/components/responses/InvalidField"}
+        "500": {$ref: "#/components/responses/Internal"}
+  /history/stats:
+    get:
+      operationId: historyStats
+      summary: Stored routes per station.
+      responses:
+        "200":
+          description: Counts.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/HistoryStats"}
+        "500": {$ref: "#/components/responses/Internal"}
+  /models:
+    get:
+      operationId: listModels
+      summary: All models, newest first (metadata and metrics, not the artifacts).
+      responses:
+        "200":
+          description: The models.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [active_version, serving_version, models]
+                properties:
+                  active_version: {type: [integer, "null"]}
+                  serving_version: {type: [integer, "null"]}
+                  models:
+                    type: array
+                    items: {$ref: "#/components/schemas/Model"}
+        "500": {$ref: "#/components/responses/Internal"}
+  /models/{version}:
+    get:
+      operationId: getModel
+      summary: One model's metadata and metrics.
+      parameters:
+        - {$ref: "#/components/parameters/Version"}
+      responses:
+        "200":
+          description: The model.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Model"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "422": {$ref: "#/components/responses/InvalidField"}
+        "500": {$ref: "#/components/responses/Internal"}
+  /models/{version}/activate:
+    post:
+      operationId: activateModel
+      summary: Make this model the active one and serve it (roll forward or back).
+      parameters:
+        - {$ref: "#/components/parameters/Version"}
+      responses:
+        "200":
+          description: The model, now active.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Model"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/Conflict"}
+        "422": {$ref: "#/components/responses/InvalidField"}
+        "500": {$ref: "#/components/responses/Internal"}
+  /train:
+    post:
+      operationId: startTraining
+      summary: Start a training job in the background.
+      parameters:
+        - name: Idempotency-Key
+          in: header
+          required: false
+          description: Repeating a request with the same key returns the first job; a different body with the same key is refused (422).
+          schema: {type: string, minLength: 1, maxLength: 255}
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/TrainRequest"}
+      responses:
+        "202":
+          description: Accepted; poll the `Location`.
+          headers:
+            Location:
+              description: "`/train/{id}`"
+              schema: {type: string}
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [job_id, status]
+                properties:
+                  job_id: {type: string}
+                  status: {$ref: "#/components/schemas/JobStatus"}
+        "400": {$ref: "#/components/responses/MalformedJson"}
+        "413": {$ref: "#/components/responses/PayloadTooLarge"}
+        "415": {$ref: "#/components/responses/UnsupportedMediaType"}
+        "422": {$ref: "#/components/responses/InvalidField"}
+        "500": {$ref: "#/components/responses/Internal"}
+  /train/{id}:
+    get:
+      operationId: getTrainingJob
+      summary: A training job's status, progress, metrics and resulting model.
+      parameters:
+        - {$ref: "#/components/parameters/JobId"}
+      responses:
+        "200":
+          description: The job.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Job"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "500": {$ref: "#/components/responses/Internal"}
+    delete:
+      operationId: cancelTrainingJob
+      summary: Cancel a job (at once when queued; a running job stops at its next check).
+      parameters:
+        - {$ref: "#/components/parameters/JobId"}
+      responses:
+        "200":
+          description: Cancelled.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Job"}
+        "202":
+          description: Running; cancellation requested.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Job"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/Conflict"}
+        "500": {$ref: "#/components/responses/Internal"}
+components:
+  parameters:
+    Version:
+      name: version
+      in: path
+      required: true
+      schema: {type: integer}
+    JobId:
+      name: id
+      in: path
+      required: true
+      schema: {type: string}
+  responses:
+    MalformedJson:
+      description: The body is not JSON.
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+    InvalidField:
+      description: A field is missing, unknown, of the wrong type or out of range; `field` names it.
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+    PayloadTooLarge:
+      description: The body exceeds the server's limit.
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+    UnsupportedMediaType:
+      description: The body is not sent as `application/json`.
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+    NotFound:
+      description: No such resource.
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+    Conflict:
+      description: The resource's state does not allow this.
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+    Unavailable:
+      description: No model loaded, routing not available, or all solve slots busy (then with `Retry-After`).
+      headers:
+        Retry-After:
+          description: Seconds to wait (when overloaded).
+          schema: {type: integer}
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+    Internal:
+      description: The server failed; the request id is in its logs.
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+  schemas:
+    Problem:
+      type: object
+      required: [type, title, status, detail]
+      properties:
+        type: {type: string, description: "`urn:routelore:problem:<kind>`"}
+        title: {type: string}
+        status: {type: integer}
+        detail: {type: string}
+        field: {type: string, description: JSON path of the bad field, e.g. `stops[3].lat`.}
+    Readiness:
+      type: object
+      required: [ready, database, model_loaded, draining, backend]
+      properties:
+        ready: {type: boolean}
+        database: {type: boolean}
+        model_loaded: {type: boolean}
+        draining: {type: boolean}
+        backend: {type: string, enum: [sqlite, postgres]}
+    RouteRequest:
+      type: object
+      additionalProperties: false
+      required: [station, stops]
+      properties:
+        route_id: {type: string}
+        station:
+          type: object
+          additionalProperties: false
+          required: [lat, lng]
+          description: "`code` selects the station's learned preferences; `id` is its node id in `travel_times` (either defaults to the other)."
+          properties:
+            id: {type: string, minLength: 1}
+            code: {type: string}
+            lat: {type: number, minimum: -90, maximum: 90}
+            lng: {type: number, minimum: -180, maximum: 180}
+        stops:
+          type: array
+          minItems: 1
+          items:
+            type: object
+            additionalProperties: false
+            required: [id, lat, lng]
+            properties:
+              id: {type: string, minLength: 1}
+              lat: {type: number, minimum: -90, maximum: 90}
+              lng: {type: number, minimum: -180, maximum: 180}
+              zone_id: {type: [string, "null"]}
+              service_time_s: {type: number, minimum: 0}
+              time_window:
+                type: object
+                additionalProperties: false
+                required: [start, end]
+                properties:
+                  start: {type: string, format: date-time}
+                  end: {type: string, format: date-time}
+        travel_times:
+          description: Seconds; a matrix in node order (station, then stops) or the challenge's map of maps.
+          oneOf:
+            - type: array
+              items:
+                type: array
+                items: {type: number, minimum: 0}
+            - type: object
+              additionalProperties:
+                type: object
+                additionalProperties: {type: number, minimum: 0}
+        options:
+          type: object
+          additionalProperties: false
+          properties:
+            method: {type: string, enum: [sop, markov_distance, markov, distance, travel_time], default: sop}
+            time_budget_ms: {type: integer, minimum: 1}
+            seed: {type: integer, minimum: 0}
+    RouteResponse:
+      type: object
+      required: [sequence, zone_sequence, total_travel_time_s, transitions, method, model_version, solve_ms, warnings]
+      properties:
+        sequence:
+          type: array
+          description: The station id, then the stop ids in visiting order.
+          items: {type: string}
+        zone_sequence:
+          type: array
+          items: {type: string}
+        total_travel_time_s: {type: number}
+        transitions:
+          type: object
+          required: [same, next, next2, prev, prev2, far]
+          properties:
+            same: {type: integer}
+            next: {type: integer}
+            next2: {type: integer}
+            prev: {type: integer}
+            prev2: {type: integer}
+            far: {type: integer}
+        method: {type: string}
+        model_version: {type: [integer, "null"]}
+        solve_ms: {type: number}
+        warnings:
+          type: array
+          items: {type: string}
+    HistoryRequest:
+      type: object
+      additionalProperties: false
+      required: [route_data, actual_sequences]
+      description: The challenge's own file contents (route_data.json, actual_sequences.json, travel_times.json, package_data.json) for a set of routes.
+      properties:
+        route_data: {type: object}
+        actual_sequences: {type: object}
+        travel_times: {type: object}
+        package_data: {type: object}
+    HistoryResponse:
+      type: object
+      required: [stored, unchanged, rejected]
+      properties:
+        stored: {type: integer}
+        unchanged: {type: integer}
+        rejected:
+          type: array
+          items:
+            type: object
+            required: [route_id, reason]
+            properties:
+              route_id: {type: string}
+              reason: {type: string}
+    HistoryStats:
+      type: object
+      required: [total_routes, stations]
+      properties:
+        total_routes: {type: integer}
+        stations:
+          type: array
+          items:
+            type: object
+            required: [station_code, routes, with_travel_times, high, medium, low, first_date, last_date]
+            properties:
+              station_code: {type: string}
+              routes: {type: integer}
+              with_travel_times: {type: integer}
+              high: {type: integer}
+              medium: {type: integer}
+              low: {type: integer}
+              first_date: {type: [string, "null"]}
+              last_date: {type: [string, "null"]}
+    Model:
+      type: object
+      required: [version, created_at, format_version, job_id, active, serving, metadata, metrics]
+      properties:
+        version: {type: integer}
+        created_at: {type: string, format: date-time}
+        format_version: {type: integer}
+        job_id: {type: [string, "null"]}
+        active: {type: boolean, description: The database's active model.}
+        serving: {type: boolean, description: The model this process routes with.}
+        metadata: {type: [object, "null"]}
+        metrics: {type: [object, "null"]}
+    TrainRequest:
+      type: object
+      additionalProperties: false
+      properties:
+        stations:
+          type: array
+          minItems: 1
+          items: {type: string}
+        from_date: {type: string, format: date}
+        to_date: {type: string, format: date}
+        params: {type: object, description: The learning core's parameters.}
+        holdout_fraction: {type: number, minimum: 0, exclusiveMaximum: 0.9, default: 0.2}
+        activate: {type: string, enum: [if_better, always, never], default: if_better}
+        seed: {type: integer, minimum: 0}
+    JobStatus:
+      type: string
+      enum: [queued, running, succeeded, failed, cancelled]
+    Job:
+      type: object
+      required: [job_id, status, progress, metrics, model_version, error, cancel_requested, attempts, request, created_at, started_at, finished_at]
+      properties:
+        job_id: {type: string}
+        status: {$ref: "#/components/schemas/JobStatus"}
+        progress:
+          type: object
+          required: [phase, epoch, done, total, eta_s]
+          properties:
+            phase: {type: string}
+            epoch: {type: [integer, "null"]}
+            done: {type: integer}
+            total: {type: integer}
+            eta_s: {type: [number, "null"]}
+        metrics: {type: [object, "null"]}
+        model_version: {type: [integer, "null"]}
+        error: {type: [string, "null"]}
+        cancel_requested: {type: boolean}
+        attempts: {type: integer}
+        request: {$ref: "#/components/schemas/TrainRequest"}
+        created_at: {type: string, format: date-time}
+        started_at: {type: [string, "null"], format: date-time}
+        finished_at: {type: [string, "null"], format: date-time}

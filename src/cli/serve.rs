@@ -1,0 +1,86 @@
+//! `routelore serve`: the HTTP service.
+
+use routelore::service::{telemetry, Application, Limits, ServiceConfig};
+use std::path::PathBuf;
+use std::time::Duration;
+
+#[derive(clap::Args, Debug)]
+pub struct ServeArgs {
+    /// Address to listen on (port 0 picks a free port).
+    #[arg(long, env = "ROUTELORE_BIND", default_value = "127.0.0.1:8080")]
+    pub bind: String,
+    /// `sqlite://FILE` (created on first start) or `postgres://user@host/db`.
+    #[arg(
+        long,
+        env = "ROUTELORE_DATABASE_URL",
+        default_value = "sqlite://routelore.db"
+    )]
+    pub database_url: String,
+    /// Serve this model file instead of the database's active model.
+    #[arg(long, env = "ROUTELORE_MODEL")]
+    pub model: Option<PathBuf>,
+    /// Most stops accepted in one route.
+    #[arg(long, env = "ROUTELORE_MAX_STOPS", default_value_t = Limits::default().max_stops)]
+    pub max_stops: usize,
+    /// Largest request body in bytes.
+    #[arg(long, env = "ROUTELORE_MAX_BODY_BYTES", default_value_t = Limits::default().max_body_bytes)]
+    pub max_body_bytes: usize,
+    /// Routes solved at once; more get 503 with Retry-After (default: number of cores).
+    #[arg(long, env = "ROUTELORE_MAX_CONCURRENT_SOLVES")]
+    pub max_concurrent_solves: Option<usize>,
+    /// Time budget per route when a request names none, in milliseconds.
+    #[arg(long, env = "ROUTELORE_DEFAULT_TIME_BUDGET_MS", default_value_t = Limits::default().default_time_budget_ms)]
+    pub default_time_budget_ms: u64,
+    /// Cap on a request's time budget per route, in milliseconds.
+    #[arg(long, env = "ROUTELORE_MAX_TIME_BUDGET_MS", default_value_t = Limits::default().max_time_budget_ms)]
+    pub max_time_budget_ms: u64,
+    /// Most routes in one POST /routes batch.
+    #[arg(long, env = "ROUTELORE_MAX_BATCH_ROUTES", default_value_t = Limits::default().max_batch_routes)]
+    pub max_batch_routes: usize,
+    /// Speed for great-circle travel times when a route has none, in metres per second.
+    #[arg(long, env = "ROUTELORE_SPEED_M_PER_S", default_value_t = Limits::default().speed_m_per_s)]
+    pub speed_m_per_s: f64,
+    /// Threads running training jobs.
+    #[arg(long, env = "ROUTELORE_TRAINING_WORKERS", default_value_t = 1)]
+    pub training_workers: usize,
+    /// Seconds shutdown waits for in-flight requests.
+    #[arg(long, env = "ROUTELORE_SHUTDOWN_GRACE_S", default_value_t = 30)]
+    pub shutdown_grace_s: u64,
+}
+
+impl ServeArgs {
+    pub fn config(&self) -> ServiceConfig {
+        let defaults = Limits::default();
+        ServiceConfig {
+            bind: self.bind.clone(),
+            database_url: self.database_url.clone(),
+            model_file: self.model.clone(),
+            limits: Limits {
+                max_stops: self.max_stops,
+                max_body_bytes: self.max_body_bytes,
+                max_concurrent_solves: self
+                    .max_concurrent_solves
+                    .unwrap_or(defaults.max_concurrent_solves),
+                default_time_budget_ms: self.default_time_budget_ms,
+                max_time_budget_ms: self.max_time_budget_ms,
+                max_batch_routes: self.max_batch_routes,
+                speed_m_per_s: self.speed_m_per_s,
+            },
+            training_workers: self.training_workers,
+            shutdown_grace: Duration::from_secs(self.shutdown_grace_s),
+        }
+    }
+}
+
+pub fn run(args: ServeArgs) -> Result<(), Box<dyn std::error::Error>> {
+    telemetry::init_logging();
+    let config = args.config();
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()?;
+    runtime.block_on(async move {
+        let app = Application::build(config).await?;
+        app.run_until_stopped().await?;
+        Ok(())
+    })
+}

@@ -1,0 +1,66 @@
+//! What the service is started with: where it listens, its database, and its limits.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// Caps that keep one client from taking the server down.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Limits {
+    /// Stops per route (the station not counted).
+    pub max_stops: usize,
+    /// Request body size in bytes (413 above).
+    pub max_body_bytes: usize,
+    /// Routes solved at once; a `POST /route` beyond this gets 503 with `Retry-After`.
+    pub max_concurrent_solves: usize,
+    /// Time budget per route when the request names none.
+    pub default_time_budget_ms: u64,
+    /// Requests asking for more are capped to this (with a warning).
+    pub max_time_budget_ms: u64,
+    /// Routes per `POST /routes` batch.
+    pub max_batch_routes: usize,
+    /// Speed turning great-circle metres into seconds when a route has no travel times.
+    pub speed_m_per_s: f64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_stops: 1_000,
+            max_body_bytes: 64 * 1024 * 1024,
+            max_concurrent_solves: std::thread::available_parallelism().map_or(2, |n| n.get()),
+            default_time_budget_ms: 1_000,
+            max_time_budget_ms: 10_000,
+            max_batch_routes: 500,
+            speed_m_per_s: 8.0,
+        }
+    }
+}
+
+/// Everything [`crate::service::Application::build`] needs.
+#[derive(Debug, Clone)]
+pub struct ServiceConfig {
+    /// `host:port`; port 0 picks a free port (tests).
+    pub bind: String,
+    /// `sqlite://FILE` (created if missing), `sqlite::memory:` or `postgres://...`.
+    pub database_url: String,
+    /// Serve this model file instead of the database's active model.
+    pub model_file: Option<PathBuf>,
+    pub limits: Limits,
+    /// Threads running training jobs (they never share the solve pool).
+    pub training_workers: usize,
+    /// How long shutdown waits for in-flight requests before giving up.
+    pub shutdown_grace: Duration,
+}
+
+impl Default for ServiceConfig {
+    fn default() -> Self {
+        ServiceConfig {
+            bind: "127.0.0.1:8080".into(),
+            database_url: "sqlite://routelore.db".into(),
+            model_file: None,
+            limits: Limits::default(),
+            training_workers: 1,
+            shutdown_grace: Duration::from_secs(30),
+        }
+    }
+}

@@ -1,0 +1,629 @@
+//! Request and response bodies of the HTTP API, and their validation into domain types at
+//! the edge: handlers get a valid [`RouteInstance`] or a problem naming the bad field.
+
+use super::config::Limits;
+use super::engine::{Method, RouteOptions, Transitions};
+use super::error::ApiError;
+use super::time::parse_rfc3339;
+use crate::domain::{RouteInstance, Station, Stop, TravelMatrix};
+use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
+use std::collections::HashMap;
+use std::time::Duration;
+
+// ---------- POST /route ----------
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RouteRequest {
+    /// Echoed in logs; `request` when absent.
+    #[serde(default)]
+    pub route_id: Option<String>,
+    pub station: StationDto,
+    pub stops: Vec<StopDto>,
+    /// A matrix in node order (station, then stops) or the challenge's map of maps.
+    #[serde(default)]
+    pub travel_times: Option<Value>,
+    #[serde(default)]
+    pub options: Option<RouteOptionsDto>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StationDto {
+    #[serde(default)]
+    pub id: Option<String>,
+    #[serde(default)]
+    pub code: Option<String>,
+    pub lat: f64,
+    pub lng: f64,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StopDto {
+    pub id: String,
+    pub lat: f64,
+    pub lng: f64,
+    #[serde(default)]
+    pub zone_id: Option<String>,
+    #[serde(default)]
+    pub service_time_s: Option<f64>,
+    #[serde(default)]
+    pub time_window: Option<TimeWindowDto>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeWindowDto {
+    pub start: String,
+    pub end: String,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RouteOptionsDto {
+    #[serde(default)]
+    pub method: Option<String>,
+    #[serde(default)]
+    pub time_budget_ms: Option<u64>,
+    #[serde(default)]
+    pub seed: Option<u64>,
+}
+
+/// A route request checked against the domain rules and the server's limits.
+#[derive(Debug, Clone)]
+pub struct ValidRoute {
+    pub instance: RouteInstance,
+    pub options: RouteOptions,
+    /// Adjustments the server made (e.g. a capped time budget).
+    pub warnings: Vec<String>,
+}
+
+impl TryFrom<RouteRequest> for RouteInstance {
+    type Error = ApiError;
+
+    fn try_from(request: RouteRequest) -> Result<Self, ApiError> {
+        let station = station(&request.station)?;
+        let mut seen: HashMap<&str, usize> = HashMap::with_capacity(request.stops.len());
+        seen.insert(station.id.as_str(), usize::MAX);
+        let mut stops = Vec::with_capacity(request.stops.len());
+        for (i, dto) in request.stops.iter().enumerate() {
+            if let Some(&first) = seen.get(dto.id.as_str()) {
+                let other = if first == usize::MAX {
+                    "the station's id".to_owned()
+                } else {
+                    format!("stops[{first}]")
+                };
+                return Err(ApiError::invalid(
+                    format!("stops[{i}].id"),
+                    format!("duplicate id `{}` (also {other})", dto.id),
+                ));
+            }
+            seen.insert(dto.id.as_str(), i);
+            stops.push(stop(i, dto)?);
+        }
+        let ids: Vec<&str> = std::iter::once(station.id.as_str())
+            .chain(request.stops.iter().map(|s| s.id.as_str()))
+            .collect();
+        let travel = request
+            .travel_times
+            .as_ref()
+            .map(|value| travel_matrix(value, &ids))
+            .transpose()?;
+        let route_id = request.route_id.clone().unwrap_or_else(|| "request".into());
+        RouteInstance::new(route_id, station, stops, travel)
+            .map_err(|err| ApiError::invalid("stops", err.to_string()))
+    }
+}
+
+impl RouteRequest {
+    /// Validates the route and its options against `limits`.
+    pub fn validate(self, limits: &Limits) -> Result<ValidRoute, ApiError> {
+        if self.stops.is_empty() {
+            return Err(ApiError::invalid(
+                "stops",
+                "a route needs at least one stop",
+            ));
+        }
+        if self.stops.len() > limits.max_stops {
+            return Err(ApiError::invalid(
+                "stops",
+                format!(
+                    "{} stops exceed this server's limit of {}",
+                    self.stops.len(),
+                    limits.max_stops
+                ),
+            ));
+        }
+        let (options, warnings) = route_options(self.options.clone().unwrap_or_default(), limits)?;
+        let instance = RouteInstance::try_from(self)?;
+        Ok(ValidRoute {
+            instance,
+            options,
+            warnings,
+        })
+    }
+}
+
+fn station(dto: &StationDto) -> Result<Station, ApiError> {
+    let (id, code) = match (&dto.id, &dto.code) {
+        (Some(id), Some(code)) => (id.clone(), code.clone()),
+        (Some(one), None) | (None, Some(one)) => (one.clone(), one.clone()),
+        (None, None) => {
+            return Err(ApiError::invalid(
+                "station.code",
+                "the station needs a code (or an id)",
+            ))
+        }
+    };
+    if id.is_empty() {
+        return Err(ApiError::invalid("station.id", "must not be empty"));
+    }
+    check_coordinate("station.lat", dto.lat, 90.0)?;
+    check_coordinate("station.lng", dto.lng, 180.0)?;
+    Station::new(id, code, dto.lat, dto.lng)
+        .map_err(|err| ApiError::invalid("station", err.to_string()))
+}
+
+fn stop(i: usize, dto: &StopDto) -> Result<Stop, ApiError> {
+    let at = |field: &str| format!("stops[{i}].{field}");
+    if dto.id.is_empty() {
+        return Err(ApiError::invalid(at("id"), "must not be empty"));
+    }
+    check_coordinate(&at("lat"), dto.lat, 90.0)?;
+    check_coordinate(&at("lng"), dto.lng, 180.0)?;
+    let mut stop = Stop::new(dto.id.clone(), dto.lat, dto.lng, dto.zone_id.clone())
+        .map_err(|err| ApiError::invalid(at("id"), err.to_string()))?;
+    if let Some(seconds) = dto.service_time_s {
+        stop = stop.with_service_time(seconds).map_err(|_| {
+            ApiError::invalid(
+                at("service_time_s"),
+                "must be a non-negative number of seconds",
+            )
+        })?;
+    }
+    if let Some(window) = &dto.time_window {
+        let start = parse_rfc3339(&window.start)
+            .map_err(|detail| ApiError::invalid(at("time_window.start"), detail))?;
+        let end = parse_rfc3339(&window.end)
+            .map_err(|detail| ApiError::invalid(at("time_window.end"), detail))?;
+        stop = stop.with_time_window(start, end).map_err(|_| {
+            ApiError::invalid(at("time_window.end"), "the window ends before it starts")
+        })?;
+    }
+    Ok(stop)
+}
+
+fn check_coordinate(field: &str, value: f64, limit: f64) -> Result<(), ApiError> {
+    if value.is_finite() && value.abs() <= limit {
+        Ok(())
+    } else {
+        Err(ApiError::invalid(
+            field,
+            format!("{value} is not a coordinate in [-{limit}, {limit}]"),
+        ))
+    }
+}
+
+fn travel_matrix(value: &Value, ids: &[&str]) -> Result<TravelMatrix, ApiError> {
+    let n = ids.len();
+    let rows = match value {
+        Value::Array(rows) => matrix_rows(rows, n)?,
+        Value::Object(map) => map_rows(map, ids)?,
+        _ => {
+            return Err(ApiError::invalid(
+                "travel_times",
+                "expected a matrix (array of rows) or an object {from_id: {to_id: seconds}}",
+            ))
+        }
+    };
+    TravelMatrix::from_rows(rows).map_err(|err| ApiError::invalid("travel_times", err.to_string()))
+}
+
+fn matrix_rows(rows: &[Value], n: usize) -> Result<Vec<Vec<f64>>, ApiError> {
+    if rows.len() != n {
+        return Err(ApiError::invalid(
+            "travel_times",
+            format!(
+                "{} rows, expected {n} (the station, then each stop)",
+                rows.len()
+            ),
+        ));
+    }
+    rows.iter()
+        .enumerate()
+        .map(|(i, row)| {
+            let cells = row.as_array().filter(|c| c.len() == n).ok_or_else(|| {
+                ApiError::invalid(
+                    format!("travel_times[{i}]"),
+                    format!("expected an array of {n} numbers"),
+                )
+            })?;
+            cells
+                .iter()
+                .enumerate()
+                .map(|(j, cell)| seconds(cell, i == j, || format!("travel_times[{i}][{j}]")))
+                .collect()
+        })
+        .collect()
+}
+
+fn map_rows(map: &Map<String, Value>, ids: &[&str]) -> Result<Vec<Vec<f64>>, ApiError> {
+    ids.iter()
+        .map(|&from| {
+            let row = map.get(from).and_then(Value::as_object).ok_or_else(|| {
+                ApiError::invalid(
+                    format!("travel_times.{from}"),
+                    "missing: every node needs a row",
+                )
+            })?;
+            ids.iter()
+                .map(|&to| match row.get(to) {
+                    Some(cell) => seconds(cell, from == to, || format!("travel_times.{from}.{to}")),
+                    None if from == to => Ok(0.0),
+                    None => Err(ApiError::invalid(
+                        format!("travel_times.{from}.{to}"),
+                        "missing",
+                    )),
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn seconds(cell: &Value, diagonal: bool, field: impl Fn() -> String) -> Result<f64, ApiError> {
+    match cell.as_f64() {
+        Some(s) if diagonal || (s.is_finite() && s >= 0.0) => Ok(s),
+        None if diagonal && cell.is_null() => Ok(0.0),
+        _ => Err(ApiError::invalid(
+            field(),
+            "expected a non-negative number of seconds",
+        )),
+    }
+}
+
+fn route_options(
+    dto: RouteOptionsDto,
+    limits: &Limits,
+) -> Result<(RouteOptions, Vec<String>), ApiError> {
+    let mut warnings = Vec::new();
+    let method = match dto.method.as_deref() {
+        None => Method::Sop,
+        Some(text) => Method::parse(text).ok_or_else(|| {
+            let names: Vec<&str> = Method::ALL.iter().map(|m| m.as_str()).collect();
+            ApiError::invalid(
+                "options.method",
+                format!(
+                    "unknown method `{text}` (expected one of {})",
+                    names.join(", ")
+                ),
+            )
+        })?,
+    };
+    let mut budget_ms = dto.time_budget_ms.unwrap_or(limits.default_time_budget_ms);
+    if budget_ms == 0 {
+        return Err(ApiError::invalid(
+            "options.time_budget_ms",
+            "must be at least 1",
+        ));
+    }
+    if budget_ms > limits.max_time_budget_ms {
+        warnings.push(format!(
+            "time_budget_ms {budget_ms} capped to this server's maximum of {}",
+            limits.max_time_budget_ms
+        ));
+        budget_ms = limits.max_time_budget_ms;
+    }
+    let options = RouteOptions {
+        method,
+        time_budget: Duration::from_millis(budget_ms),
+        seed: dto.seed.unwrap_or(0),
+        speed_m_per_s: limits.speed_m_per_s,
+    };
+    Ok((options, warnings))
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct RouteResponse {
+    pub sequence: Vec<String>,
+    pub zone_sequence: Vec<String>,
+    pub total_travel_time_s: f64,
+    pub transitions: Transitions,
+    pub method: &'static str,
+    pub model_version: Option<i64>,
+    pub solve_ms: f64,
+    pub warnings: Vec<String>,
+}
+
+// ---------- POST /routes ----------
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BatchRequest {
+    /// Each entry is validated on its own, so one bad route fails only its entry.
+    pub routes: Vec<Value>,
+}
+
+#[derive(Debug, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BatchEntry {
+    Route(RouteResponse),
+    Error(super::error::Problem),
+}
+
+#[derive(Debug, Serialize)]
+pub struct BatchResponse {
+    pub results: Vec<BatchEntry>,
+}
+
+// ---------- POST /history ----------
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HistoryRequest {
+    pub route_data: Map<String, Value>,
+    pub actual_sequences: Map<String, Value>,
+    #[serde(default)]
+    pub travel_times: Option<Map<String, Value>>,
+    #[serde(default)]
+    pub package_data: Option<Map<String, Value>>,
+}
+
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Rejected {
+    pub route_id: String,
+    pub reason: String,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct HistoryResponse {
+    pub stored: usize,
+    pub unchanged: usize,
+    pub rejected: Vec<Rejected>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct HistoryStatsResponse {
+    pub total_routes: i64,
+    pub stations: Vec<crate::service::store::StationStats>,
+}
+
+// ---------- POST /train ----------
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Activation {
+    #[default]
+    IfBetter,
+    Always,
+    Never,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainRequest {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stations: Option<Vec<String>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from_date: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub to_date: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub params: Option<Value>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub holdout_fraction: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub activate: Option<Activation>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+}
+
+/// Default share of the selected history kept out of training to compare models.
+pub const DEFAULT_HOLDOUT: f64 = 0.2;
+
+impl TrainRequest {
+    /// Checks the fields a job would otherwise fail on minutes later.
+    pub fn validate(&self) -> Result<(), ApiError> {
+        for (field, date) in [("from_date", &self.from_date), ("to_date", &self.to_date)] {
+            if let Some(date) = date {
+                if !is_iso_date(date) {
+                    return Err(ApiError::invalid(
+                        field,
+                        format!("`{date}` is not a YYYY-MM-DD date"),
+                    ));
+                }
+            }
+        }
+        if let (Some(from), Some(to)) = (&self.from_date, &self.to_date) {
+            if from > to {
+                return Err(ApiError::invalid("to_date", "is before from_date"));
+            }
+        }
+        if let Some(f) = self.holdout_fraction {
+            if !(0.0..0.9).contains(&f) {
+                return Err(ApiError::invalid("holdout_fraction", "must be in [0, 0.9)"));
+            }
+        }
+        if let Some(stations) = &self.stations {
+            if stations.is_empty() {
+                return Err(ApiError::invalid(
+                    "stations",
+                    "name at least one station, or leave it out",
+                ));
+            }
+        }
+        if self.params.as_ref().is_some_and(|p| !p.is_object()) {
+            return Err(ApiError::invalid("params", "must be an object"));
+        }
+        Ok(())
+    }
+}
+
+fn is_iso_date(text: &str) -> bool {
+    text.len() == 10 && parse_rfc3339(&format!("{text}T00:00:00Z")).is_ok()
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct JobAccepted {
+    pub job_id: String,
+    pub status: crate::service::store::JobStatus,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct ProgressDto {
+    pub phase: String,
+    pub epoch: Option<u32>,
+    pub done: u64,
+    pub total: u64,
+    pub eta_s: Option<f64>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct JobResponse {
+    pub job_id: String,
+    pub status: crate::service::store::JobStatus,
+    pub progress: ProgressDto,
+    pub metrics: Option<Value>,
+    pub model_version: Option<i64>,
+    pub error: Option<String>,
+    pub cancel_requested: bool,
+    pub attempts: i64,
+    pub request: Value,
+    pub created_at: String,
+    pub started_at: Option<String>,
+    pub finished_at: Option<String>,
+}
+
+// ---------- models ----------
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ModelResponse {
+    pub version: i64,
+    pub created_at: String,
+    pub format_version: i64,
+    pub job_id: Option<String>,
+    pub active: bool,
+    pub serving: bool,
+    pub metadata: Value,
+    pub metrics: Value,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ModelsResponse {
+    pub active_version: Option<i64>,
+    pub serving_version: Option<i64>,
+    pub models: Vec<ModelResponse>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::service::extract::parse_json;
+
+    fn request(json: &str) -> RouteRequest {
+        parse_json(json.as_bytes()).unwrap()
+    }
+
+    fn field(json: &str) -> Option<String> {
+        request(json)
+            .validate(&Limits::default())
+            .unwrap_err()
+            .problem()
+            .field
+    }
+
+    const STATION: &str = r#""station":{"id":"ST","code":"DXX1","lat":47.0,"lng":-122.0}"#;
+
+    #[test]
+    fn valid_request_becomes_an_instance_with_the_station_first() {
+        let json = format!(
+            r#"{{{STATION},"stops":[{{"id":"AA","lat":47.01,"lng":-122.0,"zone_id":"A-1.1A"}},
+            {{"id":"BB","lat":47.02,"lng":-122.0,"time_window":{{"start":"2018-07-27T15:00:00Z","end":"2018-07-27T16:00:00Z"}}}}],
+            "travel_times":[[0,1,2],[1,0,3],[2,3,0]],"options":{{"method":"markov","seed":7}}}}"#
+        );
+        let valid = request(&json).validate(&Limits::default()).unwrap();
+        assert_eq!(valid.instance.nodes()[0].id, "ST");
+        assert_eq!(valid.instance.len(), 3);
+        assert_eq!(valid.instance.travel().unwrap().get(2, 1), 3.0);
+        assert_eq!(valid.options.method, Method::Markov);
+        assert_eq!(valid.options.seed, 7);
+    }
+
+    #[test]
+    fn bad_values_name_their_field() {
+        let bad_lat = format!(
+            r#"{{{STATION},"stops":[{{"id":"A","lat":1,"lng":1}},{{"id":"B","lat":91,"lng":1}}]}}"#
+        );
+        assert_eq!(field(&bad_lat).as_deref(), Some("stops[1].lat"));
+        let dup = format!(
+            r#"{{{STATION},"stops":[{{"id":"A","lat":1,"lng":1}},{{"id":"A","lat":1,"lng":1}}]}}"#
+        );
+        assert_eq!(field(&dup).as_deref(), Some("stops[1].id"));
+        let window = format!(
+            r#"{{{STATION},"stops":[{{"id":"A","lat":1,"lng":1,"time_window":{{"start":"2018-07-27T16:00:00Z","end":"2018-07-27T15:00:00Z"}}}}]}}"#
+        );
+        assert_eq!(field(&window).as_deref(), Some("stops[0].time_window.end"));
+        let method = format!(
+            r#"{{{STATION},"stops":[{{"id":"A","lat":1,"lng":1}}],"options":{{"method":"fastest"}}}}"#
+        );
+        assert_eq!(field(&method).as_deref(), Some("options.method"));
+        let matrix = format!(
+            r#"{{{STATION},"stops":[{{"id":"A","lat":1,"lng":1}}],"travel_times":[[0,1],[-1,0]]}}"#
+        );
+        assert_eq!(field(&matrix).as_deref(), Some("travel_times[1][0]"));
+        let map = format!(
+            r#"{{{STATION},"stops":[{{"id":"A","lat":1,"lng":1}}],"travel_times":{{"ST":{{"A":1}},"A":{{}}}}}}"#
+        );
+        assert_eq!(field(&map).as_deref(), Some("travel_times.A.ST"));
+        let empty = format!(r#"{{{STATION},"stops":[]}}"#);
+        assert_eq!(field(&empty).as_deref(), Some("stops"));
+    }
+
+    #[test]
+    fn time_budget_is_capped_with_a_warning() {
+        let json = format!(
+            r#"{{{STATION},"stops":[{{"id":"A","lat":1,"lng":1}}],"options":{{"time_budget_ms":999999}}}}"#
+        );
+        let limits = Limits::default();
+        let valid = request(&json).validate(&limits).unwrap();
+        assert_eq!(
+            valid.options.time_budget,
+            Duration::from_millis(limits.max_time_budget_ms)
+        );
+        assert_eq!(valid.warnings.len(), 1);
+    }
+
+    #[test]
+    fn too_many_stops_is_refused() {
+        let json = format!(
+            r#"{{{STATION},"stops":[{{"id":"A","lat":1,"lng":1}},{{"id":"B","lat":1,"lng":1}}]}}"#
+        );
+        let limits = Limits {
+            max_stops: 1,
+            ..Limits::default()
+        };
+        let err = request(&json).validate(&limits).unwrap_err();
+        assert_eq!(err.problem().field.as_deref(), Some("stops"));
+    }
+
+    #[test]
+    fn train_request_checks_dates_and_fractions() {
+        let bad: TrainRequest = parse_json(br#"{"from_date":"2018-13-01"}"#).unwrap();
+        assert_eq!(
+            bad.validate().unwrap_err().problem().field.as_deref(),
+            Some("from_date")
+        );
+        let bad: TrainRequest = parse_json(br#"{"holdout_fraction":1.5}"#).unwrap();
+        assert_eq!(
+            bad.validate().unwrap_err().problem().field.as_deref(),
+            Some("holdout_fraction")
+        );
+        let err = parse_json::<TrainRequest>(br#"{"activate":"sometimes"}"#).unwrap_err();
+        assert_eq!(err.problem().field.as_deref(), Some("activate"));
+        let ok: TrainRequest =
+            parse_json(br#"{"stations":["DLA3"],"from_date":"2018-07-01","activate":"never"}"#)
+                .unwrap();
+        assert!(ok.validate().is_ok());
+    }
+}

@@ -1,0 +1,172 @@
+//! `ApiJson<T>`: the JSON body extractor whose failures are problem documents naming the
+//! field (`stops[3].lat`), instead of axum's plain-text rejections.
+
+use super::error::ApiError;
+use axum::body::Bytes;
+use axum::extract::{FromRequest, Request};
+use axum::http::header;
+use serde::de::DeserializeOwned;
+use serde_json::error::Category;
+
+/// A JSON request body of type `T`, parsed with field paths in its errors.
+#[derive(Debug)]
+pub struct ApiJson<T>(pub T);
+
+/// The configured body limit, put into request extensions so errors can quote it.
+#[derive(Debug, Clone, Copy)]
+pub struct BodyLimit(pub usize);
+
+impl<T: DeserializeOwned, S: Send + Sync> FromRequest<S> for ApiJson<T> {
+    type Rejection = ApiError;
+
+    async fn from_request(req: Request, state: &S) -> Result<Self, Self::Rejection> {
+        if !is_json(&req) {
+            return Err(ApiError::UnsupportedMediaType);
+        }
+        let limit = req.extensions().get::<BodyLimit>().map_or(0, |l| l.0);
+        let bytes = Bytes::from_request(req, state).await.map_err(|rejection| {
+            if rejection.status() == axum::http::StatusCode::PAYLOAD_TOO_LARGE {
+                ApiError::PayloadTooLarge { limit }
+            } else {
+                ApiError::MalformedJson {
+                    field: None,
+                    detail: rejection.body_text(),
+                }
+            }
+        })?;
+        parse_json(&bytes).map(ApiJson)
+    }
+}
+
+fn is_json(req: &Request) -> bool {
+    let Some(value) = req.headers().get(header::CONTENT_TYPE) else {
+        return false;
+    };
+    let Ok(text) = value.to_str() else {
+        return false;
+    };
+    let essence = text.split(';').next().unwrap_or("").trim();
+    essence.eq_ignore_ascii_case("application/json")
+        || (essence.starts_with("application/") && essence.ends_with("+json"))
+}
+
+/// Parses `bytes` as `T`; errors name the JSON path of the bad value.
+pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
+    let mut de = serde_json::Deserializer::from_slice(bytes);
+    let value = serde_path_to_error::deserialize(&mut de).map_err(path_error)?;
+    de.end().map_err(|err| ApiError::MalformedJson {
+        field: None,
+        detail: strip_position(&err.to_string()),
+    })?;
+    Ok(value)
+}
+
+/// Deserializes one already-parsed JSON value (a batch entry) as `T`, with field paths.
+pub fn from_value<T: DeserializeOwned>(value: serde_json::Value) -> Result<T, ApiError> {
+    serde_path_to_error::deserialize(value).map_err(path_error)
+}
+
+fn path_error(err: serde_path_to_error::Error<serde_json::Error>) -> ApiError {
+    let path = err.path().to_string();
+    let inner = err.into_inner();
+    let message = strip_position(&inner.to_string());
+    match inner.classify() {
+        Category::Data => {
+            // serde_path_to_error's path already ends at an unknown field, but stops at
+            // the parent of a missing one.
+            let field = match missing_field(&message) {
+                Some(name) => join_path(&path, name),
+                None => path_or_body(&path),
+            };
+            ApiError::InvalidField {
+                field,
+                detail: message,
+            }
+        }
+        Category::Syntax | Category::Eof | Category::Io => ApiError::MalformedJson {
+            field: (path != ".").then_some(path),
+            detail: message,
+        },
+    }
+}
+
+/// The field a "missing field `x`" message is about.
+fn missing_field(message: &str) -> Option<&str> {
+    message.strip_prefix("missing field `")?.split('`').next()
+}
+
+fn join_path(path: &str, name: &str) -> String {
+    if path == "." {
+        name.to_owned()
+    } else {
+        format!("{path}.{name}")
+    }
+}
+
+fn path_or_body(path: &str) -> String {
+    if path == "." {
+        "body".to_owned()
+    } else {
+        path.to_owned()
+    }
+}
+
+/// serde_json appends " at line L column C"; the field path says more to a client.
+fn strip_position(message: &str) -> String {
+    match message.rfind(" at line ") {
+        Some(at) => message[..at].to_owned(),
+        None => message.to_owned(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde::Deserialize;
+
+    #[derive(Debug, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    #[allow(dead_code)]
+    struct Stop {
+        id: String,
+        lat: f64,
+    }
+
+    #[derive(Debug, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    #[allow(dead_code)]
+    struct Body {
+        stops: Vec<Stop>,
+    }
+
+    fn field_of(json: &str) -> (u16, Option<String>) {
+        let err = parse_json::<Body>(json.as_bytes()).unwrap_err();
+        let p = err.problem();
+        (p.status, p.field)
+    }
+
+    #[test]
+    fn wrong_type_names_the_indexed_path() {
+        let json = r#"{"stops":[{"id":"A","lat":1},{"id":"B","lat":"x"}]}"#;
+        assert_eq!(field_of(json), (422, Some("stops[1].lat".into())));
+    }
+
+    #[test]
+    fn missing_and_unknown_fields_name_the_field() {
+        assert_eq!(
+            field_of(r#"{"stops":[{"id":"A"}]}"#),
+            (422, Some("stops[0].lat".into()))
+        );
+        let (status, field) = field_of(r#"{"stops":[{"id":"A","lat":1,"colour":2}]}"#);
+        assert_eq!(status, 422);
+        assert_eq!(field.as_deref(), Some("stops[0].colour"));
+        assert_eq!(field_of(r#"{}"#), (422, Some("stops".into())));
+    }
+
+    #[test]
+    fn syntax_errors_are_400() {
+        assert_eq!(field_of(r#"{"stops":[{"id":"A","lat":1}"#).0, 400);
+        assert_eq!(field_of("not json").0, 400);
+        assert_eq!(field_of(r#"{"stops":[]} trailing"#).0, 400);
+    }
+}

@@ -1,0 +1,53 @@
+//! Liveness, readiness, metrics and the API description.
+
+use crate::service::state::AppState;
+use crate::service::telemetry::SOLVE_QUEUE_DEPTH;
+use axum::extract::State;
+use axum::http::{header, StatusCode};
+use axum::response::IntoResponse;
+use axum::Json;
+use serde_json::json;
+use std::sync::atomic::Ordering;
+
+/// The committed API description, served as is.
+pub const OPENAPI_YAML: &str = include_str!("../../../openapi.yaml");
+
+pub async fn healthz() -> impl IntoResponse {
+    Json(json!({"status": "ok"}))
+}
+
+/// Ready when the database answers, a model is loaded, and the server is not draining.
+pub async fn readyz(State(state): State<AppState>) -> impl IntoResponse {
+    let database = state.store.ping().await;
+    let model_loaded = state.model.load().is_some();
+    let draining = state.is_draining();
+    let ready = database && model_loaded && !draining;
+    let status = if ready {
+        StatusCode::OK
+    } else {
+        StatusCode::SERVICE_UNAVAILABLE
+    };
+    let body = json!({
+        "ready": ready,
+        "database": database,
+        "model_loaded": model_loaded,
+        "draining": draining,
+        "backend": state.store.backend(),
+    });
+    (status, Json(body))
+}
+
+pub async fn metrics(State(state): State<AppState>) -> impl IntoResponse {
+    metrics::gauge!(SOLVE_QUEUE_DEPTH).set(state.queue_depth.load(Ordering::SeqCst) as f64);
+    (
+        [(
+            header::CONTENT_TYPE,
+            "text/plain; version=0.0.4; charset=utf-8",
+        )],
+        state.metrics.render(),
+    )
+}
+
+pub async fn openapi() -> impl IntoResponse {
+    ([(header::CONTENT_TYPE, "application/yaml")], OPENAPI_YAML)
+}

@@ -1,0 +1,181 @@
+//! `POST /history` (driven routes, in the challenge's own file shapes) and its statistics.
+
+use crate::service::dto::{HistoryRequest, HistoryResponse, HistoryStatsResponse, Rejected};
+use crate::service::error::ApiError;
+use crate::service::extract::ApiJson;
+use crate::service::state::AppState;
+use crate::service::store::{HistoryRecord, PutOutcome};
+use axum::extract::State;
+use axum::Json;
+use serde_json::{json, Map, Value};
+
+pub async fn store(
+    State(state): State<AppState>,
+    ApiJson(request): ApiJson<HistoryRequest>,
+) -> Result<Json<HistoryResponse>, ApiError> {
+    let (records, rejected) = split_routes(&request);
+    let outcomes = state.store.put_history(&records).await?;
+    let stored = outcomes
+        .iter()
+        .filter(|o| **o == PutOutcome::Stored)
+        .count();
+    Ok(Json(HistoryResponse {
+        stored,
+        unchanged: outcomes.len() - stored,
+        rejected,
+    }))
+}
+
+pub async fn stats(State(state): State<AppState>) -> Result<Json<HistoryStatsResponse>, ApiError> {
+    let stations = state.store.history_stats().await?;
+    let total_routes = stations.iter().map(|s| s.routes).sum();
+    Ok(Json(HistoryStatsResponse {
+        total_routes,
+        stations,
+    }))
+}
+
+/// One record per route, or the reason it cannot be stored. A route stored as its own
+/// slice of each file, so it can be read back with the challenge's readers.
+fn split_routes(request: &HistoryRequest) -> (Vec<HistoryRecord>, Vec<Rejected>) {
+    let mut records = Vec::new();
+    let mut rejected = Vec::new();
+    for (route_id, entry) in &request.route_data {
+        match record(request, route_id, entry) {
+            Ok(r) => records.push(r),
+            Err(reason) => rejected.push(Rejected {
+                route_id: route_id.clone(),
+                reason,
+            }),
+        }
+    }
+    for route_id in request.actual_sequences.keys() {
+        if !request.route_data.contains_key(route_id) {
+            rejected.push(Rejected {
+                route_id: route_id.clone(),
+                reason: "has an actual sequence but no route_data entry".into(),
+            });
+        }
+    }
+    (records, rejected)
+}
+
+fn record(
+    request: &HistoryRequest,
+    route_id: &str,
+    entry: &Value,
+) -> Result<HistoryRecord, String> {
+    let entry_map = entry
+        .as_object()
+        .ok_or("route_data entry is not an object")?;
+    let station_code = entry_map
+        .get("station_code")
+        .and_then(Value::as_str)
+        .filter(|s| !s.is_empty())
+        .ok_or("route_data.station_code is missing")?;
+    let date = optional_str(entry_map, "date_YYYY_MM_DD")?;
+    let label = optional_str(entry_map, "route_score")?;
+    if let Some(label) = &label {
+        label.parse::<crate::domain::Quality>()?;
+    }
+    let stops = entry_map
+        .get("stops")
+        .and_then(Value::as_object)
+        .filter(|s| !s.is_empty())
+        .ok_or("route_data.stops is missing or empty")?;
+    let actual = request
+        .actual_sequences
+        .get(route_id)
+        .ok_or("no actual_sequences entry (the driven order is needed for training)")?;
+    check_actual(stops, actual)?;
+    let travel = request.travel_times.as_ref().and_then(|t| t.get(route_id));
+    let packages = request.package_data.as_ref().and_then(|p| p.get(route_id));
+    let mut content = json!({
+        "route_data": {route_id: entry},
+        "actual_sequences": {route_id: actual},
+    });
+    if let Some(travel) = travel {
+        content["travel_times"] = json!({route_id: travel});
+    }
+    if let Some(packages) = packages {
+        content["package_data"] = json!({route_id: packages});
+    }
+    Ok(HistoryRecord {
+        route_id: route_id.to_owned(),
+        station_code: station_code.to_owned(),
+        date,
+        label,
+        stop_count: i64::try_from(stops.len()).unwrap_or(i64::MAX),
+        has_travel_times: travel.is_some(),
+        content: content.to_string(),
+    })
+}
+
+fn optional_str(map: &Map<String, Value>, key: &str) -> Result<Option<String>, String> {
+    match map.get(key) {
+        None | Some(Value::Null) => Ok(None),
+        Some(Value::String(s)) => Ok(Some(s.clone())),
+        Some(_) => Err(format!("route_data.{key} is not a string")),
+    }
+}
+
+/// The driven order must place every stop exactly once, positions 0..n.
+fn check_actual(stops: &Map<String, Value>, actual: &Value) -> Result<(), String> {
+    let positions = actual
+        .get("actual")
+        .and_then(Value::as_object)
+        .ok_or("actual_sequences entry has no `actual` object")?;
+    let n = stops.len();
+    let mut seen = vec![false; n];
+    for (stop, position) in positions {
+        if !stops.contains_key(stop) {
+            return Err(format!("actual sequence names unknown stop `{stop}`"));
+        }
+        let p = position
+            .as_u64()
+            .and_then(|p| usize::try_from(p).ok())
+            .filter(|&p| p < n)
+            .ok_or_else(|| format!("actual position of stop `{stop}` is not in 0..{n}"))?;
+        if std::mem::replace(&mut seen[p], true) {
+            return Err(format!("actual position {p} is used twice"));
+        }
+    }
+    match stops.keys().find(|s| !positions.contains_key(*s)) {
+        Some(missing) => Err(format!("actual sequence misses stop `{missing}`")),
+        None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::service::extract::parse_json;
+
+    fn request(actual: &str) -> HistoryRequest {
+        let json = format!(
+            r#"{{"route_data":{{"R1":{{"station_code":"DXX1","date_YYYY_MM_DD":"2018-07-27","route_score":"High",
+            "stops":{{"ST":{{"lat":1,"lng":1,"type":"Station","zone_id":null}},"AA":{{"lat":1,"lng":1.1,"type":"Dropoff","zone_id":"A-1.1A"}}}}}}}},
+            "actual_sequences":{{"R1":{{"actual":{actual}}}}}}}"#
+        );
+        parse_json(json.as_bytes()).unwrap()
+    }
+
+    #[test]
+    fn a_complete_route_becomes_one_record() {
+        let (records, rejected) = split_routes(&request(r#"{"ST":0,"AA":1}"#));
+        assert!(rejected.is_empty(), "{rejected:?}");
+        assert_eq!(records[0].station_code, "DXX1");
+        assert_eq!(records[0].label.as_deref(), Some("High"));
+        assert_eq!(records[0].stop_count, 2);
+        assert!(records[0].content.contains("\"actual_sequences\""));
+    }
+
+    #[test]
+    fn a_bad_driven_order_is_rejected_with_its_reason() {
+        let (records, rejected) = split_routes(&request(r#"{"ST":0,"AA":0}"#));
+        assert!(records.is_empty());
+        assert!(rejected[0].reason.contains("used twice"), "{rejected:?}");
+        let (_, rejected) = split_routes(&request(r#"{"ST":0}"#));
+        assert!(rejected[0].reason.contains("misses stop `AA`"));
+    }
+}

@@ -1,0 +1,139 @@
+//! The HTTP API: the router, its middleware, and the handlers by resource.
+
+mod health;
+mod history;
+mod models;
+mod route;
+mod train;
+
+use super::error::ApiError;
+use super::extract::BodyLimit;
+use super::state::AppState;
+use super::telemetry::track_requests;
+use axum::extract::DefaultBodyLimit;
+use axum::http::Request;
+use axum::routing::{get, post, MethodRouter};
+use axum::{middleware, Extension, Router};
+use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
+use tower_http::trace::{DefaultOnFailure, DefaultOnResponse, TraceLayer};
+use tracing::Level;
+
+/// Every route as (path, methods, handler). The router is built from this list, and a test
+/// checks its paths and methods against `openapi.yaml`.
+pub fn routes() -> Vec<(
+    &'static str,
+    &'static [&'static str],
+    MethodRouter<AppState>,
+)> {
+    vec![
+        ("/healthz", &["get"], get(health::healthz)),
+        ("/readyz", &["get"], get(health::readyz)),
+        ("/metrics", &["get"], get(health::metrics)),
+        ("/openapi.yaml", &["get"], get(health::openapi)),
+        ("/route", &["post"], post(route::route_one)),
+        ("/routes", &["post"], post(route::route_batch)),
+        ("/history", &["post"], post(history::store)),
+        ("/history/stats", &["get"], get(history::stats)),
+        ("/models", &["get"], get(models::list)),
+        ("/models/{version}", &["get"], get(models::show)),
+        (
+            "/models/{version}/activate",
+            &["post"],
+            post(models::activate),
+        ),
+        ("/train", &["post"], post(train::create)),
+        (
+            "/train/{id}",
+            &["get", "delete"],
+            get(train::show).delete(train::cancel),
+        ),
+    ]
+}
+
+pub fn router(state: AppState) -> Router {
+    let limit = state.config.limits.max_body_bytes;
+    let trace = TraceLayer::new_for_http()
+        .make_span_with(|request: &Request<_>| {
+            let request_id = request
+                .headers()
+                .get("x-request-id")
+                .and_then(|v| v.to_str().ok())
+                .unwrap_or("");
+            tracing::info_span!("request", method = %request.method(), uri = %request.uri(), request_id)
+        })
+        .on_response(DefaultOnResponse::new().level(Level::INFO))
+        .on_failure(DefaultOnFailure::new().level(Level::WARN));
+    let router = routes()
+        .into_iter()
+        .fold(Router::new(), |router, (path, _, handler)| {
+            router.route(path, handler)
+        });
+    router
+        .fallback(not_found)
+        .method_not_allowed_fallback(method_not_allowed)
+        .layer(middleware::from_fn(track_requests))
+        .layer(DefaultBodyLimit::max(limit))
+        .layer(Extension(BodyLimit(limit)))
+        .layer(trace)
+        .layer(PropagateRequestIdLayer::x_request_id())
+        .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
+        .with_state(state)
+}
+
+async fn not_found() -> ApiError {
+    ApiError::NotFound("no such endpoint; see GET /openapi.yaml".into())
+}
+
+async fn method_not_allowed() -> ApiError {
+    ApiError::MethodNotAllowed
+}
+
+/// Parses a path segment, naming it in the error.
+fn path_number(name: &str, text: &str) -> Result<i64, ApiError> {
+    text.parse::<i64>()
+        .map_err(|_| ApiError::invalid(name, format!("`{text}` is not an integer")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::BTreeSet;
+
+    /// (path, method) pairs of `openapi.yaml`, read from its layout: paths at indent 2
+    /// under `paths:`, operations at indent 4.
+    fn spec_operations() -> BTreeSet<(String, String)> {
+        let mut ops = BTreeSet::new();
+        let mut in_paths = false;
+        let mut path = String::new();
+        for line in health::OPENAPI_YAML.lines() {
+            if !line.starts_with(' ') {
+                in_paths = line == "paths:";
+                continue;
+            }
+            if !in_paths {
+                continue;
+            }
+            if let Some(p) = line.strip_prefix("  /") {
+                path = format!("/{}", p.trim_end_matches(':'));
+            } else if let Some(m) = line.strip_prefix("    ").and_then(|m| m.strip_suffix(':')) {
+                if ["get", "post", "put", "patch", "delete"].contains(&m) {
+                    ops.insert((path.clone(), m.to_owned()));
+                }
+            }
+        }
+        ops
+    }
+
+    #[test]
+    fn router_and_spec_have_the_same_operations() {
+        let ours: BTreeSet<(String, String)> = routes()
+            .into_iter()
+            .flat_map(|(path, methods, _)| {
+                methods
+                    .iter()
+                    .map(move |m| (path.to_owned(), (*m).to_owned()))
+            })
+            .collect();
+        assert_eq!(ours, spec_operations());
+    }
+}

@@ -1,0 +1,142 @@
+//! `POST /train`, `GET /train/{id}`, `DELETE /train/{id}`.
+
+use crate::service::dto::{JobAccepted, JobResponse, ProgressDto, TrainRequest};
+use crate::service::error::ApiError;
+use crate::service::extract::ApiJson;
+use crate::service::state::AppState;
+use crate::service::store::{CreateJob, JobRow, JobStatus};
+use crate::service::time::format_rfc3339_ms;
+use axum::extract::{Path, State};
+use axum::http::{header, HeaderMap, StatusCode};
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+
+const IDEMPOTENCY_KEY: &str = "idempotency-key";
+
+pub async fn create(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    ApiJson(request): ApiJson<TrainRequest>,
+) -> Result<Response, ApiError> {
+    request.validate()?;
+    let key = idempotency_key(&headers)?;
+    let canonical =
+        serde_json::to_string(&request).map_err(|e| ApiError::Internal(e.to_string()))?;
+    let id = uuid::Uuid::new_v4().simple().to_string();
+    let job = match state
+        .store
+        .create_job(&id, &canonical, key.as_deref())
+        .await?
+    {
+        CreateJob::Created(job) => {
+            state.jobs.enqueue(&job.id);
+            tracing::info!(job_id = %job.id, "training job queued");
+            job
+        }
+        CreateJob::Existing(job) => job,
+        CreateJob::KeyReused => {
+            return Err(ApiError::invalid(
+                "Idempotency-Key",
+                "this key was already used with a different request body",
+            ))
+        }
+    };
+    let location = format!("/train/{}", job.id);
+    let body = JobAccepted {
+        job_id: job.id,
+        status: job.status,
+    };
+    Ok((
+        StatusCode::ACCEPTED,
+        [(header::LOCATION, location)],
+        Json(body),
+    )
+        .into_response())
+}
+
+fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, ApiError> {
+    let Some(value) = headers.get(IDEMPOTENCY_KEY) else {
+        return Ok(None);
+    };
+    let text = value
+        .to_str()
+        .ok()
+        .map(str::trim)
+        .filter(|t| !t.is_empty() && t.len() <= 255)
+        .ok_or_else(|| {
+            ApiError::invalid(
+                "Idempotency-Key",
+                "must be 1 to 255 visible ASCII characters",
+            )
+        })?;
+    Ok(Some(text.to_owned()))
+}
+
+pub async fn show(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Json<JobResponse>, ApiError> {
+    let job = state.store.get_job(&id).await?.ok_or_else(|| no_job(&id))?;
+    Ok(Json(response(&state, job)))
+}
+
+/// Cancels: at once when queued (200), by flagging the runner when running (202).
+pub async fn cancel(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
+    let before = state.store.get_job(&id).await?.ok_or_else(|| no_job(&id))?;
+    if matches!(before.status, JobStatus::Succeeded | JobStatus::Failed) {
+        return Err(ApiError::Conflict(format!(
+            "job {id} has already {}; nothing to cancel",
+            before.status.as_str()
+        )));
+    }
+    let job = state
+        .store
+        .request_cancel(&id)
+        .await?
+        .ok_or_else(|| no_job(&id))?;
+    state.jobs.cancel(&id);
+    let status = if job.status == JobStatus::Running {
+        StatusCode::ACCEPTED
+    } else {
+        StatusCode::OK
+    };
+    Ok((status, Json(response(&state, job))).into_response())
+}
+
+fn no_job(id: &str) -> ApiError {
+    ApiError::NotFound(format!("training job `{id}` does not exist"))
+}
+
+fn response(state: &AppState, job: JobRow) -> JobResponse {
+    let stored: Option<ProgressDto> = serde_json::from_str(&job.progress).ok();
+    let progress = state
+        .jobs
+        .live_progress(&job.id)
+        .filter(|_| job.status == JobStatus::Running)
+        .or(stored)
+        .unwrap_or(ProgressDto {
+            phase: job.status.as_str().into(),
+            epoch: None,
+            done: 0,
+            total: 0,
+            eta_s: None,
+        });
+    let json = |text: &str| serde_json::from_str(text).unwrap_or(serde_json::Value::Null);
+    JobResponse {
+        job_id: job.id,
+        status: job.status,
+        progress,
+        metrics: job.metrics.as_deref().map(json),
+        model_version: job.model_version,
+        error: job.error,
+        cancel_requested: job.cancel_requested,
+        attempts: job.attempts,
+        request: json(&job.request),
+        created_at: format_rfc3339_ms(job.created_at_ms),
+        started_at: job.started_at_ms.map(format_rfc3339_ms),
+        finished_at: job.finished_at_ms.map(format_rfc3339_ms),
+    }
+}

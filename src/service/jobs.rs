@@ -1,0 +1,441 @@
+//! Training jobs: a bounded set of worker threads (never the solve pool), progress,
+//! cancellation, and the activation policy. Jobs live in the store, so they survive
+//! restarts: [`JobRunner::start`] re-queues what a dead process left running.
+
+use super::dto::{Activation, ProgressDto, TrainRequest, DEFAULT_HOLDOUT};
+use super::engine::{parse_model, RouteEngine, TrainProgress, TrainSpec, TrainedModel};
+use super::state::{serve_model, ModelSlot, ServedModel};
+use super::store::{HistoryFilter, HistoryRecord, JobEnd, JobStatus, NewModel, Store, StoreError};
+use super::telemetry::{TRAINING_JOBS_FINISHED, TRAINING_JOBS_RUNNING, TRAINING_PROGRESS};
+use rand::seq::SliceRandom;
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{channel, Receiver, Sender};
+use std::sync::{Arc, Mutex, PoisonError};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+use tokio::runtime::Handle;
+
+/// A job interrupted by this many restarts is failed instead of re-queued.
+pub const MAX_ATTEMPTS: i64 = 3;
+/// Progress is written to the store at most this often (it is always live in memory).
+const PERSIST_EVERY: Duration = Duration::from_secs(1);
+
+/// A running job's in-memory state.
+#[derive(Debug)]
+pub struct LiveJob {
+    /// What the engine polls: set by a user's cancel or by shutdown.
+    stop: AtomicBool,
+    user_cancelled: AtomicBool,
+    progress: Mutex<ProgressDto>,
+}
+
+type LiveMap = Arc<Mutex<HashMap<String, Arc<LiveJob>>>>;
+
+#[derive(Clone)]
+struct Context {
+    store: Store,
+    engine: Arc<dyn RouteEngine>,
+    model: ModelSlot,
+    runtime: Handle,
+    live: LiveMap,
+    shutting_down: Arc<AtomicBool>,
+}
+
+pub struct JobRunner {
+    sender: Mutex<Option<Sender<String>>>,
+    live: LiveMap,
+    shutting_down: Arc<AtomicBool>,
+    threads: Mutex<Vec<JoinHandle<()>>>,
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+impl JobRunner {
+    /// Recovers interrupted jobs, then starts `workers` threads working the queue.
+    pub async fn start(
+        store: Store,
+        engine: Arc<dyn RouteEngine>,
+        model: ModelSlot,
+        workers: usize,
+    ) -> Result<JobRunner, StoreError> {
+        let queued = store.recover_jobs(MAX_ATTEMPTS).await?;
+        let (sender, receiver) = channel::<String>();
+        let receiver = Arc::new(Mutex::new(receiver));
+        let live: LiveMap = Arc::default();
+        let shutting_down = Arc::new(AtomicBool::new(false));
+        let context = Context {
+            store,
+            engine,
+            model,
+            runtime: Handle::current(),
+            live: live.clone(),
+            shutting_down: shutting_down.clone(),
+        };
+        let mut threads = Vec::new();
+        for n in 0..workers.max(1) {
+            let (context, receiver) = (context.clone(), receiver.clone());
+            let thread = std::thread::Builder::new()
+                .name(format!("train-{n}"))
+                .spawn(move || work(&context, &receiver))
+                .map_err(|err| StoreError::Corrupt {
+                    what: "training thread".into(),
+                    detail: err.to_string(),
+                })?;
+            threads.push(thread);
+        }
+        for id in queued {
+            tracing::info!(job_id = %id, "re-queued training job at startup");
+            let _ = sender.send(id);
+        }
+        Ok(JobRunner {
+            sender: Mutex::new(Some(sender)),
+            live,
+            shutting_down,
+            threads: Mutex::new(threads),
+        })
+    }
+
+    /// Queues a job that is already `queued` in the store.
+    pub fn enqueue(&self, id: &str) {
+        if let Some(sender) = lock(&self.sender).as_ref() {
+            let _ = sender.send(id.to_owned());
+        }
+    }
+
+    /// The in-memory progress of a running job.
+    pub fn live_progress(&self, id: &str) -> Option<ProgressDto> {
+        let live = lock(&self.live).get(id).cloned()?;
+        let progress = lock(&live.progress).clone();
+        Some(progress)
+    }
+
+    /// Tells a running job to stop; false when it is not running here.
+    pub fn cancel(&self, id: &str) -> bool {
+        match lock(&self.live).get(id) {
+            Some(job) => {
+                job.user_cancelled.store(true, Ordering::SeqCst);
+                job.stop.store(true, Ordering::SeqCst);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Stops taking jobs, asks running ones to stop (they go back to the queue for the
+    /// next start), and waits for the threads up to `grace`.
+    pub fn shutdown(&self, grace: Duration) {
+        self.shutting_down.store(true, Ordering::SeqCst);
+        for job in lock(&self.live).values() {
+            job.stop.store(true, Ordering::SeqCst);
+        }
+        lock(&self.sender).take();
+        let deadline = Instant::now() + grace;
+        let threads = std::mem::take(&mut *lock(&self.threads));
+        for thread in threads {
+            while !thread.is_finished() && Instant::now() < deadline {
+                std::thread::sleep(Duration::from_millis(10));
+            }
+            if thread.is_finished() {
+                let _ = thread.join();
+            }
+        }
+    }
+}
+
+fn work(context: &Context, receiver: &Mutex<Receiver<String>>) {
+    loop {
+        let next = lock(receiver).recv();
+        let Ok(id) = next else { return };
+        if context.shutting_down.load(Ordering::SeqCst) {
+            return;
+        }
+        if let Err(err) = run_job(context, &id) {
+            tracing::error!(job_id = %id, error = %err, "training job bookkeeping failed");
+        }
+    }
+}
+
+fn run_job(context: &Context, id: &str) -> Result<(), StoreError> {
+    let store = &context.store;
+    let rt = &context.runtime;
+    if !rt.block_on(store.start_job(id))? {
+        return Ok(()); // cancelled while queued, or already taken
+    }
+    let Some(row) = rt.block_on(store.get_job(id))? else {
+        return Ok(());
+    };
+    let live = Arc::new(LiveJob {
+        stop: AtomicBool::new(row.cancel_requested),
+        user_cancelled: AtomicBool::new(row.cancel_requested),
+        progress: Mutex::new(progress_dto("loading history", None, 0, 0, None)),
+    });
+    lock(&context.live).insert(id.to_owned(), live.clone());
+    metrics::gauge!(TRAINING_JOBS_RUNNING).increment(1.0);
+    tracing::info!(job_id = %id, attempt = row.attempts, "training job started");
+    let outcome = train(context, id, &row.request, &live);
+    lock(&context.live).remove(id);
+    metrics::gauge!(TRAINING_JOBS_RUNNING).decrement(1.0);
+    let status = match outcome {
+        Ok(Finished::Model) => JobStatus::Succeeded,
+        Ok(Finished::Stopped) => stopped(context, id, &live)?,
+        Err(reason) => {
+            rt.block_on(store.end_job(id, &ended(JobStatus::Failed, Some(reason.clone()))))?;
+            tracing::warn!(job_id = %id, error = %reason, "training job failed");
+            JobStatus::Failed
+        }
+    };
+    metrics::counter!(TRAINING_JOBS_FINISHED, "status" => status.as_str()).increment(1);
+    Ok(())
+}
+
+fn ended(status: JobStatus, error: Option<String>) -> JobEnd {
+    JobEnd {
+        status,
+        error,
+        metrics: None,
+    }
+}
+
+/// A stopped job is cancelled when a user asked, and re-queued when shutdown stopped it.
+fn stopped(context: &Context, id: &str, live: &LiveJob) -> Result<JobStatus, StoreError> {
+    let status = if live.user_cancelled.load(Ordering::SeqCst) {
+        JobStatus::Cancelled
+    } else {
+        JobStatus::Queued
+    };
+    let end = ended(status, None);
+    context.runtime.block_on(context.store.end_job(id, &end))?;
+    tracing::info!(job_id = %id, status = status.as_str(), "training job stopped");
+    Ok(status)
+}
+
+enum Finished {
+    Model,
+    Stopped,
+}
+
+fn train(context: &Context, id: &str, request: &str, live: &LiveJob) -> Result<Finished, String> {
+    let rt = &context.runtime;
+    let request: TrainRequest = serde_json::from_str(request)
+        .map_err(|err| format!("stored request is unreadable: {err}"))?;
+    let filter = HistoryFilter {
+        stations: request.stations.clone(),
+        from_date: request.from_date.clone(),
+        to_date: request.to_date.clone(),
+    };
+    let history = rt
+        .block_on(context.store.load_history(&filter))
+        .map_err(|err| err.to_string())?;
+    if history.is_empty() {
+        return Err("no stored history matches the requested stations and dates".into());
+    }
+    let seed = request.seed.unwrap_or(0);
+    let (training, holdout) = split(
+        history,
+        request.holdout_fraction.unwrap_or(DEFAULT_HOLDOUT),
+        seed,
+    );
+    let spec = TrainSpec {
+        params: request
+            .params
+            .clone()
+            .unwrap_or_else(|| serde_json::json!({})),
+        seed,
+    };
+    let reporter = Reporter::new(context, id, live);
+    let report = |p: TrainProgress| reporter.report(p);
+    let trained = context.engine.train(&training, &spec, &report, &live.stop);
+    if live.stop.load(Ordering::SeqCst) {
+        return Ok(Finished::Stopped);
+    }
+    let trained = trained.map_err(|err| err.to_string())?;
+    reporter.report(TrainProgress {
+        phase: "evaluating holdout".into(),
+        epoch: None,
+        done: 0,
+        total: holdout.len() as u64,
+    });
+    publish(context, id, &request, trained, &holdout, training.len())?;
+    Ok(Finished::Model)
+}
+
+/// Stores the model, deciding activation by the policy, and serves it when activated.
+fn publish(
+    context: &Context,
+    id: &str,
+    request: &TrainRequest,
+    trained: TrainedModel,
+    holdout: &[HistoryRecord],
+    training_routes: usize,
+) -> Result<(), String> {
+    let engine = &context.engine;
+    let model = parse_model(&trained.artifact_json).map_err(|e| format!("trained model: {e}"))?;
+    let new_score = (!holdout.is_empty())
+        .then(|| engine.score(&model, holdout))
+        .transpose()
+        .map_err(|e| format!("scoring the new model: {e}"))?;
+    let current = context.model.load_full();
+    let current_score = match (&current, holdout.is_empty()) {
+        (Some(served), false) => engine.score(&served.model, holdout).ok(),
+        _ => None,
+    };
+    let activate = match request.activate.unwrap_or_default() {
+        Activation::Always => true,
+        Activation::Never => false,
+        Activation::IfBetter => match (new_score, current_score) {
+            (_, None) => current.is_none() || new_score.is_some(),
+            (Some(new), Some(old)) => new < old,
+            (None, Some(_)) => false,
+        },
+    };
+    let metrics = serde_json::json!({
+        "training_routes": training_routes,
+        "holdout_routes": holdout.len(),
+        "holdout_score": new_score,
+        "active_model_holdout_score": current_score,
+        "activated": activate,
+        "training": trained.metrics,
+    });
+    let new = NewModel {
+        format_version: trained.format_version,
+        job_id: Some(id.to_owned()),
+        metadata: trained.metadata.to_string(),
+        metrics: metrics.to_string(),
+        artifact: trained.artifact_json,
+    };
+    let version = context
+        .runtime
+        .block_on(
+            context
+                .store
+                .finish_job_with_model(id, &new, activate, &metrics.to_string()),
+        )
+        .map_err(|e| e.to_string())?;
+    tracing::info!(job_id = %id, version, activate, "training job stored a model");
+    if activate {
+        serve_model(
+            &context.model,
+            ServedModel {
+                version: Some(version),
+                model,
+            },
+        );
+    }
+    Ok(())
+}
+
+/// A seeded, reproducible train/holdout split; the holdout is empty below two routes.
+fn split(
+    mut routes: Vec<HistoryRecord>,
+    fraction: f64,
+    seed: u64,
+) -> (Vec<HistoryRecord>, Vec<HistoryRecord>) {
+    routes.sort_by(|a, b| a.route_id.cmp(&b.route_id));
+    routes.shuffle(&mut crate::rng::seeded(seed));
+    let wanted = (routes.len() as f64 * fraction).round() as usize;
+    let holdout_len = wanted.min(routes.len().saturating_sub(1));
+    let holdout = routes.split_off(routes.len() - holdout_len);
+    (routes, holdout)
+}
+
+fn progress_dto(
+    phase: &str,
+    epoch: Option<u32>,
+    done: u64,
+    total: u64,
+    eta_s: Option<f64>,
+) -> ProgressDto {
+    ProgressDto {
+        phase: phase.to_owned(),
+        epoch,
+        done,
+        total,
+        eta_s,
+    }
+}
+
+/// Turns engine progress into live progress, an ETA, a metric and throttled store writes.
+struct Reporter<'a> {
+    context: &'a Context,
+    id: &'a str,
+    live: &'a LiveJob,
+    phase_started: Mutex<(String, Instant)>,
+    last_persist: Mutex<Option<Instant>>,
+}
+
+impl<'a> Reporter<'a> {
+    fn new(context: &'a Context, id: &'a str, live: &'a LiveJob) -> Self {
+        Reporter {
+            context,
+            id,
+            live,
+            phase_started: Mutex::new((String::new(), Instant::now())),
+            last_persist: Mutex::new(None),
+        }
+    }
+
+    fn report(&self, p: TrainProgress) {
+        let eta_s = {
+            let mut phase = lock(&self.phase_started);
+            let changed = phase.0 != p.phase;
+            if changed {
+                *phase = (p.phase.clone(), Instant::now());
+            }
+            let elapsed = phase.1.elapsed().as_secs_f64();
+            (p.done > 0 && p.total >= p.done && !changed)
+                .then(|| elapsed / p.done as f64 * (p.total - p.done) as f64)
+        };
+        let dto = progress_dto(&p.phase, p.epoch, p.done, p.total, eta_s);
+        if p.total > 0 {
+            metrics::gauge!(TRAINING_PROGRESS).set(p.done as f64 / p.total as f64);
+        }
+        *lock(&self.live.progress) = dto.clone();
+        let due = {
+            let mut last = lock(&self.last_persist);
+            let due = last.is_none_or(|t| t.elapsed() >= PERSIST_EVERY);
+            if due {
+                *last = Some(Instant::now());
+            }
+            due
+        };
+        if due {
+            let json = serde_json::to_string(&dto).unwrap_or_default();
+            let write = self.context.store.update_job_progress(self.id, &json);
+            if let Err(err) = self.context.runtime.block_on(write) {
+                tracing::warn!(job_id = %self.id, error = %err, "could not persist progress");
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(id: &str) -> HistoryRecord {
+        HistoryRecord {
+            route_id: id.into(),
+            station_code: "D".into(),
+            date: None,
+            label: None,
+            stop_count: 1,
+            has_travel_times: false,
+            content: "{}".into(),
+        }
+    }
+
+    #[test]
+    fn split_is_reproducible_and_keeps_a_training_route() {
+        let routes: Vec<_> = (0..10).map(|i| record(&format!("R{i}"))).collect();
+        let (a_train, a_hold) = split(routes.clone(), 0.2, 5);
+        let (b_train, b_hold) = split(routes.into_iter().rev().collect(), 0.2, 5);
+        assert_eq!(a_hold, b_hold);
+        assert_eq!(a_train, b_train);
+        assert_eq!(a_hold.len(), 2);
+        let (train, hold) = split(vec![record("only")], 0.5, 1);
+        assert_eq!((train.len(), hold.len()), (1, 0));
+    }
+}

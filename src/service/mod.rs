@@ -1,0 +1,24 @@
+//! The HTTP service over the core: config, startup, the HTTP API (routes, errors, DTOs),
+//! the store (SQLite or PostgreSQL), training jobs and telemetry.
+//!
+//! The only module of the library that uses axum, sqlx and tokio. It reaches the learning
+//! core only through [`engine::RouteEngine`].
+
+pub mod config;
+pub mod dto;
+pub mod engine;
+pub mod error;
+pub mod extract;
+pub mod http;
+pub mod jobs;
+pub mod startup;
+pub mod state;
+pub mod store;
+pub mod telemetry;
+pub mod time;
+
+pub use config::{Limits, ServiceConfig};
+pub use engine::{default_engine, RouteEngine};
+pub use error::ApiError;
+pub use startup::{Application, Shutdown, StartupError};
+pub use store::Store;

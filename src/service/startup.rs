@@ -1,0 +1,239 @@
+//! Building and running the server: `Application::build` binds the port (0 picks one, as
+//! the tests do), `run_until_stopped` serves until Ctrl-C, SIGTERM or [`Shutdown::trigger`],
+//! then drains in-flight requests.
+
+use super::config::ServiceConfig;
+use super::engine::{default_engine, parse_model, RouteEngine};
+use super::http::router;
+use super::jobs::JobRunner;
+use super::state::{serve_model, AppState, Inner, ModelSlot, ServedModel};
+use super::store::{Store, StoreError};
+use super::telemetry::metrics_handle;
+use arc_swap::ArcSwapOption;
+use std::future::IntoFuture;
+use std::net::SocketAddr;
+use std::sync::atomic::{AtomicBool, AtomicI64, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+use tokio::net::TcpListener;
+use tokio::sync::{Notify, Semaphore};
+
+#[derive(Debug, thiserror::Error)]
+pub enum StartupError {
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    #[error("cannot listen on `{bind}`: {source}")]
+    Bind {
+        bind: String,
+        source: std::io::Error,
+    },
+    #[error("model file `{path}`: {detail}")]
+    ModelFile { path: String, detail: String },
+}
+
+/// Stops a running [`Application`] gracefully, from anywhere.
+#[derive(Clone, Debug, Default)]
+pub struct Shutdown(Arc<Notify>);
+
+impl Shutdown {
+    pub fn trigger(&self) {
+        self.0.notify_one();
+    }
+}
+
+pub struct Application {
+    listener: TcpListener,
+    addr: SocketAddr,
+    state: AppState,
+    shutdown: Shutdown,
+}
+
+impl Application {
+    /// Connects the database (migrating it), loads the model, recovers training jobs and
+    /// binds the port, with the engine `serve` uses.
+    pub async fn build(config: ServiceConfig) -> Result<Application, StartupError> {
+        Self::build_with_engine(config, default_engine()).await
+    }
+
+    pub async fn build_with_engine(
+        config: ServiceConfig,
+        engine: Arc<dyn RouteEngine>,
+    ) -> Result<Application, StartupError> {
+        let store = Store::connect(&config.database_url).await?;
+        let slot: ModelSlot = Arc::new(ArcSwapOption::empty());
+        load_initial_model(&config, &store, &slot).await?;
+        let jobs = JobRunner::start(
+            store.clone(),
+            engine.clone(),
+            slot.clone(),
+            config.training_workers,
+        )
+        .await?;
+        let listener =
+            TcpListener::bind(&config.bind)
+                .await
+                .map_err(|source| StartupError::Bind {
+                    bind: config.bind.clone(),
+                    source,
+                })?;
+        let addr = listener.local_addr().map_err(|source| StartupError::Bind {
+            bind: config.bind.clone(),
+            source,
+        })?;
+        let solves = Arc::new(Semaphore::new(config.limits.max_concurrent_solves.max(1)));
+        let state = AppState(Arc::new(Inner {
+            config,
+            store,
+            engine,
+            model: slot,
+            solves,
+            queue_depth: AtomicI64::new(0),
+            jobs,
+            draining: AtomicBool::new(false),
+            metrics: metrics_handle(),
+        }));
+        Ok(Application {
+            listener,
+            addr,
+            state,
+            shutdown: Shutdown::default(),
+        })
+    }
+
+    pub fn port(&self) -> u16 {
+        self.addr.port()
+    }
+
+    pub fn local_addr(&self) -> SocketAddr {
+        self.addr
+    }
+
+    /// A handle that stops the server gracefully.
+    pub fn shutdown_handle(&self) -> Shutdown {
+        self.shutdown.clone()
+    }
+
+    /// The store the server uses (tests inspect and prepare it).
+    pub fn store(&self) -> Store {
+        self.state.store.clone()
+    }
+
+    /// Serves until stopped, then finishes in-flight requests (up to the configured
+    /// grace), stops training jobs (they resume at the next start) and closes the store.
+    pub async fn run_until_stopped(self) -> std::io::Result<()> {
+        let Application {
+            listener,
+            state,
+            shutdown,
+            addr,
+        } = self;
+        tracing::info!(%addr, backend = state.store.backend(), "routelore listening");
+        let upkeep = tokio::spawn({
+            let handle = state.metrics.clone();
+            async move {
+                let mut tick = tokio::time::interval(Duration::from_secs(5));
+                loop {
+                    tick.tick().await;
+                    handle.run_upkeep();
+                }
+            }
+        });
+        let (drained_tx, drained_rx) = tokio::sync::oneshot::channel::<()>();
+        let app = router(state.clone());
+        let server = tokio::spawn(
+            axum::serve(listener, app)
+                .with_graceful_shutdown(async move {
+                    let _ = drained_rx.await;
+                })
+                .into_future(),
+        );
+        stop_signal(&shutdown).await;
+        state.draining.store(true, Ordering::SeqCst);
+        tracing::info!("shutting down: draining in-flight requests");
+        let _ = drained_tx.send(());
+        let grace = state.config.shutdown_grace;
+        let served = match tokio::time::timeout(grace, server).await {
+            Ok(Ok(result)) => result,
+            Ok(Err(join)) => Err(std::io::Error::other(join)),
+            Err(_) => {
+                tracing::warn!(?grace, "in-flight requests did not finish in time");
+                Ok(())
+            }
+        };
+        upkeep.abort();
+        let jobs_state = state.clone();
+        let _ = tokio::task::spawn_blocking(move || jobs_state.jobs.shutdown(grace)).await;
+        state.store.close().await;
+        tracing::info!("stopped");
+        served
+    }
+}
+
+async fn load_initial_model(
+    config: &ServiceConfig,
+    store: &Store,
+    slot: &ModelSlot,
+) -> Result<(), StartupError> {
+    if let Some(path) = &config.model_file {
+        let file_error = |detail: String| StartupError::ModelFile {
+            path: path.display().to_string(),
+            detail,
+        };
+        let text = tokio::fs::read_to_string(path)
+            .await
+            .map_err(|e| file_error(e.to_string()))?;
+        let model = parse_model(&text).map_err(|e| file_error(e.to_string()))?;
+        serve_model(
+            slot,
+            ServedModel {
+                version: None,
+                model,
+            },
+        );
+        return Ok(());
+    }
+    let Some(version) = store.active_model_version().await? else {
+        tracing::warn!("no active model in the database: POST /route answers 503 until one is trained or activated");
+        return Ok(());
+    };
+    let Some(artifact) = store.model_artifact(version).await? else {
+        return Ok(());
+    };
+    match parse_model(&artifact) {
+        Ok(model) => serve_model(
+            slot,
+            ServedModel {
+                version: Some(version),
+                model,
+            },
+        ),
+        Err(err) => {
+            tracing::error!(version, error = %err, "the active model cannot be loaded; serving none")
+        }
+    }
+    Ok(())
+}
+
+async fn stop_signal(shutdown: &Shutdown) {
+    let ctrl_c = async {
+        if tokio::signal::ctrl_c().await.is_err() {
+            std::future::pending::<()>().await;
+        }
+    };
+    #[cfg(unix)]
+    let terminate = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut signal) => {
+                signal.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let terminate = std::future::pending::<()>();
+    tokio::select! {
+        () = ctrl_c => {},
+        () = terminate => {},
+        () = shutdown.0.notified() => {},
+    }
+}

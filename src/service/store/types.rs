@@ -1,0 +1,263 @@
+//! Rows of the store, and the tuples they are decoded from (tuples decode on both backends
+//! without sqlx's derive macros).
+
+use super::StoreError;
+
+/// The progress of a job that has not started.
+pub const INITIAL_PROGRESS: &str =
+    r#"{"phase":"queued","epoch":null,"done":0,"total":0,"eta_s":null}"#;
+
+/// One driven route as stored for training.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HistoryRecord {
+    pub route_id: String,
+    pub station_code: String,
+    /// `YYYY-MM-DD`.
+    pub date: Option<String>,
+    /// `High`, `Medium` or `Low`.
+    pub label: Option<String>,
+    pub stop_count: i64,
+    pub has_travel_times: bool,
+    /// The route's slice of the challenge files, as JSON: `{"route_data": {...},
+    /// "actual_sequences": {...}, "travel_times": {...}?, "package_data": {...}?}`.
+    pub content: String,
+}
+
+pub(super) type HistoryTuple = (
+    String,
+    String,
+    Option<String>,
+    Option<String>,
+    i64,
+    bool,
+    String,
+);
+
+impl From<HistoryTuple> for HistoryRecord {
+    fn from(t: HistoryTuple) -> Self {
+        HistoryRecord {
+            route_id: t.0,
+            station_code: t.1,
+            date: t.2,
+            label: t.3,
+            stop_count: t.4,
+            has_travel_times: t.5,
+            content: t.6,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PutOutcome {
+    Stored,
+    Unchanged,
+}
+
+/// Which history a training job reads.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct HistoryFilter {
+    pub stations: Option<Vec<String>>,
+    pub from_date: Option<String>,
+    pub to_date: Option<String>,
+}
+
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct StationStats {
+    pub station_code: String,
+    pub routes: i64,
+    pub with_travel_times: i64,
+    pub high: i64,
+    pub medium: i64,
+    pub low: i64,
+    pub first_date: Option<String>,
+    pub last_date: Option<String>,
+}
+
+pub(super) type StatsTuple = (
+    String,
+    i64,
+    i64,
+    i64,
+    i64,
+    i64,
+    Option<String>,
+    Option<String>,
+);
+
+impl From<StatsTuple> for StationStats {
+    fn from(t: StatsTuple) -> Self {
+        StationStats {
+            station_code: t.0,
+            routes: t.1,
+            with_travel_times: t.2,
+            high: t.3,
+            medium: t.4,
+            low: t.5,
+            first_date: t.6,
+            last_date: t.7,
+        }
+    }
+}
+
+/// A model to insert.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NewModel {
+    pub format_version: i64,
+    pub job_id: Option<String>,
+    /// JSON object.
+    pub metadata: String,
+    /// JSON object.
+    pub metrics: String,
+    /// The artifact JSON (the whole model).
+    pub artifact: String,
+}
+
+/// A stored model without its artifact.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelRow {
+    pub version: i64,
+    pub created_at_ms: i64,
+    pub format_version: i64,
+    pub job_id: Option<String>,
+    pub metadata: String,
+    pub metrics: String,
+    pub active: bool,
+}
+
+pub(super) type ModelTuple = (i64, i64, i64, Option<String>, String, String, bool);
+
+impl From<ModelTuple> for ModelRow {
+    fn from(t: ModelTuple) -> Self {
+        ModelRow {
+            version: t.0,
+            created_at_ms: t.1,
+            format_version: t.2,
+            job_id: t.3,
+            metadata: t.4,
+            metrics: t.5,
+            active: t.6,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JobStatus {
+    Queued,
+    Running,
+    Succeeded,
+    Failed,
+    Cancelled,
+}
+
+impl JobStatus {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            JobStatus::Queued => "queued",
+            JobStatus::Running => "running",
+            JobStatus::Succeeded => "succeeded",
+            JobStatus::Failed => "failed",
+            JobStatus::Cancelled => "cancelled",
+        }
+    }
+
+    pub fn is_finished(self) -> bool {
+        matches!(
+            self,
+            JobStatus::Succeeded | JobStatus::Failed | JobStatus::Cancelled
+        )
+    }
+}
+
+impl std::str::FromStr for JobStatus {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "queued" => Ok(JobStatus::Queued),
+            "running" => Ok(JobStatus::Running),
+            "succeeded" => Ok(JobStatus::Succeeded),
+            "failed" => Ok(JobStatus::Failed),
+            "cancelled" => Ok(JobStatus::Cancelled),
+            other => Err(format!("unknown job status `{other}`")),
+        }
+    }
+}
+
+/// A training job as stored.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JobRow {
+    pub id: String,
+    pub status: JobStatus,
+    /// The `POST /train` request, JSON.
+    pub request: String,
+    /// JSON: phase, epoch, done, total, eta_s.
+    pub progress: String,
+    pub metrics: Option<String>,
+    pub model_version: Option<i64>,
+    pub error: Option<String>,
+    pub attempts: i64,
+    pub cancel_requested: bool,
+    pub created_at_ms: i64,
+    pub started_at_ms: Option<i64>,
+    pub finished_at_ms: Option<i64>,
+    pub updated_at_ms: i64,
+}
+
+pub(super) type JobTuple = (
+    String,
+    String,
+    String,
+    String,
+    Option<String>,
+    Option<i64>,
+    Option<String>,
+    i64,
+    bool,
+    i64,
+    Option<i64>,
+    Option<i64>,
+    i64,
+);
+
+impl TryFrom<JobTuple> for JobRow {
+    type Error = StoreError;
+    fn try_from(t: JobTuple) -> Result<Self, StoreError> {
+        let status = t.1.parse().map_err(|detail| StoreError::Corrupt {
+            what: format!("job `{}`", t.0),
+            detail,
+        })?;
+        Ok(JobRow {
+            id: t.0,
+            status,
+            request: t.2,
+            progress: t.3,
+            metrics: t.4,
+            model_version: t.5,
+            error: t.6,
+            attempts: t.7,
+            cancel_requested: t.8,
+            created_at_ms: t.9,
+            started_at_ms: t.10,
+            finished_at_ms: t.11,
+            updated_at_ms: t.12,
+        })
+    }
+}
+
+/// How a job ended without producing a model (or went back to the queue).
+#[derive(Debug, Clone, PartialEq)]
+pub struct JobEnd {
+    pub status: JobStatus,
+    pub error: Option<String>,
+    pub metrics: Option<String>,
+}
+
+/// What [`super::Store::create_job`] did.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CreateJob {
+    Created(JobRow),
+    /// The idempotency key was used before with the same request: its job.
+    Existing(JobRow),
+    /// The idempotency key was used before with a different request.
+    KeyReused,
+}

@@ -1,0 +1,105 @@
+//! JSON logs (tracing) and Prometheus metrics.
+//!
+//! Metrics go through the `metrics` facade into one process-wide Prometheus recorder;
+//! `GET /metrics` renders it. Several servers in one process (the integration tests)
+//! share that recorder.
+
+use axum::extract::{MatchedPath, Request};
+use axum::middleware::Next;
+use axum::response::Response;
+use metrics_exporter_prometheus::{Matcher, PrometheusBuilder, PrometheusHandle};
+use std::sync::OnceLock;
+use std::time::Instant;
+
+pub const HTTP_REQUESTS: &str = "routelore_http_requests_total";
+pub const HTTP_DURATION: &str = "routelore_http_request_duration_seconds";
+pub const SOLVE_DURATION: &str = "routelore_solve_duration_seconds";
+pub const SOLVE_QUEUE_DEPTH: &str = "routelore_solve_queue_depth";
+pub const SOLVES_REJECTED: &str = "routelore_solves_rejected_total";
+pub const TRAINING_PROGRESS: &str = "routelore_training_progress_ratio";
+pub const TRAINING_JOBS_RUNNING: &str = "routelore_training_jobs_running";
+pub const TRAINING_JOBS_FINISHED: &str = "routelore_training_jobs_finished_total";
+pub const ACTIVE_MODEL_VERSION: &str = "routelore_active_model_version";
+
+/// JSON lines on stdout, filtered by `RUST_LOG` (default `info`). Idempotent.
+pub fn init_logging() {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let _already_set = tracing_subscriber::fmt()
+        .json()
+        .with_env_filter(filter)
+        .with_current_span(true)
+        .try_init();
+}
+
+/// The process-wide Prometheus recorder, installed on first use.
+pub fn metrics_handle() -> PrometheusHandle {
+    static HANDLE: OnceLock<PrometheusHandle> = OnceLock::new();
+    HANDLE
+        .get_or_init(|| {
+            let latency = [
+                0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 5.0, 10.0,
+            ];
+            let builder = PrometheusBuilder::new()
+                .set_buckets_for_metric(Matcher::Suffix("_seconds".into()), &latency)
+                .unwrap_or_else(|_| PrometheusBuilder::new());
+            let recorder = builder.build_recorder();
+            let handle = recorder.handle();
+            // Fails only when another recorder was installed first; then ours stays empty
+            // but rendering still works.
+            if metrics::set_global_recorder(recorder).is_err() {
+                tracing::warn!("a metrics recorder was already installed");
+            }
+            describe();
+            handle
+        })
+        .clone()
+}
+
+fn describe() {
+    metrics::describe_counter!(
+        HTTP_REQUESTS,
+        "HTTP requests by endpoint, method and status"
+    );
+    metrics::describe_histogram!(HTTP_DURATION, "HTTP request latency by endpoint and status");
+    metrics::describe_histogram!(SOLVE_DURATION, "Time spent solving one route");
+    metrics::describe_gauge!(
+        SOLVE_QUEUE_DEPTH,
+        "Routes being solved or waiting for a solve slot"
+    );
+    metrics::describe_counter!(
+        SOLVES_REJECTED,
+        "Routes refused with 503 because all solve slots were busy"
+    );
+    metrics::describe_gauge!(
+        TRAINING_PROGRESS,
+        "Progress of the running training job, 0 to 1"
+    );
+    metrics::describe_gauge!(TRAINING_JOBS_RUNNING, "Training jobs running now");
+    metrics::describe_counter!(TRAINING_JOBS_FINISHED, "Training jobs finished, by status");
+    metrics::describe_gauge!(
+        ACTIVE_MODEL_VERSION,
+        "Version of the model serving requests (0: none)"
+    );
+}
+
+/// Middleware: counts and times every request by its route template (not the raw path,
+/// so `/train/{id}` is one series).
+pub async fn track_requests(request: Request, next: Next) -> Response {
+    let endpoint = request
+        .extensions()
+        .get::<MatchedPath>()
+        .map_or_else(|| "unmatched".to_owned(), |p| p.as_str().to_owned());
+    let method = request.method().as_str().to_owned();
+    let started = Instant::now();
+    let response = next.run(request).await;
+    let status = response.status().as_u16().to_string();
+    let labels = [
+        ("endpoint", endpoint),
+        ("method", method),
+        ("status", status),
+    ];
+    metrics::counter!(HTTP_REQUESTS, &labels).increment(1);
+    metrics::histogram!(HTTP_DURATION, &labels).record(started.elapsed().as_secs_f64());
+    response
+}
