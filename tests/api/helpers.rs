@@ -1,0 +1,456 @@
+//! `spawn_app`, a small HTTP/1.1 client over a TCP stream, per-test databases, and a test
+//! engine whose training and routing the tests can hold and release.
+
+use routelore::domain::RouteInstance;
+use routelore::service::engine::{
+    EngineError, Model, RouteEngine, RouteOptions, RouteOutcome, TrainProgress, TrainSpec,
+    TrainedModel, Transitions,
+};
+use routelore::service::store::HistoryRecord;
+use routelore::service::{Application, ServiceConfig, Shutdown, Store};
+use serde_json::Value;
+use std::net::SocketAddr;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tokio::io::{AsyncReadExt, AsyncWriteExt};
+use tokio::net::TcpStream;
+
+/// Which database a test runs against.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Backend {
+    Sqlite,
+    Postgres,
+}
+
+/// Declares one test per backend: `name::sqlite` and `name::postgres`. The PostgreSQL one
+/// skips (saying so) without ROUTELORE_TEST_POSTGRES_URL, and fails instead when
+/// ROUTELORE_REQUIRE_POSTGRES=1 (as in CI).
+#[macro_export]
+macro_rules! backend_tests {
+    ($($name:ident),* $(,)?) => {$(
+        mod $name {
+            use $crate::helpers::Backend;
+            #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+            async fn sqlite() {
+                super::$name(Backend::Sqlite).await;
+            }
+            #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+            async fn postgres() {
+                if $crate::helpers::postgres_url().is_some() {
+                    super::$name(Backend::Postgres).await;
+                }
+            }
+        }
+    )*};
+}
+
+/// The PostgreSQL server for tests, or `None` (the test then skips, or fails when
+/// PostgreSQL is required).
+pub fn postgres_url() -> Option<String> {
+    match std::env::var("ROUTELORE_TEST_POSTGRES_URL") {
+        Ok(url) if !url.is_empty() => Some(url),
+        _ => {
+            assert!(
+                std::env::var("ROUTELORE_REQUIRE_POSTGRES").as_deref() != Ok("1"),
+                "ROUTELORE_REQUIRE_POSTGRES=1 but ROUTELORE_TEST_POSTGRES_URL is not set"
+            );
+            eprintln!("postgres test SKIPPED: set ROUTELORE_TEST_POSTGRES_URL to run it");
+            None
+        }
+    }
+}
+
+/// A fresh database: a SQLite file in a temp dir, or a PostgreSQL database of its own,
+/// dropped when this value is.
+pub struct TestDb {
+    pub url: String,
+    _dir: tempfile::TempDir,
+    postgres: Option<(String, String)>,
+}
+
+impl TestDb {
+    pub async fn new(backend: Backend) -> TestDb {
+        let dir = tempfile::tempdir().expect("temp dir");
+        match backend {
+            Backend::Sqlite => TestDb {
+                url: format!("sqlite://{}", dir.path().join("test.db").display()),
+                _dir: dir,
+                postgres: None,
+            },
+            Backend::Postgres => {
+                let admin = postgres_url().expect("postgres url");
+                let name = format!("routelore_test_{}", uuid::Uuid::new_v4().simple());
+                let pool = sqlx::PgPool::connect(&admin)
+                    .await
+                    .expect("connect to postgres");
+                sqlx::query(&format!("CREATE DATABASE {name}"))
+                    .execute(&pool)
+                    .await
+                    .expect("create test database");
+                pool.close().await;
+                let (base, _) = admin.rsplit_once('/').expect("postgres url has a database");
+                TestDb {
+                    url: format!("{base}/{name}"),
+                    _dir: dir,
+                    postgres: Some((admin, name)),
+                }
+            }
+        }
+    }
+}
+
+impl Drop for TestDb {
+    fn drop(&mut self) {
+        let Some((admin, name)) = self.postgres.take() else {
+            return;
+        };
+        // Drop may run inside the test's runtime: do the async cleanup on a thread of its own.
+        let _ = std::thread::spawn(move || {
+            let rt = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()
+                .expect("runtime");
+            rt.block_on(async {
+                if let Ok(pool) = sqlx::PgPool::connect(&admin).await {
+                    let _ = sqlx::query(&format!("DROP DATABASE IF EXISTS {name} WITH (FORCE)"))
+                        .execute(&pool)
+                        .await;
+                    pool.close().await;
+                }
+            });
+        })
+        .join();
+    }
+}
+
+pub struct TestApp {
+    pub addr: SocketAddr,
+    pub store: Store,
+    shutdown: Shutdown,
+    server: Option<tokio::task::JoinHandle<std::io::Result<()>>>,
+}
+
+/// Test configuration: port 0, small limits so limit tests stay cheap.
+pub fn test_config(database_url: &str) -> ServiceConfig {
+    let mut config = ServiceConfig {
+        bind: "127.0.0.1:0".into(),
+        database_url: database_url.to_owned(),
+        shutdown_grace: Duration::from_secs(5),
+        ..ServiceConfig::default()
+    };
+    config.limits.max_body_bytes = 2 * 1024 * 1024;
+    config
+}
+
+pub async fn spawn_app(db: &TestDb) -> TestApp {
+    spawn_with(test_config(&db.url), Arc::new(TestEngine::default())).await
+}
+
+pub async fn spawn_with(config: ServiceConfig, engine: Arc<dyn RouteEngine>) -> TestApp {
+    let app = Application::build_with_engine(config, engine)
+        .await
+        .expect("build app");
+    let addr = app.local_addr();
+    let store = app.store();
+    let shutdown = app.shutdown_handle();
+    let server = tokio::spawn(app.run_until_stopped());
+    TestApp {
+        addr,
+        store,
+        shutdown,
+        server: Some(server),
+    }
+}
+
+impl TestApp {
+    /// Stops the server gracefully and waits for it.
+    pub async fn stop(mut self) {
+        self.shutdown.trigger();
+        if let Some(server) = self.server.take() {
+            let _ = tokio::time::timeout(Duration::from_secs(10), server).await;
+        }
+    }
+
+    pub async fn get(&self, path: &str) -> Response {
+        request(self.addr, "GET", path, &[], None).await
+    }
+
+    pub async fn delete(&self, path: &str) -> Response {
+        request(self.addr, "DELETE", path, &[], None).await
+    }
+
+    pub async fn post_json(&self, path: &str, body: &Value) -> Response {
+        let bytes = serde_json::to_vec(body).expect("json");
+        self.post_raw(path, "application/json", &bytes).await
+    }
+
+    pub async fn post_raw(&self, path: &str, content_type: &str, body: &[u8]) -> Response {
+        request(
+            self.addr,
+            "POST",
+            path,
+            &[("content-type", content_type)],
+            Some(body),
+        )
+        .await
+    }
+
+    pub async fn post_with_headers(
+        &self,
+        path: &str,
+        headers: &[(&str, &str)],
+        body: &Value,
+    ) -> Response {
+        let bytes = serde_json::to_vec(body).expect("json");
+        let mut all = vec![("content-type", "application/json")];
+        all.extend_from_slice(headers);
+        request(self.addr, "POST", path, &all, Some(&bytes)).await
+    }
+
+    /// Polls `GET path` until `done` holds for its JSON body (10 s at most).
+    pub async fn poll(&self, path: &str, done: impl Fn(&Value) -> bool) -> Value {
+        let deadline = Instant::now() + Duration::from_secs(10);
+        loop {
+            let body = self.get(path).await.json();
+            if done(&body) {
+                return body;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "timed out polling {path}: last {body}"
+            );
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+    }
+}
+
+#[derive(Debug)]
+pub struct Response {
+    pub status: u16,
+    pub headers: Vec<(String, String)>,
+    pub body: Vec<u8>,
+}
+
+impl Response {
+    pub fn header(&self, name: &str) -> Option<&str> {
+        self.headers
+            .iter()
+            .find(|(k, _)| k.eq_ignore_ascii_case(name))
+            .map(|(_, v)| v.as_str())
+    }
+
+    pub fn json(&self) -> Value {
+        serde_json::from_slice(&self.body).unwrap_or_else(|e| {
+            panic!(
+                "body is not JSON ({e}): {}",
+                String::from_utf8_lossy(&self.body)
+            )
+        })
+    }
+
+    pub fn text(&self) -> String {
+        String::from_utf8_lossy(&self.body).into_owned()
+    }
+
+    /// Asserts a problem+json response with this status, naming `field` when given.
+    pub fn assert_problem(&self, status: u16, field: Option<&str>) -> Value {
+        assert_eq!(self.status, status, "{}", self.text());
+        assert_eq!(
+            self.header("content-type"),
+            Some("application/problem+json")
+        );
+        let problem = self.json();
+        assert_eq!(problem["status"], status);
+        assert!(problem["type"]
+            .as_str()
+            .unwrap_or("")
+            .starts_with("urn:routelore:problem:"));
+        assert!(
+            problem["title"].is_string() && problem["detail"].is_string(),
+            "{problem}"
+        );
+        if let Some(field) = field {
+            assert_eq!(problem["field"], field, "{problem}");
+        }
+        problem
+    }
+}
+
+/// One HTTP/1.1 request on a fresh connection (`Connection: close`).
+pub async fn request(
+    addr: SocketAddr,
+    method: &str,
+    path: &str,
+    headers: &[(&str, &str)],
+    body: Option<&[u8]>,
+) -> Response {
+    let mut stream = TcpStream::connect(addr).await.expect("connect");
+    let mut head = format!("{method} {path} HTTP/1.1\r\nhost: {addr}\r\nconnection: close\r\n");
+    for (k, v) in headers {
+        head.push_str(&format!("{k}: {v}\r\n"));
+    }
+    let body = body.unwrap_or(&[]);
+    if !body.is_empty() || method == "POST" {
+        head.push_str(&format!("content-length: {}\r\n", body.len()));
+    }
+    head.push_str("\r\n");
+    stream.write_all(head.as_bytes()).await.expect("write head");
+    // The server may answer (413) and close before reading a large body.
+    let _ = stream.write_all(body).await;
+    let mut raw = Vec::new();
+    let _ = stream.read_to_end(&mut raw).await;
+    parse_response(&raw)
+}
+
+fn parse_response(raw: &[u8]) -> Response {
+    let split = raw
+        .windows(4)
+        .position(|w| w == b"\r\n\r\n")
+        .unwrap_or_else(|| panic!("no header end in {:?}", String::from_utf8_lossy(raw)));
+    let head = String::from_utf8_lossy(&raw[..split]).into_owned();
+    let mut lines = head.split("\r\n");
+    let status = lines
+        .next()
+        .and_then(|l| l.split(' ').nth(1))
+        .and_then(|s| s.parse().ok())
+        .expect("status line");
+    let headers: Vec<(String, String)> = lines
+        .filter_map(|l| l.split_once(':'))
+        .map(|(k, v)| (k.trim().to_ascii_lowercase(), v.trim().to_owned()))
+        .collect();
+    let mut body = raw[split + 4..].to_vec();
+    if headers
+        .iter()
+        .any(|(k, v)| k == "transfer-encoding" && v.contains("chunked"))
+    {
+        body = dechunk(&body);
+    }
+    Response {
+        status,
+        headers,
+        body,
+    }
+}
+
+fn dechunk(mut data: &[u8]) -> Vec<u8> {
+    let mut out = Vec::new();
+    while let Some(eol) = data.windows(2).position(|w| w == b"\r\n") {
+        let size =
+            usize::from_str_radix(String::from_utf8_lossy(&data[..eol]).trim(), 16).unwrap_or(0);
+        if size == 0 {
+            break;
+        }
+        let start = eol + 2;
+        out.extend_from_slice(&data[start..start + size]);
+        data = &data[start + size + 2..];
+    }
+    out
+}
+
+/// A test double of the learning core (the service's machinery is what these tests
+/// exercise): training reports progress until released or cancelled; routing visits
+/// the stops in request order, optionally waiting until released.
+#[derive(Debug, Default)]
+pub struct TestEngine {
+    /// While false, `train` keeps running (reporting progress) until cancelled.
+    pub release_training: AtomicBool,
+    /// While true, `route` waits until it turns false.
+    pub hold_routes: AtomicBool,
+    pub score: f64,
+}
+
+impl TestEngine {
+    pub fn released() -> TestEngine {
+        TestEngine {
+            release_training: AtomicBool::new(true),
+            ..TestEngine::default()
+        }
+    }
+}
+
+impl RouteEngine for TestEngine {
+    fn route(
+        &self,
+        _: &Model,
+        instance: &RouteInstance,
+        options: &RouteOptions,
+    ) -> Result<RouteOutcome, EngineError> {
+        let deadline = Instant::now() + Duration::from_secs(10);
+        while self.hold_routes.load(Ordering::SeqCst) && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        let _ = options;
+        Ok(RouteOutcome {
+            sequence: (0..instance.len()).collect(),
+            zone_sequence: vec![],
+            total_travel_time_s: 0.0,
+            transitions: Transitions::default(),
+            warnings: vec!["test engine: stops in request order".into()],
+        })
+    }
+
+    fn train(
+        &self,
+        history: &[HistoryRecord],
+        _: &TrainSpec,
+        progress: &dyn Fn(TrainProgress),
+        cancel: &AtomicBool,
+    ) -> Result<TrainedModel, EngineError> {
+        let deadline = Instant::now() + Duration::from_secs(20);
+        let mut done = 0;
+        while !self.release_training.load(Ordering::SeqCst) || done == 0 {
+            if cancel.load(Ordering::SeqCst) {
+                return Err(EngineError::Cancelled);
+            }
+            assert!(Instant::now() < deadline, "test engine was never released");
+            done = (done + 1).min(history.len() as u64);
+            progress(TrainProgress {
+                phase: "stage 1".into(),
+                epoch: Some(1),
+                done,
+                total: history.len() as u64,
+            });
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        Ok(TrainedModel {
+            artifact_json: serde_json::json!({"test_model": true, "routes": history.len()})
+                .to_string(),
+            format_version: 1,
+            metadata: serde_json::json!({"routes": history.len()}),
+            metrics: serde_json::json!({"epochs": 1}),
+        })
+    }
+
+    fn score(&self, _: &Model, _: &[HistoryRecord]) -> Result<f64, EngineError> {
+        Ok(self.score)
+    }
+}
+
+/// The five real sample routes of `../shared/data/lmrrc/sample` as a `POST /history` body.
+pub fn sample_history() -> Value {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/lmrrc/sample");
+    let read = |name: &str| -> Value {
+        let text =
+            std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        serde_json::from_str(&text).expect("sample json")
+    };
+    serde_json::json!({
+        "route_data": read("route_data.json"),
+        "actual_sequences": read("actual_sequences.json"),
+        "travel_times": read("travel_times.json"),
+        "package_data": read("package_data.json"),
+    })
+}
+
+/// A small valid `POST /route` body.
+pub fn small_route() -> Value {
+    serde_json::json!({
+        "station": {"id": "ST", "code": "DXX1", "lat": 47.0, "lng": -122.0},
+        "stops": [
+            {"id": "AA", "lat": 47.01, "lng": -122.0, "zone_id": "A-1.1A"},
+            {"id": "BB", "lat": 47.02, "lng": -122.01, "zone_id": "A-1.2A"},
+            {"id": "CC", "lat": 47.03, "lng": -122.0, "zone_id": null}
+        ]
+    })
+}

@@ -1,0 +1,11 @@
+//! Integration tests: the real server on a random port, a fresh database per test (SQLite
+//! in a temp dir; PostgreSQL too when ROUTELORE_TEST_POSTGRES_URL is set), real HTTP.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test
+mod errors;
+mod health;
+mod helpers;
+mod history;
+mod models;
+mod route;
+mod train;

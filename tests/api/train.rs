@@ -1,0 +1,172 @@
+use crate::backend_tests;
+use crate::helpers::{
+    sample_history, spawn_app, spawn_with, test_config, Backend, TestDb, TestEngine,
+};
+use routelore::service::store::{JobRow, JobStatus, INITIAL_PROGRESS};
+use serde_json::json;
+use std::sync::atomic::Ordering;
+use std::sync::Arc;
+
+backend_tests!(
+    train_poll_cancel_and_succeed,
+    idempotency_key_returns_the_first_job,
+    restart_requeues_interrupted_jobs
+);
+
+async fn train_poll_cancel_and_succeed(backend: Backend) {
+    let db = TestDb::new(backend).await;
+    let engine = Arc::new(TestEngine::default());
+    let app = spawn_with(test_config(&db.url), engine.clone()).await;
+    assert_eq!(
+        app.post_json("/history", &sample_history()).await.status,
+        200
+    );
+
+    // A job that runs until cancelled.
+    let r = app
+        .post_json(
+            "/train",
+            &json!({"stations": ["DBO1"], "activate": "always"}),
+        )
+        .await;
+    assert_eq!(r.status, 202, "{}", r.text());
+    let id = r.json()["job_id"].as_str().unwrap().to_owned();
+    assert_eq!(r.header("location"), Some(format!("/train/{id}").as_str()));
+    let running = app
+        .poll(&format!("/train/{id}"), |j| {
+            j["status"] == "running" && j["progress"]["done"].as_u64() > Some(0)
+        })
+        .await;
+    assert_eq!(running["progress"]["phase"], "stage 1");
+    let c = app.delete(&format!("/train/{id}")).await;
+    assert!(c.status == 202 || c.status == 200, "{}", c.text());
+    let cancelled = app
+        .poll(&format!("/train/{id}"), |j| j["status"] == "cancelled")
+        .await;
+    assert_eq!(cancelled["model_version"], serde_json::Value::Null);
+    app.delete(&format!("/train/{id}")).await; // cancelling twice is harmless
+
+    // A job that finishes: its model is stored, activated and served.
+    engine.release_training.store(true, Ordering::SeqCst);
+    let r = app
+        .post_json(
+            "/train",
+            &json!({"activate": "always", "holdout_fraction": 0.4}),
+        )
+        .await;
+    let id = r.json()["job_id"].as_str().unwrap().to_owned();
+    let done = app
+        .poll(&format!("/train/{id}"), |j| j["status"] == "succeeded")
+        .await;
+    let version = done["model_version"].as_i64().expect("a model version");
+    assert_eq!(done["metrics"]["holdout_routes"], 2);
+    assert_eq!(done["metrics"]["training_routes"], 3);
+    assert_eq!(done["metrics"]["activated"], true);
+    let models = app.get("/models").await.json();
+    assert_eq!(models["active_version"], version);
+    assert_eq!(models["serving_version"], version);
+    assert_eq!(app.get("/readyz").await.status, 200);
+    app.delete(&format!("/train/{id}"))
+        .await
+        .assert_problem(409, None);
+
+    // `never` stores without activating.
+    let r = app.post_json("/train", &json!({"activate": "never"})).await;
+    let id = r.json()["job_id"].as_str().unwrap().to_owned();
+    let done = app
+        .poll(&format!("/train/{id}"), |j| j["status"] == "succeeded")
+        .await;
+    assert_ne!(done["model_version"], version);
+    assert_eq!(app.get("/models").await.json()["active_version"], version);
+
+    // No matching history: the job fails and says why.
+    let r = app
+        .post_json("/train", &json!({"stations": ["NOPE"]}))
+        .await;
+    let id = r.json()["job_id"].as_str().unwrap().to_owned();
+    let failed = app
+        .poll(&format!("/train/{id}"), |j| j["status"] == "failed")
+        .await;
+    assert!(
+        failed["error"]
+            .as_str()
+            .unwrap()
+            .contains("no stored history"),
+        "{failed}"
+    );
+    let metrics = app.get("/metrics").await.text();
+    assert!(
+        metrics.contains("routelore_training_jobs_finished_total"),
+        "{metrics}"
+    );
+    app.stop().await;
+}
+
+async fn idempotency_key_returns_the_first_job(backend: Backend) {
+    let db = TestDb::new(backend).await;
+    let app = spawn_with(test_config(&db.url), Arc::new(TestEngine::released())).await;
+    let key = [("idempotency-key", "nightly-2018-07-27")];
+    let body = json!({"stations": ["DBO1"]});
+    let first = app.post_with_headers("/train", &key, &body).await;
+    let second = app.post_with_headers("/train", &key, &body).await;
+    assert_eq!(first.status, 202);
+    assert_eq!(second.status, 202);
+    assert_eq!(first.json()["job_id"], second.json()["job_id"]);
+    let other = app
+        .post_with_headers("/train", &key, &json!({"stations": ["DLA3"]}))
+        .await;
+    other.assert_problem(422, Some("Idempotency-Key"));
+    app.stop().await;
+}
+
+fn job(id: &str, status: JobStatus, attempts: i64) -> JobRow {
+    JobRow {
+        id: id.into(),
+        status,
+        request: r#"{"activate":"always"}"#.into(),
+        progress: INITIAL_PROGRESS.into(),
+        metrics: None,
+        model_version: None,
+        error: None,
+        attempts,
+        cancel_requested: false,
+        created_at_ms: 1,
+        started_at_ms: Some(1),
+        finished_at_ms: None,
+        updated_at_ms: 1,
+    }
+}
+
+/// A process that died mid-job leaves it `running`: the next start re-queues and runs it,
+/// or fails it once it has been interrupted too often.
+async fn restart_requeues_interrupted_jobs(backend: Backend) {
+    let db = TestDb::new(backend).await;
+    let app = spawn_app(&db).await;
+    assert_eq!(
+        app.post_json("/history", &sample_history()).await.status,
+        200
+    );
+    app.store
+        .insert_job_row(&job("interrupted", JobStatus::Running, 1))
+        .await
+        .unwrap();
+    app.store
+        .insert_job_row(&job("hopeless", JobStatus::Running, 3))
+        .await
+        .unwrap();
+    app.stop().await;
+
+    let app = spawn_with(test_config(&db.url), Arc::new(TestEngine::released())).await;
+    let done = app
+        .poll("/train/interrupted", |j| j["status"] == "succeeded")
+        .await;
+    assert_eq!(done["attempts"], 2);
+    assert!(done["model_version"].is_i64());
+    let failed = app.get("/train/hopeless").await.json();
+    assert_eq!(failed["status"], "failed");
+    assert!(
+        failed["error"].as_str().unwrap().contains("interrupted"),
+        "{failed}"
+    );
+    app.stop().await;
+}
