@@ -193,6 +193,30 @@ pub fn load_dataset(dir: &Path, options: &LoadOptions) -> Result<Dataset, DataEr
     })
 }
 
+/// [`load_dataset`] from values already in memory (e.g. an HTTP body or stored routes):
+/// the same join, the same issues.
+pub fn dataset_from_parts(
+    route_data: &RouteData,
+    actual: &SequencePositions,
+    travel_times: Vec<RouteTravelTimes>,
+    package_data: Option<&PackageData>,
+) -> Dataset {
+    let mut issues = Vec::new();
+    let instances = build_instances(route_data, &LoadOptions::all(), package_data, &mut issues);
+    let mut routes = attach_driven_orders(instances, route_data, actual, &mut issues);
+    let mut seen = BTreeSet::new();
+    for matrix in travel_times {
+        if let Some(route) = routes.get_mut(&matrix.route_id) {
+            attach_matrix(&mut route.instance, matrix, &mut seen, &mut issues);
+        }
+    }
+    issues.sort_by(|a, b| a.route_id.cmp(&b.route_id));
+    Dataset {
+        routes: routes.into_values().collect(),
+        issues,
+    }
+}
+
 /// Apply-time instances from `new_route_data` (no `route_score`), optional travel times
 /// (the streaming reader, or `travel_times_from_value(..).into_iter().map(Ok)`) and
 /// optional package data (no `scan_status`).

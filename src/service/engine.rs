@@ -1,24 +1,30 @@
 //! The seam between the service and the learning core: routing one instance with a model,
-//! and training a model from stored history. Handlers and the job runner call only this
-//! trait, so plugging in the learning core changes this one file.
-//!
-//! Until `src/learn` provides the two-stage router and the perceptron trainer, the built-in
-//! engine is [`NotBuiltIn`]: it refuses both with a clear 503 rather than route badly.
+//! and training a model from stored history. Handlers and the job runner call only the
+//! [`RouteEngine`] trait; [`LearnEngine`] implements it with `crate::learn` (the two-stage
+//! router and the structured perceptron), `crate::data` (stored routes back into
+//! historical routes) and `crate::score` (holdout scores).
 
-use crate::domain::{RouteInstance, ZoneId};
+use crate::data::challenge::{
+    actual_positions_from_value, route_data_from_value, PackageData, RouteData, SequencePositions,
+};
+use crate::data::dataset::dataset_from_parts;
+use crate::data::travel_times_from_value;
+use crate::domain::{HistoricalRoute, RouteInstance, ZoneId};
+use crate::learn::{self, ModelParams, Router, StopMethod, TrainOptions, ZoneMethod};
 use crate::service::store::HistoryRecord;
+use crate::tsp::DefaultSolver;
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Duration;
 
-/// A loaded model: the artifact JSON, parsed once when it is activated.
-/// (Becomes the learning core's model artifact type when it lands.)
-pub type Model = serde_json::Value;
+/// A loaded model: the learning core's versioned artifact, parsed once when activated.
+pub type Model = learn::Model;
 
 /// Parses a stored or file artifact; errors say why it cannot be served.
 pub fn parse_model(artifact_json: &str) -> Result<Model, EngineError> {
-    serde_json::from_str(artifact_json).map_err(|err| EngineError::BadModel(err.to_string()))
+    learn::Model::from_reader(artifact_json.as_bytes())
+        .map_err(|err| EngineError::BadModel(err.to_string()))
 }
 
 /// How to route: the methods METHOD.md keeps selectable.
@@ -146,7 +152,7 @@ pub trait RouteEngine: Send + Sync + 'static {
         history: &[HistoryRecord],
         spec: &TrainSpec,
         progress: &dyn Fn(TrainProgress),
-        cancel: &AtomicBool,
+        cancel: &Arc<AtomicBool>,
     ) -> Result<TrainedModel, EngineError>;
 
     /// The mean LMRRC score of `model` on `routes` (lower is better); `if_better`
@@ -154,39 +160,194 @@ pub trait RouteEngine: Send + Sync + 'static {
     fn score(&self, model: &Model, routes: &[HistoryRecord]) -> Result<f64, EngineError>;
 }
 
-/// The engine used until the learning core lands: refuses, never guesses.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct NotBuiltIn;
+/// The learning core behind the service.
+#[derive(Debug, Clone, Default)]
+pub struct LearnEngine {
+    solver: DefaultSolver,
+}
 
-const MISSING: &str =
-    "routing and training are not built into this server yet (the learning core, src/learn, has no router or trainer)";
+impl LearnEngine {
+    fn learn_options(options: &RouteOptions) -> learn::RouteOptions {
+        let (zones, stops) = match options.method {
+            Method::Sop => (ZoneMethod::Sop, StopMethod::Sop),
+            Method::MarkovDistance => (ZoneMethod::MarkovDistance, StopMethod::Sop),
+            Method::Markov => (ZoneMethod::Markov, StopMethod::Sop),
+            Method::Distance => (ZoneMethod::Distance, StopMethod::Sop),
+            Method::TravelTime => (ZoneMethod::Distance, StopMethod::TravelTime),
+        };
+        // The budget is per TSP call; a route makes two (zone order, then stop order).
+        let per_call = u64::try_from(options.time_budget.as_millis() / 2)
+            .unwrap_or(u64::MAX)
+            .max(1);
+        learn::RouteOptions {
+            zones,
+            stops,
+            budget: learn::SolveBudget {
+                iterations: None,
+                millis: Some(per_call),
+            },
+            seed: options.seed,
+        }
+    }
+}
 
-impl RouteEngine for NotBuiltIn {
+/// Turns stored routes back into historical routes with the challenge readers; routes the
+/// readers reject are counted, not fatal.
+pub fn historical_routes(
+    records: &[HistoryRecord],
+) -> Result<(Vec<HistoricalRoute>, usize), EngineError> {
+    let mut route_data = serde_json::Map::new();
+    let mut actual = serde_json::Map::new();
+    let mut travel = serde_json::Map::new();
+    let mut packages = serde_json::Map::new();
+    for record in records {
+        let content: serde_json::Value = serde_json::from_str(&record.content)
+            .map_err(|e| EngineError::Failed(format!("stored route `{}`: {e}", record.route_id)))?;
+        for (part, into) in [
+            ("route_data", &mut route_data),
+            ("actual_sequences", &mut actual),
+            ("travel_times", &mut travel),
+            ("package_data", &mut packages),
+        ] {
+            if let Some(map) = content.get(part).and_then(|v| v.as_object()) {
+                into.extend(map.clone());
+            }
+        }
+    }
+    let bad = |e: crate::data::DataError| EngineError::Failed(e.to_string());
+    let route_data: RouteData = route_data_from_value(route_data.into()).map_err(bad)?;
+    let actual: SequencePositions = actual_positions_from_value(actual.into()).map_err(bad)?;
+    let travel = travel_times_from_value(&travel.into()).map_err(bad)?;
+    let packages: PackageData = serde_json::from_value(packages.into())
+        .map_err(|e| EngineError::Failed(format!("package_data: {e}")))?;
+    let dataset = dataset_from_parts(&route_data, &actual, travel, Some(&packages));
+    let rejected = records.len().saturating_sub(dataset.routes.len());
+    Ok((dataset.routes, rejected))
+}
+
+impl RouteEngine for LearnEngine {
     fn route(
         &self,
-        _: &Model,
-        _: &RouteInstance,
-        _: &RouteOptions,
+        model: &Model,
+        instance: &RouteInstance,
+        options: &RouteOptions,
     ) -> Result<RouteOutcome, EngineError> {
-        Err(EngineError::NotAvailable(MISSING.into()))
+        let plan = Router::new(model, &self.solver)
+            .route(instance, &Self::learn_options(options), None)
+            .map_err(|e| EngineError::Failed(e.to_string()))?;
+        let counts = plan.class_counts.unwrap_or_default();
+        let count = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
+        Ok(RouteOutcome {
+            sequence: plan.order,
+            zone_sequence: plan.zone_sequence,
+            total_travel_time_s: plan.travel_time_s,
+            transitions: Transitions {
+                same: count(counts.same),
+                next: count(counts.next),
+                next2: count(counts.next2),
+                prev: count(counts.prev),
+                prev2: count(counts.prev2),
+                far: count(counts.far),
+            },
+            warnings: plan.warnings.iter().map(ToString::to_string).collect(),
+        })
     }
 
     fn train(
         &self,
-        _: &[HistoryRecord],
-        _: &TrainSpec,
-        _: &dyn Fn(TrainProgress),
-        _: &AtomicBool,
+        history: &[HistoryRecord],
+        spec: &TrainSpec,
+        progress: &dyn Fn(TrainProgress),
+        cancel: &Arc<AtomicBool>,
     ) -> Result<TrainedModel, EngineError> {
-        Err(EngineError::NotAvailable(MISSING.into()))
+        let mut options: TrainOptions = serde_json::from_value(spec.params.clone())
+            .map_err(|e| EngineError::BadInput(format!("params: {e}")))?;
+        options.seed = spec.seed;
+        let (routes, rejected) = historical_routes(history)?;
+        if routes.is_empty() {
+            return Err(EngineError::BadInput(format!(
+                "none of the {} stored routes could be read",
+                history.len()
+            )));
+        }
+        let report = |p: &learn::TrainProgress<'_>| {
+            progress(TrainProgress {
+                phase: format!("{} {:?}", p.station, p.phase).to_lowercase(),
+                epoch: u32::try_from(p.epoch).ok(),
+                done: p.done as u64,
+                total: p.total as u64,
+            })
+        };
+        let model = learn::train(
+            &routes,
+            ModelParams::default(),
+            &options,
+            &self.solver,
+            &report,
+            Some(cancel),
+        )
+        .map_err(|e| match e {
+            learn::LearnError::Cancelled => EngineError::Cancelled,
+            other => EngineError::Failed(other.to_string()),
+        })?;
+        let mut artifact = Vec::new();
+        model
+            .to_writer(&mut artifact)
+            .map_err(|e| EngineError::Failed(e.to_string()))?;
+        let artifact_json =
+            String::from_utf8(artifact).map_err(|e| EngineError::Failed(e.to_string()))?;
+        let weights: serde_json::Map<String, serde_json::Value> = model
+            .stations
+            .iter()
+            .map(|(code, station)| {
+                (
+                    code.clone(),
+                    serde_json::to_value(station.weights).unwrap_or_default(),
+                )
+            })
+            .collect();
+        Ok(TrainedModel {
+            artifact_json,
+            format_version: i64::from(model.format_version),
+            metadata: serde_json::json!({
+                "training": serde_json::to_value(&model.training).unwrap_or_default(),
+                "weights": weights,
+                "options": serde_json::to_value(&options).unwrap_or_default(),
+            }),
+            metrics: serde_json::json!({"routes_used": routes.len(), "routes_unreadable": rejected}),
+        })
     }
 
-    fn score(&self, _: &Model, _: &[HistoryRecord]) -> Result<f64, EngineError> {
-        Err(EngineError::NotAvailable(MISSING.into()))
+    /// Mean LMRRC route score (sop, default budget) over the holdout routes that have travel
+    /// times (the score needs them).
+    fn score(&self, model: &Model, routes: &[HistoryRecord]) -> Result<f64, EngineError> {
+        let (routes, _) = historical_routes(routes)?;
+        let router = Router::new(model, &self.solver);
+        let options = learn::RouteOptions::default();
+        let mut scores = Vec::new();
+        for route in &routes {
+            let Some(matrix) = route.instance.travel() else {
+                continue;
+            };
+            let plan = router
+                .route(&route.instance, &options, None)
+                .map_err(|e| EngineError::Failed(e.to_string()))?;
+            scores.push(crate::score::route_score(
+                route.driven(),
+                &plan.order,
+                matrix,
+            ));
+        }
+        if scores.is_empty() {
+            return Err(EngineError::BadInput(
+                "no holdout route has travel times to score".into(),
+            ));
+        }
+        Ok(scores.iter().sum::<f64>() / scores.len() as f64)
     }
 }
 
 /// The engine `routelore serve` runs with.
 pub fn default_engine() -> Arc<dyn RouteEngine> {
-    Arc::new(NotBuiltIn)
+    Arc::new(LearnEngine::default())
 }

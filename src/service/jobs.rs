@@ -25,7 +25,7 @@ const PERSIST_EVERY: Duration = Duration::from_secs(1);
 #[derive(Debug)]
 pub struct LiveJob {
     /// What the engine polls: set by a user's cancel or by shutdown.
-    stop: AtomicBool,
+    stop: Arc<AtomicBool>,
     user_cancelled: AtomicBool,
     progress: Mutex<ProgressDto>,
 }
@@ -168,7 +168,7 @@ fn run_job(context: &Context, id: &str) -> Result<(), StoreError> {
         return Ok(());
     };
     let live = Arc::new(LiveJob {
-        stop: AtomicBool::new(row.cancel_requested),
+        stop: Arc::new(AtomicBool::new(row.cancel_requested)),
         user_cancelled: AtomicBool::new(row.cancel_requested),
         progress: Mutex::new(progress_dto("loading history", None, 0, 0, None)),
     });

@@ -208,9 +208,10 @@ impl TestApp {
         request(self.addr, "POST", path, &all, Some(&bytes)).await
     }
 
-    /// Polls `GET path` until `done` holds for its JSON body (10 s at most).
+    /// Polls `GET path` until `done` holds for its JSON body (60 s at most: real training
+    /// on a loaded 2-core machine).
     pub async fn poll(&self, path: &str, done: impl Fn(&Value) -> bool) -> Value {
-        let deadline = Instant::now() + Duration::from_secs(10);
+        let deadline = Instant::now() + Duration::from_secs(60);
         loop {
             let body = self.get(path).await.json();
             if done(&body) {
@@ -395,7 +396,7 @@ impl RouteEngine for TestEngine {
         history: &[HistoryRecord],
         _: &TrainSpec,
         progress: &dyn Fn(TrainProgress),
-        cancel: &AtomicBool,
+        cancel: &Arc<AtomicBool>,
     ) -> Result<TrainedModel, EngineError> {
         let deadline = Instant::now() + Duration::from_secs(20);
         let mut done = 0;
@@ -414,8 +415,7 @@ impl RouteEngine for TestEngine {
             std::thread::sleep(Duration::from_millis(5));
         }
         Ok(TrainedModel {
-            artifact_json: serde_json::json!({"test_model": true, "routes": history.len()})
-                .to_string(),
+            artifact_json: counts_model_json(),
             format_version: 1,
             metadata: serde_json::json!({"routes": history.len()}),
             metrics: serde_json::json!({"epochs": 1}),
@@ -429,7 +429,7 @@ impl RouteEngine for TestEngine {
 
 /// The five real sample routes of `../shared/data/lmrrc/sample` as a `POST /history` body.
 pub fn sample_history() -> Value {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/lmrrc/sample");
+    let dir = sample_dir();
     let read = |name: &str| -> Value {
         let text =
             std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -453,4 +453,23 @@ pub fn small_route() -> Value {
             {"id": "CC", "lat": 47.03, "lng": -122.0, "zone_id": null}
         ]
     })
+}
+
+/// The sample directory's path.
+pub fn sample_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/lmrrc/sample")
+}
+
+/// A real (counts-only, untrained weights) model artifact from the five sample routes.
+pub fn counts_model_json() -> String {
+    let dataset =
+        routelore::data::load_dataset(&sample_dir(), &routelore::data::LoadOptions::all())
+            .expect("sample");
+    let model = routelore::learn::Model::from_history(
+        &dataset.routes,
+        routelore::learn::ModelParams::default(),
+    );
+    let mut out = Vec::new();
+    model.to_writer(&mut out).expect("write model");
+    String::from_utf8(out).expect("utf-8")
 }

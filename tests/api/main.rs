@@ -6,6 +6,7 @@ mod errors;
 mod health;
 mod helpers;
 mod history;
+mod learn_cycle;
 mod models;
 mod route;
 mod train;

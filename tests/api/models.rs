@@ -10,7 +10,7 @@ fn model(n: i64) -> NewModel {
         job_id: None,
         metadata: format!(r#"{{"n":{n}}}"#),
         metrics: r#"{"holdout_score":0.05}"#.into(),
-        artifact: format!(r#"{{"test_model":{n}}}"#),
+        artifact: crate::helpers::counts_model_json(),
     }
 }
 

@@ -20,7 +20,7 @@ fn test_model() -> NewModel {
         job_id: None,
         metadata: "{}".into(),
         metrics: "{}".into(),
-        artifact: r#"{"test_model":true}"#.into(),
+        artifact: crate::helpers::counts_model_json(),
     }
 }
 
@@ -49,39 +49,44 @@ async fn saturation_gives_503_with_retry_after(backend: Backend) {
     let mut config = test_config(&db.url);
     config.limits.max_concurrent_solves = 1;
     let app = spawn_with(config, engine.clone()).await;
-    let addr = app.addr;
-    let body = serde_json::to_vec(&small_route()).unwrap();
-    let held = tokio::spawn(async move {
-        crate::helpers::request(
-            addr,
-            "POST",
-            "/route",
-            &[("content-type", "application/json")],
-            Some(&body),
-        )
-        .await
-    });
-    // Retry until the first solve holds the only slot.
+    // Three at once against one slot: one solves (held), two are refused at once.
+    let calls: Vec<_> = (0..3)
+        .map(|_| {
+            let (addr, body) = (app.addr, serde_json::to_vec(&small_route()).unwrap());
+            tokio::spawn(async move {
+                crate::helpers::request(
+                    addr,
+                    "POST",
+                    "/route",
+                    &[("content-type", "application/json")],
+                    Some(&body),
+                )
+                .await
+            })
+        })
+        .collect();
     let deadline = std::time::Instant::now() + Duration::from_secs(10);
-    loop {
-        let r = app.post_json("/route", &small_route()).await;
-        if r.status == 503 {
-            let p = r.assert_problem(503, None);
-            assert_eq!(p["type"], "urn:routelore:problem:overloaded");
-            assert_eq!(r.header("retry-after"), Some("1"));
-            break;
-        }
+    while calls.iter().filter(|c| c.is_finished()).count() < 2 {
         assert!(
             std::time::Instant::now() < deadline,
-            "never saturated: {}",
-            r.text()
+            "no request was refused"
         );
         tokio::time::sleep(Duration::from_millis(10)).await;
     }
     engine.hold_routes.store(false, Ordering::SeqCst);
-    let first = held.await.unwrap();
-    assert_eq!(first.status, 200, "{}", first.text());
-    let route = first.json();
+    let mut solved = Vec::new();
+    for call in calls {
+        let r = call.await.unwrap();
+        if r.status == 503 {
+            let p = r.assert_problem(503, None);
+            assert_eq!(p["type"], "urn:routelore:problem:overloaded");
+            assert_eq!(r.header("retry-after"), Some("1"));
+        } else {
+            solved.push(r);
+        }
+    }
+    assert_eq!(solved.len(), 1);
+    let route = solved[0].json();
     assert_eq!(route["sequence"], json!(["ST", "AA", "BB", "CC"]));
     assert_eq!(route["model_version"], 1);
     assert_eq!(route["method"], "sop");
