@@ -18,7 +18,8 @@ pub struct Limits {
     pub max_time_budget_ms: u64,
     /// Routes per `POST /routes` batch.
     pub max_batch_routes: usize,
-    /// Speed turning great-circle metres into seconds when a route has no travel times.
+    /// Speed (m/s) turning great-circle metres into seconds for routes without travel
+    /// times, in the models this server trains (a model keeps the speed it was trained with).
     pub speed_m_per_s: f64,
 }
 

@@ -319,7 +319,6 @@ fn route_options(
         method,
         time_budget: Duration::from_millis(budget_ms),
         seed: dto.seed.unwrap_or(0),
-        speed_m_per_s: limits.speed_m_per_s,
     };
     Ok((options, warnings))
 }
@@ -453,11 +452,41 @@ impl TrainRequest {
                 ));
             }
         }
-        if self.params.as_ref().is_some_and(|p| !p.is_object()) {
-            return Err(ApiError::invalid("params", "must be an object"));
+        if let Some(params) = &self.params {
+            check_params(params)?;
         }
         Ok(())
     }
+}
+
+/// `params` are the learning core's training options: known names, right types.
+fn check_params(params: &Value) -> Result<(), ApiError> {
+    let Some(given) = params.as_object() else {
+        return Err(ApiError::invalid("params", "must be an object"));
+    };
+    let known = serde_json::to_value(crate::learn::TrainOptions::default()).unwrap_or_default();
+    let known: Vec<&String> = known
+        .as_object()
+        .map(|m| m.keys().collect())
+        .unwrap_or_default();
+    if let Some(unknown) = given.keys().find(|k| !known.contains(k)) {
+        let names: Vec<&str> = known.iter().map(|k| k.as_str()).collect();
+        return Err(ApiError::invalid(
+            format!("params.{unknown}"),
+            format!(
+                "unknown training parameter (expected one of {})",
+                names.join(", ")
+            ),
+        ));
+    }
+    crate::service::extract::from_value::<crate::learn::TrainOptions>(params.clone())
+        .map(|_| ())
+        .map_err(|err| match err {
+            ApiError::InvalidField { field, detail } => {
+                ApiError::invalid(format!("params.{field}"), detail)
+            }
+            other => other,
+        })
 }
 
 fn is_iso_date(text: &str) -> bool {
@@ -621,6 +650,16 @@ mod tests {
         );
         let err = parse_json::<TrainRequest>(br#"{"activate":"sometimes"}"#).unwrap_err();
         assert_eq!(err.problem().field.as_deref(), Some("activate"));
+        let bad: TrainRequest = parse_json(br#"{"params":{"stage1_epochs":"two"}}"#).unwrap();
+        assert_eq!(
+            bad.validate().unwrap_err().problem().field.as_deref(),
+            Some("params.stage1_epochs")
+        );
+        let bad: TrainRequest = parse_json(br#"{"params":{"epochs":2}}"#).unwrap();
+        assert_eq!(
+            bad.validate().unwrap_err().problem().field.as_deref(),
+            Some("params.epochs")
+        );
         let ok: TrainRequest =
             parse_json(br#"{"stations":["DLA3"],"from_date":"2018-07-01","activate":"never"}"#)
                 .unwrap();

@@ -68,8 +68,6 @@ pub struct RouteOptions {
     pub method: Method,
     pub time_budget: Duration,
     pub seed: u64,
-    /// Metres per second for great-circle travel times when the route has no matrix.
-    pub speed_m_per_s: f64,
 }
 
 /// Counts of each zone-transition class along the returned tour (METHOD.md, stage 2).
@@ -100,6 +98,8 @@ pub struct TrainSpec {
     /// The learning core's parameters, as the client sent them (`{}` for defaults).
     pub params: serde_json::Value,
     pub seed: u64,
+    /// Great-circle speed (m/s) the model will use for routes without travel times.
+    pub speed_m_per_s: f64,
 }
 
 /// Where a training run is.
@@ -280,7 +280,10 @@ impl RouteEngine for LearnEngine {
         };
         let model = learn::train(
             &routes,
-            ModelParams::default(),
+            ModelParams {
+                speed_mps: spec.speed_m_per_s,
+                ..ModelParams::default()
+            },
             &options,
             &self.solver,
             &report,

@@ -40,6 +40,7 @@ struct Context {
     runtime: Handle,
     live: LiveMap,
     shutting_down: Arc<AtomicBool>,
+    speed_m_per_s: f64,
 }
 
 pub struct JobRunner {
@@ -60,6 +61,7 @@ impl JobRunner {
         engine: Arc<dyn RouteEngine>,
         model: ModelSlot,
         workers: usize,
+        speed_m_per_s: f64,
     ) -> Result<JobRunner, StoreError> {
         let queued = store.recover_jobs(MAX_ATTEMPTS).await?;
         let (sender, receiver) = channel::<String>();
@@ -73,6 +75,7 @@ impl JobRunner {
             runtime: Handle::current(),
             live: live.clone(),
             shutting_down: shutting_down.clone(),
+            speed_m_per_s,
         };
         let mut threads = Vec::new();
         for n in 0..workers.max(1) {
@@ -244,6 +247,7 @@ fn train(context: &Context, id: &str, request: &str, live: &LiveJob) -> Result<F
             .clone()
             .unwrap_or_else(|| serde_json::json!({})),
         seed,
+        speed_m_per_s: context.speed_m_per_s,
     };
     let reporter = Reporter::new(context, id, live);
     let report = |p: TrainProgress| reporter.report(p);

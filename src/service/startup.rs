@@ -67,6 +67,7 @@ impl Application {
             engine.clone(),
             slot.clone(),
             config.training_workers,
+            config.limits.speed_m_per_s,
         )
         .await?;
         let listener =
