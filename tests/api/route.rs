@@ -124,3 +124,39 @@ async fn batch_keeps_order_and_fails_only_bad_entries(backend: Backend) {
     );
     app.stop().await;
 }
+
+backend_tests!(shutdown_finishes_in_flight_requests);
+
+/// A graceful stop waits for a solve in progress: its client still gets the answer.
+async fn shutdown_finishes_in_flight_requests(backend: Backend) {
+    let db = TestDb::new(backend).await;
+    let setup = spawn_app(&db).await;
+    setup.store.insert_model(&test_model(), true).await.unwrap();
+    setup.stop().await;
+
+    let engine = Arc::new(TestEngine::default());
+    engine.hold_routes.store(true, Ordering::SeqCst);
+    let app = spawn_with(test_config(&db.url), engine.clone()).await;
+    let (addr, body) = (app.addr, serde_json::to_vec(&small_route()).unwrap());
+    let in_flight = tokio::spawn(async move {
+        crate::helpers::request(
+            addr,
+            "POST",
+            "/route",
+            &[("content-type", "application/json")],
+            Some(&body),
+        )
+        .await
+    });
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    let stopping = tokio::spawn(app.stop());
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    assert!(
+        !stopping.is_finished(),
+        "stop must wait for the request in flight"
+    );
+    engine.hold_routes.store(false, Ordering::SeqCst);
+    let answer = in_flight.await.unwrap();
+    assert_eq!(answer.status, 200, "{}", answer.text());
+    stopping.await.unwrap();
+}
