@@ -3,7 +3,9 @@
 //! restarts: [`JobRunner::start`] re-queues what a dead process left running.
 
 use super::dto::{Activation, ProgressDto, TrainRequest, DEFAULT_HOLDOUT};
-use super::engine::{parse_model, RouteEngine, TrainProgress, TrainSpec, TrainedModel};
+use super::engine::{
+    parse_model, EngineError, RouteEngine, TrainProgress, TrainSpec, TrainedModel,
+};
 use super::state::{serve_model, ModelSlot, ServedModel};
 use super::store::{HistoryFilter, HistoryRecord, JobEnd, JobStatus, NewModel, Store, StoreError};
 use super::telemetry::{TRAINING_JOBS_FINISHED, TRAINING_JOBS_RUNNING, TRAINING_PROGRESS};
@@ -277,10 +279,12 @@ fn publish(
 ) -> Result<(), String> {
     let engine = &context.engine;
     let model = parse_model(&trained.artifact_json).map_err(|e| format!("trained model: {e}"))?;
-    let new_score = (!holdout.is_empty())
-        .then(|| engine.score(&model, holdout))
-        .transpose()
-        .map_err(|e| format!("scoring the new model: {e}"))?;
+    // A holdout without travel times cannot be scored: no score, not a failed job.
+    let new_score = match (!holdout.is_empty()).then(|| engine.score(&model, holdout)) {
+        None | Some(Err(EngineError::BadInput(_))) => None,
+        Some(Ok(score)) => Some(score),
+        Some(Err(e)) => return Err(format!("scoring the new model: {e}")),
+    };
     let current = context.model.load_full();
     let current_score = match (&current, holdout.is_empty()) {
         (Some(served), false) => engine.score(&served.model, holdout).ok(),
