@@ -18,6 +18,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run the HTTP service.
+    Serve(cli::serve::ServeArgs),
     /// Solve one TSPLIB instance (.tsp / .atsp).
     Tsp(cli::tsp::TspArgs),
     /// Solve every TSPLIB instance in a directory at several budgets; Markdown table.
@@ -39,6 +41,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), Box<dyn std::error::Error>> = match cli.command {
+        Command::Serve(args) => cli::serve::run(args),
         Command::Tsp(args) => cli::tsp::run(args),
         Command::TspBench(args) => cli::tsp_bench::run(args),
         Command::Synth(args) => cli::synth::run(args),

@@ -5,6 +5,7 @@ pub mod inspect;
 pub mod learning;
 pub mod route;
 pub mod score;
+pub mod serve;
 pub mod synth;
 pub mod train;
 pub mod tsp;

@@ -1,0 +1,356 @@
+//! The seam between the service and the learning core: routing one instance with a model,
+//! and training a model from stored history. Handlers and the job runner call only the
+//! [`RouteEngine`] trait; [`LearnEngine`] implements it with `crate::learn` (the two-stage
+//! router and the structured perceptron), `crate::data` (stored routes back into
+//! historical routes) and `crate::score` (holdout scores).
+
+use crate::data::challenge::{
+    actual_positions_from_value, route_data_from_value, PackageData, RouteData, SequencePositions,
+};
+use crate::data::dataset::dataset_from_parts;
+use crate::data::travel_times_from_value;
+use crate::domain::{HistoricalRoute, RouteInstance, ZoneId};
+use crate::learn::{self, ModelParams, Router, StopMethod, TrainOptions, ZoneMethod};
+use crate::service::store::HistoryRecord;
+use crate::tsp::DefaultSolver;
+use serde::{Deserialize, Serialize};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use std::time::Duration;
+
+/// A loaded model: the learning core's versioned artifact, parsed once when activated.
+pub type Model = learn::Model;
+
+/// Parses a stored or file artifact; errors say why it cannot be served.
+pub fn parse_model(artifact_json: &str) -> Result<Model, EngineError> {
+    learn::Model::from_reader(artifact_json.as_bytes())
+        .map_err(|err| EngineError::BadModel(err.to_string()))
+}
+
+/// How to route: the methods METHOD.md keeps selectable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    Sop,
+    MarkovDistance,
+    Markov,
+    Distance,
+    TravelTime,
+}
+
+impl Method {
+    pub const ALL: [Method; 5] = [
+        Method::Sop,
+        Method::MarkovDistance,
+        Method::Markov,
+        Method::Distance,
+        Method::TravelTime,
+    ];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Method::Sop => "sop",
+            Method::MarkovDistance => "markov_distance",
+            Method::Markov => "markov",
+            Method::Distance => "distance",
+            Method::TravelTime => "travel_time",
+        }
+    }
+
+    pub fn parse(text: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.as_str() == text)
+    }
+}
+
+/// Validated options of one routing call.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RouteOptions {
+    pub method: Method,
+    pub time_budget: Duration,
+    pub seed: u64,
+}
+
+/// Counts of each zone-transition class along the returned tour (METHOD.md, stage 2).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Transitions {
+    pub same: u32,
+    pub next: u32,
+    pub next2: u32,
+    pub prev: u32,
+    pub prev2: u32,
+    pub far: u32,
+}
+
+/// The engine's answer for one route.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RouteOutcome {
+    /// Node indices, station (0) first, each node once.
+    pub sequence: Vec<usize>,
+    pub zone_sequence: Vec<ZoneId>,
+    pub total_travel_time_s: f64,
+    pub transitions: Transitions,
+    pub warnings: Vec<String>,
+}
+
+/// What a training job asks for, as the engine sees it.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TrainSpec {
+    /// The learning core's parameters, as the client sent them (`{}` for defaults).
+    pub params: serde_json::Value,
+    pub seed: u64,
+    /// Great-circle speed (m/s) the model will use for routes without travel times.
+    pub speed_m_per_s: f64,
+}
+
+/// Where a training run is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainProgress {
+    pub phase: String,
+    pub epoch: Option<u32>,
+    pub done: u64,
+    pub total: u64,
+}
+
+/// A trained model, ready to store.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainedModel {
+    pub artifact_json: String,
+    pub format_version: i64,
+    /// JSON object (stations, zone counts, weights summary...).
+    pub metadata: serde_json::Value,
+    /// JSON object of training metrics.
+    pub metrics: serde_json::Value,
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EngineError {
+    #[error("{0}")]
+    NotAvailable(String),
+    #[error("the model cannot be used: {0}")]
+    BadModel(String),
+    #[error("{0}")]
+    BadInput(String),
+    #[error("cancelled")]
+    Cancelled,
+    #[error("{0}")]
+    Failed(String),
+}
+
+/// Routing and training. Implementations are synchronous and CPU-bound: the service calls
+/// `route` on the blocking pool and `train` on its own training threads.
+pub trait RouteEngine: Send + Sync + 'static {
+    fn route(
+        &self,
+        model: &Model,
+        instance: &RouteInstance,
+        options: &RouteOptions,
+    ) -> Result<RouteOutcome, EngineError>;
+
+    /// Trains on `history`; calls `progress` as it goes and stops soon after `cancel` is set.
+    fn train(
+        &self,
+        history: &[HistoryRecord],
+        spec: &TrainSpec,
+        progress: &dyn Fn(TrainProgress),
+        cancel: &Arc<AtomicBool>,
+    ) -> Result<TrainedModel, EngineError>;
+
+    /// The mean LMRRC score of `model` on `routes` (lower is better); `if_better`
+    /// activation compares the new model with the active one on the same holdout.
+    fn score(&self, model: &Model, routes: &[HistoryRecord]) -> Result<f64, EngineError>;
+}
+
+/// The learning core behind the service.
+#[derive(Debug, Clone, Default)]
+pub struct LearnEngine {
+    solver: DefaultSolver,
+}
+
+impl LearnEngine {
+    fn learn_options(options: &RouteOptions) -> learn::RouteOptions {
+        let (zones, stops) = match options.method {
+            Method::Sop => (ZoneMethod::Sop, StopMethod::Sop),
+            Method::MarkovDistance => (ZoneMethod::MarkovDistance, StopMethod::Sop),
+            Method::Markov => (ZoneMethod::Markov, StopMethod::Sop),
+            Method::Distance => (ZoneMethod::Distance, StopMethod::Sop),
+            Method::TravelTime => (ZoneMethod::Distance, StopMethod::TravelTime),
+        };
+        // The budget is per TSP call; a route makes two (zone order, then stop order).
+        let per_call = u64::try_from(options.time_budget.as_millis() / 2)
+            .unwrap_or(u64::MAX)
+            .max(1);
+        learn::RouteOptions {
+            zones,
+            stops,
+            budget: learn::SolveBudget {
+                iterations: None,
+                millis: Some(per_call),
+            },
+            seed: options.seed,
+        }
+    }
+}
+
+/// Turns stored routes back into historical routes with the challenge readers; routes the
+/// readers reject are counted, not fatal.
+pub fn historical_routes(
+    records: &[HistoryRecord],
+) -> Result<(Vec<HistoricalRoute>, usize), EngineError> {
+    let mut route_data = serde_json::Map::new();
+    let mut actual = serde_json::Map::new();
+    let mut travel = serde_json::Map::new();
+    let mut packages = serde_json::Map::new();
+    for record in records {
+        let content: serde_json::Value = serde_json::from_str(&record.content)
+            .map_err(|e| EngineError::Failed(format!("stored route `{}`: {e}", record.route_id)))?;
+        for (part, into) in [
+            ("route_data", &mut route_data),
+            ("actual_sequences", &mut actual),
+            ("travel_times", &mut travel),
+            ("package_data", &mut packages),
+        ] {
+            if let Some(map) = content.get(part).and_then(|v| v.as_object()) {
+                into.extend(map.clone());
+            }
+        }
+    }
+    let bad = |e: crate::data::DataError| EngineError::Failed(e.to_string());
+    let route_data: RouteData = route_data_from_value(route_data.into()).map_err(bad)?;
+    let actual: SequencePositions = actual_positions_from_value(actual.into()).map_err(bad)?;
+    let travel = travel_times_from_value(&travel.into()).map_err(bad)?;
+    let packages: PackageData = serde_json::from_value(packages.into())
+        .map_err(|e| EngineError::Failed(format!("package_data: {e}")))?;
+    let dataset = dataset_from_parts(&route_data, &actual, travel, Some(&packages));
+    let rejected = records.len().saturating_sub(dataset.routes.len());
+    Ok((dataset.routes, rejected))
+}
+
+impl RouteEngine for LearnEngine {
+    fn route(
+        &self,
+        model: &Model,
+        instance: &RouteInstance,
+        options: &RouteOptions,
+    ) -> Result<RouteOutcome, EngineError> {
+        let plan = Router::new(model, &self.solver)
+            .route(instance, &Self::learn_options(options), None)
+            .map_err(|e| EngineError::Failed(e.to_string()))?;
+        let counts = plan.class_counts.unwrap_or_default();
+        let count = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
+        Ok(RouteOutcome {
+            sequence: plan.order,
+            zone_sequence: plan.zone_sequence,
+            total_travel_time_s: plan.travel_time_s,
+            transitions: Transitions {
+                same: count(counts.same),
+                next: count(counts.next),
+                next2: count(counts.next2),
+                prev: count(counts.prev),
+                prev2: count(counts.prev2),
+                far: count(counts.far),
+            },
+            warnings: plan.warnings.iter().map(ToString::to_string).collect(),
+        })
+    }
+
+    fn train(
+        &self,
+        history: &[HistoryRecord],
+        spec: &TrainSpec,
+        progress: &dyn Fn(TrainProgress),
+        cancel: &Arc<AtomicBool>,
+    ) -> Result<TrainedModel, EngineError> {
+        let mut options: TrainOptions = serde_json::from_value(spec.params.clone())
+            .map_err(|e| EngineError::BadInput(format!("params: {e}")))?;
+        options.seed = spec.seed;
+        let (routes, rejected) = historical_routes(history)?;
+        if routes.is_empty() {
+            return Err(EngineError::BadInput(format!(
+                "none of the {} stored routes could be read",
+                history.len()
+            )));
+        }
+        let report = |p: &learn::TrainProgress<'_>| {
+            progress(TrainProgress {
+                phase: format!("{} {:?}", p.station, p.phase).to_lowercase(),
+                epoch: u32::try_from(p.epoch).ok(),
+                done: p.done as u64,
+                total: p.total as u64,
+            })
+        };
+        let model = learn::train(
+            &routes,
+            ModelParams {
+                speed_mps: spec.speed_m_per_s,
+                ..ModelParams::default()
+            },
+            &options,
+            &self.solver,
+            &report,
+            Some(cancel),
+        )
+        .map_err(|e| match e {
+            learn::LearnError::Cancelled => EngineError::Cancelled,
+            other => EngineError::Failed(other.to_string()),
+        })?;
+        let mut artifact = Vec::new();
+        model
+            .to_writer(&mut artifact)
+            .map_err(|e| EngineError::Failed(e.to_string()))?;
+        let artifact_json =
+            String::from_utf8(artifact).map_err(|e| EngineError::Failed(e.to_string()))?;
+        let weights: serde_json::Map<String, serde_json::Value> = model
+            .stations
+            .iter()
+            .map(|(code, station)| {
+                (
+                    code.clone(),
+                    serde_json::to_value(station.weights).unwrap_or_default(),
+                )
+            })
+            .collect();
+        Ok(TrainedModel {
+            artifact_json,
+            format_version: i64::from(model.format_version),
+            metadata: serde_json::json!({
+                "training": serde_json::to_value(&model.training).unwrap_or_default(),
+                "weights": weights,
+                "options": serde_json::to_value(&options).unwrap_or_default(),
+            }),
+            metrics: serde_json::json!({"routes_used": routes.len(), "routes_unreadable": rejected}),
+        })
+    }
+
+    /// Mean LMRRC route score (sop, default budget) over the holdout routes that have travel
+    /// times (the score needs them).
+    fn score(&self, model: &Model, routes: &[HistoryRecord]) -> Result<f64, EngineError> {
+        let (routes, _) = historical_routes(routes)?;
+        let router = Router::new(model, &self.solver);
+        let options = learn::RouteOptions::default();
+        let mut scores = Vec::new();
+        for route in &routes {
+            let Some(matrix) = route.instance.travel() else {
+                continue;
+            };
+            let plan = router
+                .route(&route.instance, &options, None)
+                .map_err(|e| EngineError::Failed(e.to_string()))?;
+            scores.push(crate::score::route_score(
+                route.driven(),
+                &plan.order,
+                matrix,
+            ));
+        }
+        if scores.is_empty() {
+            return Err(EngineError::BadInput(
+                "no holdout route has travel times to score".into(),
+            ));
+        }
+        Ok(scores.iter().sum::<f64>() / scores.len() as f64)
+    }
+}
+
+/// The engine `routelore serve` runs with.
+pub fn default_engine() -> Arc<dyn RouteEngine> {
+    Arc::new(LearnEngine::default())
+}
