@@ -30,6 +30,8 @@ enum Command {
     Inspect(cli::inspect::InspectArgs),
     /// Score proposed stop sequences against the driven ones (the LMRRC score).
     Score(cli::score::ScoreArgs),
+    /// GET a health URL and exit 0 on a 2xx answer (the container's HEALTHCHECK).
+    Healthcheck(cli::healthcheck::HealthcheckArgs),
 }
 
 fn main() -> ExitCode {
@@ -41,6 +43,7 @@ fn main() -> ExitCode {
         Command::Synth(args) => cli::synth::run(args),
         Command::Inspect(args) => cli::inspect::run(args),
         Command::Score(args) => cli::score::run(args),
+        Command::Healthcheck(args) => cli::healthcheck::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,8 +1,9 @@
 //! The command-line layer over the core: argument parsing, files, progress bars.
 
-pub mod serve;
+pub mod healthcheck;
 pub mod inspect;
 pub mod score;
+pub mod serve;
 pub mod synth;
 pub mod tsp;
 pub mod tsp_bench;
