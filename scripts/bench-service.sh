@@ -1,0 +1,105 @@
+#!/usr/bin/env bash
+# Load benchmark of the HTTP service on real LMRRC routes (loopback only, bounded runs):
+#   1. POST /route, 4 concurrent clients (wrk -t2 -c4), DURATION_S seconds (default 60),
+#      cycling through 100 real routes of 100 to 220 stops with their travel times;
+#   2. one POST /routes batch of those 100 routes;
+#   3. POST /route again, 4 clients, while a training job runs (DURING_S, default 30 s).
+# The model: the real history of DLA3, DSE2 and DBO1 posted to /history, trained with POST
+# /train (a small iteration budget so that setup takes a minute or two, activate: always).
+# Prints the load average next to every figure: the machine is shared.
+#   cargo build --release && scripts/bench-service.sh
+#   SERVER_ARGS="--default-time-budget-ms 40" scripts/bench-service.sh   # another budget
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bin=${BIN:-target/release/routelore}
+data=../shared/data/lmrrc
+duration=${DURATION_S:-60}
+during=${DURING_S:-30}
+stations=DLA3,DSE2,DBO1
+work=$(mktemp -d)
+server=""
+cleanup() {
+    [[ -n $server ]] && kill "$server" 2>/dev/null && wait "$server" 2>/dev/null
+    rm -rf "$work"
+}
+trap cleanup EXIT
+load() { awk '{print "load average " $1 " " $2 " " $3}' /proc/loadavg; }
+
+echo "== request bodies from $data"
+python3 scripts/make_route_requests.py "$data" "$work/bodies" --min-stops 100 --max-stops 220 \
+    --stations "$stations" --limit 100 --batch 100 --score-routes 0
+# History in chunks: with travel times a route is ~0.5 MB of JSON, the body limit 64 MB.
+python3 - "$data" "$work/history" "$stations" <<'PY'
+import gzip, json, os, sys
+data, out, stations = sys.argv[1], sys.argv[2], set(sys.argv[3].split(","))
+routes = json.load(open(os.path.join(data, "route_data.json")))
+actual = json.load(open(os.path.join(data, "actual_sequences.json")))
+with gzip.open(os.path.join(data, "travel_times.json.gz"), "rt") as f:
+    travel = json.load(f)
+ids = sorted(r for r in routes if routes[r]["station_code"] in stations and r in actual)
+os.makedirs(out)
+for i in range(0, len(ids), 40):
+    chunk = ids[i:i + 40]
+    with open(os.path.join(out, f"history-{i // 40:03d}.json"), "w") as f:
+        json.dump({"route_data": {r: routes[r] for r in chunk},
+                   "actual_sequences": {r: actual[r] for r in chunk},
+                   "travel_times": {r: travel[r] for r in chunk if r in travel}}, f)
+print(f"{len(ids)} history routes in {(len(ids) + 39) // 40} chunks")
+PY
+
+port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+base=http://127.0.0.1:$port
+echo "== $bin serve on $base ${SERVER_ARGS:-}"
+# shellcheck disable=SC2086
+RUST_LOG=warn "$bin" serve --bind "127.0.0.1:$port" --database-url "sqlite://$work/bench.db" \
+    ${SERVER_ARGS:-} >"$work/server.log" 2>&1 &
+server=$!
+for _ in $(seq 100); do curl -fsS "$base/healthz" >/dev/null 2>&1 && break; sleep 0.2; done
+
+post() { curl -fsS -H 'content-type: application/json' --data-binary "@$2" "$base$1"; }
+train() { # BODY -> job id, waits until it ends when WAIT=1
+    local job
+    job=$(curl -fsS -H 'content-type: application/json' -d "$1" "$base/train" | jq -r .job_id)
+    echo "$job"
+}
+wait_job() {
+    local status
+    while :; do
+        status=$(curl -fsS "$base/train/$1" | jq -r .status)
+        case $status in
+            succeeded) return 0 ;;
+            failed | cancelled) curl -sS "$base/train/$1" >&2; return 1 ;;
+        esac
+        sleep 2
+    done
+}
+
+echo "== history and a model"
+start=$SECONDS
+for f in "$work"/history/*.json; do post /history "$f" | jq -c '{stored, unchanged, rejected: (.rejected | length)}'; done
+job=$(train "{\"stations\": [\"DLA3\", \"DSE2\", \"DBO1\"], \"activate\": \"always\", \"params\": ${SETUP_PARAMS:-{\"budget\": {\"iterations\": 100}}}}")
+wait_job "$job"
+curl -fsS "$base/train/$job" | jq -c '{status, model_version, metrics}'
+echo "setup took $((SECONDS - start)) s"
+
+run_wrk() { # LABEL SECONDS
+    echo "== $1: wrk -t2 -c4 -d${2}s --latency (POST /route, 100 bodies); $(load)"
+    BODIES_DIR="$work/bodies" wrk -t2 -c4 -d"${2}s" --timeout 10s --latency \
+        -s scripts/bench/route.lua "$base" | grep -E 'RESULT|Non-2xx|Socket errors' || true
+    echo "   after: $(load)"
+}
+
+run_wrk "POST /route, 4 clients" "$duration"
+
+echo "== POST /routes, one batch of 100 routes; $(load)"
+curl -fsS -o "$work/batch.json" -w 'HTTP %{http_code} in %{time_total} s\n' \
+    -H 'content-type: application/json' --data-binary "@$work/bodies/routes-batch.json" "$base/routes"
+jq -c '{routes: (.results | length), errors: ([.results[] | select(.error)] | length)}' "$work/batch.json"
+
+echo "== training job in the background (default parameters, activate: never)"
+job=$(train '{"stations": ["DLA3", "DSE2", "DBO1"], "activate": "never"}')
+sleep 2
+curl -fsS "$base/train/$job" | jq -c '{status, progress}'
+run_wrk "POST /route, 4 clients, while training" "$during"
+curl -fsS "$base/train/$job" | jq -c '{status, progress}'
+curl -fsS -X DELETE "$base/train/$job" >/dev/null || true
