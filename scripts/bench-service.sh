@@ -11,6 +11,7 @@
 #   SERVER_ARGS="--default-time-budget-ms 40" scripts/bench-service.sh   # another budget
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source scripts/lib/service.sh
 bin=${BIN:-target/release/routelore}
 data=../shared/data/lmrrc
 duration=${DURATION_S:-60}
@@ -47,38 +48,24 @@ for i in range(0, len(ids), 40):
 print(f"{len(ids)} history routes in {(len(ids) + 39) // 40} chunks")
 PY
 
-port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+port=$(free_port)
 base=http://127.0.0.1:$port
 echo "== $bin serve on $base ${SERVER_ARGS:-}"
 # shellcheck disable=SC2086
 RUST_LOG=warn "$bin" serve --bind "127.0.0.1:$port" --database-url "sqlite://$work/bench.db" \
     ${SERVER_ARGS:-} >"$work/server.log" 2>&1 &
 server=$!
-for _ in $(seq 100); do curl -fsS "$base/healthz" >/dev/null 2>&1 && break; sleep 0.2; done
+wait_healthy "$base" "$server" "$work/server.log"
 
 post() { curl -fsS -H 'content-type: application/json' --data-binary "@$2" "$base$1"; }
-train() { # BODY -> job id, waits until it ends when WAIT=1
-    local job
-    job=$(curl -fsS -H 'content-type: application/json' -d "$1" "$base/train" | jq -r .job_id)
-    echo "$job"
-}
-wait_job() {
-    local status
-    while :; do
-        status=$(curl -fsS "$base/train/$1" | jq -r .status)
-        case $status in
-            succeeded) return 0 ;;
-            failed | cancelled) curl -sS "$base/train/$1" >&2; return 1 ;;
-        esac
-        sleep 2
-    done
-}
 
 echo "== history and a model"
 start=$SECONDS
 for f in "$work"/history/*.json; do post /history "$f" | jq -c '{stored, unchanged, rejected: (.rejected | length)}'; done
-job=$(train "{\"stations\": [\"DLA3\", \"DSE2\", \"DBO1\"], \"activate\": \"always\", \"params\": ${SETUP_PARAMS:-{\"budget\": {\"iterations\": 100}}}}")
-wait_job "$job"
+default_params='{"budget": {"iterations": 100}}'
+params=${SETUP_PARAMS:-$default_params}
+job=$(start_job "$base" "{\"stations\": [\"DLA3\", \"DSE2\", \"DBO1\"], \"activate\": \"always\", \"params\": $params}")
+wait_job "$base" "$job"
 curl -fsS "$base/train/$job" | jq -c '{status, model_version, metrics}'
 echo "setup took $((SECONDS - start)) s"
 
@@ -97,7 +84,7 @@ curl -fsS -o "$work/batch.json" -w 'HTTP %{http_code} in %{time_total} s\n' \
 jq -c '{routes: (.results | length), errors: ([.results[] | select(.error)] | length)}' "$work/batch.json"
 
 echo "== training job in the background (default parameters, activate: never)"
-job=$(train '{"stations": ["DLA3", "DSE2", "DBO1"], "activate": "never"}')
+job=$(start_job "$base" '{"stations": ["DLA3", "DSE2", "DBO1"], "activate": "never"}')
 sleep 2
 curl -fsS "$base/train/$job" | jq -c '{status, progress}'
 run_wrk "POST /route, 4 clients, while training" "$during"

@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
 # Build the container image the way this machine can (podman, chroot isolation, local base
 # images), then run its own binary from the exported image filesystem in a chroot (podman run
-# does not work here): `routelore serve --demo` on a free port with a fresh SQLite database,
-# check GET /healthz, the image's HEALTHCHECK command, and one POST /route; stop and clean up.
+# does not work here): `routelore serve` on a free port with a fresh SQLite database,
+# check GET /healthz and the image's HEALTHCHECK command, train a small model over the
+# API from examples/history-request.json, and POST /route examples/route-request.json; stop and clean up.
 # Needs root. Slow: the build compiles the crate inside the image (10+ minutes on 2 busy cores).
 #   scripts/container-check.sh            # build + check
 #   SKIP_BUILD=1 scripts/container-check.sh   # check an already built localhost/routelore
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source scripts/lib/service.sh
 image=${IMAGE:-localhost/routelore}
 rust_base=localhost/rust:1.95-slim-bookworm
 runtime_base=localhost/debian:bookworm-slim
@@ -64,26 +66,24 @@ trap 'umount_dev; cleanup' EXIT
 chown -R "$uid:$uid" "$work/fs/var/lib/routelore"
 chroot "$work/fs" /usr/local/bin/routelore --version
 
-port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
-log "chroot: routelore serve --demo on 127.0.0.1:$port (user $uid, fresh SQLite)"
+port=$(free_port)
+log "chroot: routelore serve on 127.0.0.1:$port (user $uid, fresh SQLite)"
 chroot --userspec="$uid:$uid" "$work/fs" /usr/bin/env -i HOME=/var/lib/routelore \
     ROUTELORE_BIND="127.0.0.1:$port" \
     ROUTELORE_DATABASE_URL=sqlite:///var/lib/routelore/routelore.db \
     RUST_LOG=warn \
-    /usr/local/bin/routelore serve --demo >"$work/server.log" 2>&1 &
+    /usr/local/bin/routelore serve >"$work/server.log" 2>&1 &
 server=$!
 
 base="http://127.0.0.1:$port"
-for _ in $(seq 120); do
-    curl -fsS "$base/readyz" >/dev/null 2>&1 && break
-    kill -0 "$server" 2>/dev/null || { cat "$work/server.log" >&2; exit 1; }
-    sleep 0.5
-done
+wait_healthy "$base" "$server" "$work/server.log"
 log "GET /healthz"
 curl -fsS "$base/healthz"; echo
 log "HEALTHCHECK command (routelore healthcheck inside the chroot)"
 chroot --userspec="$uid:$uid" "$work/fs" /usr/local/bin/routelore healthcheck --url "$base/healthz" \
     && echo "healthcheck exit 0"
+log "a small model: POST /history (examples/history-request.json), POST /train"
+small_model "$base"
 log "GET /readyz"
 curl -fsS "$base/readyz"; echo
 log "POST /route ($request)"

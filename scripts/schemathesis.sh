@@ -5,6 +5,7 @@
 #   scripts/schemathesis.sh            # BIN=target/debug/routelore, MAX_EXAMPLES=20
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source scripts/lib/service.sh
 version=4.32.5
 bin=${BIN:-target/debug/routelore}
 max_examples=${MAX_EXAMPLES:-20}
@@ -22,27 +23,16 @@ cleanup() {
     rm -rf "$work"
 }
 trap cleanup EXIT
-port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+port=$(free_port)
 base=http://127.0.0.1:$port
 # Small limits keep generated requests cheap: short solves, small batches.
 RUST_LOG=warn "$bin" serve --bind "127.0.0.1:$port" --database-url "sqlite://$work/st.db" \
     --default-time-budget-ms 20 --max-time-budget-ms 100 --max-batch-routes 20 \
     --max-stops 300 >"$work/server.log" 2>&1 &
 server=$!
-for _ in $(seq 150); do curl -fsS "$base/healthz" >/dev/null 2>&1 && break; sleep 0.2; done
-curl -fsS "$base/healthz" >/dev/null || { cat "$work/server.log" >&2; exit 1; }
-
+wait_healthy "$base" "$server" "$work/server.log"
 echo "== a small model from examples/history-request.json"
-curl -fsS -H 'content-type: application/json' --data-binary @examples/history-request.json \
-    "$base/history" | jq -c '{stored, rejected: (.rejected | length)}'
-job=$(curl -fsS -H 'content-type: application/json' \
-    -d '{"activate": "always", "params": {"budget": {"iterations": 50}}}' "$base/train" | jq -r .job_id)
-for _ in $(seq 300); do
-    status=$(curl -fsS "$base/train/$job" | jq -r .status)
-    [[ $status == succeeded ]] && break
-    [[ $status == failed || $status == cancelled ]] && { curl -sS "$base/train/$job" >&2; exit 1; }
-    sleep 0.5
-done
+small_model "$base"
 curl -fsS "$base/readyz" >/dev/null || { echo "server not ready after training" >&2; exit 1; }
 
 echo "== schemathesis $version: $max_examples examples per operation against $base"
