@@ -35,8 +35,6 @@ if [[ -z ${SKIP_BUILD:-} ]]; then
 fi
 podman image inspect "$image" --format \
     'image {{.Id}}: user={{.Config.User}} workdir={{.Config.WorkingDir}} exposed={{.Config.ExposedPorts}} volumes={{.Config.Volumes}}'
-podman image inspect "$image" --format 'healthcheck {{.Config.Healthcheck.Test}}' 2>/dev/null \
-    || podman image inspect "$image" --format 'healthcheck {{.Healthcheck.Test}}' 2>/dev/null || true
 podman images --format '{{.Repository}}:{{.Tag}} {{.Size}}' "$image"
 
 work=$(mktemp -d)

@@ -26,7 +26,7 @@ call() {
         cat "$out" >&2; echo >&2
         exit 1
     fi
-    echo "ok   $method $path -> $status" >&2
+    [[ -n ${quiet:-} ]] || echo "ok   $method $path -> $status" >&2
     cat "$out"
 }
 
@@ -47,9 +47,11 @@ call POST /train examples/train-request.json >/dev/null
 job=$(jq -r .job_id "$out")
 echo "     training job $job" >&2
 deadline=$((SECONDS + timeout_s))
+last=""
 while :; do
-    call GET "/train/$job" >/dev/null
+    quiet=1 call GET "/train/$job" >/dev/null
     status=$(jq -r .status "$out")
+    [[ $status != "$last" ]] && { echo "     job $status: $(jq -c .progress "$out")" >&2; last=$status; }
     case $status in
         succeeded) show '{status, model_version, metrics}'; version=$(jq -r .model_version "$out"); break ;;
         failed | cancelled) echo "FAIL training job $job ended $status:" >&2; cat "$out" >&2; exit 1 ;;
