@@ -37,7 +37,8 @@ curl -fsS "$base/readyz" >/dev/null || { echo "server not ready after training" 
 
 echo "== schemathesis $version: $max_examples examples per operation against $base"
 status=0
-"$venv/bin/schemathesis" run "$base/openapi.yaml" --url "$base" \
+# SCHEMA=FILE tests against a local copy of the spec instead of the served one.
+"$venv/bin/schemathesis" run "${SCHEMA:-$base/openapi.yaml}" --url "$base" \
     --max-examples "$max_examples" --seed 1 --workers 1 --no-color \
     --request-timeout 30 --checks all \
     --report junit --report-dir "$work/report" || status=$?
