@@ -343,7 +343,7 @@ components:
         title: {type: string}
         status: {type: integer}
         detail: {type: string}
-        field: {type: string, description: JSON path of the bad field, e.g. `stops[3].lat`.}
+        field: {type: string, description: "JSON path of the bad field, e.g. `stops[3].lat`."}
     Readiness:
       type: object
       required: [ready, database, model_loaded, draining, backend]

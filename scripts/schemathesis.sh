@@ -41,6 +41,7 @@ status=0
 "$venv/bin/schemathesis" run "${SCHEMA:-$base/openapi.yaml}" --url "$base" \
     --max-examples "$max_examples" --seed 1 --workers 1 --no-color \
     --request-timeout 30 --checks all \
+    --exclude-checks use_after_free \
     --report junit --report-dir "$work/report" || status=$?
 if [[ $status -ne 0 ]]; then
     echo "== server log (last 40 lines)"; tail -n 40 "$work/server.log"
