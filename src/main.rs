@@ -36,6 +36,8 @@ enum Command {
     Route(cli::route::RouteArgs),
     /// Train on a split's training part and score every method on its test part.
     Evaluate(cli::evaluate::EvaluateArgs),
+    /// GET a health URL and exit 0 on a 2xx answer (the container's HEALTHCHECK).
+    Healthcheck(cli::healthcheck::HealthcheckArgs),
 }
 
 fn main() -> ExitCode {
@@ -50,6 +52,7 @@ fn main() -> ExitCode {
         Command::Train(args) => cli::train::run(args),
         Command::Route(args) => cli::route::run(args),
         Command::Evaluate(args) => cli::evaluate::run(args),
+        Command::Healthcheck(args) => cli::healthcheck::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,6 +1,7 @@
 //! The command-line layer over the core: argument parsing, files, progress bars.
 
 pub mod evaluate;
+pub mod healthcheck;
 pub mod inspect;
 pub mod learning;
 pub mod route;
