@@ -28,6 +28,9 @@ pub struct ServeArgs {
     /// Routes solved at once; more get 503 with Retry-After (default: number of cores).
     #[arg(long, env = "ROUTELORE_MAX_CONCURRENT_SOLVES")]
     pub max_concurrent_solves: Option<usize>,
+    /// Route requests that may wait for a busy solve slot before 503 with Retry-After.
+    #[arg(long, env = "ROUTELORE_MAX_WAITING_SOLVES", default_value_t = Limits::default().max_waiting_solves)]
+    pub max_waiting_solves: usize,
     /// Time budget per route when a request names none, in milliseconds.
     #[arg(long, env = "ROUTELORE_DEFAULT_TIME_BUDGET_MS", default_value_t = Limits::default().default_time_budget_ms)]
     pub default_time_budget_ms: u64,
@@ -61,6 +64,7 @@ impl ServeArgs {
                 max_concurrent_solves: self
                     .max_concurrent_solves
                     .unwrap_or(defaults.max_concurrent_solves),
+                max_waiting_solves: self.max_waiting_solves,
                 default_time_budget_ms: self.default_time_budget_ms,
                 max_time_budget_ms: self.max_time_budget_ms,
                 max_batch_routes: self.max_batch_routes,

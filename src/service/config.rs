@@ -10,8 +10,11 @@ pub struct Limits {
     pub max_stops: usize,
     /// Request body size in bytes (413 above).
     pub max_body_bytes: usize,
-    /// Routes solved at once; a `POST /route` beyond this gets 503 with `Retry-After`.
+    /// Routes solved at once.
     pub max_concurrent_solves: usize,
+    /// `POST /route` requests that may wait for a busy solve slot; one more gets 503 with
+    /// `Retry-After` (a bounded queue: clients beyond the cores wait briefly instead of failing).
+    pub max_waiting_solves: usize,
     /// Time budget per route when the request names none.
     pub default_time_budget_ms: u64,
     /// Requests asking for more are capped to this (with a warning).
@@ -29,6 +32,7 @@ impl Default for Limits {
             max_stops: 1_000,
             max_body_bytes: 64 * 1024 * 1024,
             max_concurrent_solves: std::thread::available_parallelism().map_or(2, |n| n.get()),
+            max_waiting_solves: 32,
             default_time_budget_ms: 1_000,
             max_time_budget_ms: 10_000,
             max_batch_routes: 500,

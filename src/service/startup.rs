@@ -89,6 +89,7 @@ impl Application {
             model: slot,
             solves,
             queue_depth: AtomicI64::new(0),
+            waiting_solves: std::sync::atomic::AtomicUsize::new(0),
             jobs,
             draining: AtomicBool::new(false),
             metrics: metrics_handle(),

@@ -38,6 +38,8 @@ pub struct Inner {
     pub solves: Arc<Semaphore>,
     /// Routes being solved or waiting for a slot.
     pub queue_depth: AtomicI64,
+    /// `POST /route` requests waiting for a solve slot (bounded by `max_waiting_solves`).
+    pub waiting_solves: std::sync::atomic::AtomicUsize,
     pub jobs: JobRunner,
     pub draining: AtomicBool,
     pub metrics: PrometheusHandle,

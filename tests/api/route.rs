@@ -11,6 +11,7 @@ use std::time::Duration;
 backend_tests!(
     no_model_is_a_clear_503,
     saturation_gives_503_with_retry_after,
+    a_bounded_queue_waits_before_refusing,
     batch_keeps_order_and_fails_only_bad_entries
 );
 
@@ -39,6 +40,18 @@ async fn no_model_is_a_clear_503(backend: Backend) {
 }
 
 async fn saturation_gives_503_with_retry_after(backend: Backend) {
+    // Three at once against one slot and no queue: one solves (held), two are refused.
+    saturate(backend, 0).await;
+}
+
+async fn a_bounded_queue_waits_before_refusing(backend: Backend) {
+    // Three at once against one slot and a queue of one: one solves, one waits and then
+    // solves, one is refused.
+    saturate(backend, 1).await;
+}
+
+async fn saturate(backend: Backend, waiting: usize) {
+    let refused = 2 - waiting;
     let db = TestDb::new(backend).await;
     let setup = spawn_app(&db).await;
     setup.store.insert_model(&test_model(), true).await.unwrap();
@@ -48,8 +61,8 @@ async fn saturation_gives_503_with_retry_after(backend: Backend) {
     engine.hold_routes.store(true, Ordering::SeqCst);
     let mut config = test_config(&db.url);
     config.limits.max_concurrent_solves = 1;
+    config.limits.max_waiting_solves = waiting;
     let app = spawn_with(config, engine.clone()).await;
-    // Three at once against one slot: one solves (held), two are refused at once.
     let calls: Vec<_> = (0..3)
         .map(|_| {
             let (addr, body) = (app.addr, serde_json::to_vec(&small_route()).unwrap());
@@ -66,7 +79,7 @@ async fn saturation_gives_503_with_retry_after(backend: Backend) {
         })
         .collect();
     let deadline = std::time::Instant::now() + Duration::from_secs(10);
-    while calls.iter().filter(|c| c.is_finished()).count() < 2 {
+    while calls.iter().filter(|c| c.is_finished()).count() < refused {
         assert!(
             std::time::Instant::now() < deadline,
             "no request was refused"
@@ -85,7 +98,7 @@ async fn saturation_gives_503_with_retry_after(backend: Backend) {
             solved.push(r);
         }
     }
-    assert_eq!(solved.len(), 1);
+    assert_eq!(solved.len(), 1 + waiting);
     let route = solved[0].json();
     assert_eq!(route["sequence"], json!(["ST", "AA", "BB", "CC"]));
     assert_eq!(route["model_version"], 1);

@@ -22,17 +22,34 @@ pub async fn route_one(
 ) -> Result<Json<RouteResponse>, ApiError> {
     let valid = request.validate(&state.config.limits)?;
     let served = served_model(&state)?;
-    let permit = state.solves.clone().try_acquire_owned().map_err(|_| {
+    let permit = acquire_slot(&state).await?;
+    solve(&state, served, valid, permit).await.map(Json)
+}
+
+/// A solve slot: at once when one is free, else after waiting in a bounded queue
+/// (`max_waiting_solves`); a full queue answers 503 with `Retry-After` at once.
+async fn acquire_slot(state: &AppState) -> Result<OwnedSemaphorePermit, ApiError> {
+    if let Ok(permit) = state.solves.clone().try_acquire_owned() {
+        return Ok(permit);
+    }
+    let limits = &state.config.limits;
+    let waiting = state.waiting_solves.fetch_add(1, Ordering::SeqCst);
+    let permit = if waiting < limits.max_waiting_solves {
+        state.solves.clone().acquire_owned().await.ok()
+    } else {
+        None
+    };
+    state.waiting_solves.fetch_sub(1, Ordering::SeqCst);
+    permit.ok_or_else(|| {
         metrics::counter!(SOLVES_REJECTED).increment(1);
         ApiError::Overloaded {
             detail: format!(
-                "all {} solve slots are busy; retry shortly",
-                state.config.limits.max_concurrent_solves
+                "all {} solve slots are busy and {} requests are waiting; retry shortly",
+                limits.max_concurrent_solves, limits.max_waiting_solves
             ),
             retry_after_s: 1,
         }
-    })?;
-    solve(&state, served, valid, permit).await.map(Json)
+    })
 }
 
 /// A batch: each entry validated and solved on its own, results in request order. Entries
