@@ -66,6 +66,10 @@ paths:
     post:
       operationId: route
       summary: Sequence one route with the active model.
+      description: >-
+        Deterministic: the same request (with the same `options.seed` and
+        `options.iterations`) gives the same route, unless the time cap stopped the solver,
+        which the response's warnings say.
       requestBody:
         required: true
         content:
@@ -404,9 +408,33 @@ components:
           type: object
           additionalProperties: false
           properties:
-            method: {type: string, enum: [sop, markov_distance, markov, distance, travel_time], default: sop}
-            time_budget_ms: {type: integer, minimum: 1}
-            seed: {type: integer, minimum: 0}
+            method:
+              type: string
+              enum: [sop, markov_distance, markov, distance, travel_time]
+              default: sop
+              description: >-
+                Stage 1 (zone order): `sop` the station's learned zone weights,
+                `markov_distance`, `markov` or `distance` the fixed variants. Stage 2 (stop
+                order) of all of these uses the paper's zone penalties (2,1,2,4,2,4,6), which
+                beat learned stage-2 weights on every measurement. `travel_time` is a plain
+                TSP on travel time, without zones.
+            iterations:
+              type: integer
+              minimum: 1
+              maximum: 1000000
+              default: 1000
+              description: >-
+                Solver iterations (ILS kicks) per TSP call (a route makes two). This budget
+                makes routing deterministic: the same request and seed give the same route.
+            time_budget_ms:
+              type: integer
+              minimum: 1
+              description: >-
+                A safety cap in milliseconds per TSP call, defaulting to the server's default
+                (1000) and capped to its maximum (10000, with a warning). When the cap, not
+                `iterations`, stops the solver, the response warns that the route may differ
+                between runs.
+            seed: {type: integer, minimum: 0, default: 0}
     RouteResponse:
       type: object
       required: [sequence, zone_sequence, total_travel_time_s, transitions, method, model_version, solve_ms, warnings]

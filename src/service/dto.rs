@@ -66,10 +66,16 @@ pub struct RouteOptionsDto {
     #[serde(default)]
     pub method: Option<String>,
     #[serde(default)]
+    pub iterations: Option<u64>,
+    #[serde(default)]
     pub time_budget_ms: Option<u64>,
     #[serde(default)]
     pub seed: Option<u64>,
 }
+
+/// Most solver iterations a request may ask for; the time cap bounds the work anyway, this
+/// only rejects numbers that are surely mistakes.
+pub const MAX_ITERATIONS: u64 = 1_000_000;
 
 /// A route request checked against the domain rules and the server's limits.
 #[derive(Debug, Clone)]
@@ -301,6 +307,15 @@ fn route_options(
             )
         })?,
     };
+    let iterations = dto
+        .iterations
+        .unwrap_or(crate::learn::router::ROUTE_ITERATIONS);
+    if !(1..=MAX_ITERATIONS).contains(&iterations) {
+        return Err(ApiError::invalid(
+            "options.iterations",
+            format!("must be between 1 and {MAX_ITERATIONS}"),
+        ));
+    }
     let mut budget_ms = dto.time_budget_ms.unwrap_or(limits.default_time_budget_ms);
     if budget_ms == 0 {
         return Err(ApiError::invalid(
@@ -317,6 +332,7 @@ fn route_options(
     }
     let options = RouteOptions {
         method,
+        iterations,
         time_budget: Duration::from_millis(budget_ms),
         seed: dto.seed.unwrap_or(0),
     };
@@ -577,6 +593,10 @@ mod tests {
         assert_eq!(valid.instance.travel().unwrap().get(2, 1), 3.0);
         assert_eq!(valid.options.method, Method::Markov);
         assert_eq!(valid.options.seed, 7);
+        assert_eq!(
+            valid.options.iterations,
+            crate::learn::router::ROUTE_ITERATIONS
+        );
     }
 
     #[test]
@@ -597,6 +617,10 @@ mod tests {
             r#"{{{STATION},"stops":[{{"id":"A","lat":1,"lng":1}}],"options":{{"method":"fastest"}}}}"#
         );
         assert_eq!(field(&method).as_deref(), Some("options.method"));
+        let iterations = format!(
+            r#"{{{STATION},"stops":[{{"id":"A","lat":1,"lng":1}}],"options":{{"iterations":0}}}}"#
+        );
+        assert_eq!(field(&iterations).as_deref(), Some("options.iterations"));
         let matrix = format!(
             r#"{{{STATION},"stops":[{{"id":"A","lat":1,"lng":1}}],"travel_times":[[0,1],[-1,0]]}}"#
         );

@@ -12,11 +12,11 @@ use crate::data::travel_times_from_value;
 use crate::domain::{HistoricalRoute, RouteInstance, ZoneId};
 use crate::learn::{self, ModelParams, Router, StopMethod, TrainOptions, ZoneMethod};
 use crate::service::store::HistoryRecord;
-use crate::tsp::DefaultSolver;
+use crate::tsp::{DefaultSolver, Solution, SolveRequest, TspError, TspSolver};
 use serde::{Deserialize, Serialize};
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// A loaded model: the learning core's versioned artifact, parsed once when activated.
 pub type Model = learn::Model;
@@ -66,9 +66,18 @@ impl Method {
 #[derive(Debug, Clone, PartialEq)]
 pub struct RouteOptions {
     pub method: Method,
+    /// Solver iterations (ILS kicks) per TSP call: what makes a route reproducible.
+    pub iterations: u64,
+    /// A safety cap per TSP call (a route makes two: zone order, then stop order); when it
+    /// stops the solver before `iterations`, the route carries a warning and may differ
+    /// between runs.
     pub time_budget: Duration,
     pub seed: u64,
 }
+
+/// The warning a route gets when the time cap, not the iteration budget, ended a solve.
+pub const TIME_CAP_WARNING: &str =
+    "the time budget stopped the solver before its iteration budget: this route may differ between runs";
 
 /// Counts of each zone-transition class along the returned tour (METHOD.md, stage 2).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -167,27 +176,50 @@ pub struct LearnEngine {
 }
 
 impl LearnEngine {
+    /// The learning core's options for a method. Every zone-based method uses the product
+    /// default's stop stage (the paper's penalties, chosen by measurement: see
+    /// `learn::RouteOptions::default`); the budget is deterministic iterations with the
+    /// request's time budget as a per-call cap.
     fn learn_options(options: &RouteOptions) -> learn::RouteOptions {
+        let default = learn::RouteOptions::default();
         let (zones, stops) = match options.method {
-            Method::Sop => (ZoneMethod::Sop, StopMethod::Sop),
-            Method::MarkovDistance => (ZoneMethod::MarkovDistance, StopMethod::Sop),
-            Method::Markov => (ZoneMethod::Markov, StopMethod::Sop),
-            Method::Distance => (ZoneMethod::Distance, StopMethod::Sop),
+            Method::Sop => (default.zones, default.stops),
+            Method::MarkovDistance => (ZoneMethod::MarkovDistance, default.stops),
+            Method::Markov => (ZoneMethod::Markov, default.stops),
+            Method::Distance => (ZoneMethod::Distance, default.stops),
             Method::TravelTime => (ZoneMethod::Distance, StopMethod::TravelTime),
         };
-        // The budget is per TSP call; a route makes two (zone order, then stop order).
-        let per_call = u64::try_from(options.time_budget.as_millis() / 2)
+        let cap_ms = u64::try_from(options.time_budget.as_millis())
             .unwrap_or(u64::MAX)
             .max(1);
         learn::RouteOptions {
             zones,
             stops,
             budget: learn::SolveBudget {
-                iterations: None,
-                millis: Some(per_call),
+                iterations: Some(options.iterations),
+                millis: Some(cap_ms),
             },
             seed: options.seed,
         }
+    }
+}
+
+/// Wraps the solver to notice when a call's deadline (not its iteration budget) ended it:
+/// the one case in which a seeded route is not reproducible.
+struct CapWatch<'a> {
+    inner: &'a dyn TspSolver,
+    capped: AtomicBool,
+}
+
+impl TspSolver for CapWatch<'_> {
+    fn solve(&self, request: &SolveRequest<'_>) -> Result<Solution, TspError> {
+        let solution = self.inner.solve(request)?;
+        let ran_out = solution.stats.stopped_by_budget
+            && request.budget.deadline.is_some_and(|d| Instant::now() >= d);
+        if ran_out {
+            self.capped.store(true, Ordering::Relaxed);
+        }
+        Ok(solution)
     }
 }
 
@@ -232,9 +264,17 @@ impl RouteEngine for LearnEngine {
         instance: &RouteInstance,
         options: &RouteOptions,
     ) -> Result<RouteOutcome, EngineError> {
-        let plan = Router::new(model, &self.solver)
+        let watch = CapWatch {
+            inner: &self.solver,
+            capped: AtomicBool::new(false),
+        };
+        let plan = Router::new(model, &watch)
             .route(instance, &Self::learn_options(options), None)
             .map_err(|e| EngineError::Failed(e.to_string()))?;
+        let mut warnings: Vec<String> = plan.warnings.iter().map(ToString::to_string).collect();
+        if watch.capped.load(Ordering::Relaxed) {
+            warnings.push(TIME_CAP_WARNING.to_owned());
+        }
         let counts = plan.class_counts.unwrap_or_default();
         let count = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
         Ok(RouteOutcome {
@@ -249,7 +289,7 @@ impl RouteEngine for LearnEngine {
                 prev2: count(counts.prev2),
                 far: count(counts.far),
             },
-            warnings: plan.warnings.iter().map(ToString::to_string).collect(),
+            warnings,
         })
     }
 

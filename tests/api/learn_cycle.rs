@@ -116,6 +116,20 @@ async fn history_train_activate_route_cycle(backend: Backend) {
     );
     assert!(plan["zone_sequence"].as_array().unwrap().len() > 1);
 
+    // Deterministic: the iteration budget, not the clock, ends the solves.
+    let mut seeded = body.clone();
+    seeded["options"] = json!({"iterations": 200, "seed": 5});
+    let first = app.post_json("/route", &seeded).await.json();
+    let again = app.post_json("/route", &seeded).await.json();
+    assert_eq!(first["sequence"], again["sequence"], "{first}\n{again}");
+    assert_eq!(first["zone_sequence"], again["zone_sequence"]);
+    assert!(
+        !first["warnings"]
+            .to_string()
+            .contains("time budget stopped"),
+        "{first}"
+    );
+
     // Other methods, and a batch in order.
     let mut by_time = body.clone();
     by_time["options"]["method"] = json!("travel_time");
