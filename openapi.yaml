@@ -132,6 +132,31 @@ paths:
         "422": {$ref: "#/components/responses/InvalidField"}
         "500": {$ref: "#/components/responses/Internal"}
         "503": {$ref: "#/components/responses/Unavailable"}
+  /score:
+    post:
+      operationId: score
+      summary: Score proposed sequences against actual ones (the `routelore score` command over HTTP).
+      description: >-
+        The Last Mile Routing Research Challenge score (lower is better). Routes of
+        `actual_sequences` without travel times are skipped. An invalid proposal (a missing
+        route, a missing or extra stop, bad positions) is not an error: its route is
+        `valid: false` with a `reason`, scored with `invalid_sequence_scores` when given.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/ScoreRequest"}
+      responses:
+        "200":
+          description: Per-route scores and their mean, as `routelore score --json` prints them.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/ScoreResponse"}
+        "400": {$ref: "#/components/responses/MalformedJson"}
+        "413": {$ref: "#/components/responses/PayloadTooLarge"}
+        "415": {$ref: "#/components/responses/UnsupportedMediaType"}
+        "422": {$ref: "#/components/responses/InvalidField"}
+        "500": {$ref: "#/components/responses/Internal"}
   /history:
     post:
       operationId: storeHistory
@@ -347,7 +372,7 @@ components:
         title: {type: string}
         status: {type: integer}
         detail: {type: string}
-        field: {type: string, description: JSON path of the bad field, e.g. `stops[3].lat`.}
+        field: {type: string, description: "JSON path of the bad field, e.g. `stops[3].lat`."}
     Readiness:
       type: object
       required: [ready, database, model_loaded, draining, backend]
@@ -473,6 +498,44 @@ components:
         actual_sequences: {type: object}
         travel_times: {type: object}
         package_data: {type: object}
+    ScoreRequest:
+      type: object
+      additionalProperties: false
+      required: [actual_sequences, proposed_sequences, travel_times]
+      description: The challenge's own file contents (actual_sequences.json, proposed_sequences.json, travel_times.json, invalid_sequence_scores.json).
+      properties:
+        actual_sequences:
+          type: object
+          description: '{route_id: {"actual": {stop_id: position}}}'
+          additionalProperties: {type: object}
+        proposed_sequences:
+          type: object
+          description: '{route_id: {"proposed": {stop_id: position}}}'
+          additionalProperties: {type: object}
+        travel_times:
+          type: object
+          description: '{route_id: {from_stop: {to_stop: seconds}}}'
+          additionalProperties: {type: object}
+        invalid_sequence_scores:
+          type: object
+          description: '{route_id: score}: what an invalid proposal of the route scores.'
+          additionalProperties: {type: [number, "null"]}
+    ScoreResponse:
+      type: object
+      required: [mean, routes]
+      properties:
+        mean:
+          type: [number, "null"]
+          description: Unweighted mean over the routes that have a score.
+        routes:
+          type: object
+          additionalProperties:
+            type: object
+            required: [score, valid, reason]
+            properties:
+              score: {type: [number, "null"]}
+              valid: {type: boolean}
+              reason: {type: [string, "null"]}
     HistoryResponse:
       type: object
       required: [stored, unchanged, rejected]

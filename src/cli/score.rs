@@ -4,11 +4,9 @@ use routelore::data::challenge::{read_invalid_scores, InvalidScores};
 use routelore::data::input::open_path;
 use routelore::data::travel::{for_each_travel_times, RouteTravelTimes, TravelTimesReader};
 use routelore::data::{read_actual_sequences, read_proposed_sequences, SequenceFile};
-use routelore::domain::TravelMatrix;
-use routelore::score::{score_route, InvalidReason, RouteInput, RouteScore, ScoreReport};
-use std::collections::BTreeMap;
+use routelore::score::{FilesError, RouteScore, ScoreFiles, ScoreReport};
 use std::error::Error;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 #[derive(clap::Args)]
@@ -34,36 +32,40 @@ pub struct ScoreArgs {
 pub fn run(args: ScoreArgs) -> Result<(), Box<dyn Error>> {
     let started = Instant::now();
     let actual = read_actual_sequences(open_path(&args.actual)?)?;
-    if let Some((route, problem)) = actual.invalid.iter().next() {
-        return Err(format!("{}: route `{route}`: {problem}", args.actual.display()).into());
-    }
-    let proposed = read_proposed_sequences(open_path(&args.proposed)?)?;
-    let invalid_scores = match &args.invalid_scores {
-        Some(path) => read_invalid_scores(open_path(path)?)?,
-        None => InvalidScores::new(),
+    let files = ScoreFiles {
+        proposed: read_proposed_sequences(open_path(&args.proposed)?)?,
+        invalid_scores: match &args.invalid_scores {
+            Some(path) => read_invalid_scores(open_path(path)?)?,
+            None => InvalidScores::new(),
+        },
+        travel_times: read_travel_times(&args.travel_times, &actual)?,
+        actual,
     };
-    let matrices = read_matrices(&args, &actual)?;
     let loading = started.elapsed();
     let scoring_started = Instant::now();
-    let report = score_matrices(&actual, &proposed, &invalid_scores, &matrices)?;
+    let scored = files.score().map_err(|err| match err {
+        FilesError::BadActual { .. } => format!("{}: {err}", args.actual.display()),
+        other => format!("{}: {other}", args.travel_times.display()),
+    })?;
     let scoring = scoring_started.elapsed();
     if args.json {
-        println!("{}", serde_json::to_string(&report)?);
+        println!("{}", serde_json::to_string(&scored.report)?);
     } else {
-        print_table(&report);
+        print_table(&scored.report);
     }
-    let skipped = actual.sequences.len() - matrices.len();
-    eprintln!("{}", timing_note(&report, skipped, loading, scoring));
+    eprintln!(
+        "{}",
+        timing_note(&scored.report, scored.skipped, loading, scoring)
+    );
     Ok(())
 }
 
-/// The matrices of the actual file's routes, validated, in file order.
-fn read_matrices(
-    args: &ScoreArgs,
+/// The matrices of the actual file's routes (the others are skipped unparsed).
+fn read_travel_times(
+    path: &Path,
     actual: &SequenceFile,
-) -> Result<Vec<(RouteTravelTimes, TravelMatrix)>, Box<dyn Error>> {
-    let name = args.travel_times.display().to_string();
-    let mut reader = TravelTimesReader::new(open_path(&args.travel_times)?, name.clone());
+) -> Result<Vec<RouteTravelTimes>, Box<dyn Error>> {
+    let mut reader = TravelTimesReader::new(open_path(path)?, path.display().to_string());
     let mut raw = Vec::new();
     for_each_travel_times(
         &mut reader,
@@ -73,52 +75,7 @@ fn read_matrices(
             Ok(())
         },
     )?;
-    raw.into_iter()
-        .map(|mut times| {
-            let data = std::mem::take(&mut times.times);
-            match TravelMatrix::from_flat(times.len(), data) {
-                Ok(matrix) => Ok((times, matrix)),
-                Err(err) => Err(format!("{name}: route `{}`: {err}", times.route_id).into()),
-            }
-        })
-        .collect()
-}
-
-fn score_matrices(
-    actual: &SequenceFile,
-    proposed: &SequenceFile,
-    invalid_scores: &InvalidScores,
-    matrices: &[(RouteTravelTimes, TravelMatrix)],
-) -> Result<ScoreReport, Box<dyn Error>> {
-    let mut routes = BTreeMap::new();
-    for (times, travel) in matrices {
-        let route = times.route_id.as_str();
-        let Some(actual_order) = actual.sequences.get(route) else {
-            continue;
-        };
-        let input = RouteInput {
-            actual: actual_order,
-            proposed: proposal(proposed, route),
-            travel,
-            travel_ids: &times.stops,
-            invalid_score: invalid_scores.get(route).copied().flatten(),
-        };
-        routes.insert(route.to_owned(), score_route(route, &input)?);
-    }
-    Ok(ScoreReport::new(routes))
-}
-
-fn proposal<'a>(proposed: &'a SequenceFile, route: &str) -> Result<&'a [String], InvalidReason> {
-    if let Some(problem) = proposed.invalid.get(route) {
-        return Err(InvalidReason::BadPositions {
-            problem: problem.to_string(),
-        });
-    }
-    proposed
-        .sequences
-        .get(route)
-        .map(Vec::as_slice)
-        .ok_or(InvalidReason::MissingRoute)
+    Ok(raw)
 }
 
 fn print_table(report: &ScoreReport) {

@@ -150,6 +150,10 @@ pub fn read_invalid_scores(reader: impl Read) -> Result<InvalidScores, DataError
     read_json(reader, "invalid_sequence_scores.json")
 }
 
+pub fn invalid_scores_from_value(value: serde_json::Value) -> Result<InvalidScores, DataError> {
+    from_value(value, "invalid_sequence_scores")
+}
+
 #[derive(Deserialize)]
 struct ActualEntry {
     #[serde(default)]
@@ -177,10 +181,19 @@ pub fn actual_positions_from_value(
     from_value(value, "actual_sequences").map(actual_positions)
 }
 
+fn proposed_positions(entries: BTreeMap<String, ProposedEntry>) -> SequencePositions {
+    entries.into_iter().map(|(r, e)| (r, e.proposed)).collect()
+}
+
 /// `proposed_sequences.json` as positions.
 pub fn read_proposed_positions(reader: impl Read) -> Result<SequencePositions, DataError> {
-    let entries: BTreeMap<String, ProposedEntry> = read_json(reader, "proposed_sequences.json")?;
-    Ok(entries.into_iter().map(|(r, e)| (r, e.proposed)).collect())
+    read_json(reader, "proposed_sequences.json").map(proposed_positions)
+}
+
+pub fn proposed_positions_from_value(
+    value: serde_json::Value,
+) -> Result<SequencePositions, DataError> {
+    from_value(value, "proposed_sequences").map(proposed_positions)
 }
 
 /// Sequences whose positions are a permutation of 0..n, and the problem of each other route.

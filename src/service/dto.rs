@@ -385,6 +385,17 @@ pub struct HistoryRequest {
     pub package_data: Option<Map<String, Value>>,
 }
 
+/// `POST /score`: the challenge's score files' contents.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScoreRequest {
+    pub actual_sequences: Value,
+    pub proposed_sequences: Value,
+    pub travel_times: Value,
+    #[serde(default)]
+    pub invalid_sequence_scores: Option<Value>,
+}
+
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Rejected {
     pub route_id: String,

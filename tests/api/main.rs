@@ -9,4 +9,5 @@ mod history;
 mod learn_cycle;
 mod models;
 mod route;
+mod score;
 mod train;

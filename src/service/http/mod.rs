@@ -4,6 +4,7 @@ mod health;
 mod history;
 mod models;
 mod route;
+mod score;
 mod train;
 
 use super::error::ApiError;
@@ -32,6 +33,7 @@ pub fn routes() -> Vec<(
         ("/openapi.yaml", &["get"], get(health::openapi)),
         ("/route", &["post"], post(route::route_one)),
         ("/routes", &["post"], post(route::route_batch)),
+        ("/score", &["post"], post(score::score)),
         ("/history", &["post"], post(history::store)),
         ("/history/stats", &["get"], get(history::stats)),
         ("/models", &["get"], get(models::list)),
