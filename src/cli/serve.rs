@@ -46,6 +46,10 @@ pub struct ServeArgs {
     /// Seconds shutdown waits for in-flight requests.
     #[arg(long, env = "ROUTELORE_SHUTDOWN_GRACE_S", default_value_t = 30)]
     pub shutdown_grace_s: u64,
+    /// On an empty database, store a small synthetic station (DSY1), train and activate a
+    /// model for it, then serve (examples/demo-route-request.json routes against it).
+    #[arg(long, env = "ROUTELORE_DEMO")]
+    pub demo: bool,
 }
 
 impl ServeArgs {
@@ -68,6 +72,7 @@ impl ServeArgs {
             },
             training_workers: self.training_workers,
             shutdown_grace: Duration::from_secs(self.shutdown_grace_s),
+            demo: self.demo,
         }
     }
 }

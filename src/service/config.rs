@@ -51,6 +51,9 @@ pub struct ServiceConfig {
     pub training_workers: usize,
     /// How long shutdown waits for in-flight requests before giving up.
     pub shutdown_grace: Duration,
+    /// On an empty database, store a synthetic station's history and train and activate a
+    /// model before serving ([`crate::service::demo`]).
+    pub demo: bool,
 }
 
 impl Default for ServiceConfig {
@@ -62,6 +65,7 @@ impl Default for ServiceConfig {
             limits: Limits::default(),
             training_workers: 1,
             shutdown_grace: Duration::from_secs(30),
+            demo: false,
         }
     }
 }

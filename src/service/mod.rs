@@ -5,6 +5,7 @@
 //! core only through [`engine::RouteEngine`].
 
 pub mod config;
+pub mod demo;
 pub mod dto;
 pub mod engine;
 pub mod error;

@@ -29,6 +29,8 @@ pub enum StartupError {
     },
     #[error("model file `{path}`: {detail}")]
     ModelFile { path: String, detail: String },
+    #[error(transparent)]
+    Demo(#[from] super::demo::DemoError),
 }
 
 /// Stops a running [`Application`] gracefully, from anywhere.
@@ -60,6 +62,9 @@ impl Application {
         engine: Arc<dyn RouteEngine>,
     ) -> Result<Application, StartupError> {
         let store = Store::connect(&config.database_url).await?;
+        if config.demo {
+            super::demo::prepare(&store, &engine, config.limits.speed_m_per_s).await?;
+        }
         let slot: ModelSlot = Arc::new(ArcSwapOption::empty());
         load_initial_model(&config, &store, &slot).await?;
         let jobs = JobRunner::start(

@@ -2,6 +2,7 @@
 //! in a temp dir; PostgreSQL too when ROUTELORE_TEST_POSTGRES_URL is set), real HTTP.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test
+mod demo;
 mod errors;
 mod health;
 mod helpers;

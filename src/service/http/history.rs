@@ -37,7 +37,7 @@ pub async fn stats(State(state): State<AppState>) -> Result<Json<HistoryStatsRes
 
 /// One record per route, or the reason it cannot be stored. A route stored as its own
 /// slice of each file, so it can be read back with the challenge's readers.
-fn split_routes(request: &HistoryRequest) -> (Vec<HistoryRecord>, Vec<Rejected>) {
+pub(crate) fn split_routes(request: &HistoryRequest) -> (Vec<HistoryRecord>, Vec<Rejected>) {
     let mut records = Vec::new();
     let mut rejected = Vec::new();
     for (route_id, entry) in &request.route_data {

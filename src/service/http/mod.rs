@@ -1,7 +1,7 @@
 //! The HTTP API: the router, its middleware, and the handlers by resource.
 
 mod health;
-mod history;
+pub(crate) mod history;
 mod models;
 mod route;
 mod score;
