@@ -66,6 +66,10 @@ paths:
     post:
       operationId: route
       summary: Sequence one route with the active model.
+      description: >-
+        Deterministic: the same request (with the same `options.seed` and
+        `options.iterations`) gives the same route, unless the time cap stopped the solver,
+        which the response's warnings say.
       requestBody:
         required: true
         content:
@@ -128,6 +132,31 @@ paths:
         "422": {$ref: "#/components/responses/InvalidField"}
         "500": {$ref: "#/components/responses/Internal"}
         "503": {$ref: "#/components/responses/Unavailable"}
+  /score:
+    post:
+      operationId: score
+      summary: Score proposed sequences against actual ones (the `routelore score` command over HTTP).
+      description: >-
+        The Last Mile Routing Research Challenge score (lower is better). Routes of
+        `actual_sequences` without travel times are skipped. An invalid proposal (a missing
+        route, a missing or extra stop, bad positions) is not an error: its route is
+        `valid: false` with a `reason`, scored with `invalid_sequence_scores` when given.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/ScoreRequest"}
+      responses:
+        "200":
+          description: Per-route scores and their mean, as `routelore score --json` prints them.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/ScoreResponse"}
+        "400": {$ref: "#/components/responses/MalformedJson"}
+        "413": {$ref: "#/components/responses/PayloadTooLarge"}
+        "415": {$ref: "#/components/responses/UnsupportedMediaType"}
+        "422": {$ref: "#/components/responses/InvalidField"}
+        "500": {$ref: "#/components/responses/Internal"}
   /history:
     post:
       operationId: storeHistory
@@ -404,9 +433,33 @@ components:
           type: object
           additionalProperties: false
           properties:
-            method: {type: string, enum: [sop, markov_distance, markov, distance, travel_time], default: sop}
-            time_budget_ms: {type: integer, minimum: 1}
-            seed: {type: integer, minimum: 0}
+            method:
+              type: string
+              enum: [sop, markov_distance, markov, distance, travel_time]
+              default: sop
+              description: >-
+                Stage 1 (zone order): `sop` the station's learned zone weights,
+                `markov_distance`, `markov` or `distance` the fixed variants. Stage 2 (stop
+                order) of all of these uses the paper's zone penalties (2,1,2,4,2,4,6), which
+                beat learned stage-2 weights on every measurement. `travel_time` is a plain
+                TSP on travel time, without zones.
+            iterations:
+              type: integer
+              minimum: 1
+              maximum: 1000000
+              default: 1000
+              description: >-
+                Solver iterations (ILS kicks) per TSP call (a route makes two). This budget
+                makes routing deterministic: the same request and seed give the same route.
+            time_budget_ms:
+              type: integer
+              minimum: 1
+              description: >-
+                A safety cap in milliseconds per TSP call, defaulting to the server's default
+                (1000) and capped to its maximum (10000, with a warning). When the cap, not
+                `iterations`, stops the solver, the response warns that the route may differ
+                between runs.
+            seed: {type: integer, minimum: 0, default: 0}
     RouteResponse:
       type: object
       required: [sequence, zone_sequence, total_travel_time_s, transitions, method, model_version, solve_ms, warnings]
@@ -445,6 +498,44 @@ components:
         actual_sequences: {type: object}
         travel_times: {type: object}
         package_data: {type: object}
+    ScoreRequest:
+      type: object
+      additionalProperties: false
+      required: [actual_sequences, proposed_sequences, travel_times]
+      description: The challenge's own file contents (actual_sequences.json, proposed_sequences.json, travel_times.json, invalid_sequence_scores.json).
+      properties:
+        actual_sequences:
+          type: object
+          description: '{route_id: {"actual": {stop_id: position}}}'
+          additionalProperties: {type: object}
+        proposed_sequences:
+          type: object
+          description: '{route_id: {"proposed": {stop_id: position}}}'
+          additionalProperties: {type: object}
+        travel_times:
+          type: object
+          description: '{route_id: {from_stop: {to_stop: seconds}}}'
+          additionalProperties: {type: object}
+        invalid_sequence_scores:
+          type: object
+          description: '{route_id: score}: what an invalid proposal of the route scores.'
+          additionalProperties: {type: [number, "null"]}
+    ScoreResponse:
+      type: object
+      required: [mean, routes]
+      properties:
+        mean:
+          type: [number, "null"]
+          description: Unweighted mean over the routes that have a score.
+        routes:
+          type: object
+          additionalProperties:
+            type: object
+            required: [score, valid, reason]
+            properties:
+              score: {type: [number, "null"]}
+              valid: {type: boolean}
+              reason: {type: [string, "null"]}
     HistoryResponse:
       type: object
       required: [stored, unchanged, rejected]

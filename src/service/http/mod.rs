@@ -1,9 +1,10 @@
 //! The HTTP API: the router, its middleware, and the handlers by resource.
 
 mod health;
-mod history;
+pub(crate) mod history;
 mod models;
 mod route;
+mod score;
 mod train;
 
 use super::error::ApiError;
@@ -32,6 +33,7 @@ pub fn routes() -> Vec<(
         ("/openapi.yaml", &["get"], get(health::openapi)),
         ("/route", &["post"], post(route::route_one)),
         ("/routes", &["post"], post(route::route_batch)),
+        ("/score", &["post"], post(score::score)),
         ("/history", &["post"], post(history::store)),
         ("/history/stats", &["get"], get(history::stats)),
         ("/models", &["get"], get(models::list)),
