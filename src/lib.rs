@@ -9,6 +9,29 @@
 //!
 //! None of these modules knows about HTTP, databases or async runtimes; the service layer
 //! sits on top of them: [`service`] (HTTP, database, async runtime).
+//!
+//! End to end: synthetic driving history, a trained model, a planned route and its score.
+//!
+//! ```
+//! use routelore::data::synth::{Synth, SynthConfig};
+//! use routelore::learn::{train, ModelParams, NoProgress, RouteOptions, Router, TrainOptions};
+//! use routelore::score::route_score;
+//! use routelore::tsp::DefaultSolver;
+//!
+//! let config = SynthConfig { stations: 1, routes_per_station: 12, min_stops: 20, max_stops: 30,
+//!                            mean_stops: 25.0, sd_stops: 3.0, ..SynthConfig::default() };
+//! let history = Synth::new(config)?.historical_routes()?;
+//! let (driven, past) = history.split_last().expect("twelve routes");
+//! let solver = DefaultSolver::default();
+//! let options = TrainOptions { validation: None, ..TrainOptions::default() };
+//! let model = train(past, ModelParams::default(), &options, &solver, &NoProgress, None)?;
+//! let plan = Router::new(&model, &solver).route(&driven.instance, &RouteOptions::default(), None)?;
+//! assert_eq!(plan.order[0], 0); // the station first
+//! let matrix = driven.instance.travel().expect("synthetic routes carry travel times");
+//! let score = route_score(driven.driven(), &plan.order, matrix);
+//! assert!((0.0..2.0).contains(&score), "{score}");
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod data;
 pub mod domain;
