@@ -1,6 +1,7 @@
 //! RFC 3339 timestamps at the API edge and Unix milliseconds in the store, without pulling
 //! in a date-time crate for two conversions.
 
+use crate::data::challenge::days_from_civil;
 use std::time::{SystemTime, UNIX_EPOCH};
 
 /// Milliseconds since the Unix epoch, now.
@@ -95,16 +96,8 @@ fn days_in_month(year: i64, month: i64) -> i64 {
     }
 }
 
-// Howard Hinnant's days_from_civil / civil_from_days (proleptic Gregorian calendar).
-fn days_from_civil(year: i64, month: i64, day: i64) -> i64 {
-    let y = if month <= 2 { year - 1 } else { year };
-    let era = y.div_euclid(400);
-    let yoe = y - era * 400;
-    let mp = (month + 9) % 12;
-    let doy = (153 * mp + 2) / 5 + day - 1;
-    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
-    era * 146_097 + doe - 719_468
-}
+// Howard Hinnant's civil_from_days (proleptic Gregorian calendar); its inverse is the data
+// readers' `days_from_civil`.
 
 fn civil_from_days(days: i64) -> (i64, i64, i64) {
     let z = days + 719_468;
