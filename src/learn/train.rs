@@ -678,15 +678,8 @@ mod tests {
         // transition counts (leave-one-out: three other identical routes) predict it.
         let routes = history();
         let opts = TrainOptions {
-            initial: Weights {
-                stage1: [1.0, 0.0],
-                ..Weights::default()
-            },
             stage1_epochs: 3,
-            stage2_epochs: 0,
-            stage1_rate: 0.5,
-            shuffle: false,
-            ..TrainOptions::default()
+            ..distance_start()
         };
         let m = train(
             &routes,
