@@ -316,7 +316,7 @@ fn print_tables(title: &str, results: &[&RouteResult]) {
         println!("| {} | {} |", weights_label(w), cells.join(" | "));
     }
     println!(
-        "\n`travel_time` (no zones): {:.4}. Default method (sop/paper): stop {:.4}, zone {:.4}, {:.4} s per route; all methods {:.3} s per route.",
+        "\n`travel_time` (no zones): {:.4}. Default method (sop/sop): stop {:.4}, zone {:.4}, {:.4} s per route; all methods {:.3} s per route.",
         mean_of(results, "travel_time", true),
         mean(results, |r| r.default_stop),
         mean(results, |r| r.default_zone),

@@ -29,7 +29,7 @@ pub struct RouteArgs {
     #[arg(long)]
     out: PathBuf,
     /// `<stage1>/<weights>` (stage1: distance, markov, markov_distance, sop; weights: mild,
-    /// paper, sop) or `travel_time`; the router's default (`sop/paper`) if unset.
+    /// paper, sop) or `travel_time`; the router's default (`sop/sop`) if unset.
     #[arg(long)]
     method: Option<MethodSpec>,
     /// TSP iterations per call (deterministic; default: the router's, 1,000).

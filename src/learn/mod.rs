@@ -35,7 +35,8 @@ pub use split::{split_routes, Split, SplitSpec};
 pub use stage1::ZoneMethod;
 pub use stage2::{ArcClass, ClassCounts};
 pub use train::{
-    train, NoProgress, Progress, Stage1Setting, TrainOptions, TrainProgress, Validation,
+    train, NoProgress, Progress, Stage1Setting, Stage2Setting, TrainOptions, TrainProgress,
+    Validation,
 };
 pub use zone_model::{Backoff, LabelWeights, ZoneModel, ZoneModelParams};
 

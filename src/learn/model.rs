@@ -4,7 +4,7 @@
 use super::instance::{InstanceZones, DEFAULT_SPEED_MPS};
 use super::stage1::{EXTRA_FEATURES, STAGE1_FEATURES};
 use super::stage2::PAPER_PENALTIES;
-use super::train::{Stage1Setting, TrainOptions};
+use super::train::{Stage1Setting, Stage2Setting, TrainOptions};
 use super::zone_model::{ZoneModel, ZoneModelParams};
 use crate::domain::{HistoricalRoute, ZoneId};
 use serde::{Deserialize, Serialize};
@@ -95,6 +95,9 @@ pub struct StationModel {
     /// The stage-1 perceptron setting chosen on validation, when training chose one.
     #[serde(default)]
     pub stage1_setting: Option<Stage1Setting>,
+    /// The stage-2 setting chosen on validation, when training chose one.
+    #[serde(default)]
+    pub stage2_setting: Option<Stage2Setting>,
 }
 
 /// The training data, summarised.
@@ -146,6 +149,7 @@ impl Model {
                     weights: Weights::default(),
                     routes: 0,
                     stage1_setting: None,
+                    stage2_setting: None,
                 });
             station.routes += 1;
             let weight = params.zone_model.labels.weight(route.label);

@@ -4,7 +4,7 @@
 use super::instance::{InstanceZones, TravelTimes};
 use super::model::{Model, StationModel, Weights};
 use super::stage1::{zone_id_indicators, ZoneFeatures, ZoneMethod};
-use super::stage2::{travel_costs, ClassCounts, ZoneOrderIndex, PAPER_PENALTIES};
+use super::stage2::{travel_costs, ClassCounts, ZoneOrderIndex};
 use super::zone_model::RouteTransitions;
 use super::{solve_tour, LearnError, SolveBudget};
 use crate::domain::{RouteInstance, ZoneId};
@@ -43,14 +43,15 @@ pub struct RouteOptions {
 pub const ROUTE_ITERATIONS: u64 = 1_000;
 
 impl Default for RouteOptions {
-    /// The product's default: the learned zone order (`sop`) with the paper's stage-2
-    /// penalties (2,1,2,4,2,4,6). Learned stage-2 weights lost to these penalties on every
-    /// measurement (held-out stop score 0.0409 vs 0.0382, and 0.0472 vs 0.0432 at other
-    /// settings), as METHOD.md predicts, so `StopMethod::Sop` stays an option, not the default.
+    /// The product's default: both stages' learned weights (`sop/sop`). Stage 2's weights
+    /// are the ones training's validation chose: the paper's penalties (2,1,2,4,2,4,6)
+    /// unless a perceptron run beat them clearly on the station's later routes. (Unguarded,
+    /// the stage-2 perceptron lost to those penalties on every measurement, 0.0424 vs
+    /// 0.0414 on the shared stations, as METHOD.md predicts; BENCHMARKS.md, "Learning".)
     fn default() -> Self {
         RouteOptions {
             zones: ZoneMethod::Sop,
-            stops: StopMethod::Penalties(PAPER_PENALTIES),
+            stops: StopMethod::Sop,
             budget: SolveBudget {
                 iterations: Some(ROUTE_ITERATIONS),
                 millis: None,

@@ -9,12 +9,12 @@ use super::model::{driven_zone_cycle, Model, ModelParams, StationModel, Weights}
 use super::perceptron::{Direction, Perceptron};
 use super::router::zone_features;
 use super::stage1::{ZoneFeatures, EXTRA_FEATURES, STAGE1_FEATURES};
-use super::stage2::ZoneOrderIndex;
+use super::stage2::{ZoneOrderIndex, PAPER_PENALTIES, PAPER_PENALTIES_MILD};
 use super::zone_model::ZoneModel;
 use super::{solve_tour, LearnError, SolveBudget};
 use crate::domain::{HistoricalRoute, ZoneId};
 use crate::rng::{derive_seed, seeded};
-use crate::score::ZoneTimes;
+use crate::score::{route_score, ZoneTimes};
 use crate::tsp::{CostMatrix, TspError, TspSolver};
 use rand::seq::SliceRandom;
 use serde::{Deserialize, Serialize};
@@ -75,6 +75,11 @@ pub struct Validation {
     pub rates: Vec<f64>,
     pub epochs: Vec<usize>,
     pub averaged: Vec<bool>,
+    /// Stage 2's candidates: each starting weight row with each rate (the options'
+    /// `stage2_epochs`). Rate 0 keeps the row as it is, so the hand weights compete with
+    /// the learned ones.
+    pub stage2_starts: Vec<[f64; 7]>,
+    pub stage2_rates: Vec<f64>,
 }
 
 impl Default for Validation {
@@ -85,6 +90,8 @@ impl Default for Validation {
             rates: vec![1e-4, 1e-3, 1e-2],
             epochs: vec![1, 3],
             averaged: vec![false],
+            stage2_starts: vec![PAPER_PENALTIES, PAPER_PENALTIES_MILD],
+            stage2_rates: vec![0.0, 1e-3, 1e-2],
         }
     }
 }
@@ -105,6 +112,43 @@ impl Validation {
         }
         out
     }
+
+    fn stage2_settings(&self) -> Vec<Stage2Setting> {
+        let mut out = Vec::new();
+        for &start in &self.stage2_starts {
+            for &rate in &self.stage2_rates {
+                out.push(Stage2Setting { start, rate });
+            }
+        }
+        out
+    }
+}
+
+/// The validation cut of a station's routes: the chronologically last `fraction` (by date,
+/// departure time, route id) is held out.
+fn validation_cut<'r>(
+    routes: &[&'r HistoricalRoute],
+    fraction: f64,
+) -> (Vec<&'r HistoricalRoute>, Vec<&'r HistoricalRoute>) {
+    let mut sorted = routes.to_vec();
+    sorted.sort_by(|a, b| chronological_key(a).cmp(&chronological_key(b)));
+    let n = sorted.len();
+    let cut = ((1.0 - fraction.clamp(0.0, 1.0)) * n as f64).floor() as usize;
+    let held = sorted.split_off(cut.min(n));
+    (sorted, held)
+}
+
+/// The mean of `base[r] - candidate[r]` (positive: the candidate scores lower, i.e.
+/// better) and the standard error of that mean.
+fn paired_gain(base: &[f64], candidate: &[f64]) -> (f64, f64) {
+    let diffs: Vec<f64> = base.iter().zip(candidate).map(|(b, c)| b - c).collect();
+    let n = diffs.len() as f64;
+    if diffs.len() < 2 {
+        return (diffs.first().copied().unwrap_or(0.0), f64::INFINITY);
+    }
+    let mean = diffs.iter().sum::<f64>() / n;
+    let variance = diffs.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, (variance / n).sqrt())
 }
 
 /// One stage-1 perceptron setting; the one validation chose is kept in the station's model.
@@ -113,6 +157,40 @@ pub struct Stage1Setting {
     pub rate: f64,
     pub epochs: usize,
     pub averaged: bool,
+}
+
+/// One stage-2 perceptron setting: where it starts and its rate; the one validation chose
+/// is kept in the station's model.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Stage2Setting {
+    pub start: [f64; 7],
+    pub rate: f64,
+}
+
+impl Stage2Setting {
+    /// Whether the perceptron runs at all (rate 0 or no epochs keep the start).
+    fn trains(&self, epochs: usize) -> bool {
+        self.rate > 0.0 && epochs > 0
+    }
+}
+
+impl TrainOptions {
+    /// Stage 1's setting when validation does not choose one.
+    fn stage1_default(&self) -> Stage1Setting {
+        Stage1Setting {
+            rate: self.stage1_rate,
+            epochs: self.stage1_epochs,
+            averaged: self.averaged,
+        }
+    }
+
+    /// Stage 2's setting when validation does not choose one.
+    fn stage2_default(&self) -> Stage2Setting {
+        Stage2Setting {
+            start: self.initial.stage2,
+            rate: self.stage2_rate,
+        }
+    }
 }
 
 impl Default for TrainOptions {
@@ -146,6 +224,8 @@ pub enum Phase {
     Stage1,
     /// Predicting the zone orders stage 2 trains on.
     ZoneOrders,
+    /// Choosing both stages' settings on the validation part.
+    Validation,
     /// The stage-2 perceptron.
     Stage2,
 }
@@ -202,7 +282,6 @@ pub fn train(
             .or_default()
             .push(route);
     }
-    let calls_per_route = options.stage1_epochs + 1 + options.stage2_epochs;
     let mut trainer = Trainer {
         model: &model,
         options,
@@ -210,10 +289,18 @@ pub fn train(
         progress,
         cancel,
         done: 0,
-        total: routes.len() * calls_per_route,
+        later: 0,
+        total: 0,
     };
+    let planned: Vec<usize> = by_station
+        .values()
+        .map(|r| trainer.planned_calls(r))
+        .collect();
+    trainer.later = planned.iter().sum();
+    trainer.total = trainer.later;
     let mut learned = BTreeMap::new();
     for (index, (code, station_routes)) in by_station.iter().enumerate() {
+        trainer.later -= planned[index];
         let Some(station) = model.stations.get(*code) else {
             continue;
         };
@@ -221,10 +308,11 @@ pub fn train(
         let learned_station = trainer.station(code, station, station_routes, seed)?;
         learned.insert(code.to_string(), learned_station);
     }
-    for (code, (weights, setting)) in learned {
+    for (code, (weights, chosen)) in learned {
         if let Some(station) = model.stations.get_mut(&code) {
             station.weights = weights;
-            station.stage1_setting = setting;
+            station.stage1_setting = chosen.stage1;
+            station.stage2_setting = chosen.stage2;
         }
     }
     model.update_fallback();
@@ -276,13 +364,27 @@ struct ZoneExample<'r> {
 /// What one perceptron run iterates over.
 struct Epochs<'a> {
     station: &'a str,
+    /// What the run's progress reports say (the validation runs report `Validation`).
     phase: Phase,
     epochs: usize,
     examples: usize,
     seed: u64,
     averaged: bool,
-    /// Report progress (validation runs are not counted in the total).
-    report: bool,
+}
+
+/// A station's training routes cut for validation: the chronologically earlier routes fit,
+/// the later ones (those with travel times: they are scored) judge.
+struct ValidationPart<'r> {
+    fit: Vec<ZoneExample<'r>>,
+    held: Vec<ZoneExample<'r>>,
+    held_zone_times: Vec<ZoneTimes>,
+}
+
+/// What validation chose for one station (`None`: nothing to validate on).
+#[derive(Default)]
+struct Chosen {
+    stage1: Option<Stage1Setting>,
+    stage2: Option<Stage2Setting>,
 }
 
 struct Trainer<'a> {
@@ -292,35 +394,91 @@ struct Trainer<'a> {
     progress: &'a dyn Progress,
     cancel: Option<&'a Arc<AtomicBool>>,
     done: usize,
+    /// TSP calls planned for the stations not started yet: `total` is `done` plus the
+    /// current station's remaining calls plus this, so `done <= total` always holds.
+    later: usize,
     total: usize,
 }
 
 impl Trainer<'_> {
+    /// The TSP calls of the final fit of a station of `n` routes with these settings.
+    fn final_calls(&self, n: usize, stage1: &Stage1Setting, stage2: &Stage2Setting) -> usize {
+        let stage2_calls = if stage2.trains(self.options.stage2_epochs) {
+            n * (1 + self.options.stage2_epochs)
+        } else {
+            0
+        };
+        n * stage1.epochs + stage2_calls
+    }
+
+    /// The TSP calls validation makes for a station of `fit` and `held` routes.
+    fn validation_calls(&self, fit: usize, held: usize) -> usize {
+        let Some(v) = &self.options.validation else {
+            return 0;
+        };
+        if fit == 0 || held == 0 {
+            return 0;
+        }
+        let stage1: usize = v.settings().iter().map(|s| s.epochs * fit + held).sum();
+        let epochs = self.options.stage2_epochs;
+        let stage2: usize = v
+            .stage2_settings()
+            .iter()
+            .map(|s| if s.trains(epochs) { epochs * fit } else { 0 } + held)
+            .sum();
+        stage1 + fit + held + stage2
+    }
+
+    /// The calls a station is expected to make before validation has chosen.
+    fn planned_calls(&self, routes: &[&HistoricalRoute]) -> usize {
+        let (fit, held) = match &self.options.validation {
+            Some(v) => {
+                let (fit, held) = validation_cut(routes, v.fraction);
+                let scored = held.iter().filter(|r| r.instance.travel().is_some());
+                (fit.len(), scored.count())
+            }
+            None => (0, 0),
+        };
+        let o = self.options;
+        self.validation_calls(fit, held)
+            + self.final_calls(routes.len(), &o.stage1_default(), &o.stage2_default())
+    }
+
+    /// Re-announces the total once the current station's remaining calls are known.
+    fn replan(&mut self, remaining_here: usize) {
+        self.total = self.done + remaining_here + self.later;
+    }
+
     fn station(
         &mut self,
         code: &str,
         station: &StationModel,
         routes: &[&HistoricalRoute],
         seed: u64,
-    ) -> Result<(Weights, Option<Stage1Setting>), LearnError> {
+    ) -> Result<(Weights, Chosen), LearnError> {
         let o = self.options;
         let examples: Vec<ZoneExample> = routes
             .iter()
             .map(|route| self.zone_example(station, route, o.leave_one_out))
             .collect();
         let chosen = match &o.validation {
-            Some(v) => self.choose_stage1(code, station, routes, v, derive_seed(seed, 4))?,
-            None => None,
+            Some(v) => self.validate(code, station, routes, v, derive_seed(seed, 4))?,
+            None => Chosen::default(),
         };
-        let setting = chosen.unwrap_or(Stage1Setting {
-            rate: o.stage1_rate,
-            epochs: o.stage1_epochs,
-            averaged: o.averaged,
-        });
+        let setting1 = chosen.stage1.unwrap_or_else(|| o.stage1_default());
+        let setting2 = chosen.stage2.unwrap_or_else(|| o.stage2_default());
+        self.replan(self.final_calls(routes.len(), &setting1, &setting2));
         let refs: Vec<&ZoneExample> = examples.iter().collect();
-        let stage1 = self.stage1(code, &refs, &setting, true, derive_seed(seed, 1))?;
-        let zone_tours = self.predict_zone_orders(code, &examples, stage1, derive_seed(seed, 2))?;
-        let stage2 = self.stage2(code, &examples, &zone_tours, derive_seed(seed, 3))?;
+        let stage1 = self.stage1(code, Phase::Stage1, &refs, &setting1, derive_seed(seed, 1))?;
+        let stage2 = if setting2.trains(o.stage2_epochs) {
+            let phase = Phase::ZoneOrders;
+            let zone_tours =
+                self.predict_zone_orders(code, phase, &examples, stage1, derive_seed(seed, 2))?;
+            let seed = derive_seed(seed, 3);
+            self.stage2(code, Phase::Stage2, &examples, &zone_tours, &setting2, seed)?
+        } else {
+            setting2.start
+        };
         let mut weights = Weights {
             stage2,
             ..Weights::default()
@@ -329,22 +487,42 @@ impl Trainer<'_> {
         Ok((weights, chosen))
     }
 
-    /// The stage-1 setting with the best mean zone score on the chronologically last part
-    /// of the station's training routes, trained on the rest (counts from the rest only).
-    /// `None` when either part would be empty or no validation route has travel times.
-    fn choose_stage1(
+    /// Chooses both stages' settings on the chronologically last part of the station's
+    /// training routes, trained on the rest: stage 1 by the mean zone score, then stage 2
+    /// (on the zone orders the chosen stage 1 predicts) by the mean stop score.
+    fn validate(
         &mut self,
         code: &str,
         station: &StationModel,
         routes: &[&HistoricalRoute],
         validation: &Validation,
         seed: u64,
-    ) -> Result<Option<Stage1Setting>, LearnError> {
-        let mut sorted = routes.to_vec();
-        sorted.sort_by(|a, b| chronological_key(a).cmp(&chronological_key(b)));
-        let n = sorted.len();
-        let cut = ((1.0 - validation.fraction.clamp(0.0, 1.0)) * n as f64).floor() as usize;
-        let (fit, held) = sorted.split_at(cut.min(n));
+    ) -> Result<Chosen, LearnError> {
+        let Some(part) = self.validation_part(station, routes, validation) else {
+            return Ok(Chosen::default());
+        };
+        let remaining = self.validation_calls(part.fit.len(), part.held.len());
+        let o = self.options;
+        let planned_final =
+            self.final_calls(routes.len(), &o.stage1_default(), &o.stage2_default());
+        self.replan(remaining + planned_final);
+        let (setting1, w1) = self.choose_stage1(code, &part, validation, seed)?;
+        let setting2 = self.choose_stage2(code, &part, w1, validation, derive_seed(seed, 5))?;
+        Ok(Chosen {
+            stage1: Some(setting1),
+            stage2: Some(setting2),
+        })
+    }
+
+    /// The validation cut's examples; `None` when either part would be empty or no
+    /// validation route has travel times.
+    fn validation_part<'r>(
+        &self,
+        station: &StationModel,
+        routes: &[&'r HistoricalRoute],
+        validation: &Validation,
+    ) -> Option<ValidationPart<'r>> {
+        let (fit, held) = validation_cut(routes, validation.fraction);
         let part = if validation.all_counts {
             station.clone()
         } else {
@@ -354,47 +532,120 @@ impl Trainer<'_> {
                 weights: station.weights,
                 routes: fit.len(),
                 stage1_setting: None,
+                stage2_setting: None,
             };
-            for route in fit {
+            for route in &fit {
                 part.zone_model
                     .add_cycle(&driven_zone_cycle(route), labels.weight(route.label));
             }
             part
         };
-        let fit_examples: Vec<ZoneExample> = fit
+        let fit: Vec<ZoneExample> = fit
             .iter()
             .map(|r| self.zone_example(&part, r, self.options.leave_one_out))
             .collect();
-        let held_examples: Vec<(ZoneExample, ZoneTimes)> = held
+        let (held, held_zone_times): (Vec<ZoneExample>, Vec<ZoneTimes>) = held
             .iter()
             .filter_map(|r| {
                 let times = zone_times(r)?;
                 Some((self.zone_example(&part, r, validation.all_counts), times))
             })
-            .collect();
-        if fit_examples.is_empty() || held_examples.is_empty() {
-            return Ok(None);
-        }
-        let refs: Vec<&ZoneExample> = fit_examples.iter().collect();
-        let mut best: Option<(f64, Stage1Setting)> = None;
+            .unzip();
+        (!fit.is_empty() && !held.is_empty()).then_some(ValidationPart {
+            fit,
+            held,
+            held_zone_times,
+        })
+    }
+
+    /// The stage-1 setting with the best mean validation zone score, and its weights.
+    fn choose_stage1(
+        &mut self,
+        code: &str,
+        part: &ValidationPart<'_>,
+        validation: &Validation,
+        seed: u64,
+    ) -> Result<(Stage1Setting, [f64; STAGE1_FEATURES]), LearnError> {
+        let refs: Vec<&ZoneExample> = part.fit.iter().collect();
+        let mut best: Option<(f64, Stage1Setting, [f64; STAGE1_FEATURES])> = None;
         for setting in validation.settings() {
-            let w = self.stage1(code, &refs, &setting, false, seed)?;
+            let w = self.stage1(code, Phase::Validation, &refs, &setting, seed)?;
+            let tours = self.predict_zone_orders(code, Phase::Validation, &part.held, w, seed)?;
             let mut total = 0.0;
-            for (r, (ex, times)) in held_examples.iter().enumerate() {
-                let costs = ex.features.costs_all(&w)?;
-                let tour = self.solve(&costs, derive_seed(seed, r as u64), None)?;
+            for ((ex, times), tour) in part.held.iter().zip(&part.held_zone_times).zip(&tours) {
                 let proposed: Vec<usize> = tour
                     .iter()
                     .flat_map(|&z| ex.zones.members()[z].iter().copied())
                     .collect();
                 total += times.score_orders(ex.route.driven(), &proposed);
             }
-            let score = total / held_examples.len() as f64;
-            if best.is_none_or(|(b, _)| score < b) {
-                best = Some((score, setting));
+            let score = total / part.held.len() as f64;
+            if best.is_none_or(|(b, _, _)| score < b) {
+                best = Some((score, setting, w));
             }
         }
-        Ok(best.map(|(_, setting)| setting))
+        let o = self.options;
+        Ok(best
+            .map(|(_, setting, w)| (setting, w))
+            .unwrap_or((o.stage1_default(), o.initial.stage1_all())))
+    }
+
+    /// The stage-2 setting chosen by validation stop scores. The first candidate (the first
+    /// start, kept when its rate is 0) is the incumbent: the hand weights METHOD.md finds
+    /// near a local optimum. Another candidate replaces it only when its mean improvement
+    /// over the same validation routes exceeds one standard error of the paired
+    /// differences, because on a few dozen routes smaller gains are noise that does not
+    /// carry over to later routes; among those, the best mean wins.
+    fn choose_stage2(
+        &mut self,
+        code: &str,
+        part: &ValidationPart<'_>,
+        stage1: [f64; STAGE1_FEATURES],
+        validation: &Validation,
+        seed: u64,
+    ) -> Result<Stage2Setting, LearnError> {
+        let phase = Phase::Validation;
+        let fit_tours = self.predict_zone_orders(code, phase, &part.fit, stage1, seed)?;
+        let held_tours = self.predict_zone_orders(code, phase, &part.held, stage1, seed)?;
+        let speed = self.model.params.speed_mps;
+        let mut incumbent: Option<(Vec<f64>, Stage2Setting)> = None;
+        let mut best: Option<(f64, Stage2Setting)> = None;
+        for setting in validation.stage2_settings() {
+            let w = if setting.trains(self.options.stage2_epochs) {
+                self.stage2(code, phase, &part.fit, &fit_tours, &setting, seed)?
+            } else {
+                setting.start
+            };
+            let mut scores = Vec::with_capacity(part.held.len());
+            for (r, (ex, zone_tour)) in part.held.iter().zip(&held_tours).enumerate() {
+                let instance = &ex.route.instance;
+                let Some(matrix) = instance.travel() else {
+                    continue; // held examples all have travel times
+                };
+                let travel = TravelTimes::new(instance, speed);
+                let index = ZoneOrderIndex::new(zone_tour, ex.zones.node_zone(), ex.zones.len());
+                let tour = self.solve(
+                    &index.costs(&travel, &w)?,
+                    derive_seed(seed, r as u64),
+                    None,
+                )?;
+                self.tick(code, phase, 0, 0)?;
+                scores.push(route_score(ex.route.driven(), &tour, matrix));
+            }
+            let Some((base, _)) = &incumbent else {
+                incumbent = Some((scores, setting));
+                continue;
+            };
+            let (gain, standard_error) = paired_gain(base, &scores);
+            if gain > standard_error && best.is_none_or(|(b, _)| gain > b) {
+                best = Some((gain, setting));
+            }
+        }
+        let incumbent = incumbent.map(|(_, setting)| setting);
+        Ok(best
+            .map(|(_, setting)| setting)
+            .or(incumbent)
+            .unwrap_or_else(|| self.options.stage2_default()))
     }
 
     fn zone_example<'r>(
@@ -429,9 +680,9 @@ impl Trainer<'_> {
     fn stage1(
         &mut self,
         code: &str,
+        phase: Phase,
         examples: &[&ZoneExample],
         setting: &Stage1Setting,
-        report: bool,
         seed: u64,
     ) -> Result<[f64; STAGE1_FEATURES], LearnError> {
         let o = self.options;
@@ -448,12 +699,11 @@ impl Trainer<'_> {
         .with_fixed(fixed);
         let epochs = Epochs {
             station: code,
-            phase: Phase::Stage1,
+            phase,
             epochs: setting.epochs,
             examples: examples.len(),
             seed,
             averaged: setting.averaged,
-            report,
         };
         self.run_perceptron(
             &epochs,
@@ -470,10 +720,11 @@ impl Trainer<'_> {
         )
     }
 
-    /// Stage 1's predictions with the learned weights: the zone orders stage 2 trains on.
+    /// Stage 1's predictions with weights `w`: the zone orders stage 2 trains on.
     fn predict_zone_orders(
         &mut self,
         code: &str,
+        phase: Phase,
         examples: &[ZoneExample],
         w: [f64; STAGE1_FEATURES],
         seed: u64,
@@ -482,7 +733,7 @@ impl Trainer<'_> {
         for (r, ex) in examples.iter().enumerate() {
             let costs = ex.features.costs_all(&w)?;
             tours.push(self.solve(&costs, derive_seed(seed, r as u64), None)?);
-            self.tick(code, Phase::ZoneOrders, 0, 0)?;
+            self.tick(code, phase, 0, 0)?;
         }
         Ok(tours)
     }
@@ -490,27 +741,25 @@ impl Trainer<'_> {
     fn stage2(
         &mut self,
         code: &str,
+        phase: Phase,
         examples: &[ZoneExample],
         zone_tours: &[Vec<usize>],
+        setting: &Stage2Setting,
         seed: u64,
     ) -> Result<[f64; 7], LearnError> {
         let o = self.options;
         let mut fixed = [false; 7];
         fixed[0] = true;
-        let perceptron = Perceptron::new(
-            o.initial.stage2,
-            o.stage2_rate,
-            Direction::AwayFromPrediction,
-        )
-        .with_fixed(fixed);
+        let perceptron =
+            Perceptron::new(setting.start, setting.rate, Direction::AwayFromPrediction)
+                .with_fixed(fixed);
         let epochs = Epochs {
             station: code,
-            phase: Phase::Stage2,
+            phase,
             epochs: o.stage2_epochs,
             examples: examples.len(),
             seed,
             averaged: o.averaged,
-            report: true,
         };
         let speed = self.model.params.speed_mps;
         self.run_perceptron(
@@ -558,9 +807,7 @@ impl Trainer<'_> {
                 perceptron.step(wrong, &phi_true, &phi_pred);
                 mistakes += usize::from(wrong);
                 warm[r] = Some(tour);
-                if epochs.report {
-                    self.tick(epochs.station, epochs.phase, epoch, mistakes)?;
-                }
+                self.tick(epochs.station, epochs.phase, epoch, mistakes)?;
             }
         }
         Ok(perceptron.result(epochs.averaged))
@@ -775,6 +1022,7 @@ mod tests {
                 rates: vec![0.0, 0.5],
                 epochs: vec![2],
                 averaged: vec![false],
+                ..Validation::default()
             }),
             ..distance_start()
         };
@@ -809,6 +1057,44 @@ mod tests {
         )
         .unwrap();
         assert_eq!(m.stations["DTS1"].stage1_setting, None);
+    }
+
+    #[test]
+    fn validation_chooses_stage_two_and_progress_never_passes_its_total() {
+        let routes: Vec<HistoricalRoute> = history().into_iter().map(with_travel_times).collect();
+        let reports = RefCell::new(Vec::new());
+        let record = |p: &TrainProgress<'_>| reports.borrow_mut().push((p.phase, p.done, p.total));
+        let opts = TrainOptions {
+            validation: Some(Validation {
+                fraction: 0.25,
+                ..Validation::default()
+            }),
+            ..options()
+        };
+        let m = train(
+            &routes,
+            ModelParams::default(),
+            &opts,
+            &BruteForce,
+            &record,
+            None,
+        )
+        .unwrap();
+        let station = &m.stations["DTS1"];
+        let chosen = station
+            .stage2_setting
+            .expect("validation chose a stage-2 setting");
+        if chosen.rate == 0.0 {
+            assert_eq!(station.weights.stage2, chosen.start);
+        }
+        let reports = reports.into_inner();
+        assert!(reports.iter().any(|r| r.0 == Phase::Validation));
+        for (k, &(_, done, total)) in reports.iter().enumerate() {
+            assert_eq!(done, k + 1);
+            assert!(done <= total, "report {k}: {done} of {total}");
+        }
+        let &(_, done, total) = reports.last().unwrap();
+        assert_eq!(done, total);
     }
 
     #[test]

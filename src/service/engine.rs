@@ -177,7 +177,7 @@ pub struct LearnEngine {
 
 impl LearnEngine {
     /// The learning core's options for a method. Every zone-based method uses the product
-    /// default's stop stage (the paper's penalties, chosen by measurement: see
+    /// default's stop stage (the station's validated stage-2 weights: see
     /// `learn::RouteOptions::default`); the budget is deterministic iterations with the
     /// request's time budget as a per-call cap.
     fn learn_options(options: &RouteOptions) -> learn::RouteOptions {
