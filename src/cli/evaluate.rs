@@ -8,10 +8,12 @@ use super::learning::{
 };
 use rayon::prelude::*;
 use routelore::domain::{HistoricalRoute, ZoneId};
-use routelore::learn::protocol::{stop_method, zone_method, STAGE1_METHODS, WEIGHT_ROWS};
+use routelore::learn::protocol::{
+    stop_method, weight_row_name, zone_method, STAGE1_METHODS, WEIGHT_ROWS,
+};
 use routelore::learn::{
-    HeldOutRoute, LearnError, Model, RouteOptions, Router, SolveBudget, SplitSpec, StopMethod,
-    TrainingLabels, ZoneMethod,
+    HeldOutRoute, LearnError, Model, RouteOptions, Router, SolveBudget, SplitSpec, StationModel,
+    StopMethod, TrainingLabels, ZoneMethod,
 };
 use routelore::tsp::DefaultSolver;
 use serde_json::{json, Map, Value};
@@ -186,7 +188,7 @@ fn train_models(
         .collect();
     let calls = jobs
         .iter()
-        .map(|(_, routes, options)| training_calls(routes.len(), options))
+        .map(|(_, routes, options)| training_calls(routes, options))
         .sum();
     let bar = progress_bar(calls, "training TSP calls");
     let mut models = Vec::new();
@@ -335,8 +337,8 @@ fn weights_label(row: &str) -> &'static str {
 
 fn print_weights(models: &[(TrainingLabels, Model)]) {
     println!("\nLearned weights:\n");
-    println!("| labels | station | training routes | stage 1 (w_d, w_p) | stage 2 (w0, same, next, next2, prev, prev2, far) |");
-    println!("| --- | --- | --- | --- | --- |");
+    println!("| labels | station | training routes | stage 1 (w_d, w_p) | stage 2 (w0, same, next, next2, prev, prev2, far) | validation chose |");
+    println!("| --- | --- | --- | --- | --- | --- |");
     for (labels, model) in models {
         for (code, s) in &model.stations {
             let w = s.weights;
@@ -347,14 +349,32 @@ fn print_weights(models: &[(TrainingLabels, Model)]) {
                 "(not trained)".into()
             };
             println!(
-                "| {} | {code} | {} | {:.3}, {:.3} | {stage2} |",
+                "| {} | {code} | {} | {:.3}, {:.3} | {stage2} | {} |",
                 labels.name(),
                 s.routes,
                 w.stage1[0],
-                w.stage1[1]
+                w.stage1[1],
+                validation_choice(s, *labels == TrainingLabels::All)
             );
         }
     }
+}
+
+/// What validation chose for a station, e.g. `stage 1 rate 0.001 x 3; stage 2 paper kept`.
+fn validation_choice(station: &StationModel, with_stage2: bool) -> String {
+    let Some(s1) = station.stage1_setting else {
+        return "(no validation)".into();
+    };
+    let mut text = format!("stage 1 rate {} x {}", s1.rate, s1.epochs);
+    if let (true, Some(s2)) = (with_stage2, station.stage2_setting) {
+        let start = weight_row_name(&s2.start).unwrap_or("custom");
+        if s2.rate > 0.0 {
+            text += &format!("; stage 2 {start} + perceptron rate {}", s2.rate);
+        } else {
+            text += &format!("; stage 2 {start} kept");
+        }
+    }
+    text
 }
 
 fn summary_json(results: &[&RouteResult]) -> Value {

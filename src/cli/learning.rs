@@ -6,7 +6,7 @@ use rayon::prelude::*;
 use routelore::data::{load_dataset, LoadOptions};
 use routelore::domain::{HistoricalRoute, Quality};
 use routelore::learn::stage1::EXTRA_FEATURES;
-use routelore::learn::train::TRAIN_ITERATIONS;
+use routelore::learn::train::{planned_calls, TRAIN_ITERATIONS};
 use routelore::learn::{
     split_routes, train, Backoff, LabelWeights, LearnError, Model, ModelParams, RouteOptions,
     SolveBudget, Split, SplitSpec, TrainOptions, TrainProgress,
@@ -196,9 +196,10 @@ pub fn load_split(data: &DataArgs, spec: Option<&SplitSpec>) -> Result<Split, Bo
     Ok(split)
 }
 
-/// TSP calls training makes (what the progress bar counts).
-pub fn training_calls(routes: usize, options: &TrainOptions) -> u64 {
-    (routes * (options.stage1_epochs + 1 + options.stage2_epochs)) as u64
+/// TSP calls training expects to make (the progress bar's first length; training
+/// re-announces its total as validation chooses settings, and the bar follows).
+pub fn training_calls(routes: &[HistoricalRoute], options: &TrainOptions) -> u64 {
+    planned_calls(routes, options) as u64
 }
 
 /// Trains each station on its own thread (stations are independent: counts and weights
@@ -218,11 +219,21 @@ pub fn train_stations(
             .push(route.clone());
     }
     let solver = DefaultSolver::default();
+    // Stations train in parallel and each re-announces its own total: the bar's length
+    // moves by the difference, under a lock so that two adjustments do not interleave.
+    let length = std::sync::Mutex::new(());
     let trained: Vec<Model> = by_station
         .par_iter()
         .map(|(code, station_routes)| {
             let last = std::cell::Cell::new(0usize);
+            let last_total = std::cell::Cell::new(planned_calls(station_routes, options));
             let report = |p: &TrainProgress<'_>| {
+                let previous = last_total.replace(p.total);
+                if previous != p.total {
+                    let _guard = length.lock().unwrap_or_else(|e| e.into_inner());
+                    let len = bar.length().unwrap_or(0) + p.total as u64;
+                    bar.set_length(len.saturating_sub(previous as u64));
+                }
                 bar.inc((p.done - last.replace(p.done)) as u64);
                 bar.set_message(format!("{code} {:?} epoch {}", p.phase, p.epoch + 1));
             };
@@ -234,6 +245,8 @@ pub fn train_stations(
         for (code, learned) in station.stations {
             if let Some(s) = model.stations.get_mut(&code) {
                 s.weights = learned.weights;
+                s.stage1_setting = learned.stage1_setting;
+                s.stage2_setting = learned.stage2_setting;
             }
         }
     }

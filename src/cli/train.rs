@@ -40,7 +40,7 @@ pub fn run(args: TrainArgs) -> Result<(), Box<dyn Error>> {
         split.test.len()
     );
     let started = Instant::now();
-    let bar = progress_bar(training_calls(split.train.len(), &options), "TSP calls");
+    let bar = progress_bar(training_calls(&split.train, &options), "TSP calls");
     let mut model = train_stations(&split.train, args.train.params(), &options, &bar)?;
     bar.finish_and_clear();
     let seconds = started.elapsed().as_secs_f64();

@@ -41,6 +41,14 @@ pub fn stop_method(name: &str) -> Option<StopMethod> {
     }
 }
 
+/// The name in [`WEIGHT_ROWS`] of a hand-weighted row (`mild`, `paper`), if it is one.
+pub fn weight_row_name(weights: &[f64; 7]) -> Option<&'static str> {
+    WEIGHT_ROWS
+        .iter()
+        .copied()
+        .find(|name| stop_method(name) == Some(StopMethod::Penalties(*weights)))
+}
+
 /// A routing method by name: `travel_time`, or `<stage1>/<weights>` such as `sop/paper`
 /// (see [`STAGE1_METHODS`] and [`WEIGHT_ROWS`]).
 #[derive(Debug, Clone, PartialEq)]
@@ -190,6 +198,9 @@ mod tests {
         assert_eq!(m.zones, ZoneMethod::Sop);
         assert_eq!(m.stops, StopMethod::Penalties(PAPER_PENALTIES));
         assert_eq!(m.to_string(), "sop/paper");
+        assert_eq!(weight_row_name(&PAPER_PENALTIES), Some("paper"));
+        assert_eq!(weight_row_name(&PAPER_PENALTIES_MILD), Some("mild"));
+        assert_eq!(weight_row_name(&[2.0; 7]), None);
         let t: MethodSpec = "travel_time".parse().unwrap();
         assert_eq!(t.stops, StopMethod::TravelTime);
         for name in STAGE1_METHODS {

@@ -89,7 +89,10 @@ impl Default for Validation {
             all_counts: false,
             rates: vec![1e-4, 1e-3, 1e-2],
             epochs: vec![1, 3],
-            averaged: vec![false],
+            // The averaged perceptron: over four seeds it kept the held-out zone score
+            // within 0.0035 (0.0895-0.0930) where the last weights ranged over 0.023
+            // (0.0870-0.1096), once driving w_d to 0.03 (BENCHMARKS.md, "Learning").
+            averaged: vec![true],
             stage2_starts: vec![PAPER_PENALTIES, PAPER_PENALTIES_MILD],
             stage2_rates: vec![0.0, 1e-3, 1e-2],
         }
@@ -191,6 +194,48 @@ impl TrainOptions {
             rate: self.stage2_rate,
         }
     }
+
+    /// The TSP calls of the final fit of a station of `n` routes with these settings.
+    fn final_calls(&self, n: usize, stage1: &Stage1Setting, stage2: &Stage2Setting) -> usize {
+        let stage2_calls = if stage2.trains(self.stage2_epochs) {
+            n * (1 + self.stage2_epochs)
+        } else {
+            0
+        };
+        n * stage1.epochs + stage2_calls
+    }
+
+    /// The TSP calls validation makes for a station of `fit` and `held` routes.
+    fn validation_calls(&self, fit: usize, held: usize) -> usize {
+        let Some(v) = &self.validation else {
+            return 0;
+        };
+        if fit == 0 || held == 0 {
+            return 0;
+        }
+        let stage1: usize = v.settings().iter().map(|s| s.epochs * fit + held).sum();
+        let epochs = self.stage2_epochs;
+        let stage2: usize = v
+            .stage2_settings()
+            .iter()
+            .map(|s| if s.trains(epochs) { epochs * fit } else { 0 } + held)
+            .sum();
+        stage1 + fit + held + stage2
+    }
+
+    /// The calls a station is expected to make before validation has chosen.
+    fn planned_calls(&self, routes: &[&HistoricalRoute]) -> usize {
+        let (fit, held) = match &self.validation {
+            Some(v) => {
+                let (fit, held) = validation_cut(routes, v.fraction);
+                let scored = held.iter().filter(|r| r.instance.travel().is_some());
+                (fit.len(), scored.count())
+            }
+            None => (0, 0),
+        };
+        self.validation_calls(fit, held)
+            + self.final_calls(routes.len(), &self.stage1_default(), &self.stage2_default())
+    }
 }
 
 impl Default for TrainOptions {
@@ -261,6 +306,26 @@ impl<F: Fn(&TrainProgress<'_>)> Progress for F {
     }
 }
 
+/// The routes of each station, by code.
+fn by_station(routes: &[HistoricalRoute]) -> BTreeMap<&str, Vec<&HistoricalRoute>> {
+    let mut out: BTreeMap<&str, Vec<&HistoricalRoute>> = BTreeMap::new();
+    for route in routes {
+        out.entry(route.instance.station.code.as_str())
+            .or_default()
+            .push(route);
+    }
+    out
+}
+
+/// The TSP calls [`train`] expects to make (its first progress report's `total`; the
+/// total is re-announced as validation chooses settings, and never falls below `done`).
+pub fn planned_calls(routes: &[HistoricalRoute], options: &TrainOptions) -> usize {
+    by_station(routes)
+        .values()
+        .map(|r| options.planned_calls(r))
+        .sum()
+}
+
 /// Trains a model on historical routes: counts, then both perceptrons per station.
 pub fn train(
     routes: &[HistoricalRoute],
@@ -275,13 +340,7 @@ pub fn train(
     }
     check_options(options)?;
     let mut model = Model::from_history(routes, params);
-    let mut by_station: BTreeMap<&str, Vec<&HistoricalRoute>> = BTreeMap::new();
-    for route in routes {
-        by_station
-            .entry(route.instance.station.code.as_str())
-            .or_default()
-            .push(route);
-    }
+    let by_station = by_station(routes);
     let mut trainer = Trainer {
         model: &model,
         options,
@@ -294,7 +353,7 @@ pub fn train(
     };
     let planned: Vec<usize> = by_station
         .values()
-        .map(|r| trainer.planned_calls(r))
+        .map(|r| options.planned_calls(r))
         .collect();
     trainer.later = planned.iter().sum();
     trainer.total = trainer.later;
@@ -401,49 +460,6 @@ struct Trainer<'a> {
 }
 
 impl Trainer<'_> {
-    /// The TSP calls of the final fit of a station of `n` routes with these settings.
-    fn final_calls(&self, n: usize, stage1: &Stage1Setting, stage2: &Stage2Setting) -> usize {
-        let stage2_calls = if stage2.trains(self.options.stage2_epochs) {
-            n * (1 + self.options.stage2_epochs)
-        } else {
-            0
-        };
-        n * stage1.epochs + stage2_calls
-    }
-
-    /// The TSP calls validation makes for a station of `fit` and `held` routes.
-    fn validation_calls(&self, fit: usize, held: usize) -> usize {
-        let Some(v) = &self.options.validation else {
-            return 0;
-        };
-        if fit == 0 || held == 0 {
-            return 0;
-        }
-        let stage1: usize = v.settings().iter().map(|s| s.epochs * fit + held).sum();
-        let epochs = self.options.stage2_epochs;
-        let stage2: usize = v
-            .stage2_settings()
-            .iter()
-            .map(|s| if s.trains(epochs) { epochs * fit } else { 0 } + held)
-            .sum();
-        stage1 + fit + held + stage2
-    }
-
-    /// The calls a station is expected to make before validation has chosen.
-    fn planned_calls(&self, routes: &[&HistoricalRoute]) -> usize {
-        let (fit, held) = match &self.options.validation {
-            Some(v) => {
-                let (fit, held) = validation_cut(routes, v.fraction);
-                let scored = held.iter().filter(|r| r.instance.travel().is_some());
-                (fit.len(), scored.count())
-            }
-            None => (0, 0),
-        };
-        let o = self.options;
-        self.validation_calls(fit, held)
-            + self.final_calls(routes.len(), &o.stage1_default(), &o.stage2_default())
-    }
-
     /// Re-announces the total once the current station's remaining calls are known.
     fn replan(&mut self, remaining_here: usize) {
         self.total = self.done + remaining_here + self.later;
@@ -467,7 +483,7 @@ impl Trainer<'_> {
         };
         let setting1 = chosen.stage1.unwrap_or_else(|| o.stage1_default());
         let setting2 = chosen.stage2.unwrap_or_else(|| o.stage2_default());
-        self.replan(self.final_calls(routes.len(), &setting1, &setting2));
+        self.replan(self.options.final_calls(routes.len(), &setting1, &setting2));
         let refs: Vec<&ZoneExample> = examples.iter().collect();
         let stage1 = self.stage1(code, Phase::Stage1, &refs, &setting1, derive_seed(seed, 1))?;
         let stage2 = if setting2.trains(o.stage2_epochs) {
@@ -501,10 +517,13 @@ impl Trainer<'_> {
         let Some(part) = self.validation_part(station, routes, validation) else {
             return Ok(Chosen::default());
         };
-        let remaining = self.validation_calls(part.fit.len(), part.held.len());
+        let remaining = self
+            .options
+            .validation_calls(part.fit.len(), part.held.len());
         let o = self.options;
         let planned_final =
-            self.final_calls(routes.len(), &o.stage1_default(), &o.stage2_default());
+            self.options
+                .final_calls(routes.len(), &o.stage1_default(), &o.stage2_default());
         self.replan(remaining + planned_final);
         let (setting1, w1) = self.choose_stage1(code, &part, validation, seed)?;
         let setting2 = self.choose_stage2(code, &part, w1, validation, derive_seed(seed, 5))?;
