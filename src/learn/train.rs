@@ -141,6 +141,12 @@ fn validation_cut<'r>(
     (sorted, held)
 }
 
+/// How many standard errors a stage-2 challenger must gain over the incumbent: a
+/// one-sided test at 1% per challenger, 5% over the default five (Bonferroni). At one
+/// standard error, validation picked a perceptron run for DLA3 that lost on the test
+/// routes (0.0426 vs 0.0419 overall, BENCHMARKS.md, "Learning").
+pub const CHALLENGER_Z: f64 = 2.33;
+
 /// The mean of `base[r] - candidate[r]` (positive: the candidate scores lower, i.e.
 /// better) and the standard error of that mean.
 fn paired_gain(base: &[f64], candidate: &[f64]) -> (f64, f64) {
@@ -612,9 +618,9 @@ impl Trainer<'_> {
     /// The stage-2 setting chosen by validation stop scores. The first candidate (the first
     /// start, kept when its rate is 0) is the incumbent: the hand weights METHOD.md finds
     /// near a local optimum. Another candidate replaces it only when its mean improvement
-    /// over the same validation routes exceeds one standard error of the paired
-    /// differences, because on a few dozen routes smaller gains are noise that does not
-    /// carry over to later routes; among those, the best mean wins.
+    /// over the same validation routes is significant ([`CHALLENGER_Z`] standard errors of
+    /// the paired differences), because on a few dozen routes smaller gains are noise that
+    /// does not carry over to later routes; among those, the best mean wins.
     fn choose_stage2(
         &mut self,
         code: &str,
@@ -656,7 +662,7 @@ impl Trainer<'_> {
                 continue;
             };
             let (gain, standard_error) = paired_gain(base, &scores);
-            if gain > standard_error && best.is_none_or(|(b, _)| gain > b) {
+            if gain > CHALLENGER_Z * standard_error && best.is_none_or(|(b, _)| gain > b) {
                 best = Some((gain, setting));
             }
         }
