@@ -4,6 +4,7 @@
 use super::config::Limits;
 use super::engine::{Method, RouteOptions, Transitions};
 use super::error::ApiError;
+use super::extract::{whole_numbers, whole_u64};
 use super::time::parse_rfc3339;
 use crate::domain::{RouteInstance, Station, Stop, TravelMatrix};
 use serde::{Deserialize, Serialize};
@@ -65,11 +66,11 @@ pub struct TimeWindowDto {
 pub struct RouteOptionsDto {
     #[serde(default)]
     pub method: Option<String>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "whole_u64")]
     pub iterations: Option<u64>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "whole_u64")]
     pub time_budget_ms: Option<u64>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "whole_u64")]
     pub seed: Option<u64>,
 }
 
@@ -278,13 +279,19 @@ fn map_rows(map: &Map<String, Value>, ids: &[&str]) -> Result<Vec<Vec<f64>>, Api
         .collect()
 }
 
+/// Most seconds one travel time may be (about 31 years): larger ones are surely mistakes,
+/// and the solver's weighted sums of numbers near `f64::MAX` overflow.
+pub const MAX_TRAVEL_SECONDS: f64 = 1e9;
+
 fn seconds(cell: &Value, diagonal: bool, field: impl Fn() -> String) -> Result<f64, ApiError> {
     match cell.as_f64() {
-        Some(s) if diagonal || (s.is_finite() && s >= 0.0) => Ok(s),
+        // A node's time to itself is never travelled: any number (or null) reads as 0.
+        Some(_) if diagonal => Ok(0.0),
+        Some(s) if (0.0..=MAX_TRAVEL_SECONDS).contains(&s) => Ok(s),
         None if diagonal && cell.is_null() => Ok(0.0),
         _ => Err(ApiError::invalid(
             field(),
-            "expected a non-negative number of seconds",
+            format!("expected a number of seconds in [0, {MAX_TRAVEL_SECONDS:e}]"),
         )),
     }
 }
@@ -435,13 +442,21 @@ pub struct TrainRequest {
     pub from_date: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub to_date: Option<String>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "whole_numbers"
+    )]
     pub params: Option<Value>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub holdout_fraction: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub activate: Option<Activation>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "whole_u64"
+    )]
     pub seed: Option<u64>,
 }
 
@@ -596,10 +611,12 @@ mod tests {
         let json = format!(
             r#"{{{STATION},"stops":[{{"id":"AA","lat":47.01,"lng":-122.0,"zone_id":"A-1.1A"}},
             {{"id":"BB","lat":47.02,"lng":-122.0,"time_window":{{"start":"2018-07-27T15:00:00Z","end":"2018-07-27T16:00:00Z"}}}}],
-            "travel_times":[[0,1,2],[1,0,3],[2,3,0]],"options":{{"method":"markov","seed":7}}}}"#
+            "travel_times":[[0,1,2],[1,1e308,3],[2,3,0]],"options":{{"method":"markov","seed":7.0}}}}"#
         );
         let valid = request(&json).validate(&Limits::default()).unwrap();
         assert_eq!(valid.instance.nodes()[0].id, "ST");
+        let diagonal = valid.instance.travel().unwrap();
+        assert_eq!((diagonal.get(0, 0), diagonal.get(1, 1)), (0.0, 0.0));
         assert_eq!(valid.instance.len(), 3);
         assert_eq!(valid.instance.travel().unwrap().get(2, 1), 3.0);
         assert_eq!(valid.options.method, Method::Markov);
@@ -636,6 +653,11 @@ mod tests {
             r#"{{{STATION},"stops":[{{"id":"A","lat":1,"lng":1}}],"travel_times":[[0,1],[-1,0]]}}"#
         );
         assert_eq!(field(&matrix).as_deref(), Some("travel_times[1][0]"));
+        // Near f64::MAX the solver's weighted sums overflow (a 500 once): refused at the edge.
+        let huge = format!(
+            r#"{{{STATION},"stops":[{{"id":"A","lat":1,"lng":1}}],"travel_times":[[0,1],[1.6e308,0]]}}"#
+        );
+        assert_eq!(field(&huge).as_deref(), Some("travel_times[1][0]"));
         let map = format!(
             r#"{{{STATION},"stops":[{{"id":"A","lat":1,"lng":1}}],"travel_times":{{"ST":{{"A":1}},"A":{{}}}}}}"#
         );

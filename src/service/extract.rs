@@ -2,11 +2,14 @@
 //! field (`stops[3].lat`), instead of axum's plain-text rejections.
 
 use super::error::ApiError;
+use super::objects_only::ObjectsOnly;
 use axum::body::Bytes;
 use axum::extract::{FromRequest, Request};
 use axum::http::header;
-use serde::de::DeserializeOwned;
+use serde::de::{DeserializeOwned, Error as _};
+use serde::{Deserialize, Deserializer};
 use serde_json::error::Category;
+use serde_json::{Number, Value};
 
 /// A JSON request body of type `T`, parsed with field paths in its errors.
 #[derive(Debug)]
@@ -53,7 +56,7 @@ fn is_json(req: &Request) -> bool {
 /// Parses `bytes` as `T`; errors name the JSON path of the bad value.
 pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
     let mut de = serde_json::Deserializer::from_slice(bytes);
-    let value = serde_path_to_error::deserialize(&mut de).map_err(path_error)?;
+    let value = serde_path_to_error::deserialize(ObjectsOnly(&mut de)).map_err(path_error)?;
     de.end().map_err(|err| ApiError::MalformedJson {
         field: None,
         detail: strip_position(&err.to_string()),
@@ -63,7 +66,7 @@ pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
 
 /// Deserializes one already-parsed JSON value (a batch entry) as `T`, with field paths.
 pub fn from_value<T: DeserializeOwned>(value: serde_json::Value) -> Result<T, ApiError> {
-    serde_path_to_error::deserialize(value).map_err(path_error)
+    serde_path_to_error::deserialize(ObjectsOnly(value)).map_err(path_error)
 }
 
 fn path_error(err: serde_path_to_error::Error<serde_json::Error>) -> ApiError {
@@ -109,6 +112,55 @@ fn path_or_body(path: &str) -> String {
     } else {
         path.to_owned()
     }
+}
+
+/// An optional `u64` written `3` or `3.0`: JSON Schema (and so `openapi.yaml`) counts a
+/// whole number with a fraction part as an integer, so the server must take both.
+pub fn whole_u64<'de, D: Deserializer<'de>>(de: D) -> Result<Option<u64>, D::Error> {
+    let Some(number) = Option::<Number>::deserialize(de)? else {
+        return Ok(None);
+    };
+    as_whole_u64(&number).map(Some).ok_or_else(|| {
+        D::Error::custom(format!(
+            "invalid value: {number}, expected a non-negative integer"
+        ))
+    })
+}
+
+fn as_whole_u64(number: &Number) -> Option<u64> {
+    // 2^64 is exact as an f64; every whole f64 below it fits a u64.
+    const TWO_POW_64: f64 = 18_446_744_073_709_551_616.0;
+    number.as_u64().or_else(|| {
+        let f = number.as_f64()?;
+        (f.fract() == 0.0 && (0.0..TWO_POW_64).contains(&f)).then_some(f as u64)
+    })
+}
+
+/// An optional JSON value whose whole numbers written with a fraction part (`2.0`) become
+/// integers, for values read later as typed options (`TrainRequest::params`).
+pub fn whole_numbers<'de, D: Deserializer<'de>>(de: D) -> Result<Option<Value>, D::Error> {
+    Ok(Option::<Value>::deserialize(de)?.map(integral))
+}
+
+fn integral(value: Value) -> Value {
+    match value {
+        Value::Number(n) if n.is_f64() => whole_value(&n).unwrap_or(Value::Number(n)),
+        Value::Array(items) => Value::Array(items.into_iter().map(integral).collect()),
+        Value::Object(map) => {
+            Value::Object(map.into_iter().map(|(k, v)| (k, integral(v))).collect())
+        }
+        other => other,
+    }
+}
+
+fn whole_value(number: &Number) -> Option<Value> {
+    if let Some(u) = as_whole_u64(number) {
+        return Some(u.into());
+    }
+    let f = number.as_f64()?;
+    // -2^63 is exact as an f64; every whole f64 from it up to 0 fits an i64.
+    let fits = (-9_223_372_036_854_775_808.0..0.0).contains(&f);
+    (fits && f.fract() == 0.0).then_some(Value::from(f as i64))
 }
 
 /// serde_json appends " at line L column C"; the field path says more to a client.
@@ -161,6 +213,52 @@ mod tests {
         assert_eq!(status, 422);
         assert_eq!(field.as_deref(), Some("stops[0].colour"));
         assert_eq!(field_of(r#"{}"#), (422, Some("stops".into())));
+    }
+
+    #[derive(Debug, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Count {
+        #[serde(default, deserialize_with = "whole_u64")]
+        n: Option<u64>,
+    }
+
+    #[test]
+    fn integers_may_be_written_as_whole_floats() {
+        let n = |json: &str| parse_json::<Count>(json.as_bytes()).map(|c| c.n);
+        assert_eq!(n(r#"{"n":3}"#).unwrap(), Some(3));
+        assert_eq!(n(r#"{"n":3.0}"#).unwrap(), Some(3));
+        assert_eq!(
+            n(r#"{"n":1e19}"#).unwrap(),
+            Some(10_000_000_000_000_000_000)
+        );
+        assert_eq!(n(r#"{"n":null}"#).unwrap(), None);
+        assert_eq!(n(r#"{}"#).unwrap(), None);
+        for bad in [
+            r#"{"n":3.5}"#,
+            r#"{"n":-1}"#,
+            r#"{"n":2e19}"#,
+            r#"{"n":"3"}"#,
+        ] {
+            assert_eq!(
+                n(bad).unwrap_err().problem().field.as_deref(),
+                Some("n"),
+                "{bad}"
+            );
+        }
+        let params = serde_json::json!({"a": 2.0, "b": [1.0, 1.5], "c": {"d": -4.0}, "e": 2e19});
+        assert_eq!(
+            integral(params),
+            serde_json::json!({"a": 2, "b": [1, 1.5], "c": {"d": -4}, "e": 2e19})
+        );
+    }
+
+    #[test]
+    fn a_struct_is_not_read_from_an_array() {
+        assert_eq!(field_of(r#"[[{"id":"A","lat":1}]]"#).0, 422);
+        assert_eq!(
+            field_of(r#"{"stops":[["A",1]]}"#),
+            (422, Some("stops[0]".into()))
+        );
     }
 
     #[test]

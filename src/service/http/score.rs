@@ -27,7 +27,7 @@ fn read_files(request: ScoreRequest) -> Result<ScoreFiles, ApiError> {
         .map_err(|e| data_error("actual_sequences", e))?;
     let proposed = proposed_positions_from_value(request.proposed_sequences)
         .map_err(|e| data_error("proposed_sequences", e))?;
-    let travel_times = travel_times_from_value(&request.travel_times)
+    let travel_times = travel_times_from_value(&without_nulls(request.travel_times))
         .map_err(|e| data_error("travel_times", e))?;
     let invalid_scores = match request.invalid_sequence_scores {
         Some(value) => invalid_scores_from_value(value)
@@ -40,6 +40,15 @@ fn read_files(request: ScoreRequest) -> Result<ScoreFiles, ApiError> {
         travel_times,
         invalid_scores,
     })
+}
+
+/// A route whose travel times are `null` has none, as if left out (the API's rule for
+/// `null`): it is skipped, where the file reader would read an empty matrix.
+fn without_nulls(mut travel_times: serde_json::Value) -> serde_json::Value {
+    if let Some(routes) = travel_times.as_object_mut() {
+        routes.retain(|_, matrix| !matrix.is_null());
+    }
+    travel_times
 }
 
 /// A reader's error as a 422 on `field` (the reader names its input the same way).

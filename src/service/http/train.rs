@@ -58,11 +58,11 @@ fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, ApiError> {
     let Some(value) = headers.get(IDEMPOTENCY_KEY) else {
         return Ok(None);
     };
-    let text = value
-        .to_str()
+    // The spec's `^[!-~]+$`, 1 to 255 long (HTTP already strips surrounding whitespace).
+    let bytes = value.as_bytes();
+    let text = std::str::from_utf8(bytes)
         .ok()
-        .map(str::trim)
-        .filter(|t| !t.is_empty() && t.len() <= 255)
+        .filter(|t| (1..=255).contains(&t.len()) && bytes.iter().all(u8::is_ascii_graphic))
         .ok_or_else(|| {
             ApiError::invalid(
                 "Idempotency-Key",
