@@ -7,6 +7,13 @@ info:
     Every error is an RFC 9457 `application/problem+json` document; `field` names the bad
     field as a JSON path (`stops[3].lat`). Every response carries an `x-request-id` header
     (the request's own, or a new one).
+
+    In request bodies an optional field may be `null`, which means the same as leaving it
+    out (the challenge's files write missing values as `null`). An `integer` may be written
+    as a whole number in either JSON spelling (`3` or `3.0`).
+
+    Limits (`maxItems` below) are this server's defaults; a server started with other
+    limits (`routelore serve --help`) answers 422 naming the field beyond them.
   license:
     name: MIT OR Apache-2.0
     identifier: MIT OR Apache-2.0
@@ -102,7 +109,16 @@ paths:
               properties:
                 routes:
                   type: array
-                  items: {$ref: "#/components/schemas/RouteRequest"}
+                  maxItems: 500
+                  description: At most `--max-batch-routes` (500) entries.
+                  items:
+                    description: >-
+                      A RouteRequest. Each entry is validated on its own: an entry that is
+                      not a valid RouteRequest (whatever its JSON type) gets an `error`
+                      result naming `routes[i]...`, and the other entries are still routed.
+                    anyOf:
+                      - {$ref: "#/components/schemas/RouteRequest"}
+                      - {}
       responses:
         "200":
           description: One result per route, in request order.
@@ -115,6 +131,7 @@ paths:
                   results:
                     type: array
                     items:
+                      description: In request order, one per entry; `error` for an entry that failed on its own.
                       oneOf:
                         - type: object
                           required: [route]
@@ -246,8 +263,11 @@ paths:
         - name: Idempotency-Key
           in: header
           required: false
-          description: Repeating a request with the same key returns the first job; a different body with the same key is refused (422).
-          schema: {type: string, minLength: 1, maxLength: 255}
+          description: >-
+            Repeating a request with the same key returns the first job (202, its current
+            status); the same key with a different body is refused with 422 naming
+            `Idempotency-Key`, as the IETF Idempotency-Key draft has it.
+          schema: {type: string, minLength: 1, maxLength: 255, pattern: "^[!-~]+$"}
       requestBody:
         required: true
         content:
@@ -271,7 +291,13 @@ paths:
         "400": {$ref: "#/components/responses/MalformedJson"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
         "415": {$ref: "#/components/responses/UnsupportedMediaType"}
-        "422": {$ref: "#/components/responses/InvalidField"}
+        "422":
+          description: >-
+            A field is missing, unknown, of the wrong type or out of range; or the
+            `Idempotency-Key` was already used with a different body. `field` names it.
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
         "500": {$ref: "#/components/responses/Internal"}
   /train/{id}:
     get:
@@ -312,7 +338,7 @@ components:
       name: version
       in: path
       required: true
-      schema: {type: integer}
+      schema: {type: integer, minimum: 1, maximum: 9223372036854775807}
     JobId:
       name: id
       in: path
@@ -386,21 +412,41 @@ components:
       type: object
       additionalProperties: false
       required: [station, stops]
+      description: >-
+        Node ids (the station's and every stop's) are distinct. `travel_times`, when given,
+        covers every node: a matrix of `1 + len(stops)` rows of as many numbers, or a row
+        for every node id with an entry for every other node id. A time window does not end
+        before it starts. A request breaking one of these rules (which JSON Schema cannot
+        say) is answered with 422 naming the field.
       properties:
-        route_id: {type: string}
+        route_id:
+          type: [string, "null"]
+          description: Echoed in logs; `request` when absent.
         station:
           type: object
           additionalProperties: false
           required: [lat, lng]
-          description: "`code` selects the station's learned preferences; `id` is its node id in `travel_times` (either defaults to the other)."
+          description: >-
+            `code` selects the station's learned preferences; `id` is its node id in
+            `travel_times`. At least one is given, and each defaults to the other, so a
+            station without `id` needs a non-empty `code`.
+          anyOf:
+            - required: [id]
+              properties:
+                id: {type: string}
+            - required: [code]
+              properties:
+                code: {type: string, minLength: 1}
           properties:
-            id: {type: string, minLength: 1}
-            code: {type: string}
+            id: {type: [string, "null"], minLength: 1}
+            code: {type: [string, "null"]}
             lat: {type: number, minimum: -90, maximum: 90}
             lng: {type: number, minimum: -180, maximum: 180}
         stops:
           type: array
           minItems: 1
+          maxItems: 1000
+          description: At most `--max-stops` (1000) stops, besides the station.
           items:
             type: object
             additionalProperties: false
@@ -409,33 +455,39 @@ components:
               id: {type: string, minLength: 1}
               lat: {type: number, minimum: -90, maximum: 90}
               lng: {type: number, minimum: -180, maximum: 180}
-              zone_id: {type: [string, "null"]}
-              service_time_s: {type: number, minimum: 0}
+              zone_id:
+                type: [string, "null"]
+                description: "`null` or empty: the stop has no zone."
+              service_time_s: {type: [number, "null"], minimum: 0}
               time_window:
-                type: object
+                type: [object, "null"]
                 additionalProperties: false
                 required: [start, end]
                 properties:
                   start: {type: string, format: date-time}
-                  end: {type: string, format: date-time}
+                  end: {type: string, format: date-time, description: Not before `start`.}
         travel_times:
-          description: Seconds; a matrix in node order (station, then stops) or the challenge's map of maps.
+          description: >-
+            Seconds (at most 10^9); a matrix in node order (station, then stops) or the
+            challenge's map of maps `{from_id: {to_id: seconds}}`. The diagonal (a node to
+            itself) is not checked, and reads as 0.
           oneOf:
             - type: array
               items:
                 type: array
-                items: {type: number, minimum: 0}
+                items: {type: number, minimum: 0, maximum: 1000000000}
             - type: object
               additionalProperties:
                 type: object
-                additionalProperties: {type: number, minimum: 0}
+                additionalProperties: {type: number, minimum: 0, maximum: 1000000000}
+            - type: "null"
         options:
-          type: object
+          type: [object, "null"]
           additionalProperties: false
           properties:
             method:
-              type: string
-              enum: [sop, markov_distance, markov, distance, travel_time]
+              type: [string, "null"]
+              enum: [sop, markov_distance, markov, distance, travel_time, null]
               default: sop
               description: >-
                 Stage 1 (zone order): `sop` the station's learned zone weights,
@@ -444,7 +496,7 @@ components:
                 beat learned stage-2 weights on every measurement. `travel_time` is a plain
                 TSP on travel time, without zones.
             iterations:
-              type: integer
+              type: [integer, "null"]
               minimum: 1
               maximum: 1000000
               default: 1000
@@ -452,14 +504,15 @@ components:
                 Solver iterations (ILS kicks) per TSP call (a route makes two). This budget
                 makes routing deterministic: the same request and seed give the same route.
             time_budget_ms:
-              type: integer
+              type: [integer, "null"]
               minimum: 1
+              maximum: 18446744073709551615
               description: >-
                 A safety cap in milliseconds per TSP call, defaulting to the server's default
                 (1000) and capped to its maximum (10000, with a warning). When the cap, not
                 `iterations`, stops the solver, the response warns that the route may differ
                 between runs.
-            seed: {type: integer, minimum: 0, default: 0}
+            seed: {type: [integer, "null"], minimum: 0, maximum: 18446744073709551615, default: 0}
     RouteResponse:
       type: object
       required: [sequence, zone_sequence, total_travel_time_s, transitions, method, model_version, solve_ms, warnings]
@@ -496,28 +549,53 @@ components:
       properties:
         route_data: {type: object}
         actual_sequences: {type: object}
-        travel_times: {type: object}
-        package_data: {type: object}
+        travel_times: {type: [object, "null"]}
+        package_data: {type: [object, "null"]}
     ScoreRequest:
       type: object
       additionalProperties: false
       required: [actual_sequences, proposed_sequences, travel_times]
-      description: The challenge's own file contents (actual_sequences.json, proposed_sequences.json, travel_times.json, invalid_sequence_scores.json).
+      description: >-
+        The challenge's own file contents (actual_sequences.json, proposed_sequences.json,
+        travel_times.json, invalid_sequence_scores.json). The reference side must be
+        scorable: each route's actual positions are exactly 0..n-1, and a route of
+        `actual_sequences` that has travel times has a square matrix of numbers over its
+        stops (every row names the same stops, the actual ones among them); otherwise 422
+        names the route.
       properties:
         actual_sequences:
           type: object
           description: '{route_id: {"actual": {stop_id: position}}}'
-          additionalProperties: {type: object}
+          additionalProperties:
+            type: object
+            properties:
+              actual:
+                type: object
+                additionalProperties: {type: integer, minimum: 0}
         proposed_sequences:
           type: object
-          description: '{route_id: {"proposed": {stop_id: position}}}'
-          additionalProperties: {type: object}
+          description: >-
+            {route_id: {"proposed": {stop_id: position}}}. A proposal that is not a
+            permutation of the route's stops is not an error: its route is `valid: false`.
+          additionalProperties:
+            type: object
+            properties:
+              proposed:
+                type: object
+                additionalProperties: {type: [number, "null"]}
         travel_times:
           type: object
-          description: '{route_id: {from_stop: {to_stop: seconds}}}'
-          additionalProperties: {type: object}
+          description: >-
+            {route_id: {from_stop: {to_stop: seconds}}}. `null` seconds (unknown) are only
+            allowed in routes that are not scored (not in `actual_sequences`).
+          additionalProperties:
+            type: [object, "null"]
+            description: "`null`: the route has no travel times (so it is skipped)."
+            additionalProperties:
+              type: object
+              additionalProperties: {type: [number, "null"]}
         invalid_sequence_scores:
-          type: object
+          type: [object, "null"]
           description: '{route_id: score}: what an invalid proposal of the route scores.'
           additionalProperties: {type: [number, "null"]}
     ScoreResponse:
@@ -584,17 +662,67 @@ components:
     TrainRequest:
       type: object
       additionalProperties: false
+      description: Every field is optional; `to_date` is not before `from_date`.
       properties:
         stations:
-          type: array
+          type: [array, "null"]
           minItems: 1
           items: {type: string}
-        from_date: {type: string, format: date}
-        to_date: {type: string, format: date}
-        params: {type: object, description: The learning core's parameters.}
-        holdout_fraction: {type: number, minimum: 0, exclusiveMaximum: 0.9, default: 0.2}
-        activate: {type: string, enum: [if_better, always, never], default: if_better}
-        seed: {type: integer, minimum: 0}
+          description: Station codes to train on; all stored stations when absent.
+        from_date: {type: [string, "null"], format: date}
+        to_date: {type: [string, "null"], format: date}
+        params: {$ref: "#/components/schemas/TrainParams"}
+        holdout_fraction: {type: [number, "null"], minimum: 0, exclusiveMaximum: 0.9, default: 0.2}
+        activate:
+          type: [string, "null"]
+          enum: [if_better, always, never, null]
+          default: if_better
+        seed: {type: [integer, "null"], minimum: 0, maximum: 18446744073709551615}
+    TrainParams:
+      type: [object, "null"]
+      additionalProperties: false
+      description: >-
+        The learning core's training options (`routelore train` has the same); a field left
+        out keeps its default. These are the core's own settings, where `null` is only
+        allowed as shown (`validation: null` turns validation off).
+      properties:
+        stage1_epochs: {type: integer, minimum: 0, maximum: 18446744073709551615, default: 1}
+        stage2_epochs: {type: integer, minimum: 0, maximum: 18446744073709551615, default: 1}
+        stage1_rate: {type: number, default: 0.001}
+        stage2_rate: {type: number, default: 0.001}
+        initial:
+          type: object
+          description: Starting weights of both stages.
+          required: [stage1, stage2]
+          properties:
+            stage1: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+            stage2: {type: array, items: {type: number}, minItems: 7, maxItems: 7}
+            stage1_extra: {type: array, items: {type: number}, minItems: 3, maxItems: 3}
+        seed: {type: integer, minimum: 0, maximum: 18446744073709551615, default: 0}
+        shuffle: {type: boolean, default: true}
+        averaged: {type: boolean, default: false}
+        leave_one_out: {type: boolean, default: true}
+        warm_start: {type: boolean, default: true}
+        budget:
+          type: object
+          description: Each TSP call's budget (default 500 iterations, no time limit).
+          properties:
+            iterations: {type: [integer, "null"], minimum: 0, maximum: 18446744073709551615}
+            millis: {type: [integer, "null"], minimum: 0, maximum: 18446744073709551615}
+        stage1_features:
+          type: array
+          items: {type: boolean}
+          minItems: 3
+          maxItems: 3
+        validation:
+          type: [object, "null"]
+          description: Stage-1 settings chosen per station on a validation part; `null` for none.
+          properties:
+            fraction: {type: number}
+            all_counts: {type: boolean}
+            rates: {type: array, items: {type: number}}
+            epochs: {type: array, items: {type: integer, minimum: 0, maximum: 18446744073709551615}}
+            averaged: {type: array, items: {type: boolean}}
     JobStatus:
       type: string
       enum: [queued, running, succeeded, failed, cancelled]
