@@ -20,18 +20,18 @@ async fn demo_trains_on_an_empty_database_and_routes_the_example(backend: Backen
     config.demo = true;
     let app = spawn_with(config.clone(), default_engine()).await;
     assert_eq!(app.get("/readyz").await.status, 200);
-    let models = app.get("/models").await.json();
+    let models = app.get("/models").await.assert_matches_spec();
     let version = models["serving_version"]
         .as_i64()
         .expect("a model is served");
     assert_eq!(models["active_version"], version, "{models}");
-    let stats = app.get("/history/stats").await.json();
+    let stats = app.get("/history/stats").await.assert_matches_spec();
     assert_eq!(stats["stations"][0]["station_code"], "DSY1", "{stats}");
 
     let request = example_request();
     let r = app.post_json("/route", &request).await;
     assert_eq!(r.status, 200, "{}", r.text());
-    let plan = r.json();
+    let plan = r.assert_matches_spec();
     let stops = request["stops"].as_array().unwrap().len();
     assert_eq!(plan["sequence"].as_array().unwrap().len(), stops + 1);
     assert_eq!(plan["model_version"], version);

@@ -14,7 +14,7 @@ async fn health_and_request_ids(backend: Backend) {
     let app = spawn_app(&db).await;
     let r = app.get("/healthz").await;
     assert_eq!(r.status, 200);
-    assert_eq!(r.json()["status"], "ok");
+    assert_eq!(r.assert_matches_spec()["status"], "ok");
     assert!(r.header("x-request-id").is_some_and(|id| !id.is_empty()));
     let mine = crate::helpers::request(
         app.addr,
@@ -33,7 +33,7 @@ async fn readiness_needs_a_model(backend: Backend) {
     let app = spawn_app(&db).await;
     let r = app.get("/readyz").await;
     assert_eq!(r.status, 503);
-    let body = r.json();
+    let body = r.assert_matches_spec();
     assert_eq!(body["database"], true);
     assert_eq!(body["model_loaded"], false);
     assert_eq!(body["draining"], false);

@@ -213,7 +213,7 @@ impl TestApp {
     pub async fn poll(&self, path: &str, done: impl Fn(&Value) -> bool) -> Value {
         let deadline = Instant::now() + Duration::from_secs(60);
         loop {
-            let body = self.get(path).await.json();
+            let body = self.get(path).await.assert_matches_spec();
             if done(&body) {
                 return body;
             }
@@ -228,6 +228,9 @@ impl TestApp {
 
 #[derive(Debug)]
 pub struct Response {
+    /// The request's method and target, so the response can be checked against the spec.
+    pub method: String,
+    pub path: String,
     pub status: u16,
     pub headers: Vec<(String, String)>,
     pub body: Vec<u8>,
@@ -254,14 +257,42 @@ impl Response {
         String::from_utf8_lossy(&self.body).into_owned()
     }
 
-    /// Asserts a problem+json response with this status, naming `field` when given.
+    /// The JSON body, after checking status, content type and body against what
+    /// `openapi.yaml` declares for this request's operation.
+    pub fn assert_matches_spec(&self) -> Value {
+        let template = crate::spec::template(&self.path)
+            .unwrap_or_else(|| panic!("{} is not a path of the spec", self.path));
+        let body = self.json();
+        let content_type = self.header("content-type").unwrap_or("");
+        if let Err(errors) =
+            crate::spec::check(&self.method, template, self.status, content_type, &body)
+        {
+            panic!(
+                "{} {} answered {} ({content_type}) against the spec:\n{errors}\nbody: {body}",
+                self.method, self.path, self.status
+            );
+        }
+        body
+    }
+
+    /// Asserts a problem+json response with this status, naming `field` when given, and
+    /// that the spec declares it for the operation (or, for a path or method the spec does
+    /// not have, that the body is a `Problem`).
     pub fn assert_problem(&self, status: u16, field: Option<&str>) -> Value {
         assert_eq!(self.status, status, "{}", self.text());
         assert_eq!(
             self.header("content-type"),
             Some("application/problem+json")
         );
-        let problem = self.json();
+        let problem = match crate::spec::template(&self.path) {
+            Some(t) if crate::spec::has_operation(&self.method, t) => self.assert_matches_spec(),
+            _ => {
+                let problem = self.json();
+                crate::spec::check_component("Problem", &problem)
+                    .unwrap_or_else(|e| panic!("not a Problem: {e}\n{problem}"));
+                problem
+            }
+        };
         assert_eq!(problem["status"], status);
         assert!(problem["type"]
             .as_str()
@@ -301,10 +332,10 @@ pub async fn request(
     let _ = stream.write_all(body).await;
     let mut raw = Vec::new();
     let _ = stream.read_to_end(&mut raw).await;
-    parse_response(&raw)
+    parse_response(method, path, &raw)
 }
 
-fn parse_response(raw: &[u8]) -> Response {
+fn parse_response(method: &str, path: &str, raw: &[u8]) -> Response {
     let split = raw
         .windows(4)
         .position(|w| w == b"\r\n\r\n")
@@ -328,6 +359,8 @@ fn parse_response(raw: &[u8]) -> Response {
         body = dechunk(&body);
     }
     Response {
+        method: method.to_owned(),
+        path: path.to_owned(),
         status,
         headers,
         body,

@@ -12,7 +12,7 @@ async fn history_is_idempotent_by_route_id(backend: Backend) {
     let body = sample_history();
     let first = app.post_json("/history", &body).await;
     assert_eq!(first.status, 200, "{}", first.text());
-    let first = first.json();
+    let first = first.assert_matches_spec();
     assert_eq!(
         (first["stored"].as_u64(), first["unchanged"].as_u64()),
         (Some(5), Some(0)),
@@ -25,7 +25,7 @@ async fn history_is_idempotent_by_route_id(backend: Backend) {
         (Some(0), Some(5)),
         "{again}"
     );
-    let stats = app.get("/history/stats").await.json();
+    let stats = app.get("/history/stats").await.assert_matches_spec();
     assert_eq!(stats["total_routes"], 5);
     assert_eq!(stats["stations"][0]["station_code"], "DBO1");
     assert_eq!(stats["stations"][0]["with_travel_times"], 5);
@@ -53,7 +53,7 @@ async fn bad_routes_are_rejected_one_by_one(backend: Backend) {
     let first_stop = actual.keys().next().unwrap().clone();
     let second_stop = actual.keys().nth(1).unwrap().clone();
     actual[&second_stop] = actual[&first_stop].clone();
-    let r = app.post_json("/history", &body).await.json();
+    let r = app.post_json("/history", &body).await.assert_matches_spec();
     assert_eq!(r["stored"], 3, "{r}");
     let rejected = r["rejected"].as_array().unwrap();
     assert_eq!(rejected.len(), 2, "{r}");

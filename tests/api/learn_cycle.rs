@@ -58,7 +58,10 @@ async fn history_train_activate_route_cycle(backend: Backend) {
         )
         .await;
     assert_eq!(r.status, 202, "{}", r.text());
-    let id = r.json()["job_id"].as_str().unwrap().to_owned();
+    let id = r.assert_matches_spec()["job_id"]
+        .as_str()
+        .unwrap()
+        .to_owned();
     let done = app
         .poll(&format!("/train/{id}"), |j| {
             j["status"] == "succeeded" || j["status"] == "failed"
@@ -74,7 +77,10 @@ async fn history_train_activate_route_cycle(backend: Backend) {
         done["metrics"]["activated"], true,
         "first model is activated: {done}"
     );
-    let model = app.get(&format!("/models/{version}")).await.json();
+    let model = app
+        .get(&format!("/models/{version}"))
+        .await
+        .assert_matches_spec();
     assert!(model["metadata"]["weights"]["DBO1"].is_object(), "{model}");
     assert_eq!(app.get("/readyz").await.status, 200);
 
@@ -88,7 +94,7 @@ async fn history_train_activate_route_cycle(backend: Backend) {
     let (body, n) = route_request(&history, &route_id);
     let r = app.post_json("/route", &body).await;
     assert_eq!(r.status, 200, "{}", r.text());
-    let plan = r.json();
+    let plan = r.assert_matches_spec();
     let sequence: Vec<&str> = plan["sequence"]
         .as_array()
         .unwrap()
@@ -138,7 +144,7 @@ async fn history_train_activate_route_cycle(backend: Backend) {
     let batch = app
         .post_json("/routes", &json!({"routes": [body, by_time]}))
         .await
-        .json();
+        .assert_matches_spec();
     assert_eq!(
         batch["results"][1]["route"]["method"], "travel_time",
         "{batch}"

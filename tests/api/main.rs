@@ -11,4 +11,5 @@ mod learn_cycle;
 mod models;
 mod route;
 mod score;
+mod spec;
 mod train;

@@ -19,11 +19,14 @@ async fn models_list_show_and_activate(backend: Backend) {
     let app = spawn_app(&db).await;
     let v1 = app.store.insert_model(&model(1), false).await.unwrap();
     let v2 = app.store.insert_model(&model(2), false).await.unwrap();
-    let list = app.get("/models").await.json();
+    let list = app.get("/models").await.assert_matches_spec();
     assert_eq!(list["models"].as_array().unwrap().len(), 2);
     assert_eq!(list["models"][0]["version"], v2, "newest first");
     assert_eq!(list["active_version"], serde_json::Value::Null);
-    let shown = app.get(&format!("/models/{v1}")).await.json();
+    let shown = app
+        .get(&format!("/models/{v1}"))
+        .await
+        .assert_matches_spec();
     assert_eq!(shown["metadata"]["n"], 1);
     assert!(shown.get("artifact").is_none(), "the artifact is not sent");
 
@@ -31,8 +34,10 @@ async fn models_list_show_and_activate(backend: Backend) {
         .post_raw(&format!("/models/{v1}/activate"), "application/json", b"")
         .await;
     assert_eq!(r.status, 200, "{}", r.text());
-    assert_eq!(r.json()["serving"], true);
-    assert_eq!(app.get("/readyz").await.status, 200);
+    assert_eq!(r.assert_matches_spec()["serving"], true);
+    let ready = app.get("/readyz").await;
+    assert_eq!(ready.status, 200);
+    assert_eq!(ready.assert_matches_spec()["ready"], true);
     // Roll forward, then back: always exactly one active.
     app.post_raw(&format!("/models/{v2}/activate"), "application/json", b"")
         .await;

@@ -99,7 +99,7 @@ async fn saturate(backend: Backend, waiting: usize) {
         }
     }
     assert_eq!(solved.len(), 1 + waiting);
-    let route = solved[0].json();
+    let route = solved[0].assert_matches_spec();
     assert_eq!(route["sequence"], json!(["ST", "AA", "BB", "CC"]));
     assert_eq!(route["model_version"], 1);
     assert_eq!(route["method"], "sop");
@@ -124,7 +124,8 @@ async fn batch_keeps_order_and_fails_only_bad_entries(backend: Backend) {
         .post_json("/routes", &json!({"routes": [small_route(), bad, second]}))
         .await;
     assert_eq!(r.status, 200, "{}", r.text());
-    let results = r.json()["results"].clone();
+    // The per-entry error is part of the body the spec describes.
+    let results = r.assert_matches_spec()["results"].clone();
     assert_eq!(
         results[0]["route"]["sequence"],
         json!(["ST", "AA", "BB", "CC"])

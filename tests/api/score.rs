@@ -31,9 +31,22 @@ async fn scores_identity_and_invalid_proposals(backend: Backend) {
     });
     let r = app.post_json("/score", &body).await;
     assert_eq!(r.status, 200, "{}", r.text());
-    let report = r.json();
+    let report = r.assert_matches_spec();
     assert_eq!(report["mean"], json!(0.0), "{report}");
     assert_eq!(report["routes"].as_object().unwrap().len(), 5);
+
+    // A route whose travel times are `null` has none: it is skipped, not an error.
+    let mut times = history["travel_times"].clone();
+    let first = times.as_object().unwrap().keys().next().unwrap().clone();
+    times[&first] = Value::Null;
+    let body = json!({
+        "actual_sequences": history["actual_sequences"],
+        "proposed_sequences": proposed,
+        "travel_times": times,
+    });
+    let report = app.post_json("/score", &body).await.assert_matches_spec();
+    assert_eq!(report["routes"].as_object().unwrap().len(), 4, "{report}");
+    assert!(report["routes"].get(&first).is_none(), "{report}");
 
     // Drop one stop of one route: that route is invalid, with a reason and the invalid score.
     let (route, entry) = proposed.iter_mut().next().unwrap();
@@ -47,7 +60,7 @@ async fn scores_identity_and_invalid_proposals(backend: Backend) {
         "travel_times": history["travel_times"],
         "invalid_sequence_scores": {route.clone(): 0.75},
     });
-    let report = app.post_json("/score", &body).await.json();
+    let report = app.post_json("/score", &body).await.assert_matches_spec();
     let bad = &report["routes"][&route];
     assert_eq!(bad["valid"], false, "{report}");
     assert_eq!(bad["score"], 0.75);

@@ -30,7 +30,10 @@ async fn train_poll_cancel_and_succeed(backend: Backend) {
         )
         .await;
     assert_eq!(r.status, 202, "{}", r.text());
-    let id = r.json()["job_id"].as_str().unwrap().to_owned();
+    let id = r.assert_matches_spec()["job_id"]
+        .as_str()
+        .unwrap()
+        .to_owned();
     assert_eq!(r.header("location"), Some(format!("/train/{id}").as_str()));
     let running = app
         .poll(&format!("/train/{id}"), |j| {
@@ -38,8 +41,20 @@ async fn train_poll_cancel_and_succeed(backend: Backend) {
         })
         .await;
     assert_eq!(running["progress"]["phase"], "stage 1");
+    // One training worker, busy: the next job waits, and is cancelled at once.
+    let waiting = app.post_json("/train", &json!({"seed": 2})).await;
+    let waiting = waiting.assert_matches_spec()["job_id"]
+        .as_str()
+        .unwrap()
+        .to_owned();
+    let queued = app.get(&format!("/train/{waiting}")).await;
+    assert_eq!(queued.assert_matches_spec()["status"], "queued");
+    let c = app.delete(&format!("/train/{waiting}")).await;
+    assert_eq!(c.status, 200, "{}", c.text());
+    assert_eq!(c.assert_matches_spec()["status"], "cancelled");
     let c = app.delete(&format!("/train/{id}")).await;
     assert!(c.status == 202 || c.status == 200, "{}", c.text());
+    c.assert_matches_spec();
     let cancelled = app
         .poll(&format!("/train/{id}"), |j| j["status"] == "cancelled")
         .await;
@@ -111,11 +126,18 @@ async fn idempotency_key_returns_the_first_job(backend: Backend) {
     let second = app.post_with_headers("/train", &key, &body).await;
     assert_eq!(first.status, 202);
     assert_eq!(second.status, 202);
-    assert_eq!(first.json()["job_id"], second.json()["job_id"]);
+    assert_eq!(
+        first.assert_matches_spec()["job_id"],
+        second.assert_matches_spec()["job_id"]
+    );
     let other = app
         .post_with_headers("/train", &key, &json!({"stations": ["DLA3"]}))
         .await;
     other.assert_problem(422, Some("Idempotency-Key"));
+    let spaced = [("idempotency-key", "nightly 2018-07-27")];
+    app.post_with_headers("/train", &spaced, &body)
+        .await
+        .assert_problem(422, Some("Idempotency-Key"));
     app.stop().await;
 }
 

@@ -101,29 +101,20 @@ mod tests {
     use super::*;
     use std::collections::BTreeSet;
 
-    /// (path, method) pairs of `openapi.yaml`, read from its layout: paths at indent 2
-    /// under `paths:`, operations at indent 4.
+    /// (path, method) pairs of `openapi.yaml`, from its parsed `paths`.
     fn spec_operations() -> BTreeSet<(String, String)> {
-        let mut ops = BTreeSet::new();
-        let mut in_paths = false;
-        let mut path = String::new();
-        for line in health::OPENAPI_YAML.lines() {
-            if !line.starts_with(' ') {
-                in_paths = line == "paths:";
-                continue;
-            }
-            if !in_paths {
-                continue;
-            }
-            if let Some(p) = line.strip_prefix("  /") {
-                path = format!("/{}", p.trim_end_matches(':'));
-            } else if let Some(m) = line.strip_prefix("    ").and_then(|m| m.strip_suffix(':')) {
-                if ["get", "post", "put", "patch", "delete"].contains(&m) {
-                    ops.insert((path.clone(), m.to_owned()));
-                }
-            }
-        }
-        ops
+        let spec: serde_json::Value =
+            serde_yaml_ng::from_str(health::OPENAPI_YAML).expect("openapi.yaml parses");
+        let paths = spec["paths"].as_object().expect("openapi.yaml has paths");
+        paths
+            .iter()
+            .flat_map(|(path, item)| {
+                let methods = item.as_object().into_iter().flat_map(|m| m.keys());
+                methods
+                    .filter(|m| ["get", "post", "put", "patch", "delete"].contains(&m.as_str()))
+                    .map(move |m| (path.clone(), m.clone()))
+            })
+            .collect()
     }
 
     #[test]
