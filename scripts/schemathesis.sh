@@ -2,14 +2,14 @@
 # Property-based API tests (schemathesis, from PyPI) against a live server started here: a
 # free loopback port, a temporary SQLite database, a small model trained from the synthetic
 # history in examples/. The server is killed at the end, pass or fail. Called by .ci/run.
-#   scripts/schemathesis.sh            # BIN=target/debug/routelore, MAX_EXAMPLES=20
+#   scripts/schemathesis.sh            # BIN=target/debug/routelore, MAX_EXAMPLES=20, SEED=1
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/lib/service.sh
 version=4.32.5
 bin=${BIN:-target/debug/routelore}
 max_examples=${MAX_EXAMPLES:-20}
-venv=${SCHEMATHESIS_VENV:-$HOME/.cache/routelore/schemathesis-$version}
+venv=$(realpath -m "${SCHEMATHESIS_VENV:-$HOME/.cache/routelore/schemathesis-$version}")
 if [[ ! -x $venv/bin/schemathesis ]]; then
     echo "== installing schemathesis $version into $venv"
     python3 -m venv "$venv"
@@ -25,10 +25,10 @@ cleanup() {
 trap cleanup EXIT
 port=$(free_port)
 base=http://127.0.0.1:$port
-# Small limits keep generated requests cheap: short solves, small batches.
+# Short solves keep generated requests cheap; the stop and batch limits stay the defaults
+# that openapi.yaml's maxItems state.
 RUST_LOG=warn "$bin" serve --bind "127.0.0.1:$port" --database-url "sqlite://$work/st.db" \
-    --default-time-budget-ms 20 --max-time-budget-ms 100 --max-batch-routes 20 \
-    --max-stops 300 >"$work/server.log" 2>&1 &
+    --default-time-budget-ms 20 --max-time-budget-ms 100 >"$work/server.log" 2>&1 &
 server=$!
 wait_healthy "$base" "$server" "$work/server.log"
 echo "== a small model from examples/history-request.json"
@@ -38,11 +38,17 @@ curl -fsS "$base/readyz" >/dev/null || { echo "server not ready after training" 
 echo "== schemathesis $version: $max_examples examples per operation against $base"
 status=0
 # SCHEMA=FILE tests against a local copy of the spec instead of the served one.
-"$venv/bin/schemathesis" run "${SCHEMA:-$base/openapi.yaml}" --url "$base" \
-    --max-examples "$max_examples" --seed 1 --workers 1 --no-color \
+schema=${SCHEMA:-$base/openapi.yaml}
+[[ -f $schema ]] && schema=$(realpath "$schema")
+hooks=$(realpath scripts/schemathesis_hooks.py)
+# Run in the temporary directory: schemathesis keeps a cache of past failures (replayed
+# first) in ./.schemathesis, and every run here starts fresh. The hooks give positive
+# cases the request rules JSON Schema cannot say (see the file).
+(cd "$work" && SCHEMATHESIS_HOOKS=$hooks "$venv/bin/schemathesis" run "$schema" --url "$base" \
+    --max-examples "$max_examples" --seed "${SEED:-1}" --workers 1 --no-color \
     --request-timeout 30 --checks all \
     --exclude-checks use_after_free \
-    --report junit --report-dir "$work/report" || status=$?
+    --report junit --report-dir "$work/report") || status=$?
 if [[ $status -ne 0 ]]; then
     echo "== server log (last 40 lines)"; tail -n 40 "$work/server.log"
 fi

@@ -1,0 +1,163 @@
+"""Schemathesis hooks (scripts/schemathesis.sh loads them): the request rules of openapi.yaml
+that JSON Schema cannot say, applied to the *positive* cases only, so that a schema-valid
+request is also a valid one.
+
+Each rule is written in the spec's descriptions and checked by the server with a 422 naming
+the field (tests/api/errors.rs): distinct node ids and a travel-time matrix covering them on
+POST /route, time windows that do not end before they start, a scorable reference side on
+POST /score, `from_date` not after `to_date` and one body per Idempotency-Key on POST /train.
+Negative cases are left alone, and no check is switched off.
+"""
+
+import re
+import uuid
+
+import schemathesis
+
+_TIMESTAMP = re.compile(
+    r"^(\d{4})-(\d{2})-(\d{2})[Tt ](\d{2}):(\d{2}):(\d{2})(?:\.\d+)?(?:[Zz]|([+-])(\d{2}):(\d{2}))$"
+)
+
+
+@schemathesis.hook
+def map_case(context, case):
+    meta = case.meta
+    if meta is None or not meta.generation.mode.is_positive or not isinstance(case.body, dict):
+        return case
+    repair = _REPAIRS.get((case.operation.method.upper(), case.operation.path))
+    if repair is not None:
+        repair(case)
+    return case
+
+
+def _route(case):
+    _route_body(case.body)
+
+
+def _routes(case):
+    # Entries are validated one by one (an invalid one gets an error result): repairing the
+    # ones that are route requests gets them routed.
+    for entry in case.body.get("routes") or []:
+        if isinstance(entry, dict):
+            _route_body(entry)
+
+
+def _route_body(body):
+    station, stops = body.get("station"), body.get("stops")
+    if not isinstance(station, dict) or not isinstance(stops, list):
+        return
+    if not all(isinstance(stop, dict) and isinstance(stop.get("id"), str) for stop in stops):
+        return
+    ids = _unique_ids(station, stops)
+    for stop in stops:
+        if isinstance(stop, dict) and isinstance(stop.get("time_window"), dict):
+            _order_window(stop["time_window"])
+    times = body.get("travel_times")
+    if isinstance(times, list):
+        body["travel_times"] = _matrix(_numbers(times), len(ids))
+    elif isinstance(times, dict):
+        body["travel_times"] = _map_of_maps(_numbers(times), ids)
+
+
+def _unique_ids(station, stops):
+    """Node ids made distinct (the station's is `id`, else `code`); returns them in node order."""
+    node = station.get("id") if isinstance(station.get("id"), str) else station.get("code")
+    seen = {node}
+    ids = [node]
+    for i, stop in enumerate(stops):
+        stop_id = stop["id"]
+        while stop_id in seen:
+            stop_id = f"{stop_id}~{i}"
+        stop["id"] = stop_id
+        seen.add(stop_id)
+        ids.append(stop_id)
+    return ids
+
+
+def _numbers(value):
+    """The non-negative numbers anywhere in a generated value, to reuse as travel times."""
+    if isinstance(value, bool):
+        return []
+    if isinstance(value, (int, float)):
+        return [value] if value >= 0 else []
+    items = value.values() if isinstance(value, dict) else value if isinstance(value, list) else []
+    return [n for item in items for n in _numbers(item)]
+
+
+def _cycle(numbers):
+    numbers = numbers or [1.0]
+    i = 0
+    while True:
+        yield numbers[i % len(numbers)]
+        i += 1
+
+
+def _matrix(numbers, n):
+    cells = _cycle(numbers)
+    return [[0 if i == j else next(cells) for j in range(n)] for i in range(n)]
+
+
+def _map_of_maps(numbers, ids):
+    cells = _cycle(numbers)
+    return {a: {b: next(cells) for b in ids if b != a} for a in ids}
+
+
+def _instant(text):
+    m = _TIMESTAMP.match(text) if isinstance(text, str) else None
+    if m is None:
+        return None
+    y, mo, d, h, mi, s = (int(g) for g in m.groups()[:6])
+    offset = 0 if m.group(7) is None else (1 if m.group(7) == "+" else -1) * (
+        int(m.group(8)) * 60 + int(m.group(9))
+    )
+    # Days from the civil date (proleptic Gregorian), as the server counts them.
+    y2 = y - (mo <= 2)
+    era = y2 // 400
+    yoe = y2 - era * 400
+    doy = (153 * (mo + (-3 if mo > 2 else 9)) + 2) // 5 + d - 1
+    days = era * 146097 + yoe * 365 + yoe // 4 - yoe // 100 + doy - 719468
+    return days * 86400 + h * 3600 + mi * 60 + s - offset * 60
+
+
+def _order_window(window):
+    start, end = _instant(window.get("start")), _instant(window.get("end"))
+    if start is not None and end is not None and end < start:
+        window["start"], window["end"] = window["end"], window["start"]
+
+
+def _score(case):
+    body = case.body
+    actual, times = body.get("actual_sequences"), body.get("travel_times")
+    if not isinstance(actual, dict):
+        return
+    for route, entry in actual.items():
+        # A route without "actual" has no stops (it is still scored, against its matrix).
+        positions = entry.get("actual", {}) if isinstance(entry, dict) else None
+        if not isinstance(positions, dict):
+            continue
+        # The actual side is the reference: exactly the positions 0..n-1.
+        entry["actual"] = {stop: i for i, stop in enumerate(positions)}
+        if isinstance(times, dict) and isinstance(times.get(route), dict):
+            stops = list(positions)
+            cells = _cycle(_numbers(times[route]))
+            times[route] = {a: {b: (0 if a == b else next(cells)) for b in stops} for a in stops}
+
+
+def _train(case):
+    body = case.body
+    start, end = body.get("from_date"), body.get("to_date")
+    if isinstance(start, str) and isinstance(end, str) and start > end:
+        body["from_date"], body["to_date"] = end, start
+    headers = case.headers or {}
+    for name in list(headers):
+        if name.lower() == "idempotency-key" and isinstance(headers[name], str):
+            # A key is one body's: a fresh suffix per case keeps generated keys apart.
+            headers[name] = f"{headers[name][:200]}-{uuid.uuid4().hex}"
+
+
+_REPAIRS = {
+    ("POST", "/route"): _route,
+    ("POST", "/routes"): _routes,
+    ("POST", "/score"): _score,
+    ("POST", "/train"): _train,
+}
