@@ -686,10 +686,10 @@ components:
         out keeps its default. These are the core's own settings, where `null` is only
         allowed as shown (`validation: null` turns validation off).
       properties:
-        stage1_epochs: {type: integer, minimum: 0, maximum: 18446744073709551615, default: 1}
-        stage2_epochs: {type: integer, minimum: 0, maximum: 18446744073709551615, default: 1}
-        stage1_rate: {type: number, default: 0.001}
-        stage2_rate: {type: number, default: 0.001}
+        stage1_epochs: {type: integer, minimum: 0, maximum: 100, default: 1}
+        stage2_epochs: {type: integer, minimum: 0, maximum: 100, default: 1}
+        stage1_rate: {type: number, minimum: 0, default: 0.001}
+        stage2_rate: {type: number, minimum: 0, default: 0.001}
         initial:
           type: object
           description: Starting weights of both stages.
@@ -707,8 +707,8 @@ components:
           type: object
           description: Each TSP call's budget (default 500 iterations, no time limit).
           properties:
-            iterations: {type: [integer, "null"], minimum: 0, maximum: 18446744073709551615}
-            millis: {type: [integer, "null"], minimum: 0, maximum: 18446744073709551615}
+            iterations: {type: [integer, "null"], minimum: 0, maximum: 100000}
+            millis: {type: [integer, "null"], minimum: 0, maximum: 60000}
         stage1_features:
           type: array
           items: {type: boolean}
@@ -716,13 +716,22 @@ components:
           maxItems: 3
         validation:
           type: [object, "null"]
-          description: Stage-1 settings chosen per station on a validation part; `null` for none.
+          description: >-
+            Both stages' settings chosen per station on the chronologically last part of its
+            training routes; `null` for none. Stage 1 tries every rate x epochs x averaged;
+            stage 2 every starting row x rate (rate 0 keeps the row), and keeps the first
+            row unless another setting is significantly better on validation.
           properties:
-            fraction: {type: number}
+            fraction: {type: number, minimum: 0, maximum: 1}
             all_counts: {type: boolean}
-            rates: {type: array, items: {type: number}}
-            epochs: {type: array, items: {type: integer, minimum: 0, maximum: 18446744073709551615}}
-            averaged: {type: array, items: {type: boolean}}
+            rates: {type: array, items: {type: number, minimum: 0}, maxItems: 8}
+            epochs: {type: array, items: {type: integer, minimum: 0, maximum: 100}, maxItems: 4}
+            averaged: {type: array, items: {type: boolean}, maxItems: 2}
+            stage2_starts:
+              type: array
+              maxItems: 8
+              items: {type: array, items: {type: number}, minItems: 7, maxItems: 7}
+            stage2_rates: {type: array, items: {type: number, minimum: 0}, maxItems: 8}
     JobStatus:
       type: string
       enum: [queued, running, succeeded, failed, cancelled]

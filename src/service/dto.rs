@@ -521,14 +521,20 @@ fn check_params(params: &Value) -> Result<(), ApiError> {
             ),
         ));
     }
-    crate::service::extract::from_value::<crate::learn::TrainOptions>(params.clone())
-        .map(|_| ())
+    let options = crate::service::extract::from_value::<crate::learn::TrainOptions>(params.clone())
         .map_err(|err| match err {
             ApiError::InvalidField { field, detail } => {
                 ApiError::invalid(format!("params.{field}"), detail)
             }
             other => other,
-        })
+        })?;
+    // The core's own bounds (epochs, grid sizes, budgets), checked before a job is queued.
+    options.check().map_err(|err| match err {
+        crate::learn::LearnError::InvalidOption { field, reason } => {
+            ApiError::invalid(format!("params.{field}"), reason)
+        }
+        other => ApiError::invalid("params", other.to_string()),
+    })
 }
 
 fn is_iso_date(text: &str) -> bool {

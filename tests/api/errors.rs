@@ -123,6 +123,16 @@ async fn bad_path_and_train_values(backend: Backend) {
     app.post_json("/train", &json!({"holdout_fraction": 2}))
         .await
         .assert_problem(422, Some("holdout_fraction"));
+    // Bounds of the learning core: a job that would run for ever is refused at once.
+    app.post_json("/train", &json!({"params": {"stage1_epochs": 1_000_000}}))
+        .await
+        .assert_problem(422, Some("params.stage1_epochs"));
+    app.post_json(
+        "/train",
+        &json!({"params": {"validation": {"fraction": 0.2, "rates": vec![0.001; 9]}}}),
+    )
+    .await
+    .assert_problem(422, Some("params.validation.rates"));
     app.post_json("/history", &json!({"route_data": {}}))
         .await
         .assert_problem(422, Some("actual_sequences"));
