@@ -606,13 +606,24 @@ components:
         status: {$ref: "#/components/schemas/JobStatus"}
         progress:
           type: object
+          description: >-
+            Live on the replica running the job, otherwise as it last wrote it (every new
+            phase at once, within a phase at most a second old). Phases in order: queued,
+            loading history, reading routes, training, `training <station>: <stage>` per
+            station, evaluating holdout, storing model, done. `done` of `total` counts
+            training's TSP calls, then (evaluating holdout) the holdout routes scored per
+            model; phases that count nothing keep the last count. `done` never exceeds
+            `total` nor decreases within a count; `total` may grow during training.
           required: [phase, epoch, done, total, eta_s]
           properties:
             phase: {type: string}
             epoch: {type: [integer, "null"]}
-            done: {type: integer}
-            total: {type: integer}
-            eta_s: {type: [number, "null"]}
+            done: {type: integer, minimum: 0}
+            total: {type: integer, minimum: 0}
+            eta_s:
+              type: [number, "null"]
+              minimum: 0
+              description: Seconds until `done` reaches `total` at the rate observed so far; null until at least 3% of the count and 3 s have been observed.
         metrics: {type: [object, "null"]}
         model_version: {type: [integer, "null"]}
         error: {type: [string, "null"]}

@@ -9,7 +9,7 @@ use crate::data::challenge::{
 };
 use crate::data::dataset::dataset_from_parts;
 use crate::data::travel_times_from_value;
-use crate::domain::{HistoricalRoute, RouteInstance, ZoneId};
+use crate::domain::{HistoricalRoute, RouteInstance, TravelMatrix, ZoneId};
 use crate::learn::{self, ModelParams, Router, StopMethod, TrainOptions, ZoneMethod};
 use crate::service::store::HistoryRecord;
 use crate::tsp::{DefaultSolver, Solution, SolveRequest, TspError, TspSolver};
@@ -120,6 +120,18 @@ pub struct TrainProgress {
     pub total: u64,
 }
 
+impl TrainProgress {
+    /// A phase that counts nothing (yet).
+    pub fn uncounted(phase: &str) -> TrainProgress {
+        TrainProgress {
+            phase: phase.to_owned(),
+            epoch: None,
+            done: 0,
+            total: 0,
+        }
+    }
+}
+
 /// A trained model, ready to store.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrainedModel {
@@ -166,7 +178,13 @@ pub trait RouteEngine: Send + Sync + 'static {
 
     /// The mean LMRRC score of `model` on `routes` (lower is better); `if_better`
     /// activation compares the new model with the active one on the same holdout.
-    fn score(&self, model: &Model, routes: &[HistoryRecord]) -> Result<f64, EngineError>;
+    /// Calls `progress(done, total)` with the routes scored so far of those it will score.
+    fn score(
+        &self,
+        model: &Model,
+        routes: &[HistoryRecord],
+        progress: &dyn Fn(u64, u64),
+    ) -> Result<f64, EngineError>;
 }
 
 /// The learning core behind the service.
@@ -257,6 +275,26 @@ pub fn historical_routes(
     Ok((dataset.routes, rejected))
 }
 
+/// The service's name of a core training phase, e.g. `training DBO1: zone orders`. Taken
+/// from the core's serde name, so a phase the core adds is named without a change here.
+fn training_phase(station: &str, phase: learn::train::Phase) -> String {
+    let name = match serde_json::to_value(phase) {
+        Ok(serde_json::Value::String(name)) => name,
+        _ => format!("{phase:?}"),
+    };
+    let mut words = String::with_capacity(name.len() + 2);
+    let mut previous = ' ';
+    for c in name.chars() {
+        // `stage1` reads `stage 1`, `zone_orders` reads `zone orders`.
+        if c.is_ascii_digit() && previous.is_ascii_alphabetic() {
+            words.push(' ');
+        }
+        words.push(if c == '_' { ' ' } else { c });
+        previous = c;
+    }
+    format!("training {station}: {words}")
+}
+
 impl RouteEngine for LearnEngine {
     fn route(
         &self,
@@ -303,6 +341,7 @@ impl RouteEngine for LearnEngine {
         let mut options: TrainOptions = serde_json::from_value(spec.params.clone())
             .map_err(|e| EngineError::BadInput(format!("params: {e}")))?;
         options.seed = spec.seed;
+        progress(TrainProgress::uncounted("reading routes"));
         let (routes, rejected) = historical_routes(history)?;
         if routes.is_empty() {
             return Err(EngineError::BadInput(format!(
@@ -310,9 +349,11 @@ impl RouteEngine for LearnEngine {
                 history.len()
             )));
         }
+        // Counting zones and preparing the first station come before the first report.
+        progress(TrainProgress::uncounted("training"));
         let report = |p: &learn::TrainProgress<'_>| {
             progress(TrainProgress {
-                phase: format!("{} {:?}", p.station, p.phase).to_lowercase(),
+                phase: training_phase(p.station, p.phase),
                 epoch: u32::try_from(p.epoch).ok(),
                 done: p.done as u64,
                 total: p.total as u64,
@@ -363,15 +404,23 @@ impl RouteEngine for LearnEngine {
 
     /// Mean LMRRC route score (sop, default budget) over the holdout routes that have travel
     /// times (the score needs them).
-    fn score(&self, model: &Model, routes: &[HistoryRecord]) -> Result<f64, EngineError> {
+    fn score(
+        &self,
+        model: &Model,
+        routes: &[HistoryRecord],
+        progress: &dyn Fn(u64, u64),
+    ) -> Result<f64, EngineError> {
         let (routes, _) = historical_routes(routes)?;
         let router = Router::new(model, &self.solver);
         let options = learn::RouteOptions::default();
+        let scored: Vec<(&HistoricalRoute, &TravelMatrix)> = routes
+            .iter()
+            .filter_map(|route| Some((route, route.instance.travel()?)))
+            .collect();
+        let total = scored.len() as u64;
+        progress(0, total);
         let mut scores = Vec::new();
-        for route in &routes {
-            let Some(matrix) = route.instance.travel() else {
-                continue;
-            };
+        for (route, matrix) in scored {
             let plan = router
                 .route(&route.instance, &options, None)
                 .map_err(|e| EngineError::Failed(e.to_string()))?;
@@ -380,6 +429,7 @@ impl RouteEngine for LearnEngine {
                 &plan.order,
                 matrix,
             ));
+            progress(scores.len() as u64, total);
         }
         if scores.is_empty() {
             return Err(EngineError::BadInput(

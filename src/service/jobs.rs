@@ -4,10 +4,13 @@
 
 use super::dto::{Activation, ProgressDto, TrainRequest, DEFAULT_HOLDOUT};
 use super::engine::{
-    parse_model, EngineError, RouteEngine, TrainProgress, TrainSpec, TrainedModel,
+    parse_model, EngineError, Model, RouteEngine, TrainProgress, TrainSpec, TrainedModel,
 };
+use super::progress::{progress, Count, Meter, Report};
 use super::state::{serve_model, ModelSlot, ServedModel};
-use super::store::{HistoryFilter, HistoryRecord, JobEnd, JobStatus, NewModel, Store, StoreError};
+use super::store::{
+    HistoryFilter, HistoryRecord, JobEnd, JobStatus, NewModel, Store, StoreError, INITIAL_PROGRESS,
+};
 use super::telemetry::{TRAINING_JOBS_FINISHED, TRAINING_JOBS_RUNNING, TRAINING_PROGRESS};
 use rand::seq::SliceRandom;
 use std::collections::HashMap;
@@ -20,7 +23,8 @@ use tokio::runtime::Handle;
 
 /// A job interrupted by this many restarts is failed instead of re-queued.
 pub const MAX_ATTEMPTS: i64 = 3;
-/// Progress is written to the store at most this often (it is always live in memory).
+/// Progress is written to the store at most this often within a phase (it is always live
+/// in memory, and a new phase is written at once): what other replicas show.
 const PERSIST_EVERY: Duration = Duration::from_secs(1);
 
 /// A running job's in-memory state.
@@ -175,19 +179,21 @@ fn run_job(context: &Context, id: &str) -> Result<(), StoreError> {
     let live = Arc::new(LiveJob {
         stop: Arc::new(AtomicBool::new(row.cancel_requested)),
         user_cancelled: AtomicBool::new(row.cancel_requested),
-        progress: Mutex::new(progress_dto("loading history", None, 0, 0, None)),
+        progress: Mutex::new(progress(LOADING, None, 0, 0, None)),
     });
     lock(&context.live).insert(id.to_owned(), live.clone());
     metrics::gauge!(TRAINING_JOBS_RUNNING).increment(1.0);
     tracing::info!(job_id = %id, attempt = row.attempts, "training job started");
-    let outcome = train(context, id, &row.request, &live);
+    let reporter = Reporter::new(context, id, &live);
+    let outcome = train(context, id, &row.request, &reporter);
     lock(&context.live).remove(id);
     metrics::gauge!(TRAINING_JOBS_RUNNING).decrement(1.0);
     let status = match outcome {
         Ok(Finished::Model) => JobStatus::Succeeded,
-        Ok(Finished::Stopped) => stopped(context, id, &live)?,
+        Ok(Finished::Stopped) => stopped(context, id, &reporter)?,
         Err(reason) => {
-            rt.block_on(store.end_job(id, &ended(JobStatus::Failed, Some(reason.clone()))))?;
+            let end = ended(JobStatus::Failed, Some(reason.clone()), &reporter);
+            rt.block_on(store.end_job(id, &end))?;
             tracing::warn!(job_id = %id, error = %reason, "training job failed");
             JobStatus::Failed
         }
@@ -196,22 +202,29 @@ fn run_job(context: &Context, id: &str) -> Result<(), StoreError> {
     Ok(())
 }
 
-fn ended(status: JobStatus, error: Option<String>) -> JobEnd {
+/// The end of a job without a model: a re-queued job shows `queued` again, one that stopped
+/// shows where it was (without an ETA).
+fn ended(status: JobStatus, error: Option<String>, reporter: &Reporter<'_>) -> JobEnd {
+    let progress = match status {
+        JobStatus::Queued => INITIAL_PROGRESS.to_owned(),
+        _ => reporter.final_progress(None),
+    };
     JobEnd {
         status,
         error,
         metrics: None,
+        progress,
     }
 }
 
 /// A stopped job is cancelled when a user asked, and re-queued when shutdown stopped it.
-fn stopped(context: &Context, id: &str, live: &LiveJob) -> Result<JobStatus, StoreError> {
-    let status = if live.user_cancelled.load(Ordering::SeqCst) {
+fn stopped(context: &Context, id: &str, reporter: &Reporter<'_>) -> Result<JobStatus, StoreError> {
+    let status = if reporter.live.user_cancelled.load(Ordering::SeqCst) {
         JobStatus::Cancelled
     } else {
         JobStatus::Queued
     };
-    let end = ended(status, None);
+    let end = ended(status, None, reporter);
     context.runtime.block_on(context.store.end_job(id, &end))?;
     tracing::info!(job_id = %id, status = status.as_str(), "training job stopped");
     Ok(status)
@@ -222,8 +235,22 @@ enum Finished {
     Stopped,
 }
 
-fn train(context: &Context, id: &str, request: &str, live: &LiveJob) -> Result<Finished, String> {
+/// The phases the job itself reports (the engine names the training ones).
+const LOADING: &str = "loading history";
+const EVALUATING: &str = "evaluating holdout";
+const STORING: &str = "storing model";
+/// A succeeded job's last phase.
+const DONE: &str = "done";
+
+fn train(
+    context: &Context,
+    id: &str,
+    request: &str,
+    reporter: &Reporter<'_>,
+) -> Result<Finished, String> {
     let rt = &context.runtime;
+    let stop = &reporter.live.stop;
+    reporter.report(None, TrainProgress::uncounted(LOADING));
     let request: TrainRequest = serde_json::from_str(request)
         .map_err(|err| format!("stored request is unreadable: {err}"))?;
     let filter = HistoryFilter {
@@ -251,76 +278,135 @@ fn train(context: &Context, id: &str, request: &str, live: &LiveJob) -> Result<F
         seed,
         speed_m_per_s: context.speed_m_per_s,
     };
-    let reporter = Reporter::new(context, id, live);
-    let report = |p: TrainProgress| reporter.report(p);
-    let trained = context.engine.train(&training, &spec, &report, &live.stop);
-    if live.stop.load(Ordering::SeqCst) {
+    let report = |p: TrainProgress| reporter.report(Some(Count::Training), p);
+    let trained = context.engine.train(&training, &spec, &report, stop);
+    if stop.load(Ordering::SeqCst) {
         return Ok(Finished::Stopped);
     }
     let trained = trained.map_err(|err| err.to_string())?;
-    reporter.report(TrainProgress {
-        phase: "evaluating holdout".into(),
-        epoch: None,
-        done: 0,
-        total: holdout.len() as u64,
-    });
-    publish(context, id, &request, trained, &holdout, training.len())?;
+    let model = parse_model(&trained.artifact_json).map_err(|e| format!("trained model: {e}"))?;
+    let current = context.model.load_full();
+    let scores = holdout_scores(context, &model, current.as_deref(), &holdout, reporter)?;
+    if stop.load(Ordering::SeqCst) {
+        return Ok(Finished::Stopped);
+    }
+    let activate = activation(&request, current.is_some(), scores);
+    let trained = Trained {
+        model,
+        stored: trained,
+        scores,
+        activate,
+    };
+    publish(
+        context,
+        id,
+        trained,
+        holdout.len(),
+        training.len(),
+        reporter,
+    )?;
     Ok(Finished::Model)
 }
 
-/// Stores the model, deciding activation by the policy, and serves it when activated.
-fn publish(
+/// The holdout scores of the new model and of the active one (`None`: not scored), counted
+/// as their own phase: every holdout route the engine scores, for each model.
+fn holdout_scores(
     context: &Context,
-    id: &str,
-    request: &TrainRequest,
-    trained: TrainedModel,
+    new: &Model,
+    current: Option<&ServedModel>,
     holdout: &[HistoryRecord],
-    training_routes: usize,
-) -> Result<(), String> {
-    let engine = &context.engine;
-    let model = parse_model(&trained.artifact_json).map_err(|e| format!("trained model: {e}"))?;
+    reporter: &Reporter<'_>,
+) -> Result<(Option<f64>, Option<f64>), String> {
+    if holdout.is_empty() {
+        return Ok((None, None));
+    }
+    let models = 1 + u64::from(current.is_some());
+    let score = |k: u64, model: &Model| {
+        let report = |done: u64, total: u64| {
+            let p = TrainProgress {
+                phase: EVALUATING.into(),
+                epoch: None,
+                done: k * total + done,
+                total: models * total,
+            };
+            reporter.report(Some(Count::Holdout), p);
+        };
+        context.engine.score(model, holdout, &report)
+    };
     // A holdout without travel times cannot be scored: no score, not a failed job.
-    let new_score = match (!holdout.is_empty()).then(|| engine.score(&model, holdout)) {
-        None | Some(Err(EngineError::BadInput(_))) => None,
-        Some(Ok(score)) => Some(score),
-        Some(Err(e)) => return Err(format!("scoring the new model: {e}")),
+    let new_score = match score(0, new) {
+        Err(EngineError::BadInput(_)) => None,
+        Ok(score) => Some(score),
+        Err(e) => return Err(format!("scoring the new model: {e}")),
     };
-    let current = context.model.load_full();
-    let current_score = match (&current, holdout.is_empty()) {
-        (Some(served), false) => engine.score(&served.model, holdout).ok(),
-        _ => None,
-    };
-    let activate = match request.activate.unwrap_or_default() {
+    let current_score = current.and_then(|served| score(1, &served.model).ok());
+    Ok((new_score, current_score))
+}
+
+/// The activation policy, given the new and the active model's holdout scores.
+fn activation(
+    request: &TrainRequest,
+    has_current: bool,
+    scores: (Option<f64>, Option<f64>),
+) -> bool {
+    match request.activate.unwrap_or_default() {
         Activation::Always => true,
         Activation::Never => false,
-        Activation::IfBetter => match (new_score, current_score) {
-            (_, None) => current.is_none() || new_score.is_some(),
+        Activation::IfBetter => match scores {
+            (new_score, None) => !has_current || new_score.is_some(),
             (Some(new), Some(old)) => new < old,
             (None, Some(_)) => false,
         },
-    };
+    }
+}
+
+/// A trained and evaluated model, with the activation decided.
+struct Trained {
+    model: Model,
+    stored: TrainedModel,
+    scores: (Option<f64>, Option<f64>),
+    activate: bool,
+}
+
+/// Stores the model (and the job's success) and serves it when activated.
+fn publish(
+    context: &Context,
+    id: &str,
+    trained: Trained,
+    holdout_routes: usize,
+    training_routes: usize,
+    reporter: &Reporter<'_>,
+) -> Result<(), String> {
+    reporter.report(None, TrainProgress::uncounted(STORING));
+    let Trained {
+        model,
+        stored,
+        scores: (new_score, current_score),
+        activate,
+    } = trained;
     let metrics = serde_json::json!({
         "training_routes": training_routes,
-        "holdout_routes": holdout.len(),
+        "holdout_routes": holdout_routes,
         "holdout_score": new_score,
         "active_model_holdout_score": current_score,
         "activated": activate,
-        "training": trained.metrics,
+        "training": stored.metrics,
     });
+    let metrics = metrics.to_string();
     let new = NewModel {
-        format_version: trained.format_version,
+        format_version: stored.format_version,
         job_id: Some(id.to_owned()),
-        metadata: trained.metadata.to_string(),
-        metrics: metrics.to_string(),
-        artifact: trained.artifact_json,
+        metadata: stored.metadata.to_string(),
+        metrics: metrics.clone(),
+        artifact: stored.artifact_json,
     };
+    let progress = reporter.final_progress(Some(DONE));
+    let finish = context
+        .store
+        .finish_job_with_model(id, &new, activate, &metrics, &progress);
     let version = context
         .runtime
-        .block_on(
-            context
-                .store
-                .finish_job_with_model(id, &new, activate, &metrics.to_string()),
-        )
+        .block_on(finish)
         .map_err(|e| e.to_string())?;
     tracing::info!(job_id = %id, version, activate, "training job stored a model");
     if activate {
@@ -349,29 +435,15 @@ fn split(
     (routes, holdout)
 }
 
-fn progress_dto(
-    phase: &str,
-    epoch: Option<u32>,
-    done: u64,
-    total: u64,
-    eta_s: Option<f64>,
-) -> ProgressDto {
-    ProgressDto {
-        phase: phase.to_owned(),
-        epoch,
-        done,
-        total,
-        eta_s,
-    }
-}
-
-/// Turns engine progress into live progress, an ETA, a metric and throttled store writes.
+/// Turns engine progress into shown progress (see [`Meter`]), a metric, and store writes:
+/// at once on a new phase, throttled within one.
 struct Reporter<'a> {
     context: &'a Context,
     id: &'a str,
     live: &'a LiveJob,
-    phase_started: Mutex<(String, Instant)>,
-    last_persist: Mutex<Option<Instant>>,
+    meter: Mutex<Meter>,
+    /// When progress was last written, and in which phase.
+    persisted: Mutex<Option<(Instant, String)>>,
 }
 
 impl<'a> Reporter<'a> {
@@ -380,42 +452,53 @@ impl<'a> Reporter<'a> {
             context,
             id,
             live,
-            phase_started: Mutex::new((String::new(), Instant::now())),
-            last_persist: Mutex::new(None),
+            meter: Mutex::default(),
+            persisted: Mutex::new(None),
         }
     }
 
-    fn report(&self, p: TrainProgress) {
-        let eta_s = {
-            let mut phase = lock(&self.phase_started);
-            let changed = phase.0 != p.phase;
-            if changed {
-                *phase = (p.phase.clone(), Instant::now());
-            }
-            let elapsed = phase.1.elapsed().as_secs_f64();
-            (p.done > 0 && p.total >= p.done && !changed)
-                .then(|| elapsed / p.done as f64 * (p.total - p.done) as f64)
+    fn report(&self, count: Option<Count>, p: TrainProgress) {
+        let report = Report {
+            phase: &p.phase,
+            epoch: p.epoch,
+            count,
+            done: p.done,
+            total: p.total,
         };
-        let dto = progress_dto(&p.phase, p.epoch, p.done, p.total, eta_s);
-        if p.total > 0 {
-            metrics::gauge!(TRAINING_PROGRESS).set(p.done as f64 / p.total as f64);
+        let dto = lock(&self.meter).show(&report, Instant::now());
+        if dto.total > 0 {
+            metrics::gauge!(TRAINING_PROGRESS).set(dto.done as f64 / dto.total as f64);
         }
         *lock(&self.live.progress) = dto.clone();
-        let due = {
-            let mut last = lock(&self.last_persist);
-            let due = last.is_none_or(|t| t.elapsed() >= PERSIST_EVERY);
-            if due {
-                *last = Some(Instant::now());
-            }
-            due
-        };
-        if due {
+        if self.persist_due(&dto.phase) {
             let json = serde_json::to_string(&dto).unwrap_or_default();
             let write = self.context.store.update_job_progress(self.id, &json);
             if let Err(err) = self.context.runtime.block_on(write) {
                 tracing::warn!(job_id = %self.id, error = %err, "could not persist progress");
             }
         }
+    }
+
+    fn persist_due(&self, phase: &str) -> bool {
+        let mut last = lock(&self.persisted);
+        let due = last
+            .as_ref()
+            .is_none_or(|(at, written)| written != phase || at.elapsed() >= PERSIST_EVERY);
+        if due {
+            *last = Some((Instant::now(), phase.to_owned()));
+        }
+        due
+    }
+
+    /// The progress a job ends with, as JSON: where it was, in `phase` when given, no ETA.
+    fn final_progress(&self, phase: Option<&str>) -> String {
+        let mut last = lock(&self.live.progress).clone();
+        if let Some(phase) = phase {
+            last.phase = phase.to_owned();
+        }
+        last.epoch = None;
+        last.eta_s = None;
+        serde_json::to_string(&last).unwrap_or_else(|_| INITIAL_PROGRESS.to_owned())
     }
 }
 

@@ -12,6 +12,7 @@ pub mod error;
 pub mod extract;
 pub mod http;
 pub mod jobs;
+pub mod progress;
 pub mod startup;
 pub mod state;
 pub mod store;

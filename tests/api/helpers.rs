@@ -350,14 +350,17 @@ fn dechunk(mut data: &[u8]) -> Vec<u8> {
 }
 
 /// A test double of the learning core (the service's machinery is what these tests
-/// exercise): training reports progress until released or cancelled; routing visits
-/// the stops in request order, optionally waiting until released.
+/// exercise): training reports progress until released or cancelled; scoring reports
+/// its routes, optionally waiting until released; routing visits the stops in request
+/// order, optionally waiting until released.
 #[derive(Debug, Default)]
 pub struct TestEngine {
     /// While false, `train` keeps running (reporting progress) until cancelled.
     pub release_training: AtomicBool,
     /// While true, `route` waits until it turns false.
     pub hold_routes: AtomicBool,
+    /// While true, `score` waits (having reported none of its routes scored).
+    pub hold_scoring: AtomicBool,
     pub score: f64,
 }
 
@@ -377,10 +380,7 @@ impl RouteEngine for TestEngine {
         instance: &RouteInstance,
         options: &RouteOptions,
     ) -> Result<RouteOutcome, EngineError> {
-        let deadline = Instant::now() + Duration::from_secs(10);
-        while self.hold_routes.load(Ordering::SeqCst) && Instant::now() < deadline {
-            std::thread::sleep(Duration::from_millis(5));
-        }
+        wait_while(&self.hold_routes);
         let _ = options;
         Ok(RouteOutcome {
             sequence: (0..instance.len()).collect(),
@@ -407,7 +407,7 @@ impl RouteEngine for TestEngine {
             assert!(Instant::now() < deadline, "test engine was never released");
             done = (done + 1).min(history.len() as u64);
             progress(TrainProgress {
-                phase: "stage 1".into(),
+                phase: "training DBO1: stage 1".into(),
                 epoch: Some(1),
                 done,
                 total: history.len() as u64,
@@ -422,8 +422,27 @@ impl RouteEngine for TestEngine {
         })
     }
 
-    fn score(&self, _: &Model, _: &[HistoryRecord]) -> Result<f64, EngineError> {
+    fn score(
+        &self,
+        _: &Model,
+        routes: &[HistoryRecord],
+        progress: &dyn Fn(u64, u64),
+    ) -> Result<f64, EngineError> {
+        let total = routes.len() as u64;
+        progress(0, total);
+        wait_while(&self.hold_scoring);
+        for done in 1..=total {
+            progress(done, total);
+        }
         Ok(self.score)
+    }
+}
+
+/// Waits while `flag` is set, 10 s at most.
+fn wait_while(flag: &AtomicBool) {
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while flag.load(Ordering::SeqCst) && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(5));
     }
 }
 

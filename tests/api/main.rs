@@ -9,6 +9,7 @@ mod helpers;
 mod history;
 mod learn_cycle;
 mod models;
+mod progress;
 mod route;
 mod score;
 mod train;

@@ -37,7 +37,7 @@ async fn train_poll_cancel_and_succeed(backend: Backend) {
             j["status"] == "running" && j["progress"]["done"].as_u64() > Some(0)
         })
         .await;
-    assert_eq!(running["progress"]["phase"], "stage 1");
+    assert_eq!(running["progress"]["phase"], "training DBO1: stage 1");
     let c = app.delete(&format!("/train/{id}")).await;
     assert!(c.status == 202 || c.status == 200, "{}", c.text());
     let cancelled = app

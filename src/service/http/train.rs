@@ -111,8 +111,10 @@ fn no_job(id: &str) -> ApiError {
 }
 
 fn response(state: &AppState, job: JobRow) -> JobResponse {
+    // Live when this replica runs the job; otherwise what the replica running it (or the
+    // one that ran it) last wrote.
     let stored: Option<ProgressDto> = serde_json::from_str(&job.progress).ok();
-    let progress = state
+    let mut progress = state
         .jobs
         .live_progress(&job.id)
         .filter(|_| job.status == JobStatus::Running)
@@ -124,6 +126,8 @@ fn response(state: &AppState, job: JobRow) -> JobResponse {
             total: 0,
             eta_s: None,
         });
+    // Rows written by other (e.g. older) replicas are not trusted to keep done <= total.
+    progress.done = progress.done.min(progress.total);
     let json = |text: &str| serde_json::from_str(text).unwrap_or(serde_json::Value::Null);
     JobResponse {
         job_id: job.id,

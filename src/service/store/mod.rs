@@ -420,7 +420,7 @@ impl Store {
         with_pool!(self, pool => {
             sqlx::query(
                 "UPDATE training_jobs SET status = $2, error = $3, metrics = $4, \
-                 finished_at_ms = $5, updated_at_ms = $6 WHERE id = $1",
+                 finished_at_ms = $5, updated_at_ms = $6, progress = $7 WHERE id = $1",
             )
             .bind(id)
             .bind(end.status.as_str())
@@ -428,6 +428,7 @@ impl Store {
             .bind(&end.metrics)
             .bind(finished)
             .bind(now)
+            .bind(&end.progress)
             .execute(pool)
             .await
             .map(|r| r.rows_affected())
@@ -436,13 +437,15 @@ impl Store {
     }
 
     /// Ends a job with its model, in one transaction: the model row, the optional
-    /// activation and the job's `succeeded` status are written together or not at all.
+    /// activation and the job's `succeeded` status (with its last progress) are written
+    /// together or not at all.
     pub async fn finish_job_with_model(
         &self,
         id: &str,
         model: &NewModel,
         activate: bool,
         job_metrics: &str,
+        progress: &str,
     ) -> Result<i64, StoreError> {
         let now = now_ms();
         let version = with_pool!(self, pool => {
@@ -450,12 +453,14 @@ impl Store {
             let version = insert_model!(&mut tx, model, activate, now);
             sqlx::query(
                 "UPDATE training_jobs SET status = 'succeeded', model_version = $2, \
-                 metrics = $3, error = NULL, finished_at_ms = $4, updated_at_ms = $4 WHERE id = $1",
+                 metrics = $3, error = NULL, finished_at_ms = $4, updated_at_ms = $4, \
+                 progress = $5 WHERE id = $1",
             )
             .bind(id)
             .bind(version)
             .bind(job_metrics)
             .bind(now)
+            .bind(progress)
             .execute(&mut *tx)
             .await?;
             tx.commit().await?;
@@ -491,9 +496,9 @@ impl Store {
         self.get_job(id).await
     }
 
-    /// At startup: jobs left `running` by a process that died go back to the queue, or fail
-    /// once they have been interrupted `max_attempts` times. Returns the queued job ids,
-    /// oldest first.
+    /// At startup: jobs left `running` by a process that died go back to the queue (showing
+    /// `queued` progress again), or fail once they have been interrupted `max_attempts`
+    /// times. Returns the queued job ids, oldest first.
     pub async fn recover_jobs(&self, max_attempts: i64) -> Result<Vec<String>, StoreError> {
         let now = now_ms();
         let rows: Vec<(String,)> = with_pool!(self, pool => {
@@ -510,9 +515,11 @@ impl Store {
             .await?;
             sqlx::query(
                 "UPDATE training_jobs SET status = CASE WHEN cancel_requested THEN 'cancelled' \
-                 ELSE 'queued' END, updated_at_ms = $1 WHERE status = 'running'",
+                 ELSE 'queued' END, progress = CASE WHEN cancel_requested THEN progress \
+                 ELSE $2 END, updated_at_ms = $1 WHERE status = 'running'",
             )
             .bind(now)
+            .bind(INITIAL_PROGRESS)
             .execute(&mut *tx)
             .await?;
             let rows = sqlx::query_as(

@@ -250,6 +250,8 @@ pub struct JobEnd {
     pub status: JobStatus,
     pub error: Option<String>,
     pub metrics: Option<String>,
+    /// The progress JSON the job keeps.
+    pub progress: String,
 }
 
 /// What [`super::Store::create_job`] did.
