@@ -289,7 +289,7 @@ paths:
         "500": {$ref: "#/components/responses/Internal"}
     delete:
       operationId: cancelTrainingJob
-      summary: Cancel a job (at once when queued; a running job stops at its next check).
+      summary: Cancel a job (at once when queued; a running job stops at its next check, within about a second on whichever replica runs it).
       parameters:
         - {$ref: "#/components/parameters/JobId"}
       responses:

@@ -26,6 +26,8 @@ pub const MAX_ATTEMPTS: i64 = 3;
 /// Progress is written to the store at most this often within a phase (it is always live
 /// in memory, and a new phase is written at once): what other replicas show.
 const PERSIST_EVERY: Duration = Duration::from_secs(1);
+/// How often a running job reads the store for a cancel requested on another replica.
+const CANCEL_POLL: Duration = Duration::from_secs(1);
 
 /// A running job's in-memory state.
 #[derive(Debug)]
@@ -34,6 +36,14 @@ pub struct LiveJob {
     stop: Arc<AtomicBool>,
     user_cancelled: AtomicBool,
     progress: Mutex<ProgressDto>,
+}
+
+impl LiveJob {
+    /// A user's cancel, from a `DELETE` on this replica or one recorded in the store.
+    fn cancel(&self) {
+        self.user_cancelled.store(true, Ordering::SeqCst);
+        self.stop.store(true, Ordering::SeqCst);
+    }
 }
 
 type LiveMap = Arc<Mutex<HashMap<String, Arc<LiveJob>>>>;
@@ -125,8 +135,7 @@ impl JobRunner {
     pub fn cancel(&self, id: &str) -> bool {
         match lock(&self.live).get(id) {
             Some(job) => {
-                job.user_cancelled.store(true, Ordering::SeqCst);
-                job.stop.store(true, Ordering::SeqCst);
+                job.cancel();
                 true
             }
             None => false,
@@ -182,10 +191,12 @@ fn run_job(context: &Context, id: &str) -> Result<(), StoreError> {
         progress: Mutex::new(progress(LOADING, None, 0, 0, None)),
     });
     lock(&context.live).insert(id.to_owned(), live.clone());
+    let watch = rt.spawn(watch_cancel(store.clone(), id.to_owned(), live.clone()));
     metrics::gauge!(TRAINING_JOBS_RUNNING).increment(1.0);
     tracing::info!(job_id = %id, attempt = row.attempts, "training job started");
     let reporter = Reporter::new(context, id, &live);
     let outcome = train(context, id, &row.request, &reporter);
+    watch.abort();
     lock(&context.live).remove(id);
     metrics::gauge!(TRAINING_JOBS_RUNNING).decrement(1.0);
     let status = match outcome {
@@ -200,6 +211,23 @@ fn run_job(context: &Context, id: &str) -> Result<(), StoreError> {
     };
     metrics::counter!(TRAINING_JOBS_FINISHED, "status" => status.as_str()).increment(1);
     Ok(())
+}
+
+/// Sets the job's cancel flag once the store says a user asked: a `DELETE` may reach any
+/// replica, and only this one can stop the job.
+async fn watch_cancel(store: Store, id: String, live: Arc<LiveJob>) {
+    let mut ticks = tokio::time::interval(CANCEL_POLL);
+    loop {
+        ticks.tick().await;
+        match store.cancel_requested(&id).await {
+            Ok(true) => {
+                live.cancel();
+                return;
+            }
+            Ok(false) => {}
+            Err(err) => tracing::warn!(job_id = %id, error = %err, "could not read cancel flag"),
+        }
+    }
 }
 
 /// The end of a job without a model: a re-queued job shows `queued` again, one that stopped

@@ -124,8 +124,14 @@ impl Drop for TestDb {
     }
 }
 
-pub struct TestApp {
+/// Real HTTP requests to one server.
+pub struct Client {
     pub addr: SocketAddr,
+}
+
+/// The service built and run in this test process.
+pub struct TestApp {
+    client: Client,
     pub store: Store,
     shutdown: Shutdown,
     server: Option<tokio::task::JoinHandle<std::io::Result<()>>>,
@@ -156,7 +162,7 @@ pub async fn spawn_with(config: ServiceConfig, engine: Arc<dyn RouteEngine>) -> 
     let shutdown = app.shutdown_handle();
     let server = tokio::spawn(app.run_until_stopped());
     TestApp {
-        addr,
+        client: Client { addr },
         store,
         shutdown,
         server: Some(server),
@@ -171,7 +177,82 @@ impl TestApp {
             let _ = tokio::time::timeout(Duration::from_secs(10), server).await;
         }
     }
+}
 
+impl std::ops::Deref for TestApp {
+    type Target = Client;
+
+    fn deref(&self) -> &Client {
+        &self.client
+    }
+}
+
+/// `routelore serve` in a process of its own (another replica on the same database), killed
+/// when dropped.
+pub struct ServerProcess {
+    client: Client,
+    child: std::process::Child,
+}
+
+impl ServerProcess {
+    /// Starts the binary on a free port and waits until it says where it listens.
+    pub fn start(database_url: &str) -> ServerProcess {
+        use std::io::BufRead;
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_routelore"))
+            .args([
+                "serve",
+                "--bind",
+                "127.0.0.1:0",
+                "--database-url",
+                database_url,
+            ])
+            .env("RUST_LOG", "info")
+            .stdout(std::process::Stdio::piped())
+            .spawn()
+            .expect("start routelore serve");
+        let stdout = child.stdout.take().expect("stdout");
+        let (sender, receiver) = std::sync::mpsc::channel();
+        // Reads the log to the end, so the server never blocks on a full pipe.
+        std::thread::spawn(move || {
+            for line in std::io::BufReader::new(stdout)
+                .lines()
+                .map_while(Result::ok)
+            {
+                let log: Value = serde_json::from_str(&line).unwrap_or_default();
+                if log["fields"]["message"] == "routelore listening" {
+                    let _ = sender.send(log["fields"]["addr"].as_str().map(str::to_owned));
+                }
+            }
+        });
+        let addr = receiver
+            .recv_timeout(Duration::from_secs(30))
+            .ok()
+            .flatten()
+            .and_then(|a| a.parse().ok())
+            .expect("the server logs its address");
+        ServerProcess {
+            client: Client { addr },
+            child,
+        }
+    }
+}
+
+impl std::ops::Deref for ServerProcess {
+    type Target = Client;
+
+    fn deref(&self) -> &Client {
+        &self.client
+    }
+}
+
+impl Drop for ServerProcess {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Client {
     pub async fn get(&self, path: &str) -> Response {
         request(self.addr, "GET", path, &[], None).await
     }

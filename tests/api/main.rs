@@ -10,6 +10,7 @@ mod history;
 mod learn_cycle;
 mod models;
 mod progress;
+mod replicas;
 mod route;
 mod score;
 mod train;

@@ -397,6 +397,17 @@ impl Store {
         Ok(done == 1)
     }
 
+    /// Whether a user asked the job to stop (on any replica); false for an unknown job.
+    pub async fn cancel_requested(&self, id: &str) -> Result<bool, StoreError> {
+        let row: Option<(bool,)> = with_pool!(self, pool => {
+            sqlx::query_as("SELECT cancel_requested FROM training_jobs WHERE id = $1")
+                .bind(id)
+                .fetch_optional(pool)
+                .await
+        })?;
+        Ok(row.is_some_and(|(requested,)| requested))
+    }
+
     pub async fn update_job_progress(&self, id: &str, progress: &str) -> Result<(), StoreError> {
         with_pool!(self, pool => {
             sqlx::query(
