@@ -544,6 +544,7 @@ components:
         unchanged: {type: integer}
         rejected:
           type: array
+          description: Routes not stored, because training would not read them (the challenge readers' checks, e.g. a driven order that is not a permutation of the stops, a stop without finite coordinates, an unknown route_score).
           items:
             type: object
             required: [route_id, reason]

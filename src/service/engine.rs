@@ -7,7 +7,7 @@
 use crate::data::challenge::{
     actual_positions_from_value, route_data_from_value, PackageData, RouteData, SequencePositions,
 };
-use crate::data::dataset::dataset_from_parts;
+use crate::data::dataset::{dataset_from_parts, DataFile, Dataset};
 use crate::data::travel_times_from_value;
 use crate::domain::{HistoricalRoute, RouteInstance, TravelMatrix, ZoneId};
 use crate::learn::{self, ModelParams, Router, StopMethod, TrainOptions, ZoneMethod};
@@ -246,6 +246,34 @@ impl TspSolver for CapWatch<'_> {
 pub fn historical_routes(
     records: &[HistoryRecord],
 ) -> Result<(Vec<HistoricalRoute>, usize), EngineError> {
+    let dataset = read_records(records)?;
+    let rejected = records.len().saturating_sub(dataset.routes.len());
+    Ok((dataset.routes, rejected))
+}
+
+/// One stored route as training will read it, or why training would drop it: what
+/// `POST /history` checks before storing.
+pub fn historical_route(record: &HistoryRecord) -> Result<HistoricalRoute, String> {
+    let dataset = read_records(std::slice::from_ref(record)).map_err(|e| e.to_string())?;
+    if let Some(route) = dataset.routes.into_iter().next() {
+        return Ok(route);
+    }
+    // Problems in the other files drop only a matrix or a stop's extras, not the route.
+    let reasons: Vec<String> = dataset
+        .issues
+        .iter()
+        .filter(|issue| matches!(issue.file, DataFile::RouteData | DataFile::ActualSequences))
+        .map(|issue| format!("{}: {}", issue.file.file_name(), issue.problem))
+        .collect();
+    Err(if reasons.is_empty() {
+        "the challenge readers do not accept this route".to_owned()
+    } else {
+        reasons.join("; ")
+    })
+}
+
+/// The stored routes' slices of each challenge file, joined and read as the files are.
+fn read_records(records: &[HistoryRecord]) -> Result<Dataset, EngineError> {
     let mut route_data = serde_json::Map::new();
     let mut actual = serde_json::Map::new();
     let mut travel = serde_json::Map::new();
@@ -270,9 +298,12 @@ pub fn historical_routes(
     let travel = travel_times_from_value(&travel.into()).map_err(bad)?;
     let packages: PackageData = serde_json::from_value(packages.into())
         .map_err(|e| EngineError::Failed(format!("package_data: {e}")))?;
-    let dataset = dataset_from_parts(&route_data, &actual, travel, Some(&packages));
-    let rejected = records.len().saturating_sub(dataset.routes.len());
-    Ok((dataset.routes, rejected))
+    Ok(dataset_from_parts(
+        &route_data,
+        &actual,
+        travel,
+        Some(&packages),
+    ))
 }
 
 /// The service's name of a core training phase, e.g. `training DBO1: zone orders`. Taken

@@ -1,9 +1,11 @@
 use crate::backend_tests;
 use crate::helpers::{sample_history, spawn_app, Backend, TestDb};
+use serde_json::{json, Value};
 
 backend_tests!(
     history_is_idempotent_by_route_id,
-    bad_routes_are_rejected_one_by_one
+    bad_routes_are_rejected_one_by_one,
+    routes_training_would_drop_are_rejected_at_upload
 );
 
 async fn history_is_idempotent_by_route_id(backend: Backend) {
@@ -36,12 +38,7 @@ async fn bad_routes_are_rejected_one_by_one(backend: Backend) {
     let db = TestDb::new(backend).await;
     let app = spawn_app(&db).await;
     let mut body = sample_history();
-    let ids: Vec<String> = body["route_data"]
-        .as_object()
-        .unwrap()
-        .keys()
-        .cloned()
-        .collect();
+    let ids = route_ids(&body);
     // Route 0: no driven order. Route 1: a stop placed twice.
     body["actual_sequences"]
         .as_object_mut()
@@ -63,4 +60,99 @@ async fn bad_routes_are_rejected_one_by_one(backend: Backend) {
             && x["reason"].as_str().unwrap().contains("actual")));
     assert!(rejected.iter().any(|x| x["route_id"] == ids[1].as_str()));
     app.stop().await;
+}
+
+/// A route the challenge readers would drop at training is rejected at upload, with the
+/// readers' reason; the rest is stored, each with travel times only if training gets them.
+async fn routes_training_would_drop_are_rejected_at_upload(backend: Backend) {
+    let db = TestDb::new(backend).await;
+    let app = spawn_app(&db).await;
+    let mut body = sample_history();
+    let ids = route_ids(&body);
+    // Copies under new ids: one with a coordinate of the wrong type, two to keep valid.
+    for (from, to) in [(0, "R-wrong-type"), (1, "R-no-matrix"), (2, "R-valid")] {
+        for part in ["route_data", "actual_sequences", "travel_times"] {
+            let copy = body[part][&ids[from]].clone();
+            body[part][to] = copy;
+        }
+    }
+    let stops = |body: &Value, id: &str| -> Vec<String> {
+        let actual = body["actual_sequences"][id]["actual"].as_object().unwrap();
+        actual.keys().cloned().collect()
+    };
+    let dropoff = |body: &Value, id: &str| -> String {
+        let stops = body["route_data"][id]["stops"].as_object().unwrap();
+        let (stop, _) = stops.iter().find(|(_, s)| s["type"] != "Station").unwrap();
+        stop.clone()
+    };
+    // 0: the driven order misses a stop.
+    let missing = stops(&body, &ids[0])[1].clone();
+    actual_mut(&mut body, &ids[0]).remove(&missing);
+    // 1: the driven order names a stop the route does not have (instead of one it has).
+    let renamed = stops(&body, &ids[1])[1].clone();
+    let position = actual_mut(&mut body, &ids[1]).remove(&renamed).unwrap();
+    actual_mut(&mut body, &ids[1]).insert("ZZ".into(), position);
+    // 2: two stops driven at the same position.
+    let [first, second] = [0, 1].map(|k| stops(&body, &ids[2])[k].clone());
+    let shared = body["actual_sequences"][&ids[2]]["actual"][&first].clone();
+    actual_mut(&mut body, &ids[2]).insert(second, shared);
+    // 3: a stop without a latitude (not a finite number).
+    let stop = dropoff(&body, &ids[3]);
+    body["route_data"][&ids[3]]["stops"][&stop]["lat"] = Value::Null;
+    // 4: a label that is not High, Medium or Low.
+    body["route_data"][&ids[4]]["route_score"] = json!("Excellent");
+    // A latitude that is not a number: the readers reject the file it is in.
+    let stop = dropoff(&body, "R-wrong-type");
+    body["route_data"]["R-wrong-type"]["stops"][&stop]["lat"] = json!("north");
+    // A matrix without one stop's row: training uses the route without travel times.
+    let row = dropoff(&body, "R-no-matrix");
+    body["travel_times"]["R-no-matrix"]
+        .as_object_mut()
+        .unwrap()
+        .remove(&row);
+
+    let r = app.post_json("/history", &body).await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let r = r.json();
+    let reason = |id: &str| -> String {
+        let rejected = r["rejected"].as_array().unwrap();
+        let found = rejected.iter().find(|x| x["route_id"] == id);
+        found.unwrap_or_else(|| panic!("{id} not rejected: {r}"))["reason"]
+            .as_str()
+            .unwrap()
+            .to_owned()
+    };
+    assert!(
+        reason(&ids[0]).contains(&format!("missing [\"{missing}\"]")),
+        "{r}"
+    );
+    assert!(reason(&ids[1]).contains("extra [\"ZZ\"]"), "{r}");
+    assert!(reason(&ids[2]).contains("is given to both"), "{r}");
+    assert!(
+        reason(&ids[3]).contains("lat is not a finite number"),
+        "{r}"
+    );
+    assert!(reason(&ids[4]).contains("Excellent"), "{r}");
+    assert!(reason("R-wrong-type").contains("route_data"), "{r}");
+    assert_eq!(r["rejected"].as_array().unwrap().len(), 6, "{r}");
+    assert_eq!(r["stored"], 2, "{r}");
+    let stats = app.get("/history/stats").await.json();
+    assert_eq!(stats["total_routes"], 2, "{stats}");
+    assert_eq!(stats["stations"][0]["with_travel_times"], 1, "{stats}");
+    app.stop().await;
+}
+
+fn route_ids(body: &Value) -> Vec<String> {
+    body["route_data"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .cloned()
+        .collect()
+}
+
+fn actual_mut<'a>(body: &'a mut Value, id: &str) -> &'a mut serde_json::Map<String, Value> {
+    body["actual_sequences"][id]["actual"]
+        .as_object_mut()
+        .unwrap()
 }

@@ -1,6 +1,7 @@
 //! `POST /history` (driven routes, in the challenge's own file shapes) and its statistics.
 
 use crate::service::dto::{HistoryRequest, HistoryResponse, HistoryStatsResponse, Rejected};
+use crate::service::engine::historical_route;
 use crate::service::error::ApiError;
 use crate::service::extract::ApiJson;
 use crate::service::state::AppState;
@@ -13,7 +14,10 @@ pub async fn store(
     State(state): State<AppState>,
     ApiJson(request): ApiJson<HistoryRequest>,
 ) -> Result<Json<HistoryResponse>, ApiError> {
-    let (records, rejected) = split_routes(&request);
+    // Reading every route as training will (travel matrices included) is CPU work.
+    let (records, rejected) = tokio::task::spawn_blocking(move || split_routes(&request))
+        .await
+        .map_err(|err| ApiError::Internal(format!("history task: {err}")))?;
     let outcomes = state.store.put_history(&records).await?;
     let stored = outcomes
         .iter()
@@ -35,8 +39,10 @@ pub async fn stats(State(state): State<AppState>) -> Result<Json<HistoryStatsRes
     }))
 }
 
-/// One record per route, or the reason it cannot be stored. A route stored as its own
-/// slice of each file, so it can be read back with the challenge's readers.
+/// One record per route, or the reason it cannot be stored. A route is stored as its own
+/// slice of each file and only when the challenge's readers accept it as training will
+/// read it back ([`historical_route`]): a route training would drop is rejected here, not
+/// left to fail or shrink a later job.
 pub(crate) fn split_routes(request: &HistoryRequest) -> (Vec<HistoryRecord>, Vec<Rejected>) {
     let mut records = Vec::new();
     let mut rejected = Vec::new();
@@ -87,7 +93,6 @@ fn record(
         .actual_sequences
         .get(route_id)
         .ok_or("no actual_sequences entry (the driven order is needed for training)")?;
-    check_actual(stops, actual)?;
     let travel = request.travel_times.as_ref().and_then(|t| t.get(route_id));
     let packages = request.package_data.as_ref().and_then(|p| p.get(route_id));
     let mut content = json!({
@@ -100,15 +105,19 @@ fn record(
     if let Some(packages) = packages {
         content["package_data"] = json!({route_id: packages});
     }
-    Ok(HistoryRecord {
+    let mut record = HistoryRecord {
         route_id: route_id.to_owned(),
         station_code: station_code.to_owned(),
         date,
         label,
         stop_count: i64::try_from(stops.len()).unwrap_or(i64::MAX),
-        has_travel_times: travel.is_some(),
+        has_travel_times: false,
         content: content.to_string(),
-    })
+    };
+    let route = historical_route(&record)?;
+    // A matrix the readers drop (e.g. other stops) leaves a route training uses without one.
+    record.has_travel_times = route.instance.travel().is_some();
+    Ok(record)
 }
 
 fn optional_str(map: &Map<String, Value>, key: &str) -> Result<Option<String>, String> {
@@ -116,33 +125,6 @@ fn optional_str(map: &Map<String, Value>, key: &str) -> Result<Option<String>, S
         None | Some(Value::Null) => Ok(None),
         Some(Value::String(s)) => Ok(Some(s.clone())),
         Some(_) => Err(format!("route_data.{key} is not a string")),
-    }
-}
-
-/// The driven order must place every stop exactly once, positions 0..n.
-fn check_actual(stops: &Map<String, Value>, actual: &Value) -> Result<(), String> {
-    let positions = actual
-        .get("actual")
-        .and_then(Value::as_object)
-        .ok_or("actual_sequences entry has no `actual` object")?;
-    let n = stops.len();
-    let mut seen = vec![false; n];
-    for (stop, position) in positions {
-        if !stops.contains_key(stop) {
-            return Err(format!("actual sequence names unknown stop `{stop}`"));
-        }
-        let p = position
-            .as_u64()
-            .and_then(|p| usize::try_from(p).ok())
-            .filter(|&p| p < n)
-            .ok_or_else(|| format!("actual position of stop `{stop}` is not in 0..{n}"))?;
-        if std::mem::replace(&mut seen[p], true) {
-            return Err(format!("actual position {p} is used twice"));
-        }
-    }
-    match stops.keys().find(|s| !positions.contains_key(*s)) {
-        Some(missing) => Err(format!("actual sequence misses stop `{missing}`")),
-        None => Ok(()),
     }
 }
 
@@ -174,8 +156,14 @@ mod tests {
     fn a_bad_driven_order_is_rejected_with_its_reason() {
         let (records, rejected) = split_routes(&request(r#"{"ST":0,"AA":0}"#));
         assert!(records.is_empty());
-        assert!(rejected[0].reason.contains("used twice"), "{rejected:?}");
+        assert!(
+            rejected[0].reason.contains("position 0 is given to both"),
+            "{rejected:?}"
+        );
         let (_, rejected) = split_routes(&request(r#"{"ST":0}"#));
-        assert!(rejected[0].reason.contains("misses stop `AA`"));
+        assert!(
+            rejected[0].reason.contains(r#"missing ["AA"]"#),
+            "{rejected:?}"
+        );
     }
 }
