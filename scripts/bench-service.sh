@@ -20,8 +20,11 @@ stations=DLA3,DSE2,DBO1
 work=$(mktemp -d)
 server=""
 cleanup() {
-    [[ -n $server ]] && kill "$server" 2>/dev/null && wait "$server" 2>/dev/null
+    local status=$?
+    # The server's own exit status (e.g. killed) is not the benchmark's.
+    if [[ -n $server ]] && kill "$server" 2>/dev/null; then wait "$server" 2>/dev/null || true; fi
     rm -rf "$work"
+    exit "$status"
 }
 trap cleanup EXIT
 load() { awk '{print "load average " $1 " " $2 " " $3}' /proc/loadavg; }
@@ -89,4 +92,17 @@ sleep 2
 curl -fsS "$base/train/$job" | jq -c '{status, progress}'
 run_wrk "POST /route, 4 clients, while training" "$during"
 curl -fsS "$base/train/$job" | jq -c '{status, progress}'
-curl -fsS -X DELETE "$base/train/$job" >/dev/null || true
+# Stop the job if it still runs. It may have finished within the window: DELETE on an ended
+# job is 409 (nothing to cancel), the end this script used to report as a curl error.
+code=$(curl -sS -o "$work/cancel.json" -w '%{http_code}' -X DELETE "$base/train/$job")
+case $code in
+    200 | 202) echo "== training job cancelled (still running after the window)" ;;
+    409) echo "== training job had ended within the window" ;;
+    *) echo "DELETE /train/$job: HTTP $code" >&2; cat "$work/cancel.json" >&2; exit 1 ;;
+esac
+status=$(curl -fsS "$base/train/$job" | jq -r .status)
+if [[ $status == failed ]]; then
+    echo "the training job failed: the 'while training' figures are not under training" >&2
+    curl -fsS "$base/train/$job" >&2
+    exit 1
+fi
