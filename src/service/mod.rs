@@ -13,6 +13,7 @@ pub mod extract;
 pub mod http;
 pub mod jobs;
 mod objects_only;
+pub mod progress;
 pub mod startup;
 pub mod state;
 pub mod store;

@@ -9,6 +9,8 @@ mod helpers;
 mod history;
 mod learn_cycle;
 mod models;
+mod progress;
+mod replicas;
 mod route;
 mod score;
 mod spec;

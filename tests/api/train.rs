@@ -40,7 +40,7 @@ async fn train_poll_cancel_and_succeed(backend: Backend) {
             j["status"] == "running" && j["progress"]["done"].as_u64() > Some(0)
         })
         .await;
-    assert_eq!(running["progress"]["phase"], "stage 1");
+    assert_eq!(running["progress"]["phase"], "training DBO1: stage 1");
     // One training worker, busy: the next job waits, and is cancelled at once.
     let waiting = app.post_json("/train", &json!({"seed": 2})).await;
     let waiting = waiting.assert_matches_spec()["job_id"]
