@@ -11,6 +11,9 @@
 #   SERVER_ARGS="--default-time-budget-ms 40" scripts/bench-service.sh   # another budget
 set -euo pipefail
 cd "$(dirname "$0")/.."
+for tool in wrk jq curl python3; do
+    command -v "$tool" >/dev/null || { echo "bench-service: $tool is missing (Debian: apt-get install $tool)" >&2; exit 1; }
+done
 source scripts/lib/service.sh
 bin=${BIN:-target/release/routelore}
 data=../shared/data/lmrrc
