@@ -719,7 +719,7 @@ components:
           type: [object, "null"]
           description: >-
             Both stages' settings chosen per station on the chronologically last part of its
-            training routes; `null` for none. Stage 1 tries every rate x epochs x averaged;
+            training routes; `null` for none. Stage 1 tries every alpha x rate x epochs x averaged;
             stage 2 every starting row x rate (rate 0 keeps the row), and keeps the first
             row unless another setting is significantly better on validation.
           properties:
@@ -733,7 +733,14 @@ components:
               maxItems: 8
               items: {type: array, items: {type: number}, minItems: 7, maxItems: 7}
             stage2_rates: {type: array, items: {type: number, minimum: 0}, maxItems: 8}
-    JobStatus:
+            alphas:
+              type: array
+              description: >-
+                Stage 1's candidate transition pseudo-counts, each tried with every rate x
+                epochs x averaged (default [0.1, 1, 10]); the chosen one is stored with the
+                station and used when routing. Empty: the model parameters' alpha only.
+              items: {type: number, minimum: 0, maximum: 1000000}
+              maxItems: 4
       type: string
       enum: [queued, running, succeeded, failed, cancelled]
     Job:

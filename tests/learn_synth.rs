@@ -83,7 +83,7 @@ fn sop_recovers_the_latent_zone_order_better_than_distance() {
                 zones: zones.clone(),
                 stops: stop_method("paper").unwrap(),
                 budget,
-                seed: 0,
+                ..RouteOptions::default()
             };
             let plan = router.route(&h.route.instance, &options, None).unwrap();
             h.stop_score(&plan.order)

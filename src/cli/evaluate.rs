@@ -13,7 +13,7 @@ use routelore::learn::protocol::{
 };
 use routelore::learn::{
     HeldOutRoute, LearnError, Model, RouteOptions, Router, SolveBudget, SplitSpec, StationModel,
-    StopMethod, TrainingLabels, ZoneMethod,
+    StopMethod, TrainingLabels, ZoneDirection, ZoneMethod,
 };
 use routelore::tsp::DefaultSolver;
 use serde_json::{json, Map, Value};
@@ -40,6 +40,12 @@ pub struct EvaluateArgs {
     /// Millisecond cap per routing call on the test part.
     #[arg(long)]
     budget_ms: Option<u64>,
+    /// Which way round stage 2 follows stage 1's zone tour: `as_predicted` (the paper),
+    /// `lower_objective` (solve both directions, keep the lower stage-2 objective) or
+    /// `lower_travel_time` (keep the shorter). The true-zone-order column always follows
+    /// the driven direction.
+    #[arg(long, default_value = "as_predicted", value_parser = parse_direction)]
+    direction: ZoneDirection,
     /// Also write the means as JSON here.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -58,9 +64,13 @@ pub fn score_default(model: &Model, test: &[HistoricalRoute], budget: SolveBudge
     let solver = DefaultSolver::default();
     let router = Router::new(model, &solver);
     let held: Vec<HeldOutRoute> = test.iter().filter_map(HeldOutRoute::new).collect();
+    let options = RouteOptions {
+        budget,
+        ..RouteOptions::default()
+    };
     let scores: Vec<(f64, f64, f64)> = held
         .par_iter()
-        .filter_map(|h| default_scores(&router, h, budget).ok())
+        .filter_map(|h| default_scores(&router, h, &options).ok())
         .collect();
     let n = scores.len().max(1) as f64;
     DefaultScore {
@@ -71,15 +81,18 @@ pub fn score_default(model: &Model, test: &[HistoricalRoute], budget: SolveBudge
     }
 }
 
-/// (stop score, zone score, seconds) of the default method on one route.
+/// (stop score, zone score, seconds) of the default methods (with `base`'s budget, seed
+/// and direction) on one route.
 fn default_scores(
     router: &Router<'_>,
     held: &HeldOutRoute<'_>,
-    budget: SolveBudget,
+    base: &RouteOptions,
 ) -> Result<(f64, f64, f64), LearnError> {
+    let default = RouteOptions::default();
     let options = RouteOptions {
-        budget,
-        ..RouteOptions::default()
+        zones: default.zones,
+        stops: default.stops,
+        ..base.clone()
     };
     let started = Instant::now();
     let plan = router.route(&held.route.instance, &options, None)?;
@@ -126,7 +139,7 @@ pub fn run(args: EvaluateArgs) -> Result<(), Box<dyn Error>> {
     let results: Vec<RouteResult> = held
         .par_iter()
         .map(|h| {
-            let result = evaluate_route(&models, h, budget);
+            let result = evaluate_route(&models, h, budget, args.direction);
             bar.inc(1);
             result
         })
@@ -209,12 +222,14 @@ fn evaluate_route(
     models: &[(TrainingLabels, Model)],
     held: &HeldOutRoute<'_>,
     budget: SolveBudget,
+    direction: ZoneDirection,
 ) -> Result<RouteResult, LearnError> {
     let started = Instant::now();
     let solver = DefaultSolver::default();
     let instance = &held.route.instance;
     let base = RouteOptions {
         budget,
+        direction,
         ..RouteOptions::default()
     };
     let mut zone = BTreeMap::new();
@@ -242,9 +257,16 @@ fn evaluate_route(
     let router = Router::new(model, &solver);
     let mut stop = BTreeMap::new();
     let mut stop_score = |key: String, zones: ZoneMethod, stops: StopMethod| {
+        // The driven zone order is the truth: it is not turned round.
+        let direction = if key.starts_with(GIVEN) {
+            ZoneDirection::AsPredicted
+        } else {
+            base.direction
+        };
         let options = RouteOptions {
             zones,
             stops,
+            direction,
             ..base.clone()
         };
         let plan = router.route(instance, &options, None)?;
@@ -266,7 +288,7 @@ fn evaluate_route(
             )?;
         }
     }
-    let (default_stop, default_zone, default_seconds) = default_scores(&router, held, budget)?;
+    let (default_stop, default_zone, default_seconds) = default_scores(&router, held, &base)?;
     Ok(RouteResult {
         station: instance.station.code.clone(),
         zone,
@@ -366,6 +388,9 @@ fn validation_choice(station: &StationModel, with_stage2: bool) -> String {
         return "(no validation)".into();
     };
     let mut text = format!("stage 1 rate {} x {}", s1.rate, s1.epochs);
+    if let Some(alpha) = s1.alpha {
+        text += &format!(", alpha {alpha}");
+    }
     if let (true, Some(s2)) = (with_stage2, station.stage2_setting) {
         let start = weight_row_name(&s2.start).unwrap_or("custom");
         if s2.rate > 0.0 {
@@ -432,4 +457,11 @@ fn weights_json(models: &[(TrainingLabels, Model)]) -> Value {
         out.insert(labels.name().to_string(), Value::Object(stations));
     }
     Value::Object(out)
+}
+
+/// `--direction`'s values, named as in the model and API (snake case).
+pub fn parse_direction(text: &str) -> Result<ZoneDirection, String> {
+    serde_json::from_value(serde_json::Value::String(text.to_owned())).map_err(|_| {
+        format!("`{text}`: expected as_predicted, lower_objective or lower_travel_time")
+    })
 }

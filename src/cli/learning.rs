@@ -66,9 +66,14 @@ pub struct TrainFlags {
     /// Unseen zone transitions: `none` (pseudo-count) or `hierarchy` (zone-id ancestors).
     #[arg(long, default_value = "hierarchy", value_parser = parse_backoff)]
     pub backoff: Backoff,
-    /// Transition pseudo-count alpha.
+    /// Transition pseudo-count alpha where validation does not choose one (`--no-validation`
+    /// or an empty `--validation-alphas`).
     #[arg(long, default_value_t = 0.1)]
     pub alpha: f64,
+    /// The pseudo-counts validation tries for stage 1, per station (comma-separated; empty:
+    /// `--alpha` only).
+    #[arg(long, value_delimiter = ',', num_args = 0.., default_value = "0.1,1,10")]
+    pub validation_alphas: Vec<f64>,
     /// TSP iterations (local-search kicks) per training call.
     #[arg(long, default_value_t = TRAIN_ITERATIONS)]
     pub train_iterations: u64,
@@ -108,6 +113,9 @@ impl TrainFlags {
 
     fn feature_and_validation_defaults(&self) -> TrainOptions {
         let mut defaults = TrainOptions::default();
+        if let Some(validation) = &mut defaults.validation {
+            validation.alphas = self.validation_alphas.clone();
+        }
         if self.no_validation {
             defaults.validation = None;
         }

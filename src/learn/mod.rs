@@ -30,7 +30,7 @@ pub(crate) mod testutil;
 pub use instance::{InstanceZones, TravelTimes};
 pub use model::{Model, ModelError, ModelParams, StationModel, TrainingSummary, Weights};
 pub use protocol::{HeldOutRoute, MethodSpec, TrainingLabels};
-pub use router::{RouteOptions, RoutePlan, RouteWarning, Router, StopMethod};
+pub use router::{RouteOptions, RoutePlan, RouteWarning, Router, StopMethod, ZoneDirection};
 pub use split::{split_routes, Split, SplitSpec};
 pub use stage1::ZoneMethod;
 pub use stage2::{ArcClass, ClassCounts};

@@ -100,6 +100,18 @@ pub struct StationModel {
     pub stage2_setting: Option<Stage2Setting>,
 }
 
+impl StationModel {
+    /// The zone-model parameters this station routes with: `base` with the pseudo-count
+    /// its stage-1 weights were learned with (validation may choose one per station).
+    pub fn zone_params(&self, base: &ZoneModelParams) -> ZoneModelParams {
+        let mut params = *base;
+        if let Some(alpha) = self.stage1_setting.and_then(|s| s.alpha) {
+            params.alpha = alpha;
+        }
+        params
+    }
+}
+
 /// The training data, summarised.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct TrainingSummary {

@@ -5,7 +5,7 @@ use super::instance::{InstanceZones, TravelTimes};
 use super::model::{Model, StationModel, Weights};
 use super::stage1::{zone_id_indicators, ZoneFeatures, ZoneMethod};
 use super::stage2::{travel_costs, ClassCounts, ZoneOrderIndex};
-use super::zone_model::RouteTransitions;
+use super::zone_model::{RouteTransitions, ZoneModelParams};
 use super::{solve_tour, LearnError, SolveBudget};
 use crate::domain::{RouteInstance, ZoneId};
 use crate::rng::derive_seed;
@@ -27,14 +27,42 @@ pub enum StopMethod {
     Sop,
 }
 
+/// Which way round stage 2 follows stage 1's zone tour.
+///
+/// Stage 1's costs (zone transition probabilities, mean travel times between zones) barely
+/// tell a zone tour from its reverse, and stage 2's penalties then hold the stops to the
+/// direction stage 1 happened to pick: about a quarter of the predicted routes ran mostly
+/// backwards. The stop-level travel times do tell: on the shared real routes the driven
+/// order is cheaper than its own reverse on 75% (DLA3, DSE2) to 92% (DBO1) of the routes
+/// (one-way streets, turns). So stage 2 can solve both directions and keep the cheaper.
+///
+/// Measured, that does not carry over to *optimised* tours: once each direction has its own
+/// best stop order, the cheaper one is the driver's less often than stage 1's own choice
+/// (held-out stop score 0.0486 vs 0.0419 on the shared stations; BENCHMARKS.md, "Learning,
+/// session 3"). So the default follows stage 1; the others stay as measured options.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ZoneDirection {
+    /// Follow stage 1's tour as it comes (the paper).
+    #[default]
+    AsPredicted,
+    /// Solve stage 2 for the tour and for its reverse; keep the plan whose stage-2
+    /// objective (travel time plus zone penalties, each against its own zone order) is lower.
+    LowerObjective,
+    /// As [`ZoneDirection::LowerObjective`], comparing the plans' travel times alone.
+    LowerTravelTime,
+}
+
 /// What to route with.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RouteOptions {
     pub zones: ZoneMethod,
     pub stops: StopMethod,
-    /// Budget of each of the two TSP calls.
+    /// Budget of each TSP call (stage 1, and stage 2 once per direction tried).
     pub budget: SolveBudget,
     pub seed: u64,
+    #[serde(default)]
+    pub direction: ZoneDirection,
 }
 
 /// TSP iterations (ILS kicks) per routing call by default: deterministic, about 18 ms per
@@ -57,6 +85,7 @@ impl Default for RouteOptions {
                 millis: None,
             },
             seed: 0,
+            direction: ZoneDirection::default(),
         }
     }
 }
@@ -149,8 +178,13 @@ impl<'a> Router<'a> {
         let mut warnings = zone_warnings(instance, &zones);
         let station = self.model.stations.get(&instance.station.code);
         let travel = TravelTimes::new(instance, self.model.params.speed_mps);
-        let (costs, zone_tour, index) = match &options.stops {
-            StopMethod::TravelTime => (travel_costs(&travel)?, Vec::new(), None),
+        let (order, zone_tour, counts) = match &options.stops {
+            StopMethod::TravelTime => {
+                let costs = travel_costs(&travel)?;
+                let seed = derive_seed(options.seed, 2);
+                let order = solve_tour(self.solver, &costs, &options.budget, cancel, seed, None)?;
+                (order, Vec::new(), None)
+            }
             stops => {
                 let zone_tour =
                     self.zone_tour(instance, &zones, station, options, cancel, &mut warnings)?;
@@ -158,13 +192,18 @@ impl<'a> Router<'a> {
                     StopMethod::Penalties(w) => *w,
                     _ => station.map_or(self.model.fallback, |s| s.weights).stage2,
                 };
-                let index = ZoneOrderIndex::new(&zone_tour, zones.node_zone(), zones.len());
-                (index.costs(&travel, &w)?, zone_tour, Some(index))
+                let stage2 = Stage2 {
+                    router: self,
+                    travel: &travel,
+                    zones: &zones,
+                    weights: &w,
+                    options,
+                    cancel,
+                };
+                let best = stage2.best_direction(zone_tour)?;
+                (best.order, best.zone_tour, Some(best.counts))
             }
         };
-        let seed = derive_seed(options.seed, 2);
-        let order = solve_tour(self.solver, &costs, &options.budget, cancel, seed, None)?;
-        let counts = index.map(|index| index.class_counts(&order));
         let name = |z: usize| zones.names()[z].clone();
         Ok(RoutePlan {
             travel_time_s: travel.tour_seconds(&order),
@@ -230,7 +269,14 @@ impl<'a> Router<'a> {
                 })
             }
         };
-        let features = zone_features(self.model, instance, zones, station, None);
+        // The learned weights route with the pseudo-count they were learned with; the
+        // fixed-weight methods keep the model's (METHOD.md's), as the paper compares them.
+        let base = self.model.params.zone_model;
+        let params = match (&options.zones, station) {
+            (ZoneMethod::Sop, Some(s)) => s.zone_params(&base),
+            _ => base,
+        };
+        let features = zone_features(&params, instance, zones, station, None);
         let costs = match weights {
             Some(w) => features.costs_all(&w)?,
             None => features.distance_costs()?,
@@ -247,9 +293,73 @@ impl<'a> Router<'a> {
     }
 }
 
-/// Stage 1's inputs for an instance; `exclude` removes a route's own counts (leave-one-out).
+/// Stage 2 of one instance, given everything but the zone tour.
+struct Stage2<'r, 'a> {
+    router: &'r Router<'a>,
+    travel: &'r TravelTimes,
+    zones: &'r InstanceZones,
+    weights: &'r [f64; 7],
+    options: &'r RouteOptions,
+    cancel: Option<&'r Arc<AtomicBool>>,
+}
+
+/// A stage-2 solution for one direction of the zone tour.
+struct Stage2Plan {
+    order: Vec<usize>,
+    zone_tour: Vec<usize>,
+    counts: ClassCounts,
+    objective: f64,
+    travel_s: f64,
+}
+
+impl Stage2<'_, '_> {
+    /// The stop order for `zone_tour`, or for its reverse when the options say so and the
+    /// reverse plan is cheaper (ties keep stage 1's direction).
+    fn best_direction(&self, zone_tour: Vec<usize>) -> Result<Stage2Plan, LearnError> {
+        let direction = self.options.direction;
+        // A tour of the station and at most two zones is its own reverse up to rotation.
+        if direction == ZoneDirection::AsPredicted || zone_tour.len() <= 2 {
+            return self.solve(zone_tour);
+        }
+        let reverse: Vec<usize> = zone_tour[..1]
+            .iter()
+            .chain(zone_tour[1..].iter().rev())
+            .copied()
+            .collect();
+        let forward = self.solve(zone_tour)?;
+        let backward = self.solve(reverse)?;
+        let key = |plan: &Stage2Plan| match direction {
+            ZoneDirection::LowerTravelTime => plan.travel_s,
+            _ => plan.objective,
+        };
+        Ok(if key(&backward) < key(&forward) {
+            backward
+        } else {
+            forward
+        })
+    }
+
+    fn solve(&self, zone_tour: Vec<usize>) -> Result<Stage2Plan, LearnError> {
+        let index = ZoneOrderIndex::new(&zone_tour, self.zones.node_zone(), self.zones.len());
+        let costs = index.costs(self.travel, self.weights)?;
+        // Both directions use the same seed: the comparison is between tours, not seeds.
+        let seed = derive_seed(self.options.seed, 2);
+        let budget = &self.options.budget;
+        let order = solve_tour(self.router.solver, &costs, budget, self.cancel, seed, None)?;
+        Ok(Stage2Plan {
+            counts: index.class_counts(&order),
+            objective: costs.tour_cost(&order),
+            travel_s: self.travel.tour_seconds(&order),
+            order,
+            zone_tour,
+        })
+    }
+}
+
+/// Stage 1's inputs for an instance with the zone-model parameters `params`; `exclude`
+/// removes a route's own counts (leave-one-out).
 pub(crate) fn zone_features(
-    model: &Model,
+    params: &ZoneModelParams,
     instance: &RouteInstance,
     zones: &InstanceZones,
     station: Option<&StationModel>,
@@ -259,7 +369,6 @@ pub(crate) fn zone_features(
     let Some(s) = station else {
         return ZoneFeatures::new(m, zones.distances(instance), vec![0.0; m * m]);
     };
-    let params = &model.params.zone_model;
     let log_p = s
         .zone_model
         .log_probabilities(zones.names(), params, exclude);
@@ -363,6 +472,41 @@ mod tests {
         assert_eq!(markov.zone_sequence, markov.zone_order);
         let counts = markov.class_counts.unwrap();
         assert_eq!(counts.same + counts.next, 9);
+    }
+
+    #[test]
+    fn a_direction_choice_keeps_stage_ones_tour_or_its_reverse_whichever_is_cheaper() {
+        let model = Model::from_history(&history(), ModelParams::default());
+        let instance = route(1).instance;
+        let with = |direction| {
+            let options = RouteOptions {
+                zones: ZoneMethod::Markov,
+                stops: StopMethod::Penalties(PAPER_PENALTIES),
+                direction,
+                ..RouteOptions::default()
+            };
+            Router::new(&model, &BruteForce)
+                .route(&instance, &options, None)
+                .unwrap()
+        };
+        let forward = with(ZoneDirection::AsPredicted);
+        let mut reverse = forward.zone_order.clone();
+        reverse[1..].reverse();
+        for direction in [
+            ZoneDirection::LowerObjective,
+            ZoneDirection::LowerTravelTime,
+        ] {
+            let chosen = with(direction);
+            crate::domain::check_order(&instance, &chosen.order).unwrap();
+            assert!(
+                chosen.zone_order == forward.zone_order || chosen.zone_order == reverse,
+                "{direction:?}: {:?}",
+                chosen.zone_order
+            );
+            if direction == ZoneDirection::LowerTravelTime {
+                assert!(chosen.travel_time_s <= forward.travel_time_s + 1e-9);
+            }
+        }
     }
 
     #[test]

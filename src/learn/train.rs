@@ -10,7 +10,7 @@ use super::perceptron::{Direction, Perceptron};
 use super::router::zone_features;
 use super::stage1::{ZoneFeatures, EXTRA_FEATURES, STAGE1_FEATURES};
 use super::stage2::{ZoneOrderIndex, PAPER_PENALTIES, PAPER_PENALTIES_MILD};
-use super::zone_model::ZoneModel;
+use super::zone_model::{ZoneModel, ZoneModelParams};
 use super::{solve_tour, LearnError, SolveBudget};
 use crate::domain::{HistoricalRoute, ZoneId};
 use crate::rng::{derive_seed, seeded};
@@ -80,6 +80,9 @@ pub struct Validation {
     /// the learned ones.
     pub stage2_starts: Vec<[f64; 7]>,
     pub stage2_rates: Vec<f64>,
+    /// Stage 1's candidate transition pseudo-counts `alpha` (each tried with every rate x
+    /// epochs x averaged); empty: the model parameters' alpha only.
+    pub alphas: Vec<f64>,
 }
 
 impl Default for Validation {
@@ -95,21 +98,33 @@ impl Default for Validation {
             averaged: vec![true],
             stage2_starts: vec![PAPER_PENALTIES, PAPER_PENALTIES_MILD],
             stage2_rates: vec![0.0, 1e-3, 1e-2],
+            // Log-spaced around METHOD.md's 0.1. The pseudo-count sets how far a sparse row
+            // of counts is trusted against distance; on the three shared stations a larger
+            // one helped every station (BENCHMARKS.md, "Learning, session 3").
+            alphas: vec![0.1, 1.0, 10.0],
         }
     }
 }
 
 impl Validation {
     fn settings(&self) -> Vec<Stage1Setting> {
+        let alphas: Vec<Option<f64>> = if self.alphas.is_empty() {
+            vec![None]
+        } else {
+            self.alphas.iter().copied().map(Some).collect()
+        };
         let mut out = Vec::new();
-        for &rate in &self.rates {
-            for &epochs in &self.epochs {
-                for &averaged in &self.averaged {
-                    out.push(Stage1Setting {
-                        rate,
-                        epochs,
-                        averaged,
-                    });
+        for &alpha in &alphas {
+            for &rate in &self.rates {
+                for &epochs in &self.epochs {
+                    for &averaged in &self.averaged {
+                        out.push(Stage1Setting {
+                            rate,
+                            epochs,
+                            averaged,
+                            alpha,
+                        });
+                    }
                 }
             }
         }
@@ -166,6 +181,10 @@ pub struct Stage1Setting {
     pub rate: f64,
     pub epochs: usize,
     pub averaged: bool,
+    /// The transition pseudo-count the weights were learned with (`None`: the model
+    /// parameters'). Routing uses the same one: the weights are calibrated to it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub alpha: Option<f64>,
 }
 
 /// One stage-2 perceptron setting: where it starts and its rate; the one validation chose
@@ -190,6 +209,7 @@ impl TrainOptions {
             rate: self.stage1_rate,
             epochs: self.stage1_epochs,
             averaged: self.averaged,
+            alpha: None,
         }
     }
 
@@ -392,6 +412,10 @@ pub const MAX_EPOCHS: usize = 100;
 pub const MAX_GRID_VALUES: usize = 8;
 /// The most epoch counts of a validation grid.
 pub const MAX_GRID_EPOCHS: usize = 4;
+/// The most pseudo-counts of a validation grid (each multiplies stage 1's grid).
+pub const MAX_GRID_ALPHAS: usize = 4;
+/// The largest pseudo-count validation may try (beyond it p is uniform for any real count).
+pub const MAX_ALPHA: f64 = 1e6;
 /// The largest iteration budget of one training TSP call.
 pub const MAX_TRAIN_ITERATIONS: u64 = 100_000;
 /// The largest millisecond cap of one training TSP call.
@@ -483,6 +507,14 @@ impl Validation {
         for start in &self.stage2_starts {
             check_weights("validation.stage2_starts", start)?;
         }
+        for &alpha in &self.alphas {
+            if !(0.0..=MAX_ALPHA).contains(&alpha) {
+                return Err(invalid(
+                    "validation.alphas",
+                    format!("{alpha} is not within 0 and {MAX_ALPHA}"),
+                ));
+            }
+        }
         let lengths = [
             ("validation.rates", self.rates.len(), MAX_GRID_VALUES),
             ("validation.epochs", self.epochs.len(), MAX_GRID_EPOCHS),
@@ -497,6 +529,7 @@ impl Validation {
                 self.stage2_rates.len(),
                 MAX_GRID_VALUES,
             ),
+            ("validation.alphas", self.alphas.len(), MAX_GRID_ALPHAS),
         ];
         for (field, len, max) in lengths {
             if len > max {
@@ -546,6 +579,26 @@ struct Epochs<'a> {
 
 /// A station's training routes cut for validation: the chronologically earlier routes fit,
 /// the later ones (those with travel times: they are scored) judge.
+/// A station's validation cut: its fitting and held-out routes and the counts p comes from.
+struct ValidationCut<'c, 'r> {
+    counts: &'c StationModel,
+    fit: Vec<&'r HistoricalRoute>,
+    held: Vec<&'r HistoricalRoute>,
+}
+
+/// The mean zone score of predicted zone tours over the validation part's held routes.
+fn mean_zone_score(part: &ValidationPart<'_>, tours: &[Vec<usize>]) -> f64 {
+    let mut total = 0.0;
+    for ((ex, times), tour) in part.held.iter().zip(&part.held_zone_times).zip(tours) {
+        let proposed: Vec<usize> = tour
+            .iter()
+            .flat_map(|&z| ex.zones.members()[z].iter().copied())
+            .collect();
+        total += times.score_orders(ex.route.driven(), &proposed);
+    }
+    total / part.held.len() as f64
+}
+
 struct ValidationPart<'r> {
     fit: Vec<ZoneExample<'r>>,
     held: Vec<ZoneExample<'r>>,
@@ -586,10 +639,6 @@ impl Trainer<'_> {
         seed: u64,
     ) -> Result<(Weights, Chosen), LearnError> {
         let o = self.options;
-        let examples: Vec<ZoneExample> = routes
-            .iter()
-            .map(|route| self.zone_example(station, route, o.leave_one_out))
-            .collect();
         let chosen = match &o.validation {
             Some(v) => self.validate(code, station, routes, v, derive_seed(seed, 4))?,
             None => Chosen::default(),
@@ -597,6 +646,11 @@ impl Trainer<'_> {
         let setting1 = chosen.stage1.unwrap_or_else(|| o.stage1_default());
         let setting2 = chosen.stage2.unwrap_or_else(|| o.stage2_default());
         self.replan(self.options.final_calls(routes.len(), &setting1, &setting2));
+        let params = self.zone_params(setting1.alpha);
+        let examples: Vec<ZoneExample> = routes
+            .iter()
+            .map(|route| self.zone_example(station, route, o.leave_one_out, &params))
+            .collect();
         let refs: Vec<&ZoneExample> = examples.iter().collect();
         let stage1 = self.stage1(code, Phase::Stage1, &refs, &setting1, derive_seed(seed, 1))?;
         let stage2 = if setting2.trains(o.stage2_epochs) {
@@ -616,6 +670,15 @@ impl Trainer<'_> {
         Ok((weights, chosen))
     }
 
+    /// The model's zone-model parameters with `alpha` in place of theirs (when given).
+    fn zone_params(&self, alpha: Option<f64>) -> ZoneModelParams {
+        let mut params = self.model.params.zone_model;
+        if let Some(alpha) = alpha {
+            params.alpha = alpha;
+        }
+        params
+    }
+
     /// Chooses both stages' settings on the chronologically last part of the station's
     /// training routes, trained on the rest: stage 1 by the mean zone score, then stage 2
     /// (on the zone orders the chosen stage 1 predicts) by the mean stop score.
@@ -627,7 +690,15 @@ impl Trainer<'_> {
         validation: &Validation,
         seed: u64,
     ) -> Result<Chosen, LearnError> {
-        let Some(part) = self.validation_part(station, routes, validation) else {
+        let (fit, held) = validation_cut(routes, validation.fraction);
+        let counts = self.validation_counts(station, &fit, validation);
+        let cut = ValidationCut {
+            counts: &counts,
+            fit,
+            held,
+        };
+        let params = self.zone_params(None);
+        let Some(part) = self.validation_part(&cut, validation, &params) else {
             return Ok(Chosen::default());
         };
         let remaining = self
@@ -638,7 +709,11 @@ impl Trainer<'_> {
             self.options
                 .final_calls(routes.len(), &o.stage1_default(), &o.stage2_default());
         self.replan(remaining + planned_final);
-        let (setting1, w1) = self.choose_stage1(code, &part, validation, seed)?;
+        let (setting1, w1) = self.choose_stage1(code, &cut, validation, seed)?;
+        let params = self.zone_params(setting1.alpha);
+        let part = self
+            .validation_part(&cut, validation, &params)
+            .unwrap_or(part);
         let setting2 = self.choose_stage2(code, &part, w1, validation, derive_seed(seed, 5))?;
         Ok(Chosen {
             stage1: Some(setting1),
@@ -646,41 +721,54 @@ impl Trainer<'_> {
         })
     }
 
-    /// The validation cut's examples; `None` when either part would be empty or no
-    /// validation route has travel times.
-    fn validation_part<'r>(
+    /// The counts validation estimates p from: the fitting part's own (as the test part
+    /// will see the training part, with less data), or all training routes' (`all_counts`,
+    /// used with leave-one-out).
+    fn validation_counts(
         &self,
         station: &StationModel,
-        routes: &[&'r HistoricalRoute],
+        fit: &[&HistoricalRoute],
         validation: &Validation,
-    ) -> Option<ValidationPart<'r>> {
-        let (fit, held) = validation_cut(routes, validation.fraction);
-        let part = if validation.all_counts {
-            station.clone()
-        } else {
-            let labels = &self.model.params.zone_model.labels;
-            let mut part = StationModel {
-                zone_model: ZoneModel::new(),
-                weights: station.weights,
-                routes: fit.len(),
-                stage1_setting: None,
-                stage2_setting: None,
-            };
-            for route in &fit {
-                part.zone_model
-                    .add_cycle(&driven_zone_cycle(route), labels.weight(route.label));
-            }
-            part
+    ) -> StationModel {
+        if validation.all_counts {
+            return station.clone();
+        }
+        let labels = &self.model.params.zone_model.labels;
+        let mut part = StationModel {
+            zone_model: ZoneModel::new(),
+            weights: station.weights,
+            routes: fit.len(),
+            stage1_setting: None,
+            stage2_setting: None,
         };
-        let fit: Vec<ZoneExample> = fit
+        for route in fit {
+            part.zone_model
+                .add_cycle(&driven_zone_cycle(route), labels.weight(route.label));
+        }
+        part
+    }
+
+    /// The validation cut's examples with the zone parameters `params`; `None` when either
+    /// part would be empty or no validation route has travel times.
+    fn validation_part<'r>(
+        &self,
+        cut: &ValidationCut<'_, 'r>,
+        validation: &Validation,
+        params: &ZoneModelParams,
+    ) -> Option<ValidationPart<'r>> {
+        let loo = self.options.leave_one_out;
+        let fit: Vec<ZoneExample> = cut
+            .fit
             .iter()
-            .map(|r| self.zone_example(&part, r, self.options.leave_one_out))
+            .map(|r| self.zone_example(cut.counts, r, loo, params))
             .collect();
-        let (held, held_zone_times): (Vec<ZoneExample>, Vec<ZoneTimes>) = held
+        let (held, held_zone_times): (Vec<ZoneExample>, Vec<ZoneTimes>) = cut
+            .held
             .iter()
             .filter_map(|r| {
                 let times = zone_times(r)?;
-                Some((self.zone_example(&part, r, validation.all_counts), times))
+                let example = self.zone_example(cut.counts, r, validation.all_counts, params);
+                Some((example, times))
             })
             .unzip();
         (!fit.is_empty() && !held.is_empty()).then_some(ValidationPart {
@@ -690,28 +778,34 @@ impl Trainer<'_> {
         })
     }
 
-    /// The stage-1 setting with the best mean validation zone score, and its weights.
+    /// The stage-1 setting with the best mean validation zone score, and its weights. Each
+    /// alpha has its own examples (p depends on it); ties keep the earlier setting.
     fn choose_stage1(
         &mut self,
         code: &str,
-        part: &ValidationPart<'_>,
+        cut: &ValidationCut<'_, '_>,
         validation: &Validation,
         seed: u64,
     ) -> Result<(Stage1Setting, [f64; STAGE1_FEATURES]), LearnError> {
-        let refs: Vec<&ZoneExample> = part.fit.iter().collect();
         let mut best: Option<(f64, Stage1Setting, [f64; STAGE1_FEATURES])> = None;
+        let mut part: Option<(Option<f64>, ValidationPart<'_>)> = None;
         for setting in validation.settings() {
+            if part
+                .as_ref()
+                .is_none_or(|(alpha, _)| *alpha != setting.alpha)
+            {
+                let params = self.zone_params(setting.alpha);
+                part = self
+                    .validation_part(cut, validation, &params)
+                    .map(|p| (setting.alpha, p));
+            }
+            let Some((_, part)) = &part else {
+                continue;
+            };
+            let refs: Vec<&ZoneExample> = part.fit.iter().collect();
             let w = self.stage1(code, Phase::Validation, &refs, &setting, seed)?;
             let tours = self.predict_zone_orders(code, Phase::Validation, &part.held, w, seed)?;
-            let mut total = 0.0;
-            for ((ex, times), tour) in part.held.iter().zip(&part.held_zone_times).zip(&tours) {
-                let proposed: Vec<usize> = tour
-                    .iter()
-                    .flat_map(|&z| ex.zones.members()[z].iter().copied())
-                    .collect();
-                total += times.score_orders(ex.route.driven(), &proposed);
-            }
-            let score = total / part.held.len() as f64;
+            let score = mean_zone_score(part, &tours);
             if best.is_none_or(|(b, _, _)| score < b) {
                 best = Some((score, setting, w));
             }
@@ -785,16 +879,17 @@ impl Trainer<'_> {
         station: &StationModel,
         route: &'r HistoricalRoute,
         leave_one_out: bool,
+        params: &ZoneModelParams,
     ) -> ZoneExample<'r> {
         let zones = InstanceZones::new(&route.instance);
         let exclude = leave_one_out.then(|| {
-            let weight = self.model.params.zone_model.labels.weight(route.label);
+            let weight = params.labels.weight(route.label);
             station
                 .zone_model
                 .transitions(&driven_zone_cycle(route), weight)
         });
         let features = zone_features(
-            self.model,
+            params,
             &route.instance,
             &zones,
             Some(station),
@@ -1074,7 +1169,8 @@ mod tests {
         // With the learned weights, stage 1 reproduces the driven zone order.
         let ex_zones = InstanceZones::new(&routes[1].instance);
         let station = &m.stations["DTS1"];
-        let f = zone_features(&m, &routes[1].instance, &ex_zones, Some(station), None);
+        let params = station.zone_params(&m.params.zone_model);
+        let f = zone_features(&params, &routes[1].instance, &ex_zones, Some(station), None);
         let tour = solve_tour(
             &BruteForce,
             &f.costs(w).unwrap(),
@@ -1154,6 +1250,7 @@ mod tests {
                 rates: vec![0.0, 0.5],
                 epochs: vec![2],
                 averaged: vec![false],
+                alphas: Vec::new(),
                 ..Validation::default()
             }),
             ..distance_start()
@@ -1173,6 +1270,7 @@ mod tests {
                 rate: 0.5,
                 epochs: 2,
                 averaged: false,
+                alpha: None,
             };
             assert_eq!(chosen, Some(expected), "all_counts {all_counts}");
             assert!(m.stations["DTS1"].weights.stage1[1] > 0.0);
@@ -1189,6 +1287,70 @@ mod tests {
         )
         .unwrap();
         assert_eq!(m.stations["DTS1"].stage1_setting, None);
+    }
+
+    #[test]
+    fn validation_chooses_the_pseudo_count_and_routing_uses_it() {
+        // The history's zone order is in the counts, distance misleads. With the weights
+        // held at (1, 1) (rate 0: the perceptron cannot rescale them), a huge alpha flattens
+        // p until distance wins, so validation must keep the small one, whichever order
+        // the grid lists them in.
+        let routes: Vec<HistoricalRoute> = history().into_iter().map(with_travel_times).collect();
+        for alphas in [vec![0.1, 1e4], vec![1e4, 0.1]] {
+            let opts = TrainOptions {
+                initial: Weights {
+                    stage1: [1.0, 1.0],
+                    ..Weights::default()
+                },
+                validation: Some(Validation {
+                    fraction: 0.25,
+                    rates: vec![0.0],
+                    epochs: vec![2],
+                    averaged: vec![false],
+                    alphas,
+                    ..Validation::default()
+                }),
+                // The paper's features and formula only: no parent-level estimate to fall
+                // back on, so nothing but the pseudo-count decides how flat p is.
+                stage1_features: [false; EXTRA_FEATURES],
+                ..distance_start()
+            };
+            let mut params = ModelParams::default();
+            params.zone_model.backoff = crate::learn::Backoff::None;
+            let m = train(&routes, params, &opts, &BruteForce, &NoProgress, None).unwrap();
+            let station = &m.stations["DTS1"];
+            assert_eq!(station.stage1_setting.and_then(|s| s.alpha), Some(0.1));
+            assert_eq!(station.zone_params(&m.params.zone_model).alpha, 0.1);
+        }
+        // The chosen alpha replaces the model parameters' when the station routes.
+        let mut station = StationModel {
+            zone_model: ZoneModel::new(),
+            weights: Weights::default(),
+            routes: 0,
+            stage1_setting: None,
+            stage2_setting: None,
+        };
+        let base = ZoneModelParams::default();
+        assert_eq!(station.zone_params(&base), base);
+        station.stage1_setting = Some(Stage1Setting {
+            rate: 0.1,
+            epochs: 1,
+            averaged: true,
+            alpha: Some(10.0),
+        });
+        assert_eq!(station.zone_params(&base).alpha, 10.0);
+        let bad = TrainOptions {
+            validation: Some(Validation {
+                alphas: vec![-1.0],
+                ..Validation::default()
+            }),
+            ..TrainOptions::default()
+        };
+        assert!(bad
+            .check()
+            .unwrap_err()
+            .to_string()
+            .contains("validation.alphas"));
     }
 
     #[test]

@@ -218,6 +218,7 @@ impl LearnEngine {
                 millis: Some(cap_ms),
             },
             seed: options.seed,
+            direction: default.direction,
         }
     }
 }
