@@ -1,6 +1,6 @@
 //! `routelore serve`: the HTTP service.
 
-use routelore::service::{telemetry, Application, Limits, ServiceConfig};
+use routelore::service::{telemetry, Application, JobLeases, Limits, ServiceConfig};
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -46,6 +46,16 @@ pub struct ServeArgs {
     /// Threads running training jobs.
     #[arg(long, env = "ROUTELORE_TRAINING_WORKERS", default_value_t = 1)]
     pub training_workers: usize,
+    /// How long a replica's claim on a running training job holds without renewal, in
+    /// milliseconds: after a replica dies, others take its job over this long after.
+    #[arg(long, env = "ROUTELORE_JOB_LEASE_MS", default_value_t = millis(JobLeases::default().lease))]
+    pub job_lease_ms: u64,
+    /// How often a running job's lease is renewed, in milliseconds (below the lease).
+    #[arg(long, env = "ROUTELORE_JOB_LEASE_RENEW_MS", default_value_t = millis(JobLeases::default().renew_every))]
+    pub job_lease_renew_ms: u64,
+    /// How often idle training threads look for queued jobs and expired leases, in ms.
+    #[arg(long, env = "ROUTELORE_JOB_SWEEP_MS", default_value_t = millis(JobLeases::default().sweep_every))]
+    pub job_sweep_ms: u64,
     /// Seconds shutdown waits for in-flight requests.
     #[arg(long, env = "ROUTELORE_SHUTDOWN_GRACE_S", default_value_t = 30)]
     pub shutdown_grace_s: u64,
@@ -75,10 +85,20 @@ impl ServeArgs {
                 speed_m_per_s: self.speed_m_per_s,
             },
             training_workers: self.training_workers,
+            job_leases: JobLeases {
+                lease: Duration::from_millis(self.job_lease_ms),
+                renew_every: Duration::from_millis(self.job_lease_renew_ms),
+                sweep_every: Duration::from_millis(self.job_sweep_ms),
+            },
             shutdown_grace: Duration::from_secs(self.shutdown_grace_s),
             demo: self.demo,
         }
     }
+}
+
+/// A default duration as a flag's milliseconds.
+fn millis(d: Duration) -> u64 {
+    u64::try_from(d.as_millis()).unwrap_or(u64::MAX)
 }
 
 pub fn run(args: ServeArgs) -> Result<(), Box<dyn std::error::Error>> {

@@ -41,6 +41,46 @@ impl Default for Limits {
     }
 }
 
+/// How replicas sharing a database share its training jobs ([`crate::service::jobs`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct JobLeases {
+    /// How long a claim on a running job holds without renewal: a replica that dies
+    /// leaves its job to the others this long after its last renewal.
+    pub lease: Duration,
+    /// How often a running job's lease is renewed (well under `lease`, so a slow
+    /// database write or two does not lose it).
+    pub renew_every: Duration,
+    /// How often an idle training thread looks for queued jobs and jobs whose lease ran
+    /// out (jobs posted to this replica start at once).
+    pub sweep_every: Duration,
+}
+
+impl Default for JobLeases {
+    fn default() -> Self {
+        JobLeases {
+            lease: Duration::from_secs(30),
+            renew_every: Duration::from_secs(5),
+            sweep_every: Duration::from_secs(5),
+        }
+    }
+}
+
+impl JobLeases {
+    /// Why these durations cannot work, if they cannot: a zero period cannot be timed,
+    /// and a lease renewed no sooner than it runs out is lost between renewals.
+    pub fn problem(&self) -> Option<String> {
+        if self.lease.is_zero() || self.renew_every.is_zero() || self.sweep_every.is_zero() {
+            return Some("the job lease, renewal and sweep periods must be above zero".into());
+        }
+        (self.renew_every >= self.lease).then(|| {
+            format!(
+                "the job lease renewal period ({:?}) must be shorter than the lease ({:?})",
+                self.renew_every, self.lease
+            )
+        })
+    }
+}
+
 /// Everything [`crate::service::Application::build`] needs.
 #[derive(Debug, Clone)]
 pub struct ServiceConfig {
@@ -53,6 +93,7 @@ pub struct ServiceConfig {
     pub limits: Limits,
     /// Threads running training jobs (they never share the solve pool).
     pub training_workers: usize,
+    pub job_leases: JobLeases,
     /// How long shutdown waits for in-flight requests before giving up.
     pub shutdown_grace: Duration,
     /// On an empty database, store a synthetic station's history and train and activate a
@@ -68,6 +109,7 @@ impl Default for ServiceConfig {
             model_file: None,
             limits: Limits::default(),
             training_workers: 1,
+            job_leases: JobLeases::default(),
             shutdown_grace: Duration::from_secs(30),
             demo: false,
         }

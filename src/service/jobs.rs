@@ -1,7 +1,11 @@
 //! Training jobs: a bounded set of worker threads (never the solve pool), progress,
 //! cancellation, and the activation policy. Jobs live in the store, so they survive
-//! restarts: [`JobRunner::start`] re-queues what a dead process left running.
+//! restarts and are shared by the replicas on one database: a thread claims a job with a
+//! lease that it renews while the job runs ([`crate::service::store`] has the claim
+//! rules), and idle threads sweep for queued jobs and for jobs whose lease ran out (their
+//! replica is gone).
 
+use super::config::JobLeases;
 use super::dto::{Activation, ProgressDto, TrainRequest, DEFAULT_HOLDOUT};
 use super::engine::{
     parse_model, EngineError, Model, RouteEngine, TrainProgress, TrainSpec, TrainedModel,
@@ -9,19 +13,21 @@ use super::engine::{
 use super::progress::{progress, Count, Meter, Report};
 use super::state::{serve_model, ModelSlot, ServedModel};
 use super::store::{
-    HistoryFilter, HistoryRecord, JobEnd, JobStatus, NewModel, Store, StoreError, INITIAL_PROGRESS,
+    HistoryFilter, HistoryRecord, JobClaim, JobEnd, JobStatus, NewModel, Recovery, Store,
+    StoreError, INITIAL_PROGRESS,
 };
 use super::telemetry::{TRAINING_JOBS_FINISHED, TRAINING_JOBS_RUNNING, TRAINING_PROGRESS};
 use rand::seq::SliceRandom;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{channel, Receiver, Sender};
+use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError, SyncSender};
 use std::sync::{Arc, Mutex, PoisonError};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 use tokio::runtime::Handle;
 
-/// A job interrupted by this many restarts is failed instead of re-queued.
+/// A job interrupted this many times (its replica stopped, or lost its lease) is failed
+/// instead of re-queued.
 pub const MAX_ATTEMPTS: i64 = 3;
 /// Progress is written to the store at most this often within a phase (it is always live
 /// in memory, and a new phase is written at once): what other replicas show.
@@ -32,9 +38,12 @@ const CANCEL_POLL: Duration = Duration::from_secs(1);
 /// A running job's in-memory state.
 #[derive(Debug)]
 pub struct LiveJob {
-    /// What the engine polls: set by a user's cancel or by shutdown.
+    /// What the engine polls: set by a user's cancel, by shutdown, or by a lost claim.
     stop: Arc<AtomicBool>,
     user_cancelled: AtomicBool,
+    /// Set when a write found the claim gone: another replica runs the job now, so this
+    /// run stops and writes nothing more (its results would overwrite the newer run's).
+    lost: AtomicBool,
     progress: Mutex<ProgressDto>,
 }
 
@@ -44,9 +53,34 @@ impl LiveJob {
         self.user_cancelled.store(true, Ordering::SeqCst);
         self.stop.store(true, Ordering::SeqCst);
     }
+
+    /// The claim is gone (the lease ran out and another replica took the job over).
+    fn lose(&self, claim: &JobClaim) {
+        if !self.lost.swap(true, Ordering::SeqCst) {
+            tracing::warn!(
+                job_id = %claim.job_id,
+                attempt = claim.attempt,
+                "this replica's lease on the training job ran out and another claim replaced \
+                 it: stopping the job here without writing its results"
+            );
+        }
+        self.stop.store(true, Ordering::SeqCst);
+    }
+
+    fn is_lost(&self) -> bool {
+        self.lost.load(Ordering::SeqCst)
+    }
 }
 
 type LiveMap = Arc<Mutex<HashMap<String, Arc<LiveJob>>>>;
+
+/// The training threads: how many, and how they share jobs with other replicas.
+#[derive(Debug, Clone)]
+pub struct Workers {
+    pub count: usize,
+    pub leases: JobLeases,
+    pub speed_m_per_s: f64,
+}
 
 #[derive(Clone)]
 struct Context {
@@ -57,10 +91,15 @@ struct Context {
     live: LiveMap,
     shutting_down: Arc<AtomicBool>,
     speed_m_per_s: f64,
+    /// This process's replica id, the owner of the leases it takes: new at every start,
+    /// so a restarted replica never mistakes its previous life's claims for its own.
+    replica: Arc<str>,
+    leases: JobLeases,
 }
 
 pub struct JobRunner {
-    sender: Mutex<Option<Sender<String>>>,
+    /// Wakes an idle training thread; dropped at shutdown, which ends the idle threads.
+    waker: Mutex<Option<SyncSender<()>>>,
     live: LiveMap,
     shutting_down: Arc<AtomicBool>,
     threads: Mutex<Vec<JoinHandle<()>>>,
@@ -71,19 +110,22 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 }
 
 impl JobRunner {
-    /// Recovers interrupted jobs, then starts `workers` threads working the queue.
-    pub async fn start(
+    /// Starts the training threads; each looks for work at once (jobs queued, or left by a
+    /// replica that is gone), when woken, and every sweep period.
+    pub fn start(
         store: Store,
         engine: Arc<dyn RouteEngine>,
         model: ModelSlot,
-        workers: usize,
-        speed_m_per_s: f64,
+        workers: Workers,
     ) -> Result<JobRunner, StoreError> {
-        let queued = store.recover_jobs(MAX_ATTEMPTS).await?;
-        let (sender, receiver) = channel::<String>();
-        let receiver = Arc::new(Mutex::new(receiver));
+        let count = workers.count.max(1);
+        // Bounded: one pending wake-up per thread is all that can matter.
+        let (waker, wakes) = sync_channel::<()>(count);
+        let wakes = Arc::new(Mutex::new(wakes));
         let live: LiveMap = Arc::default();
         let shutting_down = Arc::new(AtomicBool::new(false));
+        let replica: Arc<str> = uuid::Uuid::new_v4().simple().to_string().into();
+        tracing::info!(replica = %replica, "training jobs: this replica's lease owner id");
         let context = Context {
             store,
             engine,
@@ -91,36 +133,30 @@ impl JobRunner {
             runtime: Handle::current(),
             live: live.clone(),
             shutting_down: shutting_down.clone(),
-            speed_m_per_s,
+            speed_m_per_s: workers.speed_m_per_s,
+            replica,
+            leases: workers.leases,
         };
-        let mut threads = Vec::new();
-        for n in 0..workers.max(1) {
-            let (context, receiver) = (context.clone(), receiver.clone());
-            let thread = std::thread::Builder::new()
-                .name(format!("train-{n}"))
-                .spawn(move || work(&context, &receiver))
-                .map_err(|err| StoreError::Corrupt {
-                    what: "training thread".into(),
-                    detail: err.to_string(),
-                })?;
-            threads.push(thread);
-        }
-        for id in queued {
-            tracing::info!(job_id = %id, "re-queued training job at startup");
-            let _ = sender.send(id);
+        let threads = (0..count)
+            .map(|n| spawn_worker(n, &context, &wakes))
+            .collect::<Result<Vec<_>, _>>()?;
+        for _ in 0..count {
+            let _ = waker.try_send(());
         }
         Ok(JobRunner {
-            sender: Mutex::new(Some(sender)),
+            waker: Mutex::new(Some(waker)),
             live,
             shutting_down,
             threads: Mutex::new(threads),
         })
     }
 
-    /// Queues a job that is already `queued` in the store.
-    pub fn enqueue(&self, id: &str) {
-        if let Some(sender) = lock(&self.sender).as_ref() {
-            let _ = sender.send(id.to_owned());
+    /// Wakes an idle training thread: a job was queued here. (Idle threads of every
+    /// replica find it at their next sweep anyway; this starts it at once.)
+    pub fn wake(&self) {
+        if let Some(waker) = lock(&self.waker).as_ref() {
+            // Full: every thread has a wake-up pending already.
+            let _ = waker.try_send(());
         }
     }
 
@@ -142,14 +178,14 @@ impl JobRunner {
         }
     }
 
-    /// Stops taking jobs, asks running ones to stop (they go back to the queue for the
-    /// next start), and waits for the threads up to `grace`.
+    /// Stops taking jobs, asks running ones to stop (they go back to the queue, for another
+    /// replica or the next start), and waits for the threads up to `grace`.
     pub fn shutdown(&self, grace: Duration) {
         self.shutting_down.store(true, Ordering::SeqCst);
         for job in lock(&self.live).values() {
             job.stop.store(true, Ordering::SeqCst);
         }
-        lock(&self.sender).take();
+        lock(&self.waker).take();
         let deadline = Instant::now() + grace;
         let threads = std::mem::take(&mut *lock(&self.threads));
         for thread in threads {
@@ -163,69 +199,169 @@ impl JobRunner {
     }
 }
 
-fn work(context: &Context, receiver: &Mutex<Receiver<String>>) {
+fn spawn_worker(
+    n: usize,
+    context: &Context,
+    wakes: &Arc<Mutex<Receiver<()>>>,
+) -> Result<JoinHandle<()>, StoreError> {
+    let (context, wakes) = (context.clone(), wakes.clone());
+    std::thread::Builder::new()
+        .name(format!("train-{n}"))
+        .spawn(move || work(&context, &wakes))
+        .map_err(|err| StoreError::Corrupt {
+            what: "training thread".into(),
+            detail: err.to_string(),
+        })
+}
+
+fn work(context: &Context, wakes: &Mutex<Receiver<()>>) {
     loop {
-        let next = lock(receiver).recv();
-        let Ok(id) = next else { return };
-        if context.shutting_down.load(Ordering::SeqCst) {
+        // Woken or not, once the sweep period is over the thread looks for work.
+        let woken = lock(wakes).recv_timeout(context.leases.sweep_every);
+        if woken == Err(RecvTimeoutError::Disconnected) || is_shutting_down(context) {
             return;
         }
-        if let Err(err) = run_job(context, &id) {
-            tracing::error!(job_id = %id, error = %err, "training job bookkeeping failed");
+        while let Some(claim) = next_claim(context) {
+            if let Err(err) = run_job(context, &claim) {
+                tracing::error!(job_id = %claim.job_id, error = %err, "training job bookkeeping failed");
+            }
         }
     }
 }
 
-fn run_job(context: &Context, id: &str) -> Result<(), StoreError> {
-    let store = &context.store;
-    let rt = &context.runtime;
-    if !rt.block_on(store.start_job(id))? {
-        return Ok(()); // cancelled while queued, or already taken
+fn is_shutting_down(context: &Context) -> bool {
+    context.shutting_down.load(Ordering::SeqCst)
+}
+
+/// Recovers the jobs of replicas that are gone, then claims the oldest queued job that no
+/// other replica (or thread) claims first. `None` when there is none, when shutting down,
+/// or when the store cannot say (the next sweep tries again).
+fn next_claim(context: &Context) -> Option<JobClaim> {
+    let (store, rt) = (&context.store, &context.runtime);
+    let recovery = rt
+        .block_on(store.recover_jobs(MAX_ATTEMPTS))
+        .map_err(|err| tracing::warn!(error = %err, "could not look for training jobs"))
+        .ok()?;
+    log_recovery(&recovery);
+    for id in &recovery.queued {
+        if is_shutting_down(context) {
+            return None;
+        }
+        let claim = store.claim_job(id, &context.replica, context.leases.lease);
+        match rt.block_on(claim) {
+            Ok(Some(claim)) => return Some(claim),
+            Ok(None) => {} // cancelled, or claimed elsewhere first
+            Err(err) => {
+                tracing::warn!(job_id = %id, error = %err, "could not claim training job");
+                return None;
+            }
+        }
     }
+    None
+}
+
+fn log_recovery(recovery: &Recovery) {
+    for id in &recovery.requeued {
+        tracing::info!(job_id = %id, "recovered training job: its replica's lease ran out");
+    }
+    for id in &recovery.failed {
+        tracing::warn!(job_id = %id, "training job failed: its lease ran out on its last attempt");
+    }
+}
+
+fn run_job(context: &Context, claim: &JobClaim) -> Result<(), StoreError> {
+    let (store, rt, id) = (&context.store, &context.runtime, claim.job_id.as_str());
     let Some(row) = rt.block_on(store.get_job(id))? else {
         return Ok(());
     };
     let live = Arc::new(LiveJob {
         stop: Arc::new(AtomicBool::new(row.cancel_requested)),
         user_cancelled: AtomicBool::new(row.cancel_requested),
+        lost: AtomicBool::new(false),
         progress: Mutex::new(progress(LOADING, None, 0, 0, None)),
     });
     lock(&context.live).insert(id.to_owned(), live.clone());
-    let watch = rt.spawn(watch_cancel(store.clone(), id.to_owned(), live.clone()));
+    // Checked after the insert: a shutdown that began meanwhile either sees this job in
+    // the map or is seen here, and the job goes straight back to the queue.
+    if is_shutting_down(context) {
+        live.stop.store(true, Ordering::SeqCst);
+    }
+    let watch = rt.spawn(watch(
+        store.clone(),
+        claim.clone(),
+        live.clone(),
+        context.leases.clone(),
+    ));
     metrics::gauge!(TRAINING_JOBS_RUNNING).increment(1.0);
-    tracing::info!(job_id = %id, attempt = row.attempts, "training job started");
-    let reporter = Reporter::new(context, id, &live);
-    let outcome = train(context, id, &row.request, &reporter);
+    tracing::info!(job_id = %id, attempt = claim.attempt, "training job started");
+    let reporter = Reporter::new(context, claim, &live);
+    let outcome = train(context, &row.request, &reporter);
     watch.abort();
     lock(&context.live).remove(id);
     metrics::gauge!(TRAINING_JOBS_RUNNING).decrement(1.0);
     let status = match outcome {
-        Ok(Finished::Model) => JobStatus::Succeeded,
-        Ok(Finished::Stopped) => stopped(context, id, &reporter)?,
-        Err(reason) => {
-            let end = ended(JobStatus::Failed, Some(reason.clone()), &reporter);
-            rt.block_on(store.end_job(id, &end))?;
-            tracing::warn!(job_id = %id, error = %reason, "training job failed");
-            JobStatus::Failed
-        }
+        Ok(Finished::Model) => Some(JobStatus::Succeeded),
+        Ok(Finished::Lost) => None,
+        // Another replica runs the job now: its run writes how the job ends.
+        _ if live.is_lost() => None,
+        Ok(Finished::Stopped) => stopped(context, &reporter)?,
+        Err(reason) => failed(context, &reporter, reason)?,
     };
-    metrics::counter!(TRAINING_JOBS_FINISHED, "status" => status.as_str()).increment(1);
+    if let Some(status) = status {
+        metrics::counter!(TRAINING_JOBS_FINISHED, "status" => status.as_str()).increment(1);
+    }
     Ok(())
 }
 
-/// Sets the job's cancel flag once the store says a user asked: a `DELETE` may reach any
-/// replica, and only this one can stop the job.
-async fn watch_cancel(store: Store, id: String, live: Arc<LiveJob>) {
-    let mut ticks = tokio::time::interval(CANCEL_POLL);
+/// While a job runs: renews its lease, and sets its cancel flag once the store says a user
+/// asked (a `DELETE` may reach any replica, and only this one can stop the job).
+async fn watch(store: Store, claim: JobClaim, live: Arc<LiveJob>, leases: JobLeases) {
+    let mut cancel_poll = tokio::time::interval(CANCEL_POLL);
+    let mut renewal = tokio::time::interval(leases.renew_every);
+    renewal.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    renewal.tick().await; // immediate: the claim has just set the lease
+    let mut cancelled = false;
     loop {
-        ticks.tick().await;
-        match store.cancel_requested(&id).await {
-            Ok(true) => {
-                live.cancel();
-                return;
+        tokio::select! {
+            _ = cancel_poll.tick(), if !cancelled => {
+                cancelled = poll_cancel(&store, &claim.job_id, &live).await;
             }
-            Ok(false) => {}
-            Err(err) => tracing::warn!(job_id = %id, error = %err, "could not read cancel flag"),
+            _ = renewal.tick() => {
+                if !renew(&store, &claim, &live, leases.lease).await {
+                    return;
+                }
+            }
+        }
+    }
+}
+
+/// True once a user asked the job to stop (and the job was told).
+async fn poll_cancel(store: &Store, id: &str, live: &LiveJob) -> bool {
+    match store.cancel_requested(id).await {
+        Ok(true) => {
+            live.cancel();
+            true
+        }
+        Ok(false) => false,
+        Err(err) => {
+            tracing::warn!(job_id = %id, error = %err, "could not read cancel flag");
+            false
+        }
+    }
+}
+
+/// Renews the lease; false once the claim is gone. A failed write keeps the job going: if
+/// the lease runs out meanwhile, its next write learns that another replica took it over.
+async fn renew(store: &Store, claim: &JobClaim, live: &LiveJob, lease: Duration) -> bool {
+    match store.renew_lease(claim, lease).await {
+        Ok(true) => true,
+        Ok(false) => {
+            live.lose(claim);
+            false
+        }
+        Err(err) => {
+            tracing::warn!(job_id = %claim.job_id, error = %err, "could not renew the job's lease");
+            true
         }
     }
 }
@@ -245,22 +381,50 @@ fn ended(status: JobStatus, error: Option<String>, reporter: &Reporter<'_>) -> J
     }
 }
 
+/// Writes how a job ended; false (the run is lost) when its claim is gone.
+fn write_end(context: &Context, reporter: &Reporter<'_>, end: &JobEnd) -> Result<bool, StoreError> {
+    let written = context
+        .runtime
+        .block_on(context.store.end_job(reporter.claim, end))?;
+    if !written {
+        reporter.live.lose(reporter.claim);
+    }
+    Ok(written)
+}
+
 /// A stopped job is cancelled when a user asked, and re-queued when shutdown stopped it.
-fn stopped(context: &Context, id: &str, reporter: &Reporter<'_>) -> Result<JobStatus, StoreError> {
+/// `None` when the claim turned out to be gone.
+fn stopped(context: &Context, reporter: &Reporter<'_>) -> Result<Option<JobStatus>, StoreError> {
     let status = if reporter.live.user_cancelled.load(Ordering::SeqCst) {
         JobStatus::Cancelled
     } else {
         JobStatus::Queued
     };
-    let end = ended(status, None, reporter);
-    context.runtime.block_on(context.store.end_job(id, &end))?;
-    tracing::info!(job_id = %id, status = status.as_str(), "training job stopped");
-    Ok(status)
+    if !write_end(context, reporter, &ended(status, None, reporter))? {
+        return Ok(None);
+    }
+    tracing::info!(job_id = %reporter.claim.job_id, status = status.as_str(), "training job stopped");
+    Ok(Some(status))
+}
+
+fn failed(
+    context: &Context,
+    reporter: &Reporter<'_>,
+    reason: String,
+) -> Result<Option<JobStatus>, StoreError> {
+    let end = ended(JobStatus::Failed, Some(reason.clone()), reporter);
+    if !write_end(context, reporter, &end)? {
+        return Ok(None);
+    }
+    tracing::warn!(job_id = %reporter.claim.job_id, error = %reason, "training job failed");
+    Ok(Some(JobStatus::Failed))
 }
 
 enum Finished {
     Model,
     Stopped,
+    /// The model was not stored: the claim was gone by then.
+    Lost,
 }
 
 /// The phases the job itself reports (the engine names the training ones).
@@ -270,12 +434,7 @@ const STORING: &str = "storing model";
 /// A succeeded job's last phase.
 const DONE: &str = "done";
 
-fn train(
-    context: &Context,
-    id: &str,
-    request: &str,
-    reporter: &Reporter<'_>,
-) -> Result<Finished, String> {
+fn train(context: &Context, request: &str, reporter: &Reporter<'_>) -> Result<Finished, String> {
     let rt = &context.runtime;
     let stop = &reporter.live.stop;
     reporter.report(None, TrainProgress::uncounted(LOADING));
@@ -325,15 +484,7 @@ fn train(
         scores,
         activate,
     };
-    publish(
-        context,
-        id,
-        trained,
-        holdout.len(),
-        training.len(),
-        reporter,
-    )?;
-    Ok(Finished::Model)
+    publish(context, trained, (holdout.len(), training.len()), reporter)
 }
 
 /// The holdout scores of the new model and of the active one (`None`: not scored), counted
@@ -396,15 +547,15 @@ struct Trained {
     activate: bool,
 }
 
-/// Stores the model (and the job's success) and serves it when activated.
+/// Stores the model (and the job's success) and serves it when activated, unless the
+/// claim is gone by then (another replica's run of the job publishes instead).
 fn publish(
     context: &Context,
-    id: &str,
     trained: Trained,
-    holdout_routes: usize,
-    training_routes: usize,
+    (holdout_routes, training_routes): (usize, usize),
     reporter: &Reporter<'_>,
-) -> Result<(), String> {
+) -> Result<Finished, String> {
+    let (claim, id) = (reporter.claim, reporter.claim.job_id.as_str());
     reporter.report(None, TrainProgress::uncounted(STORING));
     let Trained {
         model,
@@ -431,11 +582,15 @@ fn publish(
     let progress = reporter.final_progress(Some(DONE));
     let finish = context
         .store
-        .finish_job_with_model(id, &new, activate, &metrics, &progress);
-    let version = context
+        .finish_job_with_model(claim, &new, activate, &metrics, &progress);
+    let stored = context
         .runtime
         .block_on(finish)
         .map_err(|e| e.to_string())?;
+    let Some(version) = stored else {
+        reporter.live.lose(claim);
+        return Ok(Finished::Lost);
+    };
     tracing::info!(job_id = %id, version, activate, "training job stored a model");
     if activate {
         serve_model(
@@ -446,7 +601,7 @@ fn publish(
             },
         );
     }
-    Ok(())
+    Ok(Finished::Model)
 }
 
 /// A seeded, reproducible train/holdout split; the holdout is empty below two routes.
@@ -467,7 +622,7 @@ fn split(
 /// at once on a new phase, throttled within one.
 struct Reporter<'a> {
     context: &'a Context,
-    id: &'a str,
+    claim: &'a JobClaim,
     live: &'a LiveJob,
     meter: Mutex<Meter>,
     /// When progress was last written, and in which phase.
@@ -475,10 +630,10 @@ struct Reporter<'a> {
 }
 
 impl<'a> Reporter<'a> {
-    fn new(context: &'a Context, id: &'a str, live: &'a LiveJob) -> Self {
+    fn new(context: &'a Context, claim: &'a JobClaim, live: &'a LiveJob) -> Self {
         Reporter {
             context,
-            id,
+            claim,
             live,
             meter: Mutex::default(),
             persisted: Mutex::new(None),
@@ -499,10 +654,22 @@ impl<'a> Reporter<'a> {
         }
         *lock(&self.live.progress) = dto.clone();
         if self.persist_due(&dto.phase) {
-            let json = serde_json::to_string(&dto).unwrap_or_default();
-            let write = self.context.store.update_job_progress(self.id, &json);
-            if let Err(err) = self.context.runtime.block_on(write) {
-                tracing::warn!(job_id = %self.id, error = %err, "could not persist progress");
+            self.persist(&dto);
+        }
+    }
+
+    /// Writes progress for other replicas to show; a refused write means the claim is gone.
+    fn persist(&self, dto: &ProgressDto) {
+        if self.live.is_lost() {
+            return;
+        }
+        let json = serde_json::to_string(dto).unwrap_or_default();
+        let write = self.context.store.update_job_progress(self.claim, &json);
+        match self.context.runtime.block_on(write) {
+            Ok(true) => {}
+            Ok(false) => self.live.lose(self.claim),
+            Err(err) => {
+                tracing::warn!(job_id = %self.claim.job_id, error = %err, "could not persist progress")
             }
         }
     }

@@ -20,7 +20,7 @@ pub mod store;
 pub mod telemetry;
 pub mod time;
 
-pub use config::{Limits, ServiceConfig};
+pub use config::{JobLeases, Limits, ServiceConfig};
 pub use engine::{default_engine, RouteEngine};
 pub use error::ApiError;
 pub use startup::{Application, Shutdown, StartupError};

@@ -5,7 +5,7 @@
 use super::config::ServiceConfig;
 use super::engine::{default_engine, parse_model, RouteEngine};
 use super::http::router;
-use super::jobs::JobRunner;
+use super::jobs::{JobRunner, Workers};
 use super::state::{serve_model, AppState, Inner, ModelSlot, ServedModel};
 use super::store::{Store, StoreError};
 use super::telemetry::metrics_handle;
@@ -31,6 +31,8 @@ pub enum StartupError {
     ModelFile { path: String, detail: String },
     #[error(transparent)]
     Demo(#[from] super::demo::DemoError),
+    #[error("{0}")]
+    JobLeases(String),
 }
 
 /// Stops a running [`Application`] gracefully, from anywhere.
@@ -61,6 +63,9 @@ impl Application {
         config: ServiceConfig,
         engine: Arc<dyn RouteEngine>,
     ) -> Result<Application, StartupError> {
+        if let Some(problem) = config.job_leases.problem() {
+            return Err(StartupError::JobLeases(problem));
+        }
         let store = Store::connect(&config.database_url).await?;
         if config.demo {
             super::demo::prepare(&store, &engine, config.limits.speed_m_per_s).await?;
@@ -71,10 +76,12 @@ impl Application {
             store.clone(),
             engine.clone(),
             slot.clone(),
-            config.training_workers,
-            config.limits.speed_m_per_s,
-        )
-        .await?;
+            Workers {
+                count: config.training_workers,
+                leases: config.job_leases.clone(),
+                speed_m_per_s: config.limits.speed_m_per_s,
+            },
+        )?;
         let listener =
             TcpListener::bind(&config.bind)
                 .await

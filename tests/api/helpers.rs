@@ -6,9 +6,9 @@ use routelore::service::engine::{
     EngineError, Model, RouteEngine, RouteOptions, RouteOutcome, TrainProgress, TrainSpec,
     TrainedModel, Transitions,
 };
-use routelore::service::store::HistoryRecord;
-use routelore::service::{Application, ServiceConfig, Shutdown, Store};
-use serde_json::Value;
+use routelore::service::store::{HistoryRecord, JobRow, JobStatus, INITIAL_PROGRESS};
+use routelore::service::{Application, JobLeases, ServiceConfig, Shutdown, Store};
+use serde_json::{json, Value};
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -149,6 +149,48 @@ pub fn test_config(database_url: &str) -> ServiceConfig {
     config
 }
 
+/// [`test_config`] with job leases short enough for tests to see them run out and swept.
+pub fn short_leases_config(database_url: &str) -> ServiceConfig {
+    let mut config = test_config(database_url);
+    config.job_leases = JobLeases {
+        lease: Duration::from_millis(1_000),
+        renew_every: Duration::from_millis(200),
+        sweep_every: Duration::from_millis(100),
+    };
+    config
+}
+
+/// A job row to insert as if a server had written it (tests of recovery and leases);
+/// without a lease, as rows from before leases are.
+pub fn job_row(id: &str, status: JobStatus, attempts: i64) -> JobRow {
+    JobRow {
+        id: id.into(),
+        status,
+        request: r#"{"activate":"always"}"#.into(),
+        progress: INITIAL_PROGRESS.into(),
+        metrics: None,
+        model_version: None,
+        error: None,
+        attempts,
+        cancel_requested: false,
+        created_at_ms: 1,
+        started_at_ms: Some(1),
+        finished_at_ms: None,
+        updated_at_ms: 1,
+        lease_owner: None,
+        lease_expires_at_ms: None,
+    }
+}
+
+/// [`job_row`], `running` on a lease of replica `owner` that runs out at `expires_at_ms`.
+pub fn leased_job_row(id: &str, attempts: i64, owner: &str, expires_at_ms: i64) -> JobRow {
+    JobRow {
+        lease_owner: Some(owner.into()),
+        lease_expires_at_ms: Some(expires_at_ms),
+        ..job_row(id, JobStatus::Running, attempts)
+    }
+}
+
 pub async fn spawn_app(db: &TestDb) -> TestApp {
     spawn_with(test_config(&db.url), Arc::new(TestEngine::default())).await
 }
@@ -197,6 +239,11 @@ pub struct ServerProcess {
 impl ServerProcess {
     /// Starts the binary on a free port and waits until it says where it listens.
     pub fn start(database_url: &str) -> ServerProcess {
+        Self::start_with(database_url, &[])
+    }
+
+    /// As [`ServerProcess::start`], with more `serve` flags.
+    pub fn start_with(database_url: &str, flags: &[&str]) -> ServerProcess {
         use std::io::BufRead;
         let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_routelore"))
             .args([
@@ -206,6 +253,7 @@ impl ServerProcess {
                 "--database-url",
                 database_url,
             ])
+            .args(flags)
             .env("RUST_LOG", "info")
             .stdout(std::process::Stdio::piped())
             .spawn()
@@ -287,6 +335,20 @@ impl Client {
         let mut all = vec![("content-type", "application/json")];
         all.extend_from_slice(headers);
         request(self.addr, "POST", path, &all, Some(&bytes)).await
+    }
+
+    /// Stores the sample history, then posts a job that, on the real engine, reports often
+    /// and runs for minutes (many cheap stage-2 epochs). Returns its `/train/{id}` path.
+    pub async fn post_long_job(&self) -> String {
+        assert_eq!(
+            self.post_json("/history", &sample_history()).await.status,
+            200
+        );
+        let params =
+            json!({"budget": {"iterations": 100000}, "stage2_epochs": 100, "validation": null});
+        let r = self.post_json("/train", &json!({"params": params})).await;
+        assert_eq!(r.status, 202, "{}", r.text());
+        format!("/train/{}", r.json()["job_id"].as_str().unwrap())
     }
 
     /// Polls `GET path` until `done` holds for its JSON body (60 s at most: real training

@@ -8,6 +8,7 @@ mod health;
 mod helpers;
 mod history;
 mod learn_cycle;
+mod leases;
 mod models;
 mod progress;
 mod replicas;

@@ -3,8 +3,8 @@
 //! of its own; replica B runs in the test process.
 
 use crate::backend_tests;
-use crate::helpers::{sample_history, spawn_app, Backend, ServerProcess, TestDb};
-use serde_json::json;
+use crate::helpers::{spawn_with, test_config, Backend, ServerProcess, TestDb, TestEngine};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 backend_tests!(a_job_on_one_replica_is_shown_and_cancelled_on_another);
@@ -12,14 +12,12 @@ backend_tests!(a_job_on_one_replica_is_shown_and_cancelled_on_another);
 async fn a_job_on_one_replica_is_shown_and_cancelled_on_another(backend: Backend) {
     let db = TestDb::new(backend).await;
     let a = ServerProcess::start(&db.url);
-    let b = spawn_app(&db).await;
-    assert_eq!(a.post_json("/history", &sample_history()).await.status, 200);
-    // Many cheap stage-2 epochs: a job that reports often and runs for minutes.
-    let params =
-        json!({"budget": {"iterations": 100000}, "stage2_epochs": 100, "validation": null});
-    let r = a.post_json("/train", &json!({"params": params})).await;
-    assert_eq!(r.status, 202, "{}", r.text());
-    let path = format!("/train/{}", r.json()["job_id"].as_str().unwrap());
+    // B never sweeps for queued jobs (it is woken only for jobs posted to it), so the job
+    // posted to A runs on A, as this test needs.
+    let mut config = test_config(&db.url);
+    config.job_leases.sweep_every = Duration::from_secs(3_600);
+    let b = spawn_with(config, Arc::new(TestEngine::default())).await;
+    let path = a.post_long_job().await;
 
     // B shows the progress A writes: a training phase, counting.
     let shown = b

@@ -1,8 +1,8 @@
 use crate::backend_tests;
 use crate::helpers::{
-    sample_history, spawn_app, spawn_with, test_config, Backend, TestDb, TestEngine,
+    job_row as job, sample_history, spawn_app, spawn_with, test_config, Backend, TestDb, TestEngine,
 };
-use routelore::service::store::{JobRow, JobStatus, INITIAL_PROGRESS};
+use routelore::service::store::JobStatus;
 use serde_json::json;
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
@@ -141,26 +141,8 @@ async fn idempotency_key_returns_the_first_job(backend: Backend) {
     app.stop().await;
 }
 
-fn job(id: &str, status: JobStatus, attempts: i64) -> JobRow {
-    JobRow {
-        id: id.into(),
-        status,
-        request: r#"{"activate":"always"}"#.into(),
-        progress: INITIAL_PROGRESS.into(),
-        metrics: None,
-        model_version: None,
-        error: None,
-        attempts,
-        cancel_requested: false,
-        created_at_ms: 1,
-        started_at_ms: Some(1),
-        finished_at_ms: None,
-        updated_at_ms: 1,
-    }
-}
-
-/// A process that died mid-job leaves it `running`: the next start re-queues and runs it,
-/// or fails it once it has been interrupted too often.
+/// A process from before leases that died mid-job left it `running` without a lease: the
+/// next start re-queues and runs it, or fails it once it has been interrupted too often.
 async fn restart_requeues_interrupted_jobs(backend: Backend) {
     let db = TestDb::new(backend).await;
     let app = spawn_app(&db).await;

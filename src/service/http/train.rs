@@ -29,7 +29,7 @@ pub async fn create(
         .await?
     {
         CreateJob::Created(job) => {
-            state.jobs.enqueue(&job.id);
+            state.jobs.wake();
             tracing::info!(job_id = %job.id, "training job queued");
             job
         }

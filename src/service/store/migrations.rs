@@ -11,17 +11,31 @@ use std::pin::Pin;
 /// files on disk, so a new migration file cannot be forgotten here.
 type Embedded = &'static [(i64, &'static str, &'static str)];
 
-pub(super) const SQLITE: Embedded = &[(
-    1,
-    "initial",
-    include_str!("../../../migrations/sqlite/0001_initial.sql"),
-)];
+pub(super) const SQLITE: Embedded = &[
+    (
+        1,
+        "initial",
+        include_str!("../../../migrations/sqlite/0001_initial.sql"),
+    ),
+    (
+        2,
+        "job_leases",
+        include_str!("../../../migrations/sqlite/0002_job_leases.sql"),
+    ),
+];
 
-pub(super) const POSTGRES: Embedded = &[(
-    1,
-    "initial",
-    include_str!("../../../migrations/postgres/0001_initial.sql"),
-)];
+pub(super) const POSTGRES: Embedded = &[
+    (
+        1,
+        "initial",
+        include_str!("../../../migrations/postgres/0001_initial.sql"),
+    ),
+    (
+        2,
+        "job_leases",
+        include_str!("../../../migrations/postgres/0002_job_leases.sql"),
+    ),
+];
 
 #[derive(Debug)]
 struct Source(Embedded);

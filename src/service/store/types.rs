@@ -201,6 +201,11 @@ pub struct JobRow {
     pub started_at_ms: Option<i64>,
     pub finished_at_ms: Option<i64>,
     pub updated_at_ms: i64,
+    /// The replica id holding a `running` job's lease (none when not running, and on
+    /// rows from before leases).
+    pub lease_owner: Option<String>,
+    /// When that lease runs out unless renewed, Unix ms.
+    pub lease_expires_at_ms: Option<i64>,
 }
 
 pub(super) type JobTuple = (
@@ -217,6 +222,8 @@ pub(super) type JobTuple = (
     Option<i64>,
     Option<i64>,
     i64,
+    Option<String>,
+    Option<i64>,
 );
 
 impl TryFrom<JobTuple> for JobRow {
@@ -240,6 +247,8 @@ impl TryFrom<JobTuple> for JobRow {
             started_at_ms: t.10,
             finished_at_ms: t.11,
             updated_at_ms: t.12,
+            lease_owner: t.13,
+            lease_expires_at_ms: t.14,
         })
     }
 }
@@ -262,4 +271,26 @@ pub enum CreateJob {
     Existing(JobRow),
     /// The idempotency key was used before with a different request.
     KeyReused,
+}
+
+/// One replica's claim on a running job: the job's writes match all three, so once another
+/// claim replaces it (a later attempt, or another owner) they change nothing.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct JobClaim {
+    pub job_id: String,
+    /// The claiming replica's id.
+    pub owner: String,
+    /// The job's `attempts` as this claim set it.
+    pub attempt: i64,
+}
+
+/// What [`super::Store::recover_jobs`] did, and what is left to run.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Recovery {
+    /// Jobs whose lease had run out, back in the queue (or cancelled, when asked).
+    pub requeued: Vec<String>,
+    /// Jobs whose lease had run out on their last allowed attempt.
+    pub failed: Vec<String>,
+    /// Every queued job, oldest first.
+    pub queued: Vec<String>,
 }

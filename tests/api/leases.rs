@@ -1,0 +1,193 @@
+//! Job leases: a replica running a job holds a lease on it, renewed while it runs. A job
+//! whose lease is live is left to its replica; one whose lease ran out (its replica is
+//! gone) is recovered by any replica's sweep; a stale claim writes nothing.
+
+use crate::backend_tests;
+use crate::helpers::{
+    job_row, leased_job_row, sample_history, short_leases_config, spawn_with, Backend,
+    ServerProcess, TestApp, TestDb, TestEngine,
+};
+use routelore::service::store::{JobEnd, JobStatus, NewModel, INITIAL_PROGRESS};
+use routelore::service::time::now_ms;
+use routelore::service::Store;
+use std::sync::Arc;
+use std::time::Duration;
+
+backend_tests!(
+    a_live_lease_is_left_alone_and_an_expired_one_recovered,
+    a_queued_job_nobody_woke_for_is_swept_up,
+    a_killed_replicas_job_is_taken_over,
+    a_stale_claim_writes_nothing
+);
+
+/// A server with short leases whose training finishes at once, with the sample history.
+async fn spawn_with_history(db: &TestDb) -> TestApp {
+    let app = spawn_with(
+        short_leases_config(&db.url),
+        Arc::new(TestEngine::released()),
+    )
+    .await;
+    assert_eq!(
+        app.post_json("/history", &sample_history()).await.status,
+        200
+    );
+    app
+}
+
+/// Stores the sample history through a server that is then stopped, and returns the
+/// store for the test to write job rows into before the next server starts.
+async fn history_only(db: &TestDb) -> Store {
+    spawn_with_history(db).await.stop().await;
+    Store::connect(&db.url).await.unwrap()
+}
+
+async fn a_live_lease_is_left_alone_and_an_expired_one_recovered(backend: Backend) {
+    let db = TestDb::new(backend).await;
+    let store = history_only(&db).await;
+    let far = now_ms() + 3_600_000;
+    let rows = [
+        leased_job_row("live", 1, "replica-elsewhere", far),
+        leased_job_row("expired", 1, "replica-gone", now_ms() - 1_000),
+        leased_job_row("spent", 3, "replica-gone", now_ms() - 1_000),
+    ];
+    for row in &rows {
+        store.insert_job_row(row).await.unwrap();
+    }
+    store.close().await;
+
+    let app = spawn_with(
+        short_leases_config(&db.url),
+        Arc::new(TestEngine::released()),
+    )
+    .await;
+    let done = app
+        .poll("/train/expired", |j| j["status"] == "succeeded")
+        .await;
+    assert_eq!(done["attempts"], 2);
+    assert!(done["model_version"].is_i64(), "{done}");
+    let failed = app.get("/train/spent").await.json();
+    assert_eq!(failed["status"], "failed", "{failed}");
+    let error = failed["error"].as_str().unwrap();
+    assert!(
+        error.contains("interrupted") && error.contains("attempts"),
+        "{failed}"
+    );
+
+    // Several sweeps later, the job on a live lease is still its replica's, untouched.
+    tokio::time::sleep(Duration::from_millis(600)).await;
+    let live = app.store.get_job("live").await.unwrap().unwrap();
+    assert_eq!(live.status, JobStatus::Running);
+    assert_eq!(live.attempts, 1);
+    assert_eq!(live.lease_owner.as_deref(), Some("replica-elsewhere"));
+    assert_eq!(live.lease_expires_at_ms, Some(far));
+    assert_eq!(live.progress, INITIAL_PROGRESS);
+    assert_eq!(
+        app.get("/train/live").await.assert_matches_spec()["status"],
+        "running"
+    );
+    app.stop().await;
+}
+
+/// A job queued on a replica that died before starting it: no replica is woken for it, and
+/// a live replica's sweep runs it.
+async fn a_queued_job_nobody_woke_for_is_swept_up(backend: Backend) {
+    let db = TestDb::new(backend).await;
+    let app = spawn_with_history(&db).await;
+    let orphan = job_row("orphan", JobStatus::Queued, 0);
+    app.store.insert_job_row(&orphan).await.unwrap();
+    let done = app
+        .poll("/train/orphan", |j| j["status"] == "succeeded")
+        .await;
+    assert_eq!(done["attempts"], 1);
+    let row = app.store.get_job("orphan").await.unwrap().unwrap();
+    assert_eq!((row.lease_owner, row.lease_expires_at_ms), (None, None));
+    app.stop().await;
+}
+
+/// Replica A (a process of its own) runs a long job and is killed: once its lease runs
+/// out, replica B takes the job over and finishes it.
+async fn a_killed_replicas_job_is_taken_over(backend: Backend) {
+    let db = TestDb::new(backend).await;
+    let flags = [
+        "--job-lease-ms",
+        "1000",
+        "--job-lease-renew-ms",
+        "200",
+        "--job-sweep-ms",
+        "100",
+    ];
+    let a = ServerProcess::start_with(&db.url, &flags);
+    let path = a.post_long_job().await;
+    a.poll(&path, |j| {
+        j["status"] == "running" && j["progress"]["done"].as_u64() > Some(0)
+    })
+    .await;
+    drop(a); // killed: no shutdown, the job stays `running` on A's lease
+
+    let b = spawn_with(
+        short_leases_config(&db.url),
+        Arc::new(TestEngine::released()),
+    )
+    .await;
+    let done = b.poll(&path, |j| j["status"] == "succeeded").await;
+    assert_eq!(done["attempts"], 2, "{done}");
+    assert!(done["model_version"].is_i64(), "{done}");
+    b.stop().await;
+}
+
+/// After a claim's lease runs out and another claim replaces it, the first claim's
+/// progress, lease renewal, end and model writes all change nothing; the new claim's do.
+async fn a_stale_claim_writes_nothing(backend: Backend) {
+    let db = TestDb::new(backend).await;
+    let store = Store::connect(&db.url).await.unwrap();
+    store.create_job("j", "{}", None).await.unwrap();
+    let lease = Duration::from_secs(60);
+    // A zero lease has run out as soon as it is taken.
+    let stale = store.claim_job("j", "replica-a", Duration::ZERO).await;
+    let stale = stale.unwrap().expect("a queued job is claimed");
+    let again = store.claim_job("j", "replica-b", lease).await.unwrap();
+    assert!(again.is_none(), "a running job cannot be claimed twice");
+    let recovery = store.recover_jobs(3).await.unwrap();
+    assert_eq!(recovery.requeued, ["j"]);
+    let fresh = store.claim_job("j", "replica-b", lease).await.unwrap();
+    let fresh = fresh.expect("the re-queued job is claimed");
+    assert_eq!((stale.attempt, fresh.attempt), (1, 2));
+    assert!(store.recover_jobs(3).await.unwrap().requeued.is_empty());
+
+    assert!(!store.update_job_progress(&stale, "{}").await.unwrap());
+    assert!(!store.renew_lease(&stale, lease).await.unwrap());
+    let end = JobEnd {
+        status: JobStatus::Failed,
+        error: Some("stale".into()),
+        metrics: None,
+        progress: "{}".into(),
+    };
+    assert!(!store.end_job(&stale, &end).await.unwrap());
+    let model = NewModel {
+        format_version: 1,
+        job_id: Some("j".into()),
+        metadata: "{}".into(),
+        metrics: "{}".into(),
+        artifact: "{}".into(),
+    };
+    let published = store.finish_job_with_model(&stale, &model, true, "{}", "{}");
+    assert_eq!(published.await.unwrap(), None);
+    assert!(store.list_models().await.unwrap().is_empty());
+    let row = store.get_job("j").await.unwrap().unwrap();
+    assert_eq!(row.status, JobStatus::Running);
+    assert_eq!(row.lease_owner.as_deref(), Some("replica-b"));
+    assert_eq!((row.attempts, row.error), (2, None));
+    assert_eq!(row.progress, INITIAL_PROGRESS);
+
+    assert!(store.renew_lease(&fresh, lease).await.unwrap());
+    assert!(store.update_job_progress(&fresh, "{}").await.unwrap());
+    let published = store.finish_job_with_model(&fresh, &model, true, "{}", "{}");
+    let version = published.await.unwrap().expect("the live claim publishes");
+    assert_eq!(store.active_model_version().await.unwrap(), Some(version));
+    let row = store.get_job("j").await.unwrap().unwrap();
+    assert_eq!(row.status, JobStatus::Succeeded);
+    assert_eq!((row.lease_owner, row.lease_expires_at_ms), (None, None));
+    // The job has ended: its claim holds nothing any more.
+    assert!(!store.renew_lease(&fresh, lease).await.unwrap());
+    store.close().await;
+}
