@@ -115,3 +115,32 @@ impl Default for ServiceConfig {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn job_lease_periods_are_checked() {
+        assert_eq!(JobLeases::default().problem(), None);
+        let ms = Duration::from_millis;
+        let leases = |lease, renew_every, sweep_every| JobLeases {
+            lease: ms(lease),
+            renew_every: ms(renew_every),
+            sweep_every: ms(sweep_every),
+        };
+        assert_eq!(leases(1_000, 200, 100).problem(), None);
+        let slow_renewal = leases(1_000, 1_000, 100).problem().unwrap();
+        assert!(
+            slow_renewal.contains("shorter than the lease"),
+            "{slow_renewal}"
+        );
+        for zero in [
+            leases(0, 0, 100),
+            leases(1_000, 0, 100),
+            leases(1_000, 200, 0),
+        ] {
+            assert!(zero.problem().unwrap().contains("above zero"));
+        }
+    }
+}

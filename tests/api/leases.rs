@@ -9,7 +9,7 @@ use crate::helpers::{
 };
 use routelore::service::store::{JobEnd, JobStatus, NewModel, INITIAL_PROGRESS};
 use routelore::service::time::now_ms;
-use routelore::service::Store;
+use routelore::service::{Application, StartupError, Store};
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -190,4 +190,18 @@ async fn a_stale_claim_writes_nothing(backend: Backend) {
     // The job has ended: its claim holds nothing any more.
     assert!(!store.renew_lease(&fresh, lease).await.unwrap());
     store.close().await;
+}
+
+/// Lease periods that cannot work stop the server at startup, saying why.
+#[tokio::test]
+async fn a_renewal_no_sooner_than_the_lease_is_refused_at_startup() {
+    let db = TestDb::new(Backend::Sqlite).await;
+    let mut config = short_leases_config(&db.url);
+    config.job_leases.renew_every = config.job_leases.lease;
+    let built = Application::build_with_engine(config, Arc::new(TestEngine::released())).await;
+    let Err(err) = built else {
+        panic!("a server started with a renewal period equal to its lease");
+    };
+    assert!(matches!(err, StartupError::JobLeases(_)), "{err}");
+    assert!(err.to_string().contains("shorter than the lease"), "{err}");
 }

@@ -68,6 +68,7 @@ pub(super) async fn migrator(embedded: Embedded) -> Result<Migrator, sqlx::migra
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::str::FromStr;
 
     fn on_disk(backend: &str) -> Vec<String> {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -92,5 +93,73 @@ mod tests {
     fn every_migration_file_is_embedded() {
         assert_eq!(embedded_names(SQLITE), on_disk("sqlite"));
         assert_eq!(embedded_names(POSTGRES), on_disk("postgres"));
+    }
+
+    /// A job a server from before leases was running when it died (columns of 0001 only).
+    const OLD_RUNNING_JOB: &str = "INSERT INTO training_jobs (id, status, request, progress, \
+         attempts, created_at_ms, started_at_ms, updated_at_ms) \
+         VALUES ('old', 'running', '{}', '{}', 1, 1, 1, 1)";
+
+    /// Applies only 0001 to `$pool`, writes [`OLD_RUNNING_JOB`] and closes the pool.
+    macro_rules! at_0001 {
+        ($pool:expr, $embedded:expr) => {
+            migrator(&$embedded[..1])
+                .await
+                .unwrap()
+                .run(&$pool)
+                .await
+                .unwrap();
+            sqlx::query(OLD_RUNNING_JOB).execute(&$pool).await.unwrap();
+            $pool.close().await;
+        };
+    }
+
+    /// The current store opens a database that only 0001 was applied to: the job it holds
+    /// reads back without a lease, and is recovered as one whose replica is gone.
+    async fn check_upgraded(url: &str) {
+        let store = crate::service::store::Store::connect(url).await.unwrap();
+        let job = store.get_job("old").await.unwrap().unwrap();
+        assert_eq!((job.lease_owner, job.lease_expires_at_ms), (None, None));
+        let recovery = store.recover_jobs(3).await.unwrap();
+        assert_eq!(recovery.requeued, ["old"]);
+        assert_eq!(recovery.queued, ["old"]);
+        store.close().await;
+    }
+
+    #[tokio::test]
+    async fn a_sqlite_database_at_0001_migrates() {
+        use sqlx::sqlite::{SqliteConnectOptions, SqlitePool};
+        let dir = tempfile::tempdir().unwrap();
+        let url = format!("sqlite://{}", dir.path().join("old.db").display());
+        let options = SqliteConnectOptions::from_str(&url)
+            .unwrap()
+            .create_if_missing(true);
+        let pool = SqlitePool::connect_with(options).await.unwrap();
+        at_0001!(pool, SQLITE);
+        check_upgraded(&url).await;
+    }
+
+    /// Against ROUTELORE_TEST_POSTGRES_URL's server, in a database of its own; skipped
+    /// without it.
+    #[tokio::test]
+    async fn a_postgres_database_at_0001_migrates() {
+        let Some(admin) = std::env::var("ROUTELORE_TEST_POSTGRES_URL")
+            .ok()
+            .filter(|u| !u.is_empty())
+        else {
+            eprintln!("postgres test SKIPPED: set ROUTELORE_TEST_POSTGRES_URL to run it");
+            return;
+        };
+        let name = format!("routelore_migrate_{}", uuid::Uuid::new_v4().simple());
+        let server = sqlx::PgPool::connect(&admin).await.unwrap();
+        let create = format!("CREATE DATABASE {name}");
+        sqlx::query(&create).execute(&server).await.unwrap();
+        let url = format!("{}/{name}", admin.rsplit_once('/').unwrap().0);
+        let pool = sqlx::PgPool::connect(&url).await.unwrap();
+        at_0001!(pool, POSTGRES);
+        check_upgraded(&url).await;
+        let drop = format!("DROP DATABASE {name} WITH (FORCE)");
+        sqlx::query(&drop).execute(&server).await.unwrap();
+        server.close().await;
     }
 }
