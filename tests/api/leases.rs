@@ -10,6 +10,8 @@ use crate::helpers::{
 use routelore::service::store::{JobEnd, JobStatus, NewModel, INITIAL_PROGRESS};
 use routelore::service::time::now_ms;
 use routelore::service::{Application, StartupError, Store};
+use serde_json::json;
+use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -17,16 +19,13 @@ backend_tests!(
     a_live_lease_is_left_alone_and_an_expired_one_recovered,
     a_queued_job_nobody_woke_for_is_swept_up,
     a_killed_replicas_job_is_taken_over,
-    a_stale_claim_writes_nothing
+    a_stale_claim_writes_nothing,
+    a_runner_that_lost_its_claim_stops_quietly
 );
 
-/// A server with short leases whose training finishes at once, with the sample history.
-async fn spawn_with_history(db: &TestDb) -> TestApp {
-    let app = spawn_with(
-        short_leases_config(&db.url),
-        Arc::new(TestEngine::released()),
-    )
-    .await;
+/// A server with short leases and the sample history, training with `engine`.
+async fn spawn_with_history(db: &TestDb, engine: Arc<TestEngine>) -> TestApp {
+    let app = spawn_with(short_leases_config(&db.url), engine).await;
     assert_eq!(
         app.post_json("/history", &sample_history()).await.status,
         200
@@ -37,7 +36,10 @@ async fn spawn_with_history(db: &TestDb) -> TestApp {
 /// Stores the sample history through a server that is then stopped, and returns the
 /// store for the test to write job rows into before the next server starts.
 async fn history_only(db: &TestDb) -> Store {
-    spawn_with_history(db).await.stop().await;
+    spawn_with_history(db, Arc::new(TestEngine::released()))
+        .await
+        .stop()
+        .await;
     Store::connect(&db.url).await.unwrap()
 }
 
@@ -92,7 +94,7 @@ async fn a_live_lease_is_left_alone_and_an_expired_one_recovered(backend: Backen
 /// a live replica's sweep runs it.
 async fn a_queued_job_nobody_woke_for_is_swept_up(backend: Backend) {
     let db = TestDb::new(backend).await;
-    let app = spawn_with_history(&db).await;
+    let app = spawn_with_history(&db, Arc::new(TestEngine::released())).await;
     let orphan = job_row("orphan", JobStatus::Queued, 0);
     app.store.insert_job_row(&orphan).await.unwrap();
     let done = app
@@ -204,4 +206,63 @@ async fn a_renewal_no_sooner_than_the_lease_is_refused_at_startup() {
     };
     assert!(matches!(err, StartupError::JobLeases(_)), "{err}");
     assert!(err.to_string().contains("shorter than the lease"), "{err}");
+}
+
+/// Replaces the claim on running job `id` behind its runner's back, as a replica that
+/// recovered it after its lease ran out would: a later attempt, another owner, a live lease.
+async fn take_over(db: &TestDb, backend: Backend, id: &str) {
+    const SQL: &str = "UPDATE training_jobs SET attempts = attempts + 1, \
+         lease_owner = 'replica-thief', lease_expires_at_ms = $2 WHERE id = $1";
+    let far = now_ms() + 3_600_000;
+    // The same statement through either backend's pool.
+    macro_rules! run_on {
+        ($pool:ty) => {{
+            let pool = <$pool>::connect(&db.url).await.unwrap();
+            sqlx::query(SQL)
+                .bind(id)
+                .bind(far)
+                .execute(&pool)
+                .await
+                .unwrap();
+            pool.close().await;
+        }};
+    }
+    match backend {
+        Backend::Sqlite => run_on!(sqlx::SqlitePool),
+        Backend::Postgres => run_on!(sqlx::PgPool),
+    }
+}
+
+/// A runner whose claim was replaced stops the job at its next write and leaves the row to
+/// the new claim: no progress, end or model of its own, and its thread is free again.
+async fn a_runner_that_lost_its_claim_stops_quietly(backend: Backend) {
+    let db = TestDb::new(backend).await;
+    let engine = Arc::new(TestEngine::default());
+    let app = spawn_with_history(&db, engine.clone()).await;
+    let r = app
+        .post_json("/train", &json!({"activate": "always"}))
+        .await;
+    let id = r.json()["job_id"].as_str().unwrap().to_owned();
+    let path = format!("/train/{id}");
+    app.poll(&path, |j| j["status"] == "running").await;
+    take_over(&db, backend, &id).await;
+    let taken = app.store.get_job(&id).await.unwrap().unwrap();
+
+    // One training thread: the next job runs only once the lost run has stopped.
+    let r = app
+        .post_json("/train", &json!({"activate": "always"}))
+        .await;
+    let next = format!("/train/{}", r.json()["job_id"].as_str().unwrap());
+    app.poll(&next, |j| j["status"] == "running").await;
+    engine.release_training.store(true, Ordering::SeqCst);
+    let done = app.poll(&next, |j| j["status"] == "succeeded").await;
+    let models = app.store.list_models().await.unwrap();
+    assert_eq!(models.len(), 1, "only the second job stored a model");
+    assert_eq!(models[0].version, done["model_version"].as_i64().unwrap());
+    let after = app.store.get_job(&id).await.unwrap().unwrap();
+    assert_eq!(
+        after, taken,
+        "the lost run wrote nothing after the take-over"
+    );
+    app.stop().await;
 }
