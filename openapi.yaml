@@ -766,7 +766,13 @@ components:
         model_version: {type: [integer, "null"]}
         error: {type: [string, "null"]}
         cancel_requested: {type: boolean}
-        attempts: {type: integer}
+        attempts:
+          type: integer
+          description: >-
+            How many times a replica has started the job. A job whose replica dies (so
+            its lease on the job runs out) is started again by any replica, or fails when
+            that happens on its third attempt; a replica shutting down gracefully puts its
+            job back in the queue.
         request: {$ref: "#/components/schemas/TrainRequest"}
         created_at: {type: string, format: date-time}
         started_at: {type: [string, "null"], format: date-time}

@@ -71,7 +71,7 @@ async fn a_live_lease_is_left_alone_and_an_expired_one_recovered(backend: Backen
     assert_eq!(failed["status"], "failed", "{failed}");
     let error = failed["error"].as_str().unwrap();
     assert!(
-        error.contains("interrupted") && error.contains("attempts"),
+        error.contains("interrupted on attempt 3, the last allowed"),
         "{failed}"
     );
 

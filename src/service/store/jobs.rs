@@ -303,8 +303,8 @@ impl Store {
         let fail = format!(
             "UPDATE training_jobs SET status = 'failed', finished_at_ms = $2, updated_at_ms = $2, \
              lease_owner = NULL, lease_expires_at_ms = NULL, \
-             error = 'interrupted: the replica running this job stopped (its lease ran out) ' \
-             || CAST(attempts AS TEXT) || ' times, the most attempts allowed' \
+             error = 'interrupted on attempt ' || CAST(attempts AS TEXT) \
+             || ', the last allowed: the replica running it stopped and its lease ran out' \
              WHERE {LEASE_OVER} AND attempts >= $1 RETURNING id"
         );
         let requeue = format!(
