@@ -113,3 +113,39 @@ pub fn run(args: ServeArgs) -> Result<(), Box<dyn std::error::Error>> {
         Ok(())
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        serve: ServeArgs,
+    }
+
+    fn leases(args: &[&str]) -> JobLeases {
+        let cli = Cli::try_parse_from(std::iter::once("serve").chain(args.iter().copied()));
+        cli.unwrap().serve.config().job_leases
+    }
+
+    #[test]
+    fn job_lease_flags_reach_the_config() {
+        assert_eq!(leases(&[]), JobLeases::default());
+        let flags = [
+            "--job-lease-ms",
+            "1500",
+            "--job-lease-renew-ms",
+            "250",
+            "--job-sweep-ms",
+            "100",
+        ];
+        let expected = JobLeases {
+            lease: Duration::from_millis(1500),
+            renew_every: Duration::from_millis(250),
+            sweep_every: Duration::from_millis(100),
+        };
+        assert_eq!(leases(&flags), expected);
+    }
+}
