@@ -53,7 +53,8 @@ pub struct Application {
 }
 
 impl Application {
-    /// Connects the database (migrating it), loads the model, recovers training jobs and
+    /// Connects the database (migrating it), loads the model, starts the training threads
+    /// (which at once take up queued jobs and those whose replica's lease ran out) and
     /// binds the port, with the engine `serve` uses.
     pub async fn build(config: ServiceConfig) -> Result<Application, StartupError> {
         Self::build_with_engine(config, default_engine()).await
@@ -133,7 +134,8 @@ impl Application {
     }
 
     /// Serves until stopped, then finishes in-flight requests (up to the configured
-    /// grace), stops training jobs (they resume at the next start) and closes the store.
+    /// grace), stops training jobs (they go back to the queue, for another replica or the
+    /// next start) and closes the store.
     pub async fn run_until_stopped(self) -> std::io::Result<()> {
         let Application {
             listener,
