@@ -5,7 +5,7 @@
 use super::config::ServiceConfig;
 use super::engine::{default_engine, parse_model, RouteEngine};
 use super::http::router;
-use super::jobs::JobRunner;
+use super::jobs::{JobRunner, Workers};
 use super::state::{serve_model, AppState, Inner, ModelSlot, ServedModel};
 use super::store::{Store, StoreError};
 use super::telemetry::metrics_handle;
@@ -31,6 +31,8 @@ pub enum StartupError {
     ModelFile { path: String, detail: String },
     #[error(transparent)]
     Demo(#[from] super::demo::DemoError),
+    #[error("{0}")]
+    JobLeases(String),
 }
 
 /// Stops a running [`Application`] gracefully, from anywhere.
@@ -51,7 +53,8 @@ pub struct Application {
 }
 
 impl Application {
-    /// Connects the database (migrating it), loads the model, recovers training jobs and
+    /// Connects the database (migrating it), loads the model, starts the training threads
+    /// (which at once take up queued jobs and those whose replica's lease ran out) and
     /// binds the port, with the engine `serve` uses.
     pub async fn build(config: ServiceConfig) -> Result<Application, StartupError> {
         Self::build_with_engine(config, default_engine()).await
@@ -61,6 +64,9 @@ impl Application {
         config: ServiceConfig,
         engine: Arc<dyn RouteEngine>,
     ) -> Result<Application, StartupError> {
+        if let Some(problem) = config.job_leases.problem() {
+            return Err(StartupError::JobLeases(problem));
+        }
         let store = Store::connect(&config.database_url).await?;
         if config.demo {
             super::demo::prepare(&store, &engine, config.limits.speed_m_per_s).await?;
@@ -71,10 +77,12 @@ impl Application {
             store.clone(),
             engine.clone(),
             slot.clone(),
-            config.training_workers,
-            config.limits.speed_m_per_s,
-        )
-        .await?;
+            Workers {
+                count: config.training_workers,
+                leases: config.job_leases.clone(),
+                speed_m_per_s: config.limits.speed_m_per_s,
+            },
+        )?;
         let listener =
             TcpListener::bind(&config.bind)
                 .await
@@ -126,7 +134,8 @@ impl Application {
     }
 
     /// Serves until stopped, then finishes in-flight requests (up to the configured
-    /// grace), stops training jobs (they resume at the next start) and closes the store.
+    /// grace), stops training jobs (they go back to the queue, for another replica or the
+    /// next start) and closes the store.
     pub async fn run_until_stopped(self) -> std::io::Result<()> {
         let Application {
             listener,
