@@ -741,6 +741,7 @@ components:
                 station and used when routing. Empty: the model parameters' alpha only.
               items: {type: number, minimum: 0, maximum: 1000000}
               maxItems: 4
+    JobStatus:
       type: string
       enum: [queued, running, succeeded, failed, cancelled]
     Job:
