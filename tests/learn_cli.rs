@@ -68,7 +68,10 @@ fn train_route_score_round_trip_gives_every_route_a_valid_proposal() {
         model.as_os_str(),
     ]);
     let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&model).unwrap()).unwrap();
-    assert_eq!(doc["format_version"], 1);
+    assert_eq!(
+        doc["format_version"],
+        routelore::learn::model::FORMAT_VERSION
+    );
     // 16 of each station's 20 routes train; the 8 held-out ones are scored into the model.
     assert_eq!(doc["training"]["routes"], 32);
     assert_eq!(doc["metrics"]["default.routes_scored"], 8.0);

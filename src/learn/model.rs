@@ -12,12 +12,20 @@ use std::collections::BTreeMap;
 use std::io::{Read, Write};
 use thiserror::Error;
 
-/// The format this build writes and reads. Bump it on any incompatible change.
-pub const FORMAT_VERSION: u32 = 1;
+/// The format this build writes. Bump it on any incompatible change.
+///
+/// Version 2: a station's stage-1 setting may carry the pseudo-count its weights were
+/// learned with, which routing must use; a build that read version 1 only would ignore it
+/// and route with the wrong alpha, so it must refuse these files.
+pub const FORMAT_VERSION: u32 = 2;
+
+/// The oldest format this build still reads. A version-1 file has no per-station alpha
+/// and routes exactly as it did.
+pub const OLDEST_READABLE_VERSION: u32 = 1;
 
 #[derive(Debug, Error)]
 pub enum ModelError {
-    #[error("model format_version {found} is not supported (this build reads version {expected}); retrain the model")]
+    #[error("model format_version {found} is not supported (this build reads versions {OLDEST_READABLE_VERSION} to {expected}); retrain the model")]
     WrongVersion { found: u64, expected: u32 },
     #[error("model document has no numeric `format_version` field")]
     MissingVersion,
@@ -218,7 +226,8 @@ impl Model {
             .get("format_version")
             .and_then(serde_json::Value::as_u64)
             .ok_or(ModelError::MissingVersion)?;
-        if found != u64::from(FORMAT_VERSION) {
+        let readable = u64::from(OLDEST_READABLE_VERSION)..=u64::from(FORMAT_VERSION);
+        if !readable.contains(&found) {
             return Err(ModelError::WrongVersion {
                 found,
                 expected: FORMAT_VERSION,
@@ -302,10 +311,14 @@ mod tests {
             err,
             ModelError::WrongVersion {
                 found: 99,
-                expected: 1
+                expected: FORMAT_VERSION
             }
         ));
         assert!(err.to_string().contains("format_version 99"));
+        // A version-1 file (no per-station alpha) still reads.
+        value["format_version"] = serde_json::json!(1);
+        let old = Model::from_reader(value.to_string().as_bytes()).unwrap();
+        assert_eq!(old.format_version, 1);
         assert!(matches!(
             Model::from_reader(&b"{\"stations\": {}}"[..]).unwrap_err(),
             ModelError::MissingVersion
