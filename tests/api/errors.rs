@@ -133,6 +133,14 @@ async fn bad_path_and_train_values(backend: Backend) {
     )
     .await
     .assert_problem(422, Some("params.validation.rates"));
+    for alphas in [json!([0.1, 1, 10, 100, 1000]), json!([-1])] {
+        app.post_json(
+            "/train",
+            &json!({"params": {"validation": {"alphas": alphas}}}),
+        )
+        .await
+        .assert_problem(422, Some("params.validation.alphas"));
+    }
     app.post_json("/history", &json!({"route_data": {}}))
         .await
         .assert_problem(422, Some("actual_sequences"));
