@@ -72,8 +72,8 @@ pub struct TrainFlags {
     pub alpha: f64,
     /// The pseudo-counts validation tries for stage 1, per station (comma-separated; empty:
     /// `--alpha` only).
-    #[arg(long, value_delimiter = ',', num_args = 0.., default_value = "0.1,1,10")]
-    pub validation_alphas: Vec<f64>,
+    #[arg(long, default_value = "0.1,1,10", value_parser = parse_alphas)]
+    pub validation_alphas: AlphaList,
     /// TSP iterations (local-search kicks) per training call.
     #[arg(long, default_value_t = TRAIN_ITERATIONS)]
     pub train_iterations: u64,
@@ -114,7 +114,7 @@ impl TrainFlags {
     fn feature_and_validation_defaults(&self) -> TrainOptions {
         let mut defaults = TrainOptions::default();
         if let Some(validation) = &mut defaults.validation {
-            validation.alphas = self.validation_alphas.clone();
+            validation.alphas = self.validation_alphas.0.clone();
         }
         if self.no_validation {
             defaults.validation = None;
@@ -124,6 +124,24 @@ impl TrainFlags {
         }
         defaults
     }
+}
+
+/// `--validation-alphas`: comma-separated pseudo-counts, possibly none.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AlphaList(pub Vec<f64>);
+
+fn parse_alphas(text: &str) -> Result<AlphaList, String> {
+    text.split(',')
+        .map(str::trim)
+        .filter(|part| !part.is_empty())
+        .map(|part| {
+            part.parse::<f64>()
+                .ok()
+                .filter(|alpha| alpha.is_finite() && *alpha >= 0.0)
+                .ok_or_else(|| format!("`{part}`: expected a pseudo-count >= 0, e.g. 0.1,1,10"))
+        })
+        .collect::<Result<Vec<f64>, String>>()
+        .map(AlphaList)
 }
 
 fn parse_label_weights(text: &str) -> Result<LabelWeights, String> {
@@ -293,5 +311,16 @@ mod tests {
             .contains("LABEL=WEIGHT"));
         assert_eq!(parse_backoff("hierarchy"), Ok(Backoff::Hierarchy));
         assert!(parse_backoff("tree").is_err());
+    }
+
+    #[test]
+    fn parses_validation_alphas_including_none() {
+        assert_eq!(
+            parse_alphas("0.1, 1,10"),
+            Ok(AlphaList(vec![0.1, 1.0, 10.0]))
+        );
+        assert_eq!(parse_alphas(""), Ok(AlphaList(Vec::new())));
+        assert!(parse_alphas("1,x").unwrap_err().contains("`x`"));
+        assert!(parse_alphas("-1").is_err());
     }
 }
