@@ -726,7 +726,11 @@ components:
             fraction: {type: number, minimum: 0, maximum: 1}
             all_counts: {type: boolean}
             rates: {type: array, items: {type: number, minimum: 0}, maxItems: 8}
-            epochs: {type: array, items: {type: integer, minimum: 0, maximum: 100}, maxItems: 4}
+            epochs:
+              type: array
+              description: Stage 1's candidate epoch counts (default [3, 10]).
+              items: {type: integer, minimum: 0, maximum: 100}
+              maxItems: 4
             averaged: {type: array, items: {type: boolean}, maxItems: 2}
             stage2_starts:
               type: array

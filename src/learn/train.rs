@@ -91,7 +91,11 @@ impl Default for Validation {
             fraction: 0.2,
             all_counts: false,
             rates: vec![1e-4, 1e-3, 1e-2],
-            epochs: vec![1, 3],
+            // More epochs of the averaged perceptron depend less on the shuffle: with {1, 3}
+            // the same chosen setting gave DLA3 0.0276 or 0.0308 by seed; with {3, 10} the
+            // default's mean over seeds 0-3 went from 0.0390 to 0.0377 (BENCHMARKS.md,
+            // "Learning, session 3"), for three times the training time.
+            epochs: vec![3, 10],
             // The averaged perceptron: over four seeds it kept the held-out zone score
             // within 0.0035 (0.0895-0.0930) where the last weights ranged over 0.023
             // (0.0870-0.1096), once driving w_d to 0.03 (BENCHMARKS.md, "Learning").
