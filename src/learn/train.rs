@@ -111,14 +111,18 @@ impl Default for Validation {
 }
 
 impl Validation {
-    fn settings(&self) -> Vec<Stage1Setting> {
-        let alphas: Vec<Option<f64>> = if self.alphas.is_empty() {
+    /// Stage 1's candidate pseudo-counts (`None`: the model parameters').
+    fn alpha_candidates(&self) -> Vec<Option<f64>> {
+        if self.alphas.is_empty() {
             vec![None]
         } else {
             self.alphas.iter().copied().map(Some).collect()
-        };
+        }
+    }
+
+    fn settings(&self) -> Vec<Stage1Setting> {
         let mut out = Vec::new();
-        for &alpha in &alphas {
+        for alpha in self.alpha_candidates() {
             for &rate in &self.rates {
                 for &epochs in &self.epochs {
                     for &averaged in &self.averaged {
@@ -701,24 +705,38 @@ impl Trainer<'_> {
             fit,
             held,
         };
-        let params = self.zone_params(None);
-        let Some(part) = self.validation_part(&cut, validation, &params) else {
-            return Ok(Chosen::default());
-        };
-        let remaining = self
-            .options
-            .validation_calls(part.fit.len(), part.held.len());
+        // Each alpha has its own examples (p depends on it); which parts are empty does not.
+        let mut parts = Vec::new();
+        for alpha in validation.alpha_candidates() {
+            let params = self.zone_params(alpha);
+            let Some(part) = self.validation_part(&cut, validation, &params) else {
+                return Ok(Chosen::default());
+            };
+            parts.push((alpha, part));
+        }
+        let (fit, held) = parts
+            .first()
+            .map_or((0, 0), |(_, p)| (p.fit.len(), p.held.len()));
+        let remaining = self.options.validation_calls(fit, held);
         let o = self.options;
         let planned_final =
             self.options
                 .final_calls(routes.len(), &o.stage1_default(), &o.stage2_default());
         self.replan(remaining + planned_final);
-        let (setting1, w1) = self.choose_stage1(code, &cut, validation, seed)?;
-        let params = self.zone_params(setting1.alpha);
-        let part = self
-            .validation_part(&cut, validation, &params)
-            .unwrap_or(part);
-        let setting2 = self.choose_stage2(code, &part, w1, validation, derive_seed(seed, 5))?;
+        let (setting1, w1) = self.choose_stage1(code, &parts, validation, seed)?;
+        let fallback;
+        let part = match parts.iter().find(|(alpha, _)| *alpha == setting1.alpha) {
+            Some((_, part)) => part,
+            // No setting was tried (an empty grid): the options' own, with the model's alpha.
+            None => {
+                fallback = self.validation_part(&cut, validation, &self.zone_params(None));
+                match &fallback {
+                    Some(part) => part,
+                    None => return Ok(Chosen::default()),
+                }
+            }
+        };
+        let setting2 = self.choose_stage2(code, part, w1, validation, derive_seed(seed, 5))?;
         Ok(Chosen {
             stage1: Some(setting1),
             stage2: Some(setting2),
@@ -782,28 +800,18 @@ impl Trainer<'_> {
         })
     }
 
-    /// The stage-1 setting with the best mean validation zone score, and its weights. Each
-    /// alpha has its own examples (p depends on it); ties keep the earlier setting.
+    /// The stage-1 setting with the best mean validation zone score, and its weights; each
+    /// setting is scored on the part built with its alpha. Ties keep the earlier setting.
     fn choose_stage1(
         &mut self,
         code: &str,
-        cut: &ValidationCut<'_, '_>,
+        parts: &[(Option<f64>, ValidationPart<'_>)],
         validation: &Validation,
         seed: u64,
     ) -> Result<(Stage1Setting, [f64; STAGE1_FEATURES]), LearnError> {
         let mut best: Option<(f64, Stage1Setting, [f64; STAGE1_FEATURES])> = None;
-        let mut part: Option<(Option<f64>, ValidationPart<'_>)> = None;
         for setting in validation.settings() {
-            if part
-                .as_ref()
-                .is_none_or(|(alpha, _)| *alpha != setting.alpha)
-            {
-                let params = self.zone_params(setting.alpha);
-                part = self
-                    .validation_part(cut, validation, &params)
-                    .map(|p| (setting.alpha, p));
-            }
-            let Some((_, part)) = &part else {
+            let Some((_, part)) = parts.iter().find(|(alpha, _)| *alpha == setting.alpha) else {
                 continue;
             };
             let refs: Vec<&ZoneExample> = part.fit.iter().collect();
