@@ -14,7 +14,7 @@
 //!
 //! ```
 //! use routelore::data::synth::{Synth, SynthConfig};
-//! use routelore::learn::{train, ModelParams, NoProgress, RouteOptions, Router, TrainOptions};
+//! use routelore::learn::{train_model, ModelParams, NoProgress, RouteOptions, Router, TrainOptions};
 //! use routelore::score::route_score;
 //! use routelore::tsp::DefaultSolver;
 //!
@@ -24,7 +24,7 @@
 //! let (driven, past) = history.split_last().expect("twelve routes");
 //! let solver = DefaultSolver::default();
 //! let options = TrainOptions { validation: None, ..TrainOptions::default() };
-//! let model = train(past, ModelParams::default(), &options, &solver, &NoProgress, None)?;
+//! let model = train_model(past, ModelParams::default(), &options, &solver, &NoProgress, None)?;
 //! let plan = Router::new(&model, &solver).route(&driven.instance, &RouteOptions::default(), None)?;
 //! assert_eq!(plan.order[0], 0); // the station first
 //! let matrix = driven.instance.travel().expect("synthetic routes carry travel times");

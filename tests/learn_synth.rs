@@ -10,8 +10,8 @@
 use routelore::data::synth::{Synth, SynthConfig, TerritoryShape};
 use routelore::learn::protocol::{stop_method, zone_method};
 use routelore::learn::{
-    split_routes, train, HeldOutRoute, ModelParams, NoProgress, RouteOptions, Router, SolveBudget,
-    SplitSpec, TrainOptions, ZoneMethod,
+    split_routes, train_model, HeldOutRoute, ModelParams, NoProgress, RouteOptions, Router,
+    SolveBudget, SplitSpec, TrainOptions, ZoneMethod,
 };
 use routelore::tsp::DefaultSolver;
 
@@ -50,7 +50,7 @@ fn sop_recovers_the_latent_zone_order_better_than_distance() {
         ..TrainOptions::default()
     };
     let solver = DefaultSolver::default();
-    let model = train(
+    let model = train_model(
         &split.train,
         ModelParams::default(),
         &options,

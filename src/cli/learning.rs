@@ -6,13 +6,12 @@ use rayon::prelude::*;
 use routelore::data::{load_dataset, LoadOptions};
 use routelore::domain::{HistoricalRoute, Quality};
 use routelore::learn::stage1::EXTRA_FEATURES;
-use routelore::learn::train::{planned_calls, TRAIN_ITERATIONS};
 use routelore::learn::{
-    split_routes, train, Backoff, LabelWeights, LearnError, Model, ModelParams, RouteOptions,
-    SolveBudget, Split, SplitSpec, TrainOptions, TrainProgress,
+    assemble_model, planned_totals, routes_by_station, split_routes, train_station, Backoff,
+    LabelWeights, LearnError, Model, ModelParams, RouteOptions, SolveBudget, Split, SplitSpec,
+    StationProgress, StationResult, TrainOptions, TRAIN_ITERATIONS,
 };
 use routelore::tsp::DefaultSolver;
-use std::collections::BTreeMap;
 use std::error::Error;
 use std::path::PathBuf;
 
@@ -225,60 +224,34 @@ pub fn load_split(data: &DataArgs, spec: Option<&SplitSpec>) -> Result<Split, Bo
 /// TSP calls training expects to make (the progress bar's first length; training
 /// re-announces its total as validation chooses settings, and the bar follows).
 pub fn training_calls(routes: &[HistoricalRoute], options: &TrainOptions) -> u64 {
-    planned_calls(routes, options) as u64
+    planned_totals(routes, options).sum().1 as u64
 }
 
-/// Trains each station on its own thread (stations are independent: counts and weights
-/// are per station), then joins them into one model. Each station gets the seed a
-/// one-station `train` would: deterministic whatever the thread count.
+/// Trains each station on its own thread with the library's one-station training, then
+/// assembles the model with the library's assembly: the model the service's jobs train
+/// from the same routes, whatever the thread count (a station's seed is its code's).
 pub fn train_stations(
     routes: &[HistoricalRoute],
     params: ModelParams,
     options: &TrainOptions,
     bar: &ProgressBar,
 ) -> Result<Model, LearnError> {
-    let mut by_station: BTreeMap<&str, Vec<HistoricalRoute>> = BTreeMap::new();
-    for route in routes {
-        by_station
-            .entry(route.instance.station.code.as_str())
-            .or_default()
-            .push(route.clone());
-    }
+    let by_station = routes_by_station(routes);
+    let totals = planned_totals(routes, options);
     let solver = DefaultSolver::default();
-    // Stations train in parallel and each re-announces its own total: the bar's length
-    // moves by the difference, under a lock so that two adjustments do not interleave.
-    let length = std::sync::Mutex::new(());
-    let trained: Vec<Model> = by_station
+    let trained: Vec<StationResult> = by_station
         .par_iter()
         .map(|(code, station_routes)| {
-            let last = std::cell::Cell::new(0usize);
-            let last_total = std::cell::Cell::new(planned_calls(station_routes, options));
-            let report = |p: &TrainProgress<'_>| {
-                let previous = last_total.replace(p.total);
-                if previous != p.total {
-                    let _guard = length.lock().unwrap_or_else(|e| e.into_inner());
-                    let len = bar.length().unwrap_or(0) + p.total as u64;
-                    bar.set_length(len.saturating_sub(previous as u64));
-                }
-                bar.inc((p.done - last.replace(p.done)) as u64);
+            let report = |p: &StationProgress<'_>| {
+                let (done, total) = totals.update(p);
+                bar.set_length(total as u64);
+                bar.set_position(done as u64);
                 bar.set_message(format!("{code} {:?} epoch {}", p.phase, p.epoch + 1));
             };
-            train(station_routes, params, options, &solver, &report, None)
+            train_station(station_routes, &params, options, &solver, &report, None)
         })
         .collect::<Result<_, _>>()?;
-    let mut model = Model::from_history(routes, params);
-    for station in trained {
-        for (code, learned) in station.stations {
-            if let Some(s) = model.stations.get_mut(&code) {
-                s.weights = learned.weights;
-                s.stage1_setting = learned.stage1_setting;
-                s.stage2_setting = learned.stage2_setting;
-            }
-        }
-    }
-    model.update_fallback();
-    model.train_options = Some(options.clone());
-    Ok(model)
+    Ok(assemble_model(trained, params, options))
 }
 
 /// A progress bar on stderr (hidden when stderr is not a terminal, by indicatif).

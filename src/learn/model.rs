@@ -2,10 +2,10 @@
 //! weights, every parameter, a summary of the training data and held-out metrics.
 
 use super::instance::{InstanceZones, DEFAULT_SPEED_MPS};
-use super::stage1::{EXTRA_FEATURES, STAGE1_FEATURES};
-use super::stage2::PAPER_PENALTIES;
-use super::train::{Stage1Setting, Stage2Setting, TrainOptions};
-use super::zone_model::{ZoneModel, ZoneModelParams};
+use super::options::{Stage1Setting, Stage2Setting, TrainOptions};
+use super::stage1::EXTRA_FEATURES;
+use super::weights::Weights;
+use super::zone_model::{LabelWeights, ZoneModel, ZoneModelParams};
 use crate::domain::{HistoricalRoute, ZoneId};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -33,47 +33,6 @@ pub enum ModelError {
     Json(#[from] serde_json::Error),
     #[error("model I/O failed: {0}")]
     Io(#[from] std::io::Error),
-}
-
-/// The weights of both stages.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Weights {
-    /// `(w_d, w_p)`.
-    pub stage1: [f64; 2],
-    /// `(w0, w_same, w_next, w_next2, w_prev, w_prev2, w_far)`.
-    pub stage2: [f64; 7],
-    /// Stage-1 weights of the features beyond the paper, `(w_parent_p, w_same_parent,
-    /// w_neighbour_id)` ([`super::stage1::EXTRA_FEATURES`]); 0 (the paper's model) in
-    /// models written before they existed.
-    #[serde(default)]
-    pub stage1_extra: [f64; EXTRA_FEATURES],
-}
-
-impl Weights {
-    /// All stage-1 weights in feature order ([`super::stage1::STAGE1_FEATURES`]).
-    pub fn stage1_all(&self) -> [f64; STAGE1_FEATURES] {
-        let mut w = [0.0; STAGE1_FEATURES];
-        w[..2].copy_from_slice(&self.stage1);
-        w[2..].copy_from_slice(&self.stage1_extra);
-        w
-    }
-
-    /// Sets all stage-1 weights from feature order.
-    pub fn set_stage1_all(&mut self, w: [f64; STAGE1_FEATURES]) {
-        self.stage1.copy_from_slice(&w[..2]);
-        self.stage1_extra.copy_from_slice(&w[2..]);
-    }
-}
-
-impl Default for Weights {
-    /// Uniform stage-1 weights (markov+distance) and the paper's best penalties.
-    fn default() -> Self {
-        Weights {
-            stage1: [1.0, 1.0],
-            stage2: PAPER_PENALTIES,
-            stage1_extra: [0.0; EXTRA_FEATURES],
-        }
-    }
 }
 
 /// Parameters that shape the features (fixed at training, used again when routing).
@@ -109,6 +68,22 @@ pub struct StationModel {
 }
 
 impl StationModel {
+    /// Counts only: the zone model of a station's driven routes (label-weighted), default
+    /// weights, no settings.
+    pub fn from_routes(routes: &[&HistoricalRoute], labels: &LabelWeights) -> Self {
+        let mut zone_model = ZoneModel::new();
+        for route in routes {
+            zone_model.add_cycle(&driven_zone_cycle(route), labels.weight(route.label));
+        }
+        StationModel {
+            zone_model,
+            weights: Weights::default(),
+            routes: routes.len(),
+            stage1_setting: None,
+            stage2_setting: None,
+        }
+    }
+
     /// The zone-model parameters this station routes with: `base` with the pseudo-count
     /// its stage-1 weights were learned with (validation may choose one per station).
     pub fn zone_params(&self, base: &ZoneModelParams) -> ZoneModelParams {
@@ -132,6 +107,52 @@ pub struct TrainingSummary {
     pub last_date: Option<String>,
 }
 
+impl TrainingSummary {
+    /// The summary of some routes.
+    pub fn of(routes: &[&HistoricalRoute]) -> Self {
+        let mut summary = TrainingSummary {
+            routes: routes.len(),
+            ..TrainingSummary::default()
+        };
+        for route in routes {
+            *summary
+                .stations
+                .entry(route.instance.station.code.clone())
+                .or_insert(0) += 1;
+            let label = route.label.map_or("none", |q| q.as_str());
+            *summary.labels.entry(label.to_owned()).or_insert(0) += 1;
+            let date = route.instance.date.clone();
+            summary.widen(date.clone(), date);
+        }
+        summary
+    }
+
+    /// Adds another summary's routes (summaries of disjoint route sets).
+    pub fn merge(&mut self, other: &TrainingSummary) {
+        self.routes += other.routes;
+        for (code, n) in &other.stations {
+            *self.stations.entry(code.clone()).or_insert(0) += n;
+        }
+        for (label, n) in &other.labels {
+            *self.labels.entry(label.clone()).or_insert(0) += n;
+        }
+        self.widen(other.first_date.clone(), other.last_date.clone());
+    }
+
+    fn widen(&mut self, first: Option<String>, last: Option<String>) {
+        if let Some(date) = first {
+            if self.first_date.as_ref().is_none_or(|d| &date < d) {
+                self.first_date = Some(date);
+            }
+        }
+        if let Some(date) = last {
+            if self.last_date.as_ref().is_none_or(|d| &date > d) {
+                self.last_date = Some(date);
+            }
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Model {
     pub format_version: u32,
@@ -146,6 +167,17 @@ pub struct Model {
     pub metrics: BTreeMap<String, f64>,
 }
 
+/// The routes of each station, by code.
+pub fn routes_by_station(routes: &[HistoricalRoute]) -> BTreeMap<&str, Vec<&HistoricalRoute>> {
+    let mut out: BTreeMap<&str, Vec<&HistoricalRoute>> = BTreeMap::new();
+    for route in routes {
+        out.entry(route.instance.station.code.as_str())
+            .or_default()
+            .push(route);
+    }
+    out
+}
+
 /// The zone cycle of a driven route: the station's zone node, then the zones in order of
 /// first visit (the return to the station is implied).
 pub fn driven_zone_cycle(route: &HistoricalRoute) -> Vec<ZoneId> {
@@ -158,34 +190,28 @@ pub fn driven_zone_cycle(route: &HistoricalRoute) -> Vec<ZoneId> {
 }
 
 impl Model {
-    /// Counts only: zone models from the history, default weights everywhere.
-    pub fn from_history(routes: &[HistoricalRoute], params: ModelParams) -> Self {
-        let mut stations: BTreeMap<String, StationModel> = BTreeMap::new();
-        for route in routes {
-            let station = stations
-                .entry(route.instance.station.code.clone())
-                .or_insert_with(|| StationModel {
-                    zone_model: ZoneModel::new(),
-                    weights: Weights::default(),
-                    routes: 0,
-                    stage1_setting: None,
-                    stage2_setting: None,
-                });
-            station.routes += 1;
-            let weight = params.zone_model.labels.weight(route.label);
-            station
-                .zone_model
-                .add_cycle(&driven_zone_cycle(route), weight);
-        }
+    /// No stations yet: what [`super::assemble_model`] fills.
+    pub fn empty(params: ModelParams) -> Self {
         Model {
             format_version: FORMAT_VERSION,
             params,
-            stations,
+            stations: BTreeMap::new(),
             fallback: Weights::default(),
-            training: summarise(routes),
+            training: TrainingSummary::default(),
             train_options: None,
             metrics: BTreeMap::new(),
         }
+    }
+
+    /// Counts only: zone models from the history, default weights everywhere.
+    pub fn from_history(routes: &[HistoricalRoute], params: ModelParams) -> Self {
+        let mut model = Model::empty(params);
+        for (code, station_routes) in routes_by_station(routes) {
+            let station = StationModel::from_routes(&station_routes, &params.zone_model.labels);
+            model.training.merge(&TrainingSummary::of(&station_routes));
+            model.stations.insert(code.to_owned(), station);
+        }
+        model
     }
 
     /// Sets the fallback weights to the route-weighted mean of the stations' weights.
@@ -237,45 +263,10 @@ impl Model {
     }
 }
 
-fn summarise(routes: &[HistoricalRoute]) -> TrainingSummary {
-    let mut summary = TrainingSummary {
-        routes: routes.len(),
-        ..TrainingSummary::default()
-    };
-    for route in routes {
-        *summary
-            .stations
-            .entry(route.instance.station.code.clone())
-            .or_insert(0) += 1;
-        let label = route.label.map_or("none", |q| q.as_str());
-        *summary.labels.entry(label.to_owned()).or_insert(0) += 1;
-        if let Some(date) = &route.instance.date {
-            if summary.first_date.as_ref().is_none_or(|d| date < d) {
-                summary.first_date = Some(date.clone());
-            }
-            if summary.last_date.as_ref().is_none_or(|d| date > d) {
-                summary.last_date = Some(date.clone());
-            }
-        }
-    }
-    summary
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::learn::testutil::history;
-
-    #[test]
-    fn weights_without_the_extra_stage1_features_read_as_the_papers_model() {
-        let json = r#"{"stage1":[0.9,0.1],"stage2":[2,1,2,4,2,4,6]}"#;
-        let w: Weights = serde_json::from_str(json).unwrap();
-        assert_eq!(w.stage1_extra, [0.0; EXTRA_FEATURES]);
-        assert_eq!(w.stage1_all(), [0.9, 0.1, 0.0, 0.0, 0.0]);
-        let mut v = w;
-        v.set_stage1_all([1.0, 2.0, 3.0, 4.0, 5.0]);
-        assert_eq!((v.stage1, v.stage1_extra), ([1.0, 2.0], [3.0, 4.0, 5.0]));
-    }
 
     #[test]
     fn counts_the_driven_zone_cycles_and_summarises_the_data() {

@@ -4,9 +4,9 @@
 
 use super::instance::InstanceZones;
 use super::model::driven_zone_cycle;
+use super::router::StopMethod;
 use super::stage1::ZoneMethod;
 use super::stage2::{PAPER_PENALTIES, PAPER_PENALTIES_MILD};
-use super::StopMethod;
 use crate::domain::{HistoricalRoute, Quality, TravelMatrix, ZoneId};
 use crate::score::{route_score, ZoneTimes};
 use std::fmt;

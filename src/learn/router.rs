@@ -1,12 +1,14 @@
 //! Two-stage routing of one instance: the zone order (stage 1), then the stop order with
 //! zone penalties (stage 2).
 
+use super::error::LearnError;
+use super::features::zone_features;
 use super::instance::{InstanceZones, TravelTimes};
-use super::model::{Model, StationModel, Weights};
-use super::stage1::{zone_id_indicators, ZoneFeatures, ZoneMethod};
+use super::model::{Model, StationModel};
+use super::solve::{solve_tour, SolveBudget};
+use super::stage1::ZoneMethod;
 use super::stage2::{travel_costs, ClassCounts, ZoneOrderIndex};
-use super::zone_model::{RouteTransitions, ZoneModelParams};
-use super::{solve_tour, LearnError, SolveBudget};
+use super::weights::Weights;
 use crate::domain::{RouteInstance, ZoneId};
 use crate::rng::derive_seed;
 use crate::tsp::TspSolver;
@@ -354,33 +356,6 @@ impl Stage2<'_, '_> {
             zone_tour,
         })
     }
-}
-
-/// Stage 1's inputs for an instance with the zone-model parameters `params`; `exclude`
-/// removes a route's own counts (leave-one-out).
-pub(crate) fn zone_features(
-    params: &ZoneModelParams,
-    instance: &RouteInstance,
-    zones: &InstanceZones,
-    station: Option<&StationModel>,
-    exclude: Option<&RouteTransitions>,
-) -> ZoneFeatures {
-    let m = zones.len();
-    let Some(s) = station else {
-        return ZoneFeatures::new(m, zones.distances(instance), vec![0.0; m * m]);
-    };
-    let log_p = s
-        .zone_model
-        .log_probabilities(zones.names(), params, exclude);
-    let parent_p = s
-        .zone_model
-        .level_log_probabilities(zones.names(), 1, params, exclude);
-    let [same_parent, neighbour] = zone_id_indicators(zones.names());
-    ZoneFeatures::new(m, zones.distances(instance), log_p).with_extra([
-        parent_p,
-        same_parent,
-        neighbour,
-    ])
 }
 
 fn zone_warnings(instance: &RouteInstance, zones: &InstanceZones) -> Vec<RouteWarning> {

@@ -2,13 +2,13 @@
 //!
 //! Per station, the routes with stops are put in chronological order, (date, departure
 //! time, route id), so that ties and missing times still give one order. `chronological:F`
-//! trains on the first `floor(F * N)` of them and tests on the rest; `random:F:SEED`
+//! trains on the first `max(1, floor(F * N))` of them and tests on the rest; `random:F:SEED`
 //! draws `floor(F * N_l)` training routes from each (station, label) group with a seeded
 //! RNG (stratified, like the paper's random split). Every training route feeds the counts;
 //! which test routes are scored (those with travel times) is the scorer's business.
 
 use crate::domain::{HistoricalRoute, Quality};
-use crate::rng::{derive_seed, seeded};
+use crate::rng::{derive_seed, seeded, station_seed};
 use rand::seq::SliceRandom;
 use std::collections::BTreeMap;
 use std::fmt;
@@ -113,7 +113,24 @@ pub fn chronological_key(route: &HistoricalRoute) -> (Option<&str>, Option<&str>
     )
 }
 
-/// Splits routes per station; routes without stops are in neither part.
+/// A station's routes cut in time: the chronologically last `fraction` (by
+/// [`chronological_key`]) is held out, the rest comes first. Training's validation and the
+/// service's holdout both cut this way, per station.
+pub fn chronological_cut<'r>(
+    routes: &[&'r HistoricalRoute],
+    fraction: f64,
+) -> (Vec<&'r HistoricalRoute>, Vec<&'r HistoricalRoute>) {
+    let mut sorted = routes.to_vec();
+    sorted.sort_by(|a, b| chronological_key(a).cmp(&chronological_key(b)));
+    let n = sorted.len();
+    let cut = ((1.0 - fraction.clamp(0.0, 1.0)) * n as f64).floor() as usize;
+    let held = sorted.split_off(cut.min(n));
+    (sorted, held)
+}
+
+/// Splits routes per station; routes without stops are in neither part. The random
+/// split's generator for a station is seeded from its code, so a station's split does not
+/// depend on which other stations are in the data.
 pub fn split_routes(routes: Vec<HistoricalRoute>, spec: &SplitSpec) -> Split {
     let mut by_station: BTreeMap<String, Vec<HistoricalRoute>> = BTreeMap::new();
     for route in routes.into_iter().filter(|r| !r.instance.is_empty()) {
@@ -123,21 +140,19 @@ pub fn split_routes(routes: Vec<HistoricalRoute>, spec: &SplitSpec) -> Split {
             .push(route);
     }
     let mut split = Split::default();
-    for (station_index, (_, mut routes)) in by_station.into_iter().enumerate() {
+    for (code, mut routes) in by_station {
         routes.sort_by(|a, b| chronological_key(a).cmp(&chronological_key(b)));
         let in_training = match *spec {
             SplitSpec::Chronological { train_fraction } => {
-                let cut = training_count(routes.len(), train_fraction);
+                // A station with routes keeps at least one to train on, so a tiny station
+                // is never dropped from the model (it only goes untested).
+                let cut = training_count(routes.len(), train_fraction).max(1);
                 (0..routes.len()).map(|i| i < cut).collect()
             }
             SplitSpec::Random {
                 train_fraction,
                 seed,
-            } => stratified(
-                &routes,
-                train_fraction,
-                derive_seed(seed, station_index as u64),
-            ),
+            } => stratified(&routes, train_fraction, station_seed(seed, &code)),
         };
         for (route, train) in routes.into_iter().zip(in_training) {
             if train {

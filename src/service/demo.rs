@@ -3,10 +3,12 @@
 //! within seconds. A database that already has history or models is left alone.
 
 use super::dto::HistoryRequest;
-use super::engine::{RouteEngine, TrainSpec};
+use super::engine::RouteEngine;
 use super::http::history::split_routes;
+use super::job_spec::{TrainJobSpec, JOB_SPEC_VERSION};
 use super::store::{NewModel, Store};
 use crate::data::synth::{RouteJson, Synth, SynthConfig, SynthError};
+use crate::learn::{ModelParams, SolveBudget, TrainOptions};
 use serde_json::{json, Map, Value};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -106,20 +108,37 @@ pub async fn prepare(
         )));
     }
     store.put_history(&records).await.map_err(failed)?;
-    let spec = TrainSpec {
-        params: json!({"budget": {"iterations": DEMO_TRAIN_ITERATIONS}, "validation": null}),
-        seed: 0,
-        speed_m_per_s,
+    // The job's own training path, with no holdout and a small budget.
+    let spec = TrainJobSpec {
+        format_version: JOB_SPEC_VERSION,
+        stations: None,
+        from_date: None,
+        to_date: None,
+        options: TrainOptions {
+            budget: SolveBudget {
+                iterations: Some(DEMO_TRAIN_ITERATIONS),
+                millis: None,
+            },
+            validation: None,
+            ..TrainOptions::default()
+        },
+        holdout_fraction: 0.0,
+        activate: super::dto::Activation::Always,
+    };
+    let params = ModelParams {
+        speed_mps: speed_m_per_s,
+        ..ModelParams::default()
     };
     let engine = engine.clone();
     let trained = tokio::task::spawn_blocking(move || {
-        engine.train(&records, &spec, &|_| {}, &Arc::new(AtomicBool::new(false)))
+        let cancel = Arc::new(AtomicBool::new(false));
+        super::training::train(&*engine, &spec, params, &records, &|_| {}, &cancel)
     })
     .await
     .map_err(|e| DemoError::Failed(format!("training task: {e}")))?
     .map_err(|e| DemoError::Failed(format!("training: {e}")))?;
     let model = NewModel {
-        format_version: trained.format_version,
+        format_version: i64::from(trained.model.format_version),
         job_id: None,
         metadata: trained.metadata.to_string(),
         metrics: json!({"activated": true, "demo": true, "training": trained.metrics}).to_string(),

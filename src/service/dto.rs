@@ -2,7 +2,7 @@
 //! the edge: handlers get a valid [`RouteInstance`] or a problem naming the bad field.
 
 use super::config::Limits;
-use super::engine::{Method, RouteOptions, Transitions};
+use super::engine::{Method, RouteSettings, Transitions};
 use super::error::ApiError;
 use super::extract::{whole_numbers, whole_u64};
 use super::time::parse_rfc3339;
@@ -82,7 +82,7 @@ pub const MAX_ITERATIONS: u64 = 1_000_000;
 #[derive(Debug, Clone)]
 pub struct ValidRoute {
     pub instance: RouteInstance,
-    pub options: RouteOptions,
+    pub options: RouteSettings,
     /// Adjustments the server made (e.g. a capped time budget).
     pub warnings: Vec<String>,
 }
@@ -299,7 +299,7 @@ fn seconds(cell: &Value, diagonal: bool, field: impl Fn() -> String) -> Result<f
 fn route_options(
     dto: RouteOptionsDto,
     limits: &Limits,
-) -> Result<(RouteOptions, Vec<String>), ApiError> {
+) -> Result<(RouteSettings, Vec<String>), ApiError> {
     let mut warnings = Vec::new();
     let method = match dto.method.as_deref() {
         None => Method::Sop,
@@ -337,7 +337,7 @@ fn route_options(
         ));
         budget_ms = limits.max_time_budget_ms;
     }
-    let options = RouteOptions {
+    let options = RouteSettings {
         method,
         iterations,
         time_budget: Duration::from_millis(budget_ms),
@@ -462,84 +462,6 @@ pub struct TrainRequest {
 
 /// Default share of the selected history kept out of training to compare models.
 pub const DEFAULT_HOLDOUT: f64 = 0.2;
-
-impl TrainRequest {
-    /// Checks the fields a job would otherwise fail on minutes later.
-    pub fn validate(&self) -> Result<(), ApiError> {
-        for (field, date) in [("from_date", &self.from_date), ("to_date", &self.to_date)] {
-            if let Some(date) = date {
-                if !is_iso_date(date) {
-                    return Err(ApiError::invalid(
-                        field,
-                        format!("`{date}` is not a YYYY-MM-DD date"),
-                    ));
-                }
-            }
-        }
-        if let (Some(from), Some(to)) = (&self.from_date, &self.to_date) {
-            if from > to {
-                return Err(ApiError::invalid("to_date", "is before from_date"));
-            }
-        }
-        if let Some(f) = self.holdout_fraction {
-            if !(0.0..0.9).contains(&f) {
-                return Err(ApiError::invalid("holdout_fraction", "must be in [0, 0.9)"));
-            }
-        }
-        if let Some(stations) = &self.stations {
-            if stations.is_empty() {
-                return Err(ApiError::invalid(
-                    "stations",
-                    "name at least one station, or leave it out",
-                ));
-            }
-        }
-        if let Some(params) = &self.params {
-            check_params(params)?;
-        }
-        Ok(())
-    }
-}
-
-/// `params` are the learning core's training options: known names, right types.
-fn check_params(params: &Value) -> Result<(), ApiError> {
-    let Some(given) = params.as_object() else {
-        return Err(ApiError::invalid("params", "must be an object"));
-    };
-    let known = serde_json::to_value(crate::learn::TrainOptions::default()).unwrap_or_default();
-    let known: Vec<&String> = known
-        .as_object()
-        .map(|m| m.keys().collect())
-        .unwrap_or_default();
-    if let Some(unknown) = given.keys().find(|k| !known.contains(k)) {
-        let names: Vec<&str> = known.iter().map(|k| k.as_str()).collect();
-        return Err(ApiError::invalid(
-            format!("params.{unknown}"),
-            format!(
-                "unknown training parameter (expected one of {})",
-                names.join(", ")
-            ),
-        ));
-    }
-    let options = crate::service::extract::from_value::<crate::learn::TrainOptions>(params.clone())
-        .map_err(|err| match err {
-            ApiError::InvalidField { field, detail } => {
-                ApiError::invalid(format!("params.{field}"), detail)
-            }
-            other => other,
-        })?;
-    // The core's own bounds (epochs, grid sizes, budgets), checked before a job is queued.
-    options.check().map_err(|err| match err {
-        crate::learn::LearnError::InvalidOption { field, reason } => {
-            ApiError::invalid(format!("params.{field}"), reason)
-        }
-        other => ApiError::invalid("params", other.to_string()),
-    })
-}
-
-fn is_iso_date(text: &str) -> bool {
-    text.len() == 10 && parse_rfc3339(&format!("{text}T00:00:00Z")).is_ok()
-}
 
 #[derive(Debug, Clone, Serialize)]
 pub struct JobAccepted {
@@ -697,35 +619,5 @@ mod tests {
         };
         let err = request(&json).validate(&limits).unwrap_err();
         assert_eq!(err.problem().field.as_deref(), Some("stops"));
-    }
-
-    #[test]
-    fn train_request_checks_dates_and_fractions() {
-        let bad: TrainRequest = parse_json(br#"{"from_date":"2018-13-01"}"#).unwrap();
-        assert_eq!(
-            bad.validate().unwrap_err().problem().field.as_deref(),
-            Some("from_date")
-        );
-        let bad: TrainRequest = parse_json(br#"{"holdout_fraction":1.5}"#).unwrap();
-        assert_eq!(
-            bad.validate().unwrap_err().problem().field.as_deref(),
-            Some("holdout_fraction")
-        );
-        let err = parse_json::<TrainRequest>(br#"{"activate":"sometimes"}"#).unwrap_err();
-        assert_eq!(err.problem().field.as_deref(), Some("activate"));
-        let bad: TrainRequest = parse_json(br#"{"params":{"stage1_epochs":"two"}}"#).unwrap();
-        assert_eq!(
-            bad.validate().unwrap_err().problem().field.as_deref(),
-            Some("params.stage1_epochs")
-        );
-        let bad: TrainRequest = parse_json(br#"{"params":{"epochs":2}}"#).unwrap();
-        assert_eq!(
-            bad.validate().unwrap_err().problem().field.as_deref(),
-            Some("params.epochs")
-        );
-        let ok: TrainRequest =
-            parse_json(br#"{"stations":["DLA3"],"from_date":"2018-07-01","activate":"never"}"#)
-                .unwrap();
-        assert!(ok.validate().is_ok());
     }
 }

@@ -10,7 +10,9 @@ use crate::data::challenge::{
 use crate::data::dataset::{dataset_from_parts, DataFile, Dataset};
 use crate::data::travel_times_from_value;
 use crate::domain::{HistoricalRoute, RouteInstance, TravelMatrix, ZoneId};
-use crate::learn::{self, ModelParams, Router, StopMethod, TrainOptions, ZoneMethod};
+use crate::learn::{
+    self, ModelParams, Router, StationResult, StopMethod, TrainOptions, ZoneMethod,
+};
 use crate::service::store::HistoryRecord;
 use crate::tsp::{DefaultSolver, Solution, SolveRequest, TspError, TspSolver};
 use serde::{Deserialize, Serialize};
@@ -62,9 +64,10 @@ impl Method {
     }
 }
 
-/// Validated options of one routing call.
+/// Validated settings of one routing call (the request's `options`, checked at the edge;
+/// the learning core's own [`learn::RouteOptions`] are derived from them).
 #[derive(Debug, Clone, PartialEq)]
-pub struct RouteOptions {
+pub struct RouteSettings {
     pub method: Method,
     /// Solver iterations (ILS kicks) per TSP call: what makes a route reproducible.
     pub iterations: u64,
@@ -101,46 +104,25 @@ pub struct RouteOutcome {
     pub warnings: Vec<String>,
 }
 
-/// What a training job asks for, as the engine sees it.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct TrainSpec {
-    /// The learning core's parameters, as the client sent them (`{}` for defaults).
-    pub params: serde_json::Value,
-    pub seed: u64,
-    /// Great-circle speed (m/s) the model will use for routes without travel times.
-    pub speed_m_per_s: f64,
-}
-
-/// Where a training run is.
+/// Where a training job is: a named phase and, when the phase counts, `done` of `total`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct TrainProgress {
+pub struct PhaseProgress {
     pub phase: String,
     pub epoch: Option<u32>,
     pub done: u64,
     pub total: u64,
 }
 
-impl TrainProgress {
+impl PhaseProgress {
     /// A phase that counts nothing (yet).
-    pub fn uncounted(phase: &str) -> TrainProgress {
-        TrainProgress {
+    pub fn uncounted(phase: &str) -> PhaseProgress {
+        PhaseProgress {
             phase: phase.to_owned(),
             epoch: None,
             done: 0,
             total: 0,
         }
     }
-}
-
-/// A trained model, ready to store.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TrainedModel {
-    pub artifact_json: String,
-    pub format_version: i64,
-    /// JSON object (stations, zone counts, weights summary...).
-    pub metadata: serde_json::Value,
-    /// JSON object of training metrics.
-    pub metrics: serde_json::Value,
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -164,17 +146,19 @@ pub trait RouteEngine: Send + Sync + 'static {
         &self,
         model: &Model,
         instance: &RouteInstance,
-        options: &RouteOptions,
+        settings: &RouteSettings,
     ) -> Result<RouteOutcome, EngineError>;
 
-    /// Trains on `history`; calls `progress` as it goes and stops soon after `cancel` is set.
-    fn train(
+    /// Trains one station on its routes (the library's [`learn::train_station`]); reports
+    /// the station's progress as it goes and stops soon after `cancel` is set.
+    fn train_station(
         &self,
-        history: &[HistoryRecord],
-        spec: &TrainSpec,
-        progress: &dyn Fn(TrainProgress),
+        routes: &[&HistoricalRoute],
+        params: &ModelParams,
+        options: &TrainOptions,
+        progress: &dyn learn::Progress,
         cancel: &Arc<AtomicBool>,
-    ) -> Result<TrainedModel, EngineError>;
+    ) -> Result<StationResult, EngineError>;
 
     /// The mean LMRRC score of `model` on `routes` (lower is better); `if_better`
     /// activation compares the new model with the active one on the same holdout.
@@ -182,7 +166,7 @@ pub trait RouteEngine: Send + Sync + 'static {
     fn score(
         &self,
         model: &Model,
-        routes: &[HistoryRecord],
+        routes: &[&HistoricalRoute],
         progress: &dyn Fn(u64, u64),
     ) -> Result<f64, EngineError>;
 }
@@ -198,7 +182,7 @@ impl LearnEngine {
     /// default's stop stage (the station's validated stage-2 weights: see
     /// `learn::RouteOptions::default`); the budget is deterministic iterations with the
     /// request's time budget as a per-call cap.
-    fn learn_options(options: &RouteOptions) -> learn::RouteOptions {
+    fn learn_options(options: &RouteSettings) -> learn::RouteOptions {
         let default = learn::RouteOptions::default();
         let (zones, stops) = match options.method {
             Method::Sop => (default.zones, default.stops),
@@ -309,7 +293,7 @@ fn read_records(records: &[HistoryRecord]) -> Result<Dataset, EngineError> {
 
 /// The service's name of a core training phase, e.g. `training DBO1: zone orders`. Taken
 /// from the core's serde name, so a phase the core adds is named without a change here.
-fn training_phase(station: &str, phase: learn::train::Phase) -> String {
+pub fn training_phase(station: &str, phase: learn::Phase) -> String {
     let name = match serde_json::to_value(phase) {
         Ok(serde_json::Value::String(name)) => name,
         _ => format!("{phase:?}"),
@@ -332,14 +316,14 @@ impl RouteEngine for LearnEngine {
         &self,
         model: &Model,
         instance: &RouteInstance,
-        options: &RouteOptions,
+        settings: &RouteSettings,
     ) -> Result<RouteOutcome, EngineError> {
         let watch = CapWatch {
             inner: &self.solver,
             capped: AtomicBool::new(false),
         };
         let plan = Router::new(model, &watch)
-            .route(instance, &Self::learn_options(options), None)
+            .route(instance, &Self::learn_options(settings), None)
             .map_err(|e| EngineError::Failed(e.to_string()))?;
         let mut warnings: Vec<String> = plan.warnings.iter().map(ToString::to_string).collect();
         if watch.capped.load(Ordering::Relaxed) {
@@ -363,74 +347,25 @@ impl RouteEngine for LearnEngine {
         })
     }
 
-    fn train(
+    fn train_station(
         &self,
-        history: &[HistoryRecord],
-        spec: &TrainSpec,
-        progress: &dyn Fn(TrainProgress),
+        routes: &[&HistoricalRoute],
+        params: &ModelParams,
+        options: &TrainOptions,
+        progress: &dyn learn::Progress,
         cancel: &Arc<AtomicBool>,
-    ) -> Result<TrainedModel, EngineError> {
-        let mut options: TrainOptions = serde_json::from_value(spec.params.clone())
-            .map_err(|e| EngineError::BadInput(format!("params: {e}")))?;
-        options.seed = spec.seed;
-        progress(TrainProgress::uncounted("reading routes"));
-        let (routes, rejected) = historical_routes(history)?;
-        if routes.is_empty() {
-            return Err(EngineError::BadInput(format!(
-                "none of the {} stored routes could be read",
-                history.len()
-            )));
-        }
-        // Counting zones and preparing the first station come before the first report.
-        progress(TrainProgress::uncounted("training"));
-        let report = |p: &learn::TrainProgress<'_>| {
-            progress(TrainProgress {
-                phase: training_phase(p.station, p.phase),
-                epoch: u32::try_from(p.epoch).ok(),
-                done: p.done as u64,
-                total: p.total as u64,
-            })
-        };
-        let model = learn::train(
-            &routes,
-            ModelParams {
-                speed_mps: spec.speed_m_per_s,
-                ..ModelParams::default()
-            },
-            &options,
+    ) -> Result<StationResult, EngineError> {
+        learn::train_station(
+            routes,
+            params,
+            options,
             &self.solver,
-            &report,
+            progress,
             Some(cancel),
         )
         .map_err(|e| match e {
             learn::LearnError::Cancelled => EngineError::Cancelled,
             other => EngineError::Failed(other.to_string()),
-        })?;
-        let mut artifact = Vec::new();
-        model
-            .to_writer(&mut artifact)
-            .map_err(|e| EngineError::Failed(e.to_string()))?;
-        let artifact_json =
-            String::from_utf8(artifact).map_err(|e| EngineError::Failed(e.to_string()))?;
-        let weights: serde_json::Map<String, serde_json::Value> = model
-            .stations
-            .iter()
-            .map(|(code, station)| {
-                (
-                    code.clone(),
-                    serde_json::to_value(station.weights).unwrap_or_default(),
-                )
-            })
-            .collect();
-        Ok(TrainedModel {
-            artifact_json,
-            format_version: i64::from(model.format_version),
-            metadata: serde_json::json!({
-                "training": serde_json::to_value(&model.training).unwrap_or_default(),
-                "weights": weights,
-                "options": serde_json::to_value(&options).unwrap_or_default(),
-            }),
-            metrics: serde_json::json!({"routes_used": routes.len(), "routes_unreadable": rejected}),
         })
     }
 
@@ -439,15 +374,14 @@ impl RouteEngine for LearnEngine {
     fn score(
         &self,
         model: &Model,
-        routes: &[HistoryRecord],
+        routes: &[&HistoricalRoute],
         progress: &dyn Fn(u64, u64),
     ) -> Result<f64, EngineError> {
-        let (routes, _) = historical_routes(routes)?;
         let router = Router::new(model, &self.solver);
         let options = learn::RouteOptions::default();
         let scored: Vec<(&HistoricalRoute, &TravelMatrix)> = routes
             .iter()
-            .filter_map(|route| Some((route, route.instance.travel()?)))
+            .filter_map(|&route| Some((route, route.instance.travel()?)))
             .collect();
         let total = scored.len() as u64;
         progress(0, total);

@@ -6,18 +6,18 @@
 //! replica is gone).
 
 use super::config::JobLeases;
-use super::dto::{Activation, ProgressDto, TrainRequest, DEFAULT_HOLDOUT};
-use super::engine::{
-    parse_model, EngineError, Model, RouteEngine, TrainProgress, TrainSpec, TrainedModel,
-};
+use super::dto::{Activation, ProgressDto};
+use super::engine::{EngineError, Model, PhaseProgress, RouteEngine};
+use super::job_spec::TrainJobSpec;
 use super::progress::{progress, Count, Meter, Report};
 use super::state::{serve_model, ModelSlot, ServedModel};
 use super::store::{
-    HistoryFilter, HistoryRecord, JobClaim, JobEnd, JobStatus, NewModel, Recovery, Store,
-    StoreError, INITIAL_PROGRESS,
+    JobClaim, JobEnd, JobStatus, NewModel, Recovery, Store, StoreError, INITIAL_PROGRESS,
 };
 use super::telemetry::{TRAINING_JOBS_FINISHED, TRAINING_JOBS_RUNNING, TRAINING_PROGRESS};
-use rand::seq::SliceRandom;
+use super::training::{self, TrainedModel};
+use crate::domain::HistoricalRoute;
+use crate::learn::ModelParams;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError, SyncSender};
@@ -295,7 +295,7 @@ fn run_job(context: &Context, claim: &JobClaim) -> Result<(), StoreError> {
     metrics::gauge!(TRAINING_JOBS_RUNNING).increment(1.0);
     tracing::info!(job_id = %id, attempt = claim.attempt, "training job started");
     let reporter = Reporter::new(context, claim, &live);
-    let outcome = train(context, &row.request, &reporter);
+    let outcome = run_training(context, &row.request, &reporter);
     watch.abort();
     lock(&context.live).remove(id);
     metrics::gauge!(TRAINING_JOBS_RUNNING).decrement(1.0);
@@ -434,57 +434,53 @@ const STORING: &str = "storing model";
 /// A succeeded job's last phase.
 const DONE: &str = "done";
 
-fn train(context: &Context, request: &str, reporter: &Reporter<'_>) -> Result<Finished, String> {
+/// Runs a claimed job's training from its stored spec to the stored model.
+fn run_training(
+    context: &Context,
+    stored: &str,
+    reporter: &Reporter<'_>,
+) -> Result<Finished, String> {
     let rt = &context.runtime;
     let stop = &reporter.live.stop;
-    reporter.report(None, TrainProgress::uncounted(LOADING));
-    let request: TrainRequest = serde_json::from_str(request)
-        .map_err(|err| format!("stored request is unreadable: {err}"))?;
-    let filter = HistoryFilter {
-        stations: request.stations.clone(),
-        from_date: request.from_date.clone(),
-        to_date: request.to_date.clone(),
-    };
+    reporter.report(None, PhaseProgress::uncounted(LOADING));
+    let spec = TrainJobSpec::from_stored(stored)?;
     let history = rt
-        .block_on(context.store.load_history(&filter))
+        .block_on(context.store.load_history(&spec.history_filter()))
         .map_err(|err| err.to_string())?;
     if history.is_empty() {
         return Err("no stored history matches the requested stations and dates".into());
     }
-    let seed = request.seed.unwrap_or(0);
-    let (training, holdout) = split(
-        history,
-        request.holdout_fraction.unwrap_or(DEFAULT_HOLDOUT),
-        seed,
-    );
-    let spec = TrainSpec {
-        params: request
-            .params
-            .clone()
-            .unwrap_or_else(|| serde_json::json!({})),
-        seed,
-        speed_m_per_s: context.speed_m_per_s,
+    let params = ModelParams {
+        speed_mps: context.speed_m_per_s,
+        ..ModelParams::default()
     };
-    let report = |p: TrainProgress| reporter.report(Some(Count::Training), p);
-    let trained = context.engine.train(&training, &spec, &report, stop);
+    let report = |p: PhaseProgress| reporter.report(Some(Count::Training), p);
+    let trained = training::train(&*context.engine, &spec, params, &history, &report, stop);
     if stop.load(Ordering::SeqCst) {
         return Ok(Finished::Stopped);
     }
     let trained = trained.map_err(|err| err.to_string())?;
-    let model = parse_model(&trained.artifact_json).map_err(|e| format!("trained model: {e}"))?;
     let current = context.model.load_full();
-    let scores = holdout_scores(context, &model, current.as_deref(), &holdout, reporter)?;
+    let scores = holdout_scores(
+        context,
+        &trained.model,
+        current.as_deref(),
+        &trained.holdout,
+        reporter,
+    )?;
     if stop.load(Ordering::SeqCst) {
         return Ok(Finished::Stopped);
     }
-    let activate = activation(&request, current.is_some(), scores);
-    let trained = Trained {
-        model,
-        stored: trained,
-        scores,
-        activate,
-    };
-    publish(context, trained, (holdout.len(), training.len()), reporter)
+    let activate = activation(spec.activate, current.is_some(), scores);
+    publish(
+        context,
+        Trained {
+            trained,
+            scores,
+            activate,
+        },
+        reporter,
+    )
 }
 
 /// The holdout scores of the new model and of the active one (`None`: not scored), counted
@@ -493,16 +489,17 @@ fn holdout_scores(
     context: &Context,
     new: &Model,
     current: Option<&ServedModel>,
-    holdout: &[HistoryRecord],
+    holdout: &[HistoricalRoute],
     reporter: &Reporter<'_>,
 ) -> Result<(Option<f64>, Option<f64>), String> {
     if holdout.is_empty() {
         return Ok((None, None));
     }
+    let holdout: Vec<&HistoricalRoute> = holdout.iter().collect();
     let models = 1 + u64::from(current.is_some());
     let score = |k: u64, model: &Model| {
         let report = |done: u64, total: u64| {
-            let p = TrainProgress {
+            let p = PhaseProgress {
                 phase: EVALUATING.into(),
                 epoch: None,
                 done: k * total + done,
@@ -510,7 +507,7 @@ fn holdout_scores(
             };
             reporter.report(Some(Count::Holdout), p);
         };
-        context.engine.score(model, holdout, &report)
+        context.engine.score(model, &holdout, &report)
     };
     // A holdout without travel times cannot be scored: no score, not a failed job.
     let new_score = match score(0, new) {
@@ -523,12 +520,8 @@ fn holdout_scores(
 }
 
 /// The activation policy, given the new and the active model's holdout scores.
-fn activation(
-    request: &TrainRequest,
-    has_current: bool,
-    scores: (Option<f64>, Option<f64>),
-) -> bool {
-    match request.activate.unwrap_or_default() {
+fn activation(policy: Activation, has_current: bool, scores: (Option<f64>, Option<f64>)) -> bool {
+    match policy {
         Activation::Always => true,
         Activation::Never => false,
         Activation::IfBetter => match scores {
@@ -541,8 +534,7 @@ fn activation(
 
 /// A trained and evaluated model, with the activation decided.
 struct Trained {
-    model: Model,
-    stored: TrainedModel,
+    trained: TrainedModel,
     scores: (Option<f64>, Option<f64>),
     activate: bool,
 }
@@ -552,17 +544,16 @@ struct Trained {
 fn publish(
     context: &Context,
     trained: Trained,
-    (holdout_routes, training_routes): (usize, usize),
     reporter: &Reporter<'_>,
 ) -> Result<Finished, String> {
     let (claim, id) = (reporter.claim, reporter.claim.job_id.as_str());
-    reporter.report(None, TrainProgress::uncounted(STORING));
+    reporter.report(None, PhaseProgress::uncounted(STORING));
     let Trained {
-        model,
-        stored,
+        trained: stored,
         scores: (new_score, current_score),
         activate,
     } = trained;
+    let (holdout_routes, training_routes) = (stored.holdout.len(), stored.training_routes);
     let metrics = serde_json::json!({
         "training_routes": training_routes,
         "holdout_routes": holdout_routes,
@@ -573,7 +564,7 @@ fn publish(
     });
     let metrics = metrics.to_string();
     let new = NewModel {
-        format_version: stored.format_version,
+        format_version: i64::from(stored.model.format_version),
         job_id: Some(id.to_owned()),
         metadata: stored.metadata.to_string(),
         metrics: metrics.clone(),
@@ -583,11 +574,11 @@ fn publish(
     let finish = context
         .store
         .finish_job_with_model(claim, &new, activate, &metrics, &progress);
-    let stored = context
+    let version = context
         .runtime
         .block_on(finish)
         .map_err(|e| e.to_string())?;
-    let Some(version) = stored else {
+    let Some(version) = version else {
         reporter.live.lose(claim);
         return Ok(Finished::Lost);
     };
@@ -597,25 +588,11 @@ fn publish(
             &context.model,
             ServedModel {
                 version: Some(version),
-                model,
+                model: stored.model,
             },
         );
     }
     Ok(Finished::Model)
-}
-
-/// A seeded, reproducible train/holdout split; the holdout is empty below two routes.
-fn split(
-    mut routes: Vec<HistoryRecord>,
-    fraction: f64,
-    seed: u64,
-) -> (Vec<HistoryRecord>, Vec<HistoryRecord>) {
-    routes.sort_by(|a, b| a.route_id.cmp(&b.route_id));
-    routes.shuffle(&mut crate::rng::seeded(seed));
-    let wanted = (routes.len() as f64 * fraction).round() as usize;
-    let holdout_len = wanted.min(routes.len().saturating_sub(1));
-    let holdout = routes.split_off(routes.len() - holdout_len);
-    (routes, holdout)
 }
 
 /// Turns engine progress into shown progress (see [`Meter`]), a metric, and store writes:
@@ -640,7 +617,7 @@ impl<'a> Reporter<'a> {
         }
     }
 
-    fn report(&self, count: Option<Count>, p: TrainProgress) {
+    fn report(&self, count: Option<Count>, p: PhaseProgress) {
         let report = Report {
             phase: &p.phase,
             epoch: p.epoch,
@@ -694,34 +671,5 @@ impl<'a> Reporter<'a> {
         last.epoch = None;
         last.eta_s = None;
         serde_json::to_string(&last).unwrap_or_else(|_| INITIAL_PROGRESS.to_owned())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn record(id: &str) -> HistoryRecord {
-        HistoryRecord {
-            route_id: id.into(),
-            station_code: "D".into(),
-            date: None,
-            label: None,
-            stop_count: 1,
-            has_travel_times: false,
-            content: "{}".into(),
-        }
-    }
-
-    #[test]
-    fn split_is_reproducible_and_keeps_a_training_route() {
-        let routes: Vec<_> = (0..10).map(|i| record(&format!("R{i}"))).collect();
-        let (a_train, a_hold) = split(routes.clone(), 0.2, 5);
-        let (b_train, b_hold) = split(routes.into_iter().rev().collect(), 0.2, 5);
-        assert_eq!(a_hold, b_hold);
-        assert_eq!(a_train, b_train);
-        assert_eq!(a_hold.len(), 2);
-        let (train, hold) = split(vec![record("only")], 0.5, 1);
-        assert_eq!((train.len(), hold.len()), (1, 0));
     }
 }

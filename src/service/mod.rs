@@ -11,6 +11,7 @@ pub mod engine;
 pub mod error;
 pub mod extract;
 pub mod http;
+pub mod job_spec;
 pub mod jobs;
 mod objects_only;
 pub mod progress;
@@ -19,6 +20,7 @@ pub mod state;
 pub mod store;
 pub mod telemetry;
 pub mod time;
+pub mod training;
 
 pub use config::{JobLeases, Limits, ServiceConfig};
 pub use engine::{default_engine, RouteEngine};

@@ -1,12 +1,16 @@
 //! `spawn_app`, a small HTTP/1.1 client over a TCP stream, per-test databases, and a test
 //! engine whose training and routing the tests can hold and release.
 
+use routelore::domain::HistoricalRoute;
 use routelore::domain::RouteInstance;
-use routelore::service::engine::{
-    EngineError, Model, RouteEngine, RouteOptions, RouteOutcome, TrainProgress, TrainSpec,
-    TrainedModel, Transitions,
+use routelore::learn::{
+    ModelParams, Phase, Progress, StationModel, StationProgress, StationResult, TrainOptions,
+    TrainingSummary,
 };
-use routelore::service::store::{HistoryRecord, JobRow, JobStatus, INITIAL_PROGRESS};
+use routelore::service::engine::{
+    EngineError, Model, RouteEngine, RouteOutcome, RouteSettings, Transitions,
+};
+use routelore::service::store::{JobRow, JobStatus, INITIAL_PROGRESS};
 use routelore::service::{Application, JobLeases, ServiceConfig, Shutdown, Store};
 use serde_json::{json, Value};
 use std::net::SocketAddr;
@@ -554,7 +558,7 @@ impl RouteEngine for TestEngine {
         &self,
         _: &Model,
         instance: &RouteInstance,
-        options: &RouteOptions,
+        options: &RouteSettings,
     ) -> Result<RouteOutcome, EngineError> {
         wait_while(&self.hold_routes);
         let _ = options;
@@ -567,41 +571,45 @@ impl RouteEngine for TestEngine {
         })
     }
 
-    fn train(
+    fn train_station(
         &self,
-        history: &[HistoryRecord],
-        _: &TrainSpec,
-        progress: &dyn Fn(TrainProgress),
+        routes: &[&HistoricalRoute],
+        params: &ModelParams,
+        _: &TrainOptions,
+        progress: &dyn Progress,
         cancel: &Arc<AtomicBool>,
-    ) -> Result<TrainedModel, EngineError> {
+    ) -> Result<StationResult, EngineError> {
         let deadline = Instant::now() + Duration::from_secs(20);
+        let code = routes[0].instance.station.code.clone();
         let mut done = 0;
         while !self.release_training.load(Ordering::SeqCst) || done == 0 {
             if cancel.load(Ordering::SeqCst) {
                 return Err(EngineError::Cancelled);
             }
             assert!(Instant::now() < deadline, "test engine was never released");
-            done = (done + 1).min(history.len() as u64);
-            progress(TrainProgress {
-                phase: "training DBO1: stage 1".into(),
-                epoch: Some(1),
+            done = (done + 1).min(routes.len());
+            progress.report(&StationProgress {
+                station: &code,
+                phase: Phase::Stage1,
+                epoch: 0,
                 done,
-                total: history.len() as u64,
+                total: routes.len(),
+                mistakes: 0,
             });
             std::thread::sleep(Duration::from_millis(5));
         }
-        Ok(TrainedModel {
-            artifact_json: counts_model_json(),
-            format_version: 1,
-            metadata: serde_json::json!({"routes": history.len()}),
-            metrics: serde_json::json!({"epochs": 1}),
+        // Counts only: the service's machinery, not learning, is under test.
+        Ok(StationResult {
+            code,
+            model: StationModel::from_routes(routes, &params.zone_model.labels),
+            summary: TrainingSummary::of(routes),
         })
     }
 
     fn score(
         &self,
         _: &Model,
-        routes: &[HistoryRecord],
+        routes: &[&HistoricalRoute],
         progress: &dyn Fn(u64, u64),
     ) -> Result<f64, EngineError> {
         let total = routes.len() as u64;

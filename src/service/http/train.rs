@@ -3,6 +3,7 @@
 use crate::service::dto::{JobAccepted, JobResponse, ProgressDto, TrainRequest};
 use crate::service::error::ApiError;
 use crate::service::extract::ApiJson;
+use crate::service::job_spec::TrainJobSpec;
 use crate::service::state::AppState;
 use crate::service::store::{CreateJob, JobRow, JobStatus};
 use crate::service::time::format_rfc3339_ms;
@@ -18,10 +19,10 @@ pub async fn create(
     headers: HeaderMap,
     ApiJson(request): ApiJson<TrainRequest>,
 ) -> Result<Response, ApiError> {
-    request.validate()?;
+    // Checked once, here: the job stores the spec and runs it as it is.
+    let spec = TrainJobSpec::try_from(request)?;
     let key = idempotency_key(&headers)?;
-    let canonical =
-        serde_json::to_string(&request).map_err(|e| ApiError::Internal(e.to_string()))?;
+    let canonical = spec.to_json();
     let id = uuid::Uuid::new_v4().simple().to_string();
     let job = match state
         .store
@@ -138,7 +139,11 @@ fn response(state: &AppState, job: JobRow) -> JobResponse {
         error: job.error,
         cancel_requested: job.cancel_requested,
         attempts: job.attempts,
-        request: json(&job.request),
+        // As the job runs it, every parameter resolved.
+        request: TrainJobSpec::from_stored(&job.request)
+            .ok()
+            .and_then(|spec| serde_json::to_value(spec.to_request()).ok())
+            .unwrap_or_else(|| json(&job.request)),
         created_at: format_rfc3339_ms(job.created_at_ms),
         started_at: job.started_at_ms.map(format_rfc3339_ms),
         finished_at: job.finished_at_ms.map(format_rfc3339_ms),

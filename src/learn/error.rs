@@ -1,0 +1,22 @@
+//! Why routing or training failed.
+
+use crate::tsp::TspError;
+use thiserror::Error;
+
+#[derive(Debug, Error)]
+pub enum LearnError {
+    #[error("TSP solver failed: {0}")]
+    Tsp(#[from] TspError),
+    #[error("cancelled")]
+    Cancelled,
+    #[error("no training routes")]
+    NoRoutes,
+    #[error("route `{route}` is of station `{found}`, not `{expected}`: a station trains on its own routes only")]
+    OtherStation {
+        route: String,
+        expected: String,
+        found: String,
+    },
+    #[error("invalid option `{field}`: {reason}")]
+    InvalidOption { field: &'static str, reason: String },
+}

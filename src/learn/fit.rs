@@ -1,0 +1,289 @@
+//! The structured perceptron's loops over one station's examples: stage 1 on the zone
+//! orders, the zone orders stage 2 trains on, stage 2 on the stop orders; every TSP call
+//! counted for progress and checked for cancellation.
+
+use super::error::LearnError;
+use super::features::zone_features;
+use super::instance::{InstanceZones, TravelTimes};
+use super::model::{driven_zone_cycle, ModelParams, StationModel};
+use super::options::{Stage1Setting, Stage2Setting, TrainOptions};
+use super::perceptron::{Direction, Perceptron};
+use super::progress::{Phase, Progress, StationProgress};
+use super::solve::solve_tour;
+use super::stage1::{ZoneFeatures, STAGE1_FEATURES};
+use super::stage2::ZoneOrderIndex;
+use super::zone_model::ZoneModelParams;
+use crate::domain::HistoricalRoute;
+use crate::rng::{derive_seed, seeded};
+use crate::tsp::{CostMatrix, TspError, TspSolver};
+use rand::seq::SliceRandom;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+/// One training example of stage 1.
+pub(super) struct ZoneExample<'r> {
+    pub(super) route: &'r HistoricalRoute,
+    pub(super) zones: InstanceZones,
+    pub(super) features: ZoneFeatures,
+    pub(super) truth: Vec<usize>,
+}
+
+/// What one perceptron run iterates over.
+pub(super) struct Epochs<'a> {
+    pub(super) station: &'a str,
+    /// What the run's progress reports say (the validation runs report `Validation`).
+    pub(super) phase: Phase,
+    pub(super) epochs: usize,
+    pub(super) examples: usize,
+    pub(super) seed: u64,
+    pub(super) averaged: bool,
+}
+
+/// One station's training: its options, the oracle, and the count of its TSP calls.
+pub(super) struct Trainer<'a> {
+    pub(super) params: &'a ModelParams,
+    pub(super) options: &'a TrainOptions,
+    pub(super) solver: &'a dyn TspSolver,
+    pub(super) progress: &'a dyn Progress,
+    pub(super) cancel: Option<&'a Arc<AtomicBool>>,
+    /// TSP calls made so far, and the planned total (`done <= total` always holds).
+    pub(super) done: usize,
+    pub(super) total: usize,
+}
+
+impl Trainer<'_> {
+    /// Re-announces the total once the station's remaining calls are known.
+    pub(super) fn replan(&mut self, remaining_here: usize) {
+        self.total = self.done + remaining_here;
+    }
+
+    /// The model's zone-model parameters with `alpha` in place of theirs (when given).
+    pub(super) fn zone_params(&self, alpha: Option<f64>) -> ZoneModelParams {
+        let mut params = self.params.zone_model;
+        if let Some(alpha) = alpha {
+            params.alpha = alpha;
+        }
+        params
+    }
+
+    pub(super) fn zone_example<'r>(
+        &self,
+        station: &StationModel,
+        route: &'r HistoricalRoute,
+        leave_one_out: bool,
+        params: &ZoneModelParams,
+    ) -> ZoneExample<'r> {
+        let zones = InstanceZones::new(&route.instance);
+        let exclude = leave_one_out.then(|| {
+            let weight = params.labels.weight(route.label);
+            station
+                .zone_model
+                .transitions(&driven_zone_cycle(route), weight)
+        });
+        let features = zone_features(
+            params,
+            &route.instance,
+            &zones,
+            Some(station),
+            exclude.as_ref(),
+        );
+        let truth = zones.sequence(route.driven());
+        ZoneExample {
+            route,
+            zones,
+            features,
+            truth,
+        }
+    }
+
+    pub(super) fn stage1(
+        &mut self,
+        code: &str,
+        phase: Phase,
+        examples: &[&ZoneExample],
+        setting: &Stage1Setting,
+        seed: u64,
+    ) -> Result<[f64; STAGE1_FEATURES], LearnError> {
+        let o = self.options;
+        let mut fixed = [false; STAGE1_FEATURES];
+        for (f, learned) in fixed[2..].iter_mut().zip(o.stage1_features) {
+            *f = !learned;
+        }
+        let perceptron = Perceptron::new(
+            o.initial.stage1_all(),
+            setting.rate,
+            Direction::TowardsTruth,
+        )
+        .non_negative()
+        .with_fixed(fixed);
+        let epochs = Epochs {
+            station: code,
+            phase,
+            epochs: setting.epochs,
+            examples: examples.len(),
+            seed,
+            averaged: setting.averaged,
+        };
+        self.run_perceptron(
+            &epochs,
+            perceptron,
+            |r, w| Ok(((), examples[r].features.costs_all(w)?)),
+            |_, r, tour| {
+                let ex = examples[r];
+                (
+                    ex.features.phi_all(&ex.truth),
+                    ex.features.phi_all(tour),
+                    tour != ex.truth,
+                )
+            },
+        )
+    }
+
+    /// Stage 1's predictions with weights `w`: the zone orders stage 2 trains on.
+    pub(super) fn predict_zone_orders(
+        &mut self,
+        code: &str,
+        phase: Phase,
+        examples: &[ZoneExample],
+        w: [f64; STAGE1_FEATURES],
+        seed: u64,
+    ) -> Result<Vec<Vec<usize>>, LearnError> {
+        let mut tours = Vec::with_capacity(examples.len());
+        for (r, ex) in examples.iter().enumerate() {
+            let costs = ex.features.costs_all(&w)?;
+            tours.push(self.solve(&costs, derive_seed(seed, r as u64), None)?);
+            self.tick(code, phase, 0, 0)?;
+        }
+        Ok(tours)
+    }
+
+    pub(super) fn stage2(
+        &mut self,
+        code: &str,
+        phase: Phase,
+        examples: &[ZoneExample],
+        zone_tours: &[Vec<usize>],
+        setting: &Stage2Setting,
+        seed: u64,
+    ) -> Result<[f64; 7], LearnError> {
+        let o = self.options;
+        let mut fixed = [false; 7];
+        fixed[0] = true;
+        let perceptron =
+            Perceptron::new(setting.start, setting.rate, Direction::AwayFromPrediction)
+                .with_fixed(fixed);
+        let epochs = Epochs {
+            station: code,
+            phase,
+            epochs: o.stage2_epochs,
+            examples: examples.len(),
+            seed,
+            averaged: o.averaged,
+        };
+        let speed = self.params.speed_mps;
+        self.run_perceptron(
+            &epochs,
+            perceptron,
+            |r, w| {
+                let ex = &examples[r];
+                let travel = TravelTimes::new(&ex.route.instance, speed);
+                let index =
+                    ZoneOrderIndex::new(&zone_tours[r], ex.zones.node_zone(), ex.zones.len());
+                let costs = index.costs(&travel, w)?;
+                Ok(((travel, index), costs))
+            },
+            |(travel, index), r, tour| {
+                let truth = examples[r].route.driven();
+                let wrong = tour != truth;
+                (index.phi(travel, truth), index.phi(travel, tour), wrong)
+            },
+        )
+    }
+
+    /// The perceptron's epochs over one station's examples. `prepare` builds the costs of
+    /// example r for weights w (and a context), `features` returns Phi of the truth and of
+    /// the prediction and whether they differ.
+    pub(super) fn run_perceptron<const N: usize, C>(
+        &mut self,
+        epochs: &Epochs<'_>,
+        mut perceptron: Perceptron<N>,
+        prepare: impl Fn(usize, &[f64; N]) -> Result<(C, CostMatrix), TspError>,
+        features: impl Fn(&C, usize, &[usize]) -> ([f64; N], [f64; N], bool),
+    ) -> Result<[f64; N], LearnError> {
+        let n = epochs.examples;
+        let mut warm: Vec<Option<Vec<usize>>> = vec![None; n];
+        for epoch in 0..epochs.epochs {
+            let mut mistakes = 0;
+            for (step, r) in self
+                .epoch_order(n, epochs.seed, epoch)
+                .into_iter()
+                .enumerate()
+            {
+                let (context, costs) = prepare(r, &perceptron.current())?;
+                let call_seed = derive_seed(epochs.seed, (epoch * n + step) as u64);
+                let tour = self.solve(&costs, call_seed, warm[r].as_deref())?;
+                let (phi_true, phi_pred, wrong) = features(&context, r, &tour);
+                perceptron.step(wrong, &phi_true, &phi_pred);
+                mistakes += usize::from(wrong);
+                warm[r] = Some(tour);
+                self.tick(epochs.station, epochs.phase, epoch, mistakes)?;
+            }
+        }
+        Ok(perceptron.result(epochs.averaged))
+    }
+
+    /// The visiting order of an epoch: shuffled with a seeded RNG, or the input order.
+    pub(super) fn epoch_order(&self, n: usize, seed: u64, epoch: usize) -> Vec<usize> {
+        let mut order: Vec<usize> = (0..n).collect();
+        if self.options.shuffle {
+            order.shuffle(&mut seeded(derive_seed(seed, u64::MAX - epoch as u64)));
+        }
+        order
+    }
+
+    pub(super) fn solve(
+        &self,
+        costs: &CostMatrix,
+        seed: u64,
+        warm: Option<&[usize]>,
+    ) -> Result<Vec<usize>, LearnError> {
+        self.check_cancel()?;
+        let warm = warm.filter(|_| self.options.warm_start);
+        let tour = solve_tour(
+            self.solver,
+            costs,
+            &self.options.budget,
+            self.cancel,
+            seed,
+            warm,
+        )?;
+        self.check_cancel()?;
+        Ok(tour)
+    }
+
+    pub(super) fn check_cancel(&self) -> Result<(), LearnError> {
+        match self.cancel {
+            Some(flag) if flag.load(Ordering::Relaxed) => Err(LearnError::Cancelled),
+            _ => Ok(()),
+        }
+    }
+
+    pub(super) fn tick(
+        &mut self,
+        station: &str,
+        phase: Phase,
+        epoch: usize,
+        mistakes: usize,
+    ) -> Result<(), LearnError> {
+        self.done += 1;
+        self.progress.report(&StationProgress {
+            station,
+            phase,
+            epoch,
+            done: self.done,
+            total: self.total,
+            mistakes,
+        });
+        Ok(())
+    }
+}

@@ -1,0 +1,258 @@
+//! Every knob of training ([`TrainOptions`]), the validation grid ([`Validation`]), the
+//! settings validation chooses per station, and how many TSP calls a station's training
+//! is planned to make (its progress total). The options' bounds are in [`super::bounds`].
+
+use super::solve::SolveBudget;
+use super::split::chronological_cut;
+use super::stage1::EXTRA_FEATURES;
+use super::stage2::{PAPER_PENALTIES, PAPER_PENALTIES_MILD};
+use super::weights::Weights;
+use crate::domain::HistoricalRoute;
+use serde::{Deserialize, Serialize};
+
+/// The default iteration budget of a training TSP call. Measured on the three shared
+/// stations (BENCHMARKS.md, "Learning core"): 500 kicks learn the same stage-1 weights as
+/// the solver's default budget and a held-out stop score within noise (0.0401 vs 0.0405);
+/// one epoch of both stages over 352 routes takes seconds on one core.
+pub const TRAIN_ITERATIONS: u64 = 500;
+
+/// Every knob of training; each can be measured by `evaluate`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct TrainOptions {
+    /// Epochs of each stage's perceptron (the paper: 1).
+    pub stage1_epochs: usize,
+    pub stage2_epochs: usize,
+    /// Learning rates delta.
+    pub stage1_rate: f64,
+    pub stage2_rate: f64,
+    /// Starting weights of both stages.
+    pub initial: Weights,
+    pub seed: u64,
+    /// Shuffle the routes of a station every epoch (seeded).
+    pub shuffle: bool,
+    /// Return the average of the weights over all steps instead of the last.
+    pub averaged: bool,
+    /// Estimate p without the training route's own counts (METHOD.md: the default).
+    pub leave_one_out: bool,
+    /// Start every TSP call from the route's previous prediction.
+    pub warm_start: bool,
+    /// Budget of each TSP call (default [`TRAIN_ITERATIONS`] iterations).
+    pub budget: SolveBudget,
+    /// Which stage-1 features beyond the paper are learned
+    /// ([`super::stage1::EXTRA_FEATURES`]: parent-level `log p`, same parent, neighbouring
+    /// inner id); an unlearned one keeps its initial weight (0 by default: unused).
+    pub stage1_features: [bool; EXTRA_FEATURES],
+    /// Choose stage 1's rate, epochs and averaging per station on a validation part of the
+    /// training routes (never the test part), then retrain on all of them.
+    pub validation: Option<Validation>,
+}
+
+/// The stage-1 settings tried on the validation part, and how it is cut.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Validation {
+    /// The chronologically last fraction of each station's training routes (by date,
+    /// departure time, route id) is validation.
+    pub fraction: f64,
+    /// Where the validation routes' transition probabilities come from: `false`, the
+    /// counts of the fitting part only (as the test part will see the training part, but
+    /// with less data); `true`, all training routes' counts with leave-one-out (as much
+    /// data as the final model, the same estimate training uses).
+    pub all_counts: bool,
+    pub rates: Vec<f64>,
+    pub epochs: Vec<usize>,
+    pub averaged: Vec<bool>,
+    /// Stage 2's candidates: each starting weight row with each rate (the options'
+    /// `stage2_epochs`). Rate 0 keeps the row as it is, so the hand weights compete with
+    /// the learned ones.
+    pub stage2_starts: Vec<[f64; 7]>,
+    pub stage2_rates: Vec<f64>,
+    /// Stage 1's candidate transition pseudo-counts `alpha` (each tried with every rate x
+    /// epochs x averaged); empty: the model parameters' alpha only.
+    pub alphas: Vec<f64>,
+}
+
+impl Default for Validation {
+    fn default() -> Self {
+        Validation {
+            fraction: 0.2,
+            all_counts: false,
+            rates: vec![1e-4, 1e-3, 1e-2],
+            // More epochs of the averaged perceptron depend less on the shuffle: with {1, 3}
+            // the same chosen setting gave DLA3 0.0276 or 0.0308 by seed; with {3, 10} the
+            // default's mean over seeds 0-3 went from 0.0390 to 0.0377 (BENCHMARKS.md,
+            // "Learning, session 3"), for three times the training time.
+            epochs: vec![3, 10],
+            // The averaged perceptron: over four seeds it kept the held-out zone score
+            // within 0.0035 (0.0895-0.0930) where the last weights ranged over 0.023
+            // (0.0870-0.1096), once driving w_d to 0.03 (BENCHMARKS.md, "Learning").
+            averaged: vec![true],
+            stage2_starts: vec![PAPER_PENALTIES, PAPER_PENALTIES_MILD],
+            stage2_rates: vec![0.0, 1e-3, 1e-2],
+            // Log-spaced around METHOD.md's 0.1. The pseudo-count sets how far a sparse row
+            // of counts is trusted against distance; on the three shared stations a larger
+            // one helped every station (BENCHMARKS.md, "Learning, session 3").
+            alphas: vec![0.1, 1.0, 10.0],
+        }
+    }
+}
+
+impl Validation {
+    /// Stage 1's candidate pseudo-counts (`None`: the model parameters').
+    pub(super) fn alpha_candidates(&self) -> Vec<Option<f64>> {
+        if self.alphas.is_empty() {
+            vec![None]
+        } else {
+            self.alphas.iter().copied().map(Some).collect()
+        }
+    }
+
+    pub(super) fn settings(&self) -> Vec<Stage1Setting> {
+        let mut out = Vec::new();
+        for alpha in self.alpha_candidates() {
+            for &rate in &self.rates {
+                for &epochs in &self.epochs {
+                    for &averaged in &self.averaged {
+                        out.push(Stage1Setting {
+                            rate,
+                            epochs,
+                            averaged,
+                            alpha,
+                        });
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    pub(super) fn stage2_settings(&self) -> Vec<Stage2Setting> {
+        let mut out = Vec::new();
+        for &start in &self.stage2_starts {
+            for &rate in &self.stage2_rates {
+                out.push(Stage2Setting { start, rate });
+            }
+        }
+        out
+    }
+}
+
+/// One stage-1 perceptron setting; the one validation chose is kept in the station's model.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Stage1Setting {
+    pub rate: f64,
+    pub epochs: usize,
+    pub averaged: bool,
+    /// The transition pseudo-count the weights were learned with (`None`: the model
+    /// parameters'). Routing uses the same one: the weights are calibrated to it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub alpha: Option<f64>,
+}
+
+/// One stage-2 perceptron setting: where it starts and its rate; the one validation chose
+/// is kept in the station's model.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Stage2Setting {
+    pub start: [f64; 7],
+    pub rate: f64,
+}
+
+impl Stage2Setting {
+    /// Whether the perceptron runs at all (rate 0 or no epochs keep the start).
+    pub(super) fn trains(&self, epochs: usize) -> bool {
+        self.rate > 0.0 && epochs > 0
+    }
+}
+
+impl TrainOptions {
+    /// Stage 1's setting when validation does not choose one.
+    pub(super) fn stage1_default(&self) -> Stage1Setting {
+        Stage1Setting {
+            rate: self.stage1_rate,
+            epochs: self.stage1_epochs,
+            averaged: self.averaged,
+            alpha: None,
+        }
+    }
+
+    /// Stage 2's setting when validation does not choose one.
+    pub(super) fn stage2_default(&self) -> Stage2Setting {
+        Stage2Setting {
+            start: self.initial.stage2,
+            rate: self.stage2_rate,
+        }
+    }
+
+    /// The TSP calls of the final fit of a station of `n` routes with these settings.
+    pub(super) fn final_calls(
+        &self,
+        n: usize,
+        stage1: &Stage1Setting,
+        stage2: &Stage2Setting,
+    ) -> usize {
+        let stage2_calls = if stage2.trains(self.stage2_epochs) {
+            n * (1 + self.stage2_epochs)
+        } else {
+            0
+        };
+        n * stage1.epochs + stage2_calls
+    }
+
+    /// The TSP calls validation makes for a station of `fit` and `held` routes.
+    pub(super) fn validation_calls(&self, fit: usize, held: usize) -> usize {
+        let Some(v) = &self.validation else {
+            return 0;
+        };
+        if fit == 0 || held == 0 {
+            return 0;
+        }
+        let stage1: usize = v.settings().iter().map(|s| s.epochs * fit + held).sum();
+        let epochs = self.stage2_epochs;
+        let stage2: usize = v
+            .stage2_settings()
+            .iter()
+            .map(|s| if s.trains(epochs) { epochs * fit } else { 0 } + held)
+            .sum();
+        stage1 + fit + held + stage2
+    }
+
+    /// The TSP calls training a station on `routes` is expected to make before validation
+    /// has chosen (its first progress report's `total`; the total is re-announced as
+    /// validation chooses settings, and never falls below `done`).
+    pub fn planned_calls(&self, routes: &[&HistoricalRoute]) -> usize {
+        let (fit, held) = match &self.validation {
+            Some(v) => {
+                let (fit, held) = chronological_cut(routes, v.fraction);
+                let scored = held.iter().filter(|r| r.instance.travel().is_some());
+                (fit.len(), scored.count())
+            }
+            None => (0, 0),
+        };
+        self.validation_calls(fit, held)
+            + self.final_calls(routes.len(), &self.stage1_default(), &self.stage2_default())
+    }
+}
+
+impl Default for TrainOptions {
+    fn default() -> Self {
+        TrainOptions {
+            stage1_epochs: 1,
+            stage2_epochs: 1,
+            stage1_rate: 1e-3,
+            stage2_rate: 1e-3,
+            initial: Weights::default(),
+            seed: 0,
+            shuffle: true,
+            averaged: false,
+            leave_one_out: true,
+            warm_start: true,
+            budget: SolveBudget {
+                iterations: Some(TRAIN_ITERATIONS),
+                millis: None,
+            },
+            stage1_features: [true; EXTRA_FEATURES],
+            validation: Some(Validation::default()),
+        }
+    }
+}

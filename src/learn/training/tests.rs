@@ -1,0 +1,412 @@
+//! Training on small hand-made histories (a brute-force oracle) and real sample routes.
+
+use super::*;
+use crate::learn::features::zone_features;
+use crate::learn::instance::InstanceZones;
+use crate::learn::options::{Stage1Setting, Validation};
+use crate::learn::progress::{NoProgress, Phase, StationProgress};
+use crate::learn::solve::{solve_tour, SolveBudget};
+use crate::learn::stage1::EXTRA_FEATURES;
+use crate::learn::testutil::{history, BruteForce};
+use crate::learn::zone_model::{ZoneModel, ZoneModelParams};
+use std::cell::RefCell;
+use std::sync::atomic::AtomicBool;
+
+fn options() -> TrainOptions {
+    TrainOptions {
+        stage1_epochs: 2,
+        stage2_epochs: 2,
+        stage1_rate: 0.05,
+        stage2_rate: 0.05,
+        ..TrainOptions::default()
+    }
+}
+
+#[test]
+fn training_is_deterministic_and_reports_every_call() {
+    let routes = history();
+    let calls = RefCell::new(Vec::new());
+    let record = |p: &StationProgress<'_>| calls.borrow_mut().push((p.phase, p.done, p.total));
+    let a = train_model(
+        &routes,
+        ModelParams::default(),
+        &options(),
+        &BruteForce,
+        &record,
+        None,
+    )
+    .unwrap();
+    let b = train_model(
+        &routes,
+        ModelParams::default(),
+        &options(),
+        &BruteForce,
+        &NoProgress,
+        None,
+    )
+    .unwrap();
+    assert_eq!(a, b);
+    let calls = calls.into_inner();
+    assert_eq!(calls.len(), 4 * 5);
+    assert_eq!(calls.last(), Some(&(Phase::Stage2, 20, 20)));
+    assert_eq!(a.train_options, Some(options()));
+    let w = a.stations["DTS1"].weights;
+    assert!(w.stage1.iter().all(|&v| v >= 0.0));
+    assert_eq!(w.stage2[0], options().initial.stage2[0]);
+    assert_eq!(a.fallback, w);
+}
+
+#[test]
+fn the_perceptron_moves_towards_the_markov_weight_when_distance_misleads() {
+    // The drivers' zone order crosses itself: distance alone mispredicts it, the
+    // transition counts (leave-one-out: three other identical routes) predict it.
+    let routes = history();
+    let opts = TrainOptions {
+        stage1_epochs: 3,
+        ..distance_start()
+    };
+    let m = train_model(
+        &routes,
+        ModelParams::default(),
+        &opts,
+        &BruteForce,
+        &NoProgress,
+        None,
+    )
+    .unwrap();
+    let w = m.stations["DTS1"].weights.stage1;
+    assert!(w[1] > 0.0, "{w:?}");
+    // With the learned weights, stage 1 reproduces the driven zone order.
+    let ex_zones = InstanceZones::new(&routes[1].instance);
+    let station = &m.stations["DTS1"];
+    let params = station.zone_params(&m.params.zone_model);
+    let f = zone_features(&params, &routes[1].instance, &ex_zones, Some(station), None);
+    let tour = solve_tour(
+        &BruteForce,
+        &f.costs(w).unwrap(),
+        &SolveBudget::default(),
+        None,
+        0,
+        None,
+    )
+    .unwrap();
+    assert_eq!(tour, ex_zones.sequence(routes[1].driven()));
+}
+
+fn with_travel_times(mut route: HistoricalRoute) -> HistoricalRoute {
+    let nodes = route.instance.nodes();
+    let n = nodes.len();
+    let data = (0..n * n)
+        .map(|k| crate::domain::haversine_m(nodes[k / n].location, nodes[k % n].location) / 10.0)
+        .collect();
+    let travel = crate::domain::TravelMatrix::from_flat(n, data).unwrap();
+    route.instance.set_travel(travel).unwrap();
+    route
+}
+
+fn distance_start() -> TrainOptions {
+    TrainOptions {
+        initial: Weights {
+            stage1: [1.0, 0.0],
+            ..Weights::default()
+        },
+        stage1_epochs: 2,
+        stage2_epochs: 0,
+        stage1_rate: 0.5,
+        shuffle: false,
+        ..TrainOptions::default()
+    }
+}
+
+#[test]
+fn extra_stage1_features_are_learned_only_when_enabled_and_stay_non_negative() {
+    let routes = history();
+    let fit = |features| {
+        let opts = TrainOptions {
+            stage1_features: features,
+            ..distance_start()
+        };
+        train_model(
+            &routes,
+            ModelParams::default(),
+            &opts,
+            &BruteForce,
+            &NoProgress,
+            None,
+        )
+        .unwrap()
+        .stations["DTS1"]
+            .weights
+    };
+    assert_eq!(
+        fit([false; EXTRA_FEATURES]).stage1_extra,
+        [0.0; EXTRA_FEATURES]
+    );
+    let w = fit([true; EXTRA_FEATURES]);
+    assert!(w.stage1_extra.iter().all(|&v| v >= 0.0), "{w:?}");
+    // The drivers alternate parents: the parent-level p learns that.
+    assert!(w.stage1_extra[0] > 0.0, "{w:?}");
+}
+
+#[test]
+fn validation_chooses_the_rate_that_predicts_the_later_routes() {
+    let routes: Vec<HistoricalRoute> = history().into_iter().map(with_travel_times).collect();
+    let opts = |all_counts| TrainOptions {
+        validation: Some(Validation {
+            fraction: 0.25,
+            all_counts,
+            rates: vec![0.0, 0.5],
+            epochs: vec![2],
+            averaged: vec![false],
+            alphas: Vec::new(),
+            ..Validation::default()
+        }),
+        ..distance_start()
+    };
+    for all_counts in [false, true] {
+        let m = train_model(
+            &routes,
+            ModelParams::default(),
+            &opts(all_counts),
+            &BruteForce,
+            &NoProgress,
+            None,
+        )
+        .unwrap();
+        let chosen = m.stations["DTS1"].stage1_setting;
+        let expected = Stage1Setting {
+            rate: 0.5,
+            epochs: 2,
+            averaged: false,
+            alpha: None,
+        };
+        assert_eq!(chosen, Some(expected), "all_counts {all_counts}");
+        assert!(m.stations["DTS1"].weights.stage1[1] > 0.0);
+    }
+    let opts = opts(false);
+    // Without travel times there is nothing to validate on: the options' setting.
+    let m = train_model(
+        &history(),
+        ModelParams::default(),
+        &opts,
+        &BruteForce,
+        &NoProgress,
+        None,
+    )
+    .unwrap();
+    assert_eq!(m.stations["DTS1"].stage1_setting, None);
+}
+
+#[test]
+fn validation_chooses_the_pseudo_count_and_routing_uses_it() {
+    // The history's zone order is in the counts, distance misleads. With the weights
+    // held at (1, 1) (rate 0: the perceptron cannot rescale them), a huge alpha flattens
+    // p until distance wins, so validation must keep the small one, whichever order
+    // the grid lists them in.
+    let routes: Vec<HistoricalRoute> = history().into_iter().map(with_travel_times).collect();
+    for alphas in [vec![0.1, 1e4], vec![1e4, 0.1]] {
+        let opts = TrainOptions {
+            initial: Weights {
+                stage1: [1.0, 1.0],
+                ..Weights::default()
+            },
+            validation: Some(Validation {
+                fraction: 0.25,
+                rates: vec![0.0],
+                epochs: vec![2],
+                averaged: vec![false],
+                alphas,
+                ..Validation::default()
+            }),
+            // The paper's features and formula only: no parent-level estimate to fall
+            // back on, so nothing but the pseudo-count decides how flat p is.
+            stage1_features: [false; EXTRA_FEATURES],
+            ..distance_start()
+        };
+        let mut params = ModelParams::default();
+        params.zone_model.backoff = crate::learn::Backoff::None;
+        let m = train_model(&routes, params, &opts, &BruteForce, &NoProgress, None).unwrap();
+        let station = &m.stations["DTS1"];
+        assert_eq!(station.stage1_setting.and_then(|s| s.alpha), Some(0.1));
+        assert_eq!(station.zone_params(&m.params.zone_model).alpha, 0.1);
+    }
+    // The chosen alpha replaces the model parameters' when the station routes.
+    let mut station = StationModel {
+        zone_model: ZoneModel::new(),
+        weights: Weights::default(),
+        routes: 0,
+        stage1_setting: None,
+        stage2_setting: None,
+    };
+    let base = ZoneModelParams::default();
+    assert_eq!(station.zone_params(&base), base);
+    station.stage1_setting = Some(Stage1Setting {
+        rate: 0.1,
+        epochs: 1,
+        averaged: true,
+        alpha: Some(10.0),
+    });
+    assert_eq!(station.zone_params(&base).alpha, 10.0);
+    let bad = TrainOptions {
+        validation: Some(Validation {
+            alphas: vec![-1.0],
+            ..Validation::default()
+        }),
+        ..TrainOptions::default()
+    };
+    assert!(bad
+        .check()
+        .unwrap_err()
+        .to_string()
+        .contains("validation.alphas"));
+}
+
+#[test]
+fn validation_chooses_stage_two_and_progress_never_passes_its_total() {
+    let routes: Vec<HistoricalRoute> = history().into_iter().map(with_travel_times).collect();
+    let reports = RefCell::new(Vec::new());
+    let record = |p: &StationProgress<'_>| reports.borrow_mut().push((p.phase, p.done, p.total));
+    let opts = TrainOptions {
+        validation: Some(Validation {
+            fraction: 0.25,
+            ..Validation::default()
+        }),
+        ..options()
+    };
+    let m = train_model(
+        &routes,
+        ModelParams::default(),
+        &opts,
+        &BruteForce,
+        &record,
+        None,
+    )
+    .unwrap();
+    let station = &m.stations["DTS1"];
+    let chosen = station
+        .stage2_setting
+        .expect("validation chose a stage-2 setting");
+    if chosen.rate == 0.0 {
+        assert_eq!(station.weights.stage2, chosen.start);
+    }
+    let reports = reports.into_inner();
+    assert!(reports.iter().any(|r| r.0 == Phase::Validation));
+    for (k, &(_, done, total)) in reports.iter().enumerate() {
+        assert_eq!(done, k + 1);
+        assert!(done <= total, "report {k}: {done} of {total}");
+    }
+    let &(_, done, total) = reports.last().unwrap();
+    assert_eq!(done, total);
+}
+
+#[test]
+fn cancellation_stops_training() {
+    let flag = Arc::new(AtomicBool::new(true));
+    let err = train_model(
+        &history(),
+        ModelParams::default(),
+        &options(),
+        &BruteForce,
+        &NoProgress,
+        Some(&flag),
+    )
+    .unwrap_err();
+    assert!(matches!(err, LearnError::Cancelled));
+    let huge = TrainOptions {
+        stage1_epochs: usize::MAX,
+        ..options()
+    };
+    assert!(matches!(
+        huge.check(),
+        Err(LearnError::InvalidOption {
+            field: "stage1_epochs",
+            ..
+        })
+    ));
+    let grid = TrainOptions {
+        validation: Some(Validation {
+            rates: vec![1e-3; 1000],
+            ..Validation::default()
+        }),
+        ..options()
+    };
+    assert!(matches!(
+        grid.check(),
+        Err(LearnError::InvalidOption {
+            field: "validation.rates",
+            ..
+        })
+    ));
+    assert!(TrainOptions::default().check().is_ok());
+    let bad = TrainOptions {
+        stage1_rate: f64::NAN,
+        ..options()
+    };
+    assert!(matches!(
+        train_model(
+            &history(),
+            ModelParams::default(),
+            &bad,
+            &BruteForce,
+            &NoProgress,
+            None
+        ),
+        Err(LearnError::InvalidOption {
+            field: "stage1_rate",
+            ..
+        })
+    ));
+    assert!(matches!(
+        train_model(
+            &[],
+            ModelParams::default(),
+            &options(),
+            &BruteForce,
+            &NoProgress,
+            None
+        ),
+        Err(LearnError::NoRoutes)
+    ));
+}
+
+#[test]
+fn trains_and_routes_real_sample_routes_with_the_default_solver() {
+    use crate::data::dataset::{load_dataset, LoadOptions};
+    use crate::learn::{RouteOptions, Router};
+    let dir = std::path::Path::new("../shared/data/lmrrc/sample");
+    let data = load_dataset(dir, &LoadOptions::all()).unwrap();
+    let (test, train_set) = data.routes.split_first().unwrap();
+    let solver = crate::tsp::DefaultSolver::default();
+    let opts = TrainOptions {
+        budget: SolveBudget {
+            iterations: Some(50),
+            millis: None,
+        },
+        stage1_rate: 0.01,
+        stage2_rate: 0.01,
+        ..TrainOptions::default()
+    };
+    let train_once = || {
+        train_model(
+            train_set,
+            ModelParams::default(),
+            &opts,
+            &solver,
+            &NoProgress,
+            None,
+        )
+        .unwrap()
+    };
+    let model = train_once();
+    assert_eq!(model, train_once());
+    let options = RouteOptions {
+        budget: opts.budget,
+        ..RouteOptions::default()
+    };
+    let plan = Router::new(&model, &solver)
+        .route(&test.instance, &options, None)
+        .unwrap();
+    crate::domain::check_order(&test.instance, &plan.order).unwrap();
+    assert!(plan.travel_time_s > 0.0);
+    assert_eq!(plan.zone_order.len(), plan.zone_sequence.len());
+}

@@ -1,0 +1,273 @@
+//! Validation: each station's training routes are cut again in time, and the stage-1
+//! setting (alpha x rate x epochs x averaged) with the best zone score on the later part is
+//! chosen, then stage 2's weights by the stop score, a challenger only when significantly
+//! better than the paper's row.
+
+use super::error::LearnError;
+use super::fit::{Trainer, ZoneExample};
+use super::instance::{InstanceZones, TravelTimes};
+use super::model::StationModel;
+use super::options::{Stage1Setting, Stage2Setting, Validation};
+use super::progress::Phase;
+use super::split::chronological_cut;
+use super::stage1::STAGE1_FEATURES;
+use super::stage2::ZoneOrderIndex;
+use super::zone_model::ZoneModelParams;
+use crate::domain::{HistoricalRoute, ZoneId};
+use crate::rng::derive_seed;
+use crate::score::{route_score, ZoneTimes};
+
+/// How many standard errors a stage-2 challenger must gain over the incumbent: a
+/// one-sided test at 1% per challenger, 5% over the default five (Bonferroni). At one
+/// standard error, validation picked a perceptron run for DLA3 that lost on the test
+/// routes (0.0426 vs 0.0419 overall, BENCHMARKS.md, "Learning").
+pub const CHALLENGER_Z: f64 = 2.33;
+
+/// The mean of `base[r] - candidate[r]` (positive: the candidate scores lower, i.e.
+/// better) and the standard error of that mean.
+fn paired_gain(base: &[f64], candidate: &[f64]) -> (f64, f64) {
+    let diffs: Vec<f64> = base.iter().zip(candidate).map(|(b, c)| b - c).collect();
+    let n = diffs.len() as f64;
+    if diffs.len() < 2 {
+        return (diffs.first().copied().unwrap_or(0.0), f64::INFINITY);
+    }
+    let mean = diffs.iter().sum::<f64>() / n;
+    let variance = diffs.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, (variance / n).sqrt())
+}
+
+/// The zone score's inputs of a route with travel times.
+fn zone_times(route: &HistoricalRoute) -> Option<ZoneTimes> {
+    let travel = route.instance.travel()?;
+    let zones = InstanceZones::new(&route.instance);
+    let names: Vec<ZoneId> = zones
+        .node_zone()
+        .iter()
+        .map(|&z| zones.names()[z].clone())
+        .collect();
+    Some(ZoneTimes::new(&names, travel))
+}
+
+/// A station's validation cut: its fitting and held-out routes and the counts p comes from.
+struct ValidationCut<'c, 'r> {
+    counts: &'c StationModel,
+    fit: Vec<&'r HistoricalRoute>,
+    held: Vec<&'r HistoricalRoute>,
+}
+
+/// The mean zone score of predicted zone tours over the validation part's held routes.
+fn mean_zone_score(part: &ValidationPart<'_>, tours: &[Vec<usize>]) -> f64 {
+    let mut total = 0.0;
+    for ((ex, times), tour) in part.held.iter().zip(&part.held_zone_times).zip(tours) {
+        let proposed: Vec<usize> = tour
+            .iter()
+            .flat_map(|&z| ex.zones.members()[z].iter().copied())
+            .collect();
+        total += times.score_orders(ex.route.driven(), &proposed);
+    }
+    total / part.held.len() as f64
+}
+
+struct ValidationPart<'r> {
+    fit: Vec<ZoneExample<'r>>,
+    held: Vec<ZoneExample<'r>>,
+    held_zone_times: Vec<ZoneTimes>,
+}
+
+/// What validation chose for one station (`None`: nothing to validate on).
+#[derive(Default)]
+pub(super) struct Chosen {
+    pub(super) stage1: Option<Stage1Setting>,
+    pub(super) stage2: Option<Stage2Setting>,
+}
+
+impl Trainer<'_> {
+    /// Chooses both stages' settings on the chronologically last part of the station's
+    /// training routes, trained on the rest: stage 1 by the mean zone score, then stage 2
+    /// (on the zone orders the chosen stage 1 predicts) by the mean stop score.
+    pub(super) fn validate(
+        &mut self,
+        code: &str,
+        station: &StationModel,
+        routes: &[&HistoricalRoute],
+        validation: &Validation,
+        seed: u64,
+    ) -> Result<Chosen, LearnError> {
+        let (fit, held) = chronological_cut(routes, validation.fraction);
+        let counts = self.validation_counts(station, &fit, validation);
+        let cut = ValidationCut {
+            counts: &counts,
+            fit,
+            held,
+        };
+        // Each alpha has its own examples (p depends on it); which parts are empty does not.
+        let mut parts = Vec::new();
+        for alpha in validation.alpha_candidates() {
+            let params = self.zone_params(alpha);
+            let Some(part) = self.validation_part(&cut, validation, &params) else {
+                return Ok(Chosen::default());
+            };
+            parts.push((alpha, part));
+        }
+        let (fit, held) = parts
+            .first()
+            .map_or((0, 0), |(_, p)| (p.fit.len(), p.held.len()));
+        let remaining = self.options.validation_calls(fit, held);
+        let o = self.options;
+        let planned_final =
+            self.options
+                .final_calls(routes.len(), &o.stage1_default(), &o.stage2_default());
+        self.replan(remaining + planned_final);
+        let (setting1, w1) = self.choose_stage1(code, &parts, validation, seed)?;
+        let fallback;
+        let part = match parts.iter().find(|(alpha, _)| *alpha == setting1.alpha) {
+            Some((_, part)) => part,
+            // No setting was tried (an empty grid): the options' own, with the model's alpha.
+            None => {
+                fallback = self.validation_part(&cut, validation, &self.zone_params(None));
+                match &fallback {
+                    Some(part) => part,
+                    None => return Ok(Chosen::default()),
+                }
+            }
+        };
+        let setting2 = self.choose_stage2(code, part, w1, validation, derive_seed(seed, 5))?;
+        Ok(Chosen {
+            stage1: Some(setting1),
+            stage2: Some(setting2),
+        })
+    }
+
+    /// The counts validation estimates p from: the fitting part's own (as the test part
+    /// will see the training part, with less data), or all training routes' (`all_counts`,
+    /// used with leave-one-out).
+    fn validation_counts(
+        &self,
+        station: &StationModel,
+        fit: &[&HistoricalRoute],
+        validation: &Validation,
+    ) -> StationModel {
+        if validation.all_counts {
+            return station.clone();
+        }
+        let mut part = StationModel::from_routes(fit, &self.params.zone_model.labels);
+        part.weights = station.weights;
+        part
+    }
+
+    /// The validation cut's examples with the zone parameters `params`; `None` when either
+    /// part would be empty or no validation route has travel times.
+    fn validation_part<'r>(
+        &self,
+        cut: &ValidationCut<'_, 'r>,
+        validation: &Validation,
+        params: &ZoneModelParams,
+    ) -> Option<ValidationPart<'r>> {
+        let loo = self.options.leave_one_out;
+        let fit: Vec<ZoneExample> = cut
+            .fit
+            .iter()
+            .map(|r| self.zone_example(cut.counts, r, loo, params))
+            .collect();
+        let (held, held_zone_times): (Vec<ZoneExample>, Vec<ZoneTimes>) = cut
+            .held
+            .iter()
+            .filter_map(|r| {
+                let times = zone_times(r)?;
+                let example = self.zone_example(cut.counts, r, validation.all_counts, params);
+                Some((example, times))
+            })
+            .unzip();
+        (!fit.is_empty() && !held.is_empty()).then_some(ValidationPart {
+            fit,
+            held,
+            held_zone_times,
+        })
+    }
+
+    /// The stage-1 setting with the best mean validation zone score, and its weights; each
+    /// setting is scored on the part built with its alpha. Ties keep the earlier setting.
+    fn choose_stage1(
+        &mut self,
+        code: &str,
+        parts: &[(Option<f64>, ValidationPart<'_>)],
+        validation: &Validation,
+        seed: u64,
+    ) -> Result<(Stage1Setting, [f64; STAGE1_FEATURES]), LearnError> {
+        let mut best: Option<(f64, Stage1Setting, [f64; STAGE1_FEATURES])> = None;
+        for setting in validation.settings() {
+            let Some((_, part)) = parts.iter().find(|(alpha, _)| *alpha == setting.alpha) else {
+                continue;
+            };
+            let refs: Vec<&ZoneExample> = part.fit.iter().collect();
+            let w = self.stage1(code, Phase::Validation, &refs, &setting, seed)?;
+            let tours = self.predict_zone_orders(code, Phase::Validation, &part.held, w, seed)?;
+            let score = mean_zone_score(part, &tours);
+            if best.is_none_or(|(b, _, _)| score < b) {
+                best = Some((score, setting, w));
+            }
+        }
+        let o = self.options;
+        Ok(best
+            .map(|(_, setting, w)| (setting, w))
+            .unwrap_or((o.stage1_default(), o.initial.stage1_all())))
+    }
+
+    /// The stage-2 setting chosen by validation stop scores. The first candidate (the first
+    /// start, kept when its rate is 0) is the incumbent: the hand weights METHOD.md finds
+    /// near a local optimum. Another candidate replaces it only when its mean improvement
+    /// over the same validation routes is significant ([`CHALLENGER_Z`] standard errors of
+    /// the paired differences), because on a few dozen routes smaller gains are noise that
+    /// does not carry over to later routes; among those, the best mean wins.
+    fn choose_stage2(
+        &mut self,
+        code: &str,
+        part: &ValidationPart<'_>,
+        stage1: [f64; STAGE1_FEATURES],
+        validation: &Validation,
+        seed: u64,
+    ) -> Result<Stage2Setting, LearnError> {
+        let phase = Phase::Validation;
+        let fit_tours = self.predict_zone_orders(code, phase, &part.fit, stage1, seed)?;
+        let held_tours = self.predict_zone_orders(code, phase, &part.held, stage1, seed)?;
+        let speed = self.params.speed_mps;
+        let mut incumbent: Option<(Vec<f64>, Stage2Setting)> = None;
+        let mut best: Option<(f64, Stage2Setting)> = None;
+        for setting in validation.stage2_settings() {
+            let w = if setting.trains(self.options.stage2_epochs) {
+                self.stage2(code, phase, &part.fit, &fit_tours, &setting, seed)?
+            } else {
+                setting.start
+            };
+            let mut scores = Vec::with_capacity(part.held.len());
+            for (r, (ex, zone_tour)) in part.held.iter().zip(&held_tours).enumerate() {
+                let instance = &ex.route.instance;
+                let Some(matrix) = instance.travel() else {
+                    continue; // held examples all have travel times
+                };
+                let travel = TravelTimes::new(instance, speed);
+                let index = ZoneOrderIndex::new(zone_tour, ex.zones.node_zone(), ex.zones.len());
+                let tour = self.solve(
+                    &index.costs(&travel, &w)?,
+                    derive_seed(seed, r as u64),
+                    None,
+                )?;
+                self.tick(code, phase, 0, 0)?;
+                scores.push(route_score(ex.route.driven(), &tour, matrix));
+            }
+            let Some((base, _)) = &incumbent else {
+                incumbent = Some((scores, setting));
+                continue;
+            };
+            let (gain, standard_error) = paired_gain(base, &scores);
+            if gain > CHALLENGER_Z * standard_error && best.is_none_or(|(b, _)| gain > b) {
+                best = Some((gain, setting));
+            }
+        }
+        let incumbent = incumbent.map(|(_, setting)| setting);
+        Ok(best
+            .map(|(_, setting)| setting)
+            .or(incumbent)
+            .unwrap_or_else(|| self.options.stage2_default()))
+    }
+}

@@ -1,0 +1,239 @@
+//! A training job's specification: the `POST /train` body checked once, at the edge, and
+//! turned into what the job runs ([`TrainJobSpec`]: the learning core's [`TrainOptions`]
+//! with the seed resolved, the history filter, the holdout and the activation policy).
+//! The spec is what the job row stores (versioned); the job runner reads it back and hands
+//! the options to the core as they are, without checking them again.
+
+use super::dto::{Activation, TrainRequest, DEFAULT_HOLDOUT};
+use super::error::ApiError;
+use super::store::HistoryFilter;
+use super::time::parse_rfc3339;
+use crate::learn::{LearnError, TrainOptions};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+/// The stored spec's format. Version 1: this struct's fields. A stored row without
+/// `format_version` is a request body of the builds before specs, read as one.
+pub const JOB_SPEC_VERSION: u32 = 1;
+
+/// What a training job runs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainJobSpec {
+    pub format_version: u32,
+    /// Station codes; `None`: every stored station.
+    pub stations: Option<Vec<String>>,
+    pub from_date: Option<String>,
+    pub to_date: Option<String>,
+    /// The core's training options; `seed` is the request's `seed` (else `params.seed`).
+    pub options: TrainOptions,
+    /// Per station, the chronologically last fraction of its routes held out to score the
+    /// new model (and the active one) on.
+    pub holdout_fraction: f64,
+    pub activate: Activation,
+}
+
+impl TryFrom<TrainRequest> for TrainJobSpec {
+    type Error = ApiError;
+
+    fn try_from(request: TrainRequest) -> Result<Self, ApiError> {
+        for (field, date) in [
+            ("from_date", &request.from_date),
+            ("to_date", &request.to_date),
+        ] {
+            if let Some(date) = date {
+                if !is_iso_date(date) {
+                    return Err(ApiError::invalid(
+                        field,
+                        format!("`{date}` is not a YYYY-MM-DD date"),
+                    ));
+                }
+            }
+        }
+        if let (Some(from), Some(to)) = (&request.from_date, &request.to_date) {
+            if from > to {
+                return Err(ApiError::invalid("to_date", "is before from_date"));
+            }
+        }
+        let holdout_fraction = request.holdout_fraction.unwrap_or(DEFAULT_HOLDOUT);
+        if !(0.0..0.9).contains(&holdout_fraction) {
+            return Err(ApiError::invalid("holdout_fraction", "must be in [0, 0.9)"));
+        }
+        if request.stations.as_ref().is_some_and(Vec::is_empty) {
+            return Err(ApiError::invalid(
+                "stations",
+                "name at least one station, or leave it out",
+            ));
+        }
+        let mut options = match &request.params {
+            Some(params) => parse_params(params)?,
+            None => TrainOptions::default(),
+        };
+        if let Some(seed) = request.seed {
+            options.seed = seed;
+        }
+        Ok(TrainJobSpec {
+            format_version: JOB_SPEC_VERSION,
+            stations: request.stations,
+            from_date: request.from_date,
+            to_date: request.to_date,
+            options,
+            holdout_fraction,
+            activate: request.activate.unwrap_or_default(),
+        })
+    }
+}
+
+impl TrainJobSpec {
+    /// The stored form.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(self).unwrap_or_default()
+    }
+
+    /// Reads a stored spec: this version's, or the request body an older build stored
+    /// (checked as `POST /train` checks it).
+    pub fn from_stored(text: &str) -> Result<TrainJobSpec, String> {
+        let value: Value =
+            serde_json::from_str(text).map_err(|e| format!("stored job is unreadable: {e}"))?;
+        match value.get("format_version").and_then(Value::as_u64) {
+            Some(v) if v == u64::from(JOB_SPEC_VERSION) => serde_json::from_value(value)
+                .map_err(|e| format!("stored job spec is unreadable: {e}")),
+            Some(v) => Err(format!(
+                "stored job spec has format_version {v}; this build reads {JOB_SPEC_VERSION}"
+            )),
+            None => {
+                let request: TrainRequest = serde_json::from_value(value)
+                    .map_err(|e| format!("stored request is unreadable: {e}"))?;
+                TrainJobSpec::try_from(request).map_err(|e| e.to_string())
+            }
+        }
+    }
+
+    /// The request as the job runs it, every parameter resolved: `GET /train/{id}`'s
+    /// `request`.
+    pub fn to_request(&self) -> TrainRequest {
+        TrainRequest {
+            stations: self.stations.clone(),
+            from_date: self.from_date.clone(),
+            to_date: self.to_date.clone(),
+            params: serde_json::to_value(&self.options).ok(),
+            holdout_fraction: Some(self.holdout_fraction),
+            activate: Some(self.activate),
+            seed: Some(self.options.seed),
+        }
+    }
+
+    /// Which stored routes the job trains and holds out on.
+    pub fn history_filter(&self) -> HistoryFilter {
+        HistoryFilter {
+            stations: self.stations.clone(),
+            from_date: self.from_date.clone(),
+            to_date: self.to_date.clone(),
+        }
+    }
+}
+
+/// `params` are the learning core's training options: known names, right types, within
+/// the core's bounds (epochs, grid sizes, budgets), each error naming `params.<field>`.
+fn parse_params(params: &Value) -> Result<TrainOptions, ApiError> {
+    let Some(given) = params.as_object() else {
+        return Err(ApiError::invalid("params", "must be an object"));
+    };
+    let known = serde_json::to_value(TrainOptions::default()).unwrap_or_default();
+    let known: Vec<&String> = known
+        .as_object()
+        .map(|m| m.keys().collect())
+        .unwrap_or_default();
+    if let Some(unknown) = given.keys().find(|k| !known.contains(k)) {
+        let names: Vec<&str> = known.iter().map(|k| k.as_str()).collect();
+        return Err(ApiError::invalid(
+            format!("params.{unknown}"),
+            format!(
+                "unknown training parameter (expected one of {})",
+                names.join(", ")
+            ),
+        ));
+    }
+    let options =
+        super::extract::from_value::<TrainOptions>(params.clone()).map_err(|err| match err {
+            ApiError::InvalidField { field, detail } => {
+                ApiError::invalid(format!("params.{field}"), detail)
+            }
+            other => other,
+        })?;
+    options.check().map_err(|err| match err {
+        LearnError::InvalidOption { field, reason } => {
+            ApiError::invalid(format!("params.{field}"), reason)
+        }
+        other => ApiError::invalid("params", other.to_string()),
+    })?;
+    Ok(options)
+}
+
+fn is_iso_date(text: &str) -> bool {
+    text.len() == 10 && parse_rfc3339(&format!("{text}T00:00:00Z")).is_ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::service::extract::parse_json;
+
+    fn spec(body: &[u8]) -> Result<TrainJobSpec, ApiError> {
+        TrainJobSpec::try_from(parse_json::<TrainRequest>(body)?)
+    }
+
+    fn field(body: &[u8]) -> Option<String> {
+        spec(body).unwrap_err().problem().field
+    }
+
+    #[test]
+    fn the_request_is_checked_once_into_a_spec() {
+        assert_eq!(
+            field(br#"{"from_date":"2018-13-01"}"#).as_deref(),
+            Some("from_date")
+        );
+        assert_eq!(
+            field(br#"{"holdout_fraction":1.5}"#).as_deref(),
+            Some("holdout_fraction")
+        );
+        assert_eq!(
+            field(br#"{"activate":"sometimes"}"#).as_deref(),
+            Some("activate")
+        );
+        assert_eq!(
+            field(br#"{"params":{"stage1_epochs":"two"}}"#).as_deref(),
+            Some("params.stage1_epochs")
+        );
+        assert_eq!(
+            field(br#"{"params":{"epochs":2}}"#).as_deref(),
+            Some("params.epochs")
+        );
+        assert_eq!(
+            field(br#"{"params":{"stage1_epochs":1000}}"#).as_deref(),
+            Some("params.stage1_epochs")
+        );
+        let ok =
+            spec(br#"{"stations":["DLA3"],"from_date":"2018-07-01","activate":"never"}"#).unwrap();
+        assert_eq!(ok.activate, Activation::Never);
+        assert_eq!(ok.holdout_fraction, DEFAULT_HOLDOUT);
+        assert_eq!(ok.options, TrainOptions::default());
+    }
+
+    #[test]
+    fn the_request_seed_wins_and_the_stored_spec_reads_back() {
+        let s = spec(br#"{"seed":7,"params":{"seed":3,"stage1_epochs":2}}"#).unwrap();
+        assert_eq!((s.options.seed, s.options.stage1_epochs), (7, 2));
+        let s = spec(br#"{"params":{"seed":3}}"#).unwrap();
+        assert_eq!(s.options.seed, 3);
+        assert_eq!(TrainJobSpec::from_stored(&s.to_json()).unwrap(), s);
+        // What an older build stored: the request body itself.
+        let old = TrainJobSpec::from_stored(r#"{"seed":5,"activate":"always"}"#).unwrap();
+        assert_eq!((old.options.seed, old.activate), (5, Activation::Always));
+        assert!(TrainJobSpec::from_stored(r#"{"format_version":99}"#)
+            .unwrap_err()
+            .contains("format_version 99"));
+        // The resolved request is itself a valid request for the same spec.
+        let again = TrainJobSpec::try_from(s.to_request()).unwrap();
+        assert_eq!(again, s);
+    }
+}

@@ -1,0 +1,115 @@
+//! A training job's work between loading the history and storing the model: the stored
+//! routes read back, each station's chronological holdout cut off, each station trained by
+//! the engine (the library's one-station training), the model assembled by the library and
+//! serialised once. The same path `routelore train` takes, so both give the same stations.
+
+use super::engine::{
+    historical_routes, training_phase, EngineError, Model, PhaseProgress, RouteEngine,
+};
+use super::job_spec::TrainJobSpec;
+use super::store::HistoryRecord;
+use crate::domain::HistoricalRoute;
+use crate::learn::{
+    assemble_model, planned_totals, routes_by_station, split_routes, ModelParams, SplitSpec,
+    StationProgress,
+};
+use serde_json::{json, Value};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+/// A trained model with what the store keeps beside it, and the holdout to score it on.
+#[derive(Debug, Clone)]
+pub struct TrainedModel {
+    pub model: Model,
+    /// The model artifact, serialised once.
+    pub artifact_json: String,
+    /// Training summary, weights per station, the options.
+    pub metadata: Value,
+    /// Routes used, routes the readers could not read.
+    pub metrics: Value,
+    pub training_routes: usize,
+    /// Per station, the chronologically last `holdout_fraction` of its routes.
+    pub holdout: Vec<HistoricalRoute>,
+}
+
+/// The training and holdout parts: per station, the holdout is the chronologically last
+/// `holdout_fraction` of its routes (by date, departure time, route id), exactly the
+/// split `--split chronological:F` makes with `F = 1 - holdout_fraction`; every station
+/// with routes keeps at least one to train on.
+pub fn holdout_split(
+    routes: Vec<HistoricalRoute>,
+    holdout_fraction: f64,
+) -> (Vec<HistoricalRoute>, Vec<HistoricalRoute>) {
+    let spec = SplitSpec::Chronological {
+        train_fraction: 1.0 - holdout_fraction,
+    };
+    let split = split_routes(routes, &spec);
+    (split.train, split.test)
+}
+
+/// Reads, splits and trains; `progress` gets the phases and the summed station counts.
+pub fn train(
+    engine: &dyn RouteEngine,
+    spec: &TrainJobSpec,
+    params: ModelParams,
+    history: &[HistoryRecord],
+    progress: &dyn Fn(PhaseProgress),
+    cancel: &Arc<AtomicBool>,
+) -> Result<TrainedModel, EngineError> {
+    progress(PhaseProgress::uncounted("reading routes"));
+    let (routes, rejected) = historical_routes(history)?;
+    if routes.is_empty() {
+        return Err(EngineError::BadInput(format!(
+            "none of the {} stored routes could be read",
+            history.len()
+        )));
+    }
+    let (training, holdout) = holdout_split(routes, spec.holdout_fraction);
+    if training.is_empty() {
+        return Err(EngineError::BadInput("no stored route has stops".into()));
+    }
+    let options = &spec.options;
+    // Counting zones and preparing the first station come before the first report.
+    progress(PhaseProgress::uncounted("training"));
+    let totals = planned_totals(&training, options);
+    let report = |p: &StationProgress<'_>| {
+        let (done, total) = totals.update(p);
+        progress(PhaseProgress {
+            phase: training_phase(p.station, p.phase),
+            epoch: u32::try_from(p.epoch).ok(),
+            done: done as u64,
+            total: total as u64,
+        })
+    };
+    let mut stations = Vec::new();
+    for station_routes in routes_by_station(&training).values() {
+        stations.push(engine.train_station(station_routes, &params, options, &report, cancel)?);
+    }
+    let model = assemble_model(stations, params, options);
+    let mut artifact = Vec::new();
+    model
+        .to_writer(&mut artifact)
+        .map_err(|e| EngineError::Failed(e.to_string()))?;
+    let artifact_json =
+        String::from_utf8(artifact).map_err(|e| EngineError::Failed(e.to_string()))?;
+    let weights: serde_json::Map<String, Value> = model
+        .stations
+        .iter()
+        .map(|(code, station)| {
+            let weights = serde_json::to_value(station.weights).unwrap_or_default();
+            (code.clone(), weights)
+        })
+        .collect();
+    Ok(TrainedModel {
+        metadata: json!({
+            "training": serde_json::to_value(&model.training).unwrap_or_default(),
+            "weights": weights,
+            "options": serde_json::to_value(options).unwrap_or_default(),
+        }),
+        metrics: json!({"routes_used": training.len(), "routes_unreadable": rejected}),
+        training_routes: training.len(),
+        model,
+        artifact_json,
+        holdout,
+    })
+}
