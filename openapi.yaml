@@ -673,12 +673,30 @@ components:
         from_date: {type: [string, "null"], format: date}
         to_date: {type: [string, "null"], format: date}
         params: {$ref: "#/components/schemas/TrainParams"}
-        holdout_fraction: {type: [number, "null"], minimum: 0, exclusiveMaximum: 0.9, default: 0.2}
+        holdout_fraction:
+          type: [number, "null"]
+          minimum: 0
+          exclusiveMaximum: 0.9
+          default: 0.2
+          description: >-
+            Per station, the chronologically last fraction of its routes (by date, departure
+            time, route id) is held out of training and scores the new model and the active
+            one (for `if_better`): the split `routelore train --split chronological:F` makes
+            with F = 1 - holdout_fraction. Every station keeps at least one training route.
+            A station's holdout, like its model, depends on its own routes only.
         activate:
           type: [string, "null"]
           enum: [if_better, always, never, null]
           default: if_better
-        seed: {type: [integer, "null"], minimum: 0, maximum: 18446744073709551615}
+        seed:
+          type: [integer, "null"]
+          minimum: 0
+          maximum: 18446744073709551615
+          description: >-
+            The training seed (else `params.seed`, else 0). Each station draws from its own
+            stream, derived from this seed and the station's code (64-bit FNV-1a of the code,
+            through SplitMix64), so the same routes, parameters and seed give the same
+            station model as `routelore train --seed`, whichever other stations are trained.
     TrainParams:
       type: [object, "null"]
       additionalProperties: false
@@ -785,7 +803,11 @@ components:
             its lease on the job runs out) is started again by any replica, or fails when
             that happens on its third attempt; a replica shutting down gracefully puts its
             job back in the queue.
-        request: {$ref: "#/components/schemas/TrainRequest"}
+        request:
+          description: >-
+            The request as the job runs it: checked once when it was posted, every training
+            parameter resolved (defaults filled in, `seed` the one used).
+          $ref: "#/components/schemas/TrainRequest"
         created_at: {type: string, format: date-time}
         started_at: {type: [string, "null"], format: date-time}
         finished_at: {type: [string, "null"], format: date-time}

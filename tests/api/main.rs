@@ -16,3 +16,4 @@ mod route;
 mod score;
 mod spec;
 mod train;
+mod training_path;

@@ -410,3 +410,125 @@ fn trains_and_routes_real_sample_routes_with_the_default_solver() {
     assert!(plan.travel_time_s > 0.0);
     assert_eq!(plan.zone_order.len(), plan.zone_sequence.len());
 }
+
+/// Two small synthetic stations (the generator draws from the pinned RNG too).
+fn two_stations() -> Vec<HistoricalRoute> {
+    use crate::data::synth::{Synth, SynthConfig};
+    let config = SynthConfig {
+        stations: 2,
+        routes_per_station: 8,
+        min_stops: 10,
+        max_stops: 16,
+        mean_stops: 12.0,
+        sd_stops: 2.0,
+        seed: 9,
+        ..SynthConfig::default()
+    };
+    Synth::new(config).unwrap().historical_routes().unwrap()
+}
+
+fn small_options() -> TrainOptions {
+    TrainOptions {
+        stage1_epochs: 2,
+        stage2_epochs: 1,
+        stage1_rate: 0.05,
+        stage2_rate: 0.05,
+        budget: SolveBudget {
+            iterations: Some(20),
+            millis: None,
+        },
+        seed: 3,
+        validation: Some(Validation {
+            rates: vec![0.01, 0.1],
+            epochs: vec![2],
+            alphas: vec![0.1, 1.0],
+            stage2_rates: vec![0.0, 0.01],
+            ..Validation::default()
+        }),
+        ..TrainOptions::default()
+    }
+}
+
+#[test]
+fn golden_weights_pin_the_generator_the_seeds_and_the_loops() {
+    // A change of the RNG, of how a station's seed is derived, of the shuffle or of the
+    // solver's random choices changes these numbers: that is a change of every model.
+    let routes = two_stations();
+    let solver = crate::tsp::DefaultSolver::default();
+    let model = train_model(
+        &routes,
+        ModelParams::default(),
+        &small_options(),
+        &solver,
+        &NoProgress,
+        None,
+    )
+    .unwrap();
+    let got: Vec<(String, Weights)> = model
+        .stations
+        .iter()
+        .map(|(code, s)| (code.clone(), s.weights))
+        .collect();
+    let golden = golden();
+    assert_eq!(got, golden, "{got:#?}");
+}
+
+#[test]
+fn a_station_trained_alone_in_any_order_equals_the_same_station_among_others() {
+    let routes = two_stations();
+    let solver = crate::tsp::DefaultSolver::default();
+    let options = small_options();
+    let params = ModelParams::default();
+    let both = train_model(&routes, params, &options, &solver, &NoProgress, None).unwrap();
+    let by_station = routes_by_station(&routes);
+    let mut results = Vec::new();
+    // Trained in reverse order, each on its own: the assembled model is the same.
+    for station_routes in by_station.values().rev() {
+        let result = train_station(
+            station_routes,
+            &params,
+            &options,
+            &solver,
+            &NoProgress,
+            None,
+        )
+        .unwrap();
+        let alone: Vec<HistoricalRoute> = station_routes.iter().map(|&r| r.clone()).collect();
+        let only = train_model(&alone, params, &options, &solver, &NoProgress, None).unwrap();
+        let bytes = |s: &StationModel| serde_json::to_string(s).unwrap();
+        assert_eq!(bytes(&only.stations[&result.code]), bytes(&result.model));
+        assert_eq!(bytes(&both.stations[&result.code]), bytes(&result.model));
+        results.push(result);
+    }
+    assert_eq!(assemble_model(results, params, &options), both);
+    // A route of another station is refused, not trained into this one.
+    let mixed: Vec<&HistoricalRoute> = routes.iter().collect();
+    assert!(matches!(
+        train_station(&mixed, &params, &options, &solver, &NoProgress, None),
+        Err(LearnError::OtherStation { .. })
+    ));
+}
+
+/// The weights [`golden_weights_pin_the_generator_the_seeds_and_the_loops`] trains
+/// (printed by the test when they differ; Rust prints the shortest exact representation).
+fn golden() -> Vec<(String, Weights)> {
+    let paper = crate::learn::stage2::PAPER_PENALTIES;
+    vec![
+        (
+            "DSY1".to_owned(),
+            Weights {
+                stage1: [0.9976662259185285, 0.9625912041505925],
+                stage2: paper,
+                stage1_extra: [0.0, 0.013124999999999996, 0.0],
+            },
+        ),
+        (
+            "DSY2".to_owned(),
+            Weights {
+                stage1: [0.9861148591062676, 1.0],
+                stage2: paper,
+                stage1_extra: [0.0, 0.0, 0.0],
+            },
+        ),
+    ]
+}

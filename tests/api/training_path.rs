@@ -1,0 +1,165 @@
+//! One training path: `routelore train` and a `POST /train` job over the same routes give
+//! the same station models, and a station's model depends on its own routes only.
+
+use crate::backend_tests;
+use crate::helpers::{spawn_with, test_config, Backend, TestApp, TestDb};
+use routelore::data::synth::{write_dataset, SynthConfig};
+use routelore::service::default_engine;
+use serde_json::{json, Value};
+use std::path::Path;
+use std::process::Command;
+
+backend_tests!(
+    cli_and_service_train_the_same_stations,
+    another_stations_history_changes_nothing_for_this_one
+);
+
+/// Two synthetic stations, DSY1 and DSY2, small enough to train in seconds.
+fn dataset(dir: &Path) {
+    let config = SynthConfig {
+        stations: 2,
+        routes_per_station: 15,
+        min_stops: 15,
+        max_stops: 30,
+        mean_stops: 20.0,
+        sd_stops: 4.0,
+        seed: 11,
+        ..SynthConfig::default()
+    };
+    write_dataset(&config, dir).unwrap();
+}
+
+/// The data set's routes of `stations` as a `POST /history` body.
+fn history(dir: &Path, stations: &[&str]) -> Value {
+    let read = |name: &str| -> Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join(name)).unwrap()).unwrap()
+    };
+    let route_data = read("route_data.json");
+    let keep: Vec<&String> = route_data
+        .as_object()
+        .unwrap()
+        .iter()
+        .filter(|(_, r)| stations.contains(&r["station_code"].as_str().unwrap()))
+        .map(|(id, _)| id)
+        .collect();
+    let mut body = json!({});
+    for (part, file) in [
+        ("route_data", "route_data.json"),
+        ("actual_sequences", "actual_sequences.json"),
+        ("travel_times", "travel_times.json"),
+        ("package_data", "package_data.json"),
+    ] {
+        let all = read(file);
+        let picked: serde_json::Map<String, Value> = keep
+            .iter()
+            .map(|id| ((*id).clone(), all[id.as_str()].clone()))
+            .collect();
+        body[part] = Value::Object(picked);
+    }
+    body
+}
+
+/// Runs a training job to success and returns its model artifact.
+async fn train(app: &TestApp, body: Value) -> Value {
+    let r = app.post_json("/train", &body).await;
+    assert_eq!(r.status, 202, "{}", r.text());
+    let id = r.json()["job_id"].as_str().unwrap().to_owned();
+    let done = app
+        .poll(&format!("/train/{id}"), |j| {
+            j["status"] == "succeeded" || j["status"] == "failed"
+        })
+        .await;
+    assert_eq!(done["status"], "succeeded", "{done}");
+    let version = done["model_version"].as_i64().unwrap();
+    let artifact = app.store.model_artifact(version).await.unwrap().unwrap();
+    serde_json::from_str(&artifact).unwrap()
+}
+
+const ITERATIONS: u64 = 30;
+const SEED: u64 = 4;
+
+async fn cli_and_service_train_the_same_stations(backend: Backend) {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    dataset(&data);
+    let out = tmp.path().join("model.json");
+    let cli = Command::new(env!("CARGO_BIN_EXE_routelore"))
+        .args(["train", "--data"])
+        .arg(&data)
+        .args(["--stations", "DSY1,DSY2", "--split", "chronological:0.8"])
+        .args(["--seed", &SEED.to_string()])
+        .args(["--train-iterations", &ITERATIONS.to_string(), "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        cli.status.success(),
+        "{}",
+        String::from_utf8_lossy(&cli.stderr)
+    );
+    let cli: Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+
+    let db = TestDb::new(backend).await;
+    let app = spawn_with(test_config(&db.url), default_engine()).await;
+    let r = app
+        .post_json("/history", &history(&data, &["DSY1", "DSY2"]))
+        .await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let served = train(
+        &app,
+        json!({
+            "stations": ["DSY1", "DSY2"],
+            "holdout_fraction": 0.2,
+            "seed": SEED,
+            "params": {"budget": {"iterations": ITERATIONS}},
+            "activate": "always",
+        }),
+    )
+    .await;
+    app.stop().await;
+
+    assert_eq!(served["params"], cli["params"]);
+    assert_eq!(served["train_options"], cli["train_options"]);
+    for code in ["DSY1", "DSY2"] {
+        let (a, b) = (&cli["stations"][code], &served["stations"][code]);
+        assert!(a["stage1_setting"].is_object(), "validation chose: {a}");
+        // Counts, weights and both chosen settings, exactly.
+        assert_eq!(a, b, "station {code}");
+    }
+    assert_eq!(served["training"], cli["training"]);
+    assert_eq!(served["fallback"], cli["fallback"]);
+}
+
+async fn another_stations_history_changes_nothing_for_this_one(backend: Backend) {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    dataset(&data);
+    let db = TestDb::new(backend).await;
+    let app = spawn_with(test_config(&db.url), default_engine()).await;
+    // DSY1 sorts first: the old positional seeding and the split over all stations'
+    // routes both changed DSY2's model when DSY1's history came in; test the other way
+    // round too by storing DSY2 first.
+    let job = json!({
+        "seed": SEED,
+        "params": {"budget": {"iterations": ITERATIONS}},
+        "activate": "always",
+    });
+    assert_eq!(
+        app.post_json("/history", &history(&data, &["DSY2"]))
+            .await
+            .status,
+        200
+    );
+    let alone = train(&app, job.clone()).await;
+    assert_eq!(
+        app.post_json("/history", &history(&data, &["DSY1"]))
+            .await
+            .status,
+        200
+    );
+    let both = train(&app, job).await;
+    app.stop().await;
+    let bytes = |model: &Value| serde_json::to_string(&model["stations"]["DSY2"]).unwrap();
+    assert!(both["stations"]["DSY1"].is_object());
+    assert_eq!(bytes(&alone), bytes(&both));
+}
