@@ -132,7 +132,7 @@ pub async fn prepare(
     let engine = engine.clone();
     let trained = tokio::task::spawn_blocking(move || {
         let cancel = Arc::new(AtomicBool::new(false));
-        super::training::train(&*engine, &spec, params, &records, &|_| {}, &cancel)
+        super::training::train_from_history(&*engine, &spec, params, &records, &|_| {}, &cancel)
     })
     .await
     .map_err(|e| DemoError::Failed(format!("training task: {e}")))?

@@ -455,7 +455,8 @@ fn run_training(
         ..ModelParams::default()
     };
     let report = |p: PhaseProgress| reporter.report(Some(Count::Training), p);
-    let trained = training::train(&*context.engine, &spec, params, &history, &report, stop);
+    let trained =
+        training::train_from_history(&*context.engine, &spec, params, &history, &report, stop);
     if stop.load(Ordering::SeqCst) {
         return Ok(Finished::Stopped);
     }

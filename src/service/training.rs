@@ -48,7 +48,7 @@ pub fn holdout_split(
 }
 
 /// Reads, splits and trains; `progress` gets the phases and the summed station counts.
-pub fn train(
+pub fn train_from_history(
     engine: &dyn RouteEngine,
     spec: &TrainJobSpec,
     params: ModelParams,
@@ -112,4 +112,50 @@ pub fn train(
         artifact_json,
         holdout,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::synth::{Synth, SynthConfig};
+
+    fn ids(routes: &[HistoricalRoute], code: &str) -> Vec<String> {
+        routes
+            .iter()
+            .filter(|r| r.instance.station.code == code)
+            .map(|r| r.instance.route_id.clone())
+            .collect()
+    }
+
+    #[test]
+    fn a_stations_holdout_is_its_own_latest_routes_whatever_else_is_stored() {
+        let config = SynthConfig {
+            stations: 2,
+            routes_per_station: 10,
+            min_stops: 5,
+            max_stops: 8,
+            mean_stops: 6.0,
+            sd_stops: 1.0,
+            ..SynthConfig::default()
+        };
+        let routes = Synth::new(config).unwrap().historical_routes().unwrap();
+        let alone: Vec<HistoricalRoute> = routes
+            .iter()
+            .filter(|r| r.instance.station.code == "DSY2")
+            .cloned()
+            .collect();
+        let (train_all, held_all) = holdout_split(routes.clone(), 0.2);
+        let (train_one, held_one) = holdout_split(alone, 0.2);
+        assert_eq!(ids(&held_all, "DSY2"), ids(&held_one, "DSY2"));
+        assert_eq!(ids(&train_all, "DSY2"), ids(&train_one, "DSY2"));
+        assert_eq!((train_one.len(), held_one.len()), (8, 2));
+        // The held-out routes are the station's latest.
+        let latest = held_one.iter().map(|r| r.instance.date.clone()).min();
+        assert!(train_one
+            .iter()
+            .all(|r| r.instance.date <= latest.clone().flatten()));
+        // A station's only route trains: it is never dropped for the holdout.
+        let (train, held) = holdout_split(routes[..1].to_vec(), 0.5);
+        assert_eq!((train.len(), held.len()), (1, 0));
+    }
 }
