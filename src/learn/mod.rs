@@ -52,5 +52,6 @@ pub use split::{chronological_cut, split_routes, Split, SplitSpec};
 pub use stage1::ZoneMethod;
 pub use stage2::{ArcClass, ClassCounts};
 pub use training::{assemble_model, planned_totals, train_model, train_station, StationResult};
+pub use validation::CHALLENGER_Z;
 pub use weights::Weights;
 pub use zone_model::{Backoff, LabelWeights, ZoneModel, ZoneModelParams};

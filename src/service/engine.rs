@@ -140,7 +140,7 @@ pub enum EngineError {
 }
 
 /// Routing and training. Implementations are synchronous and CPU-bound: the service calls
-/// `route` on the blocking pool and `train` on its own training threads.
+/// `route` on the blocking pool and `train_station` on its own training threads.
 pub trait RouteEngine: Send + Sync + 'static {
     fn route(
         &self,

@@ -535,7 +535,7 @@ fn dechunk(mut data: &[u8]) -> Vec<u8> {
 /// order, optionally waiting until released.
 #[derive(Debug, Default)]
 pub struct TestEngine {
-    /// While false, `train` keeps running (reporting progress) until cancelled.
+    /// While false, `train_station` keeps running (reporting progress) until cancelled.
     pub release_training: AtomicBool,
     /// While true, `route` waits until it turns false.
     pub hold_routes: AtomicBool,
