@@ -11,7 +11,7 @@ use super::engine::{
     parse_model, EngineError, Model, RouteEngine, TrainProgress, TrainSpec, TrainedModel,
 };
 use super::progress::{progress, Count, Meter, Report};
-use super::state::{serve_model, ModelSlot, ServedModel};
+use super::served::{serve_model, ModelSlot, ServedModel};
 use super::store::{
     HistoryFilter, HistoryRecord, JobClaim, JobEnd, JobStatus, NewModel, Recovery, Store,
     StoreError, INITIAL_PROGRESS,

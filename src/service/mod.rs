@@ -14,6 +14,7 @@ pub mod http;
 pub mod jobs;
 mod objects_only;
 pub mod progress;
+pub mod served;
 pub mod startup;
 pub mod state;
 pub mod store;

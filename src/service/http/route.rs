@@ -7,7 +7,8 @@ use crate::service::dto::{
 use crate::service::engine::{EngineError, RouteOutcome};
 use crate::service::error::ApiError;
 use crate::service::extract::{from_value, ApiJson};
-use crate::service::state::{AppState, ServedModel};
+use crate::service::served::ServedModel;
+use crate::service::state::AppState;
 use crate::service::telemetry::{SOLVES_REJECTED, SOLVE_DURATION};
 use axum::extract::State;
 use axum::Json;
