@@ -8,7 +8,9 @@
 //! - [`learn`]: the zone model, the two-stage router and the structured perceptron.
 //!
 //! None of these modules knows about HTTP, databases or async runtimes; the service layer
-//! sits on top of them: [`service`] (HTTP, database, async runtime).
+//! sits on top of them: `service` (HTTP, database, async runtime), behind the `service`
+//! feature (on by default). The core builds without it (`default-features = false`), and CI
+//! checks that it does, so the core's independence is enforced by the compiler.
 //!
 //! End to end: synthetic driving history, a trained model, a planned route and its score.
 //!
@@ -38,5 +40,6 @@ pub mod domain;
 pub mod learn;
 pub mod rng;
 pub mod score;
+#[cfg(feature = "service")]
 pub mod service;
 pub mod tsp;

@@ -19,6 +19,8 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run the HTTP service.
+    // A CLI built without the `service` feature has no server to run: no subcommand.
+    #[cfg(feature = "service")]
     Serve(cli::serve::ServeArgs),
     /// Solve one TSPLIB instance (.tsp / .atsp).
     Tsp(cli::tsp::TspArgs),
@@ -43,6 +45,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), Box<dyn std::error::Error>> = match cli.command {
+        #[cfg(feature = "service")]
         Command::Serve(args) => cli::serve::run(args),
         Command::Tsp(args) => cli::tsp::run(args),
         Command::TspBench(args) => cli::tsp_bench::run(args),

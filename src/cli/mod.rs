@@ -6,6 +6,8 @@ pub mod inspect;
 pub mod learning;
 pub mod route;
 pub mod score;
+// `serve` runs src/service: a CLI built without `service` offers the core's commands only.
+#[cfg(feature = "service")]
 pub mod serve;
 pub mod synth;
 pub mod train;
