@@ -1,6 +1,7 @@
 //! The learning commands on a small synthetic data set: train -> route -> score round trip,
 //! and evaluate's JSON.
 
+#![cfg(feature = "cli")] // runs the binary, which needs the `cli` feature
 #![allow(clippy::unwrap_used)] // helpers of tests
 
 use std::ffi::OsStr;

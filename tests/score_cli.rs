@@ -1,6 +1,7 @@
 //! `routelore score` end to end on the bundled example (values from
 //! `scripts/score_reference.py`, the independent transcription of SCORE.md).
 
+#![cfg(feature = "cli")] // runs the binary, which needs the `cli` feature
 #![allow(clippy::unwrap_used)] // a test crate: a panic is a failed test
 
 use serde_json::{json, Value};

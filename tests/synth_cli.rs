@@ -1,6 +1,8 @@
 //! The parallel `routelore synth` command writes exactly what the sequential library
 //! writer does for the same configuration (several render batches, so batch joins count).
 
+#![cfg(feature = "cli")] // runs the binary, which needs the `cli` feature
+
 use routelore::data::synth::{write_dataset, SynthConfig, FILE_NAMES};
 use std::process::Command;
 

@@ -1,6 +1,8 @@
 //! Integration tests: the real server on a random port, a fresh database per test (SQLite
 //! in a temp dir; PostgreSQL too when ROUTELORE_TEST_POSTGRES_URL is set), real HTTP.
 
+// The tests run `routelore serve`: the binary (`cli`) with its server (`service`).
+#![cfg(all(feature = "cli", feature = "service"))]
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test
 mod demo;
 mod errors;
