@@ -10,7 +10,7 @@ use super::dto::{Activation, ProgressDto};
 use super::engine::{EngineError, Model, PhaseProgress, RouteEngine};
 use super::job_spec::TrainJobSpec;
 use super::progress::{progress, Count, Meter, Report};
-use super::state::{serve_model, ModelSlot, ServedModel};
+use super::served::{serve_model, ModelSlot, ServedModel};
 use super::store::{
     JobClaim, JobEnd, JobStatus, NewModel, Recovery, Store, StoreError, INITIAL_PROGRESS,
 };

@@ -15,6 +15,7 @@ pub mod job_spec;
 pub mod jobs;
 mod objects_only;
 pub mod progress;
+pub mod served;
 pub mod startup;
 pub mod state;
 pub mod store;
