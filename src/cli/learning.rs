@@ -239,13 +239,19 @@ pub fn train_stations(
     let by_station = routes_by_station(routes);
     let totals = planned_totals(routes, options);
     let solver = DefaultSolver::default();
+    // The bar may count other trainings too (evaluate's label sets): move it by this
+    // training's changes, under a lock so that two stations' changes do not interleave.
+    let shown = std::sync::Mutex::new(totals.sum());
     let trained: Vec<StationResult> = by_station
         .par_iter()
         .map(|(code, station_routes)| {
             let report = |p: &StationProgress<'_>| {
+                let mut last = shown.lock().unwrap_or_else(|e| e.into_inner());
                 let (done, total) = totals.update(p);
-                bar.set_length(total as u64);
-                bar.set_position(done as u64);
+                let length = bar.length().unwrap_or(0) + total as u64;
+                bar.set_length(length.saturating_sub(last.1 as u64));
+                bar.inc(done.saturating_sub(last.0) as u64);
+                *last = (done, total);
                 bar.set_message(format!("{code} {:?} epoch {}", p.phase, p.epoch + 1));
             };
             train_station(station_routes, &params, options, &solver, &report, None)
