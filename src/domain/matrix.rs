@@ -8,10 +8,30 @@ use serde::{Deserialize, Serialize};
 /// Validated: square, every off-diagonal entry finite and non-negative. The diagonal is
 /// ignored by routing (real matrices carry small non-zero diagonal entries); it is kept
 /// as given when finite (the score's normalisation reads it) and set to 0 otherwise.
+///
+/// Deserializing goes through [`TravelMatrix::from_flat`] too, so no path builds one that
+/// breaks these rules.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawMatrix")]
 pub struct TravelMatrix {
     n: usize,
     data: Vec<f64>,
+}
+
+/// The serialized shape of a [`TravelMatrix`], unchecked; only [`TravelMatrix::from_flat`]
+/// turns it into one.
+#[derive(Deserialize)]
+struct RawMatrix {
+    n: usize,
+    data: Vec<f64>,
+}
+
+impl TryFrom<RawMatrix> for TravelMatrix {
+    type Error = DomainError;
+
+    fn try_from(raw: RawMatrix) -> Result<Self, DomainError> {
+        TravelMatrix::from_flat(raw.n, raw.data)
+    }
 }
 
 impl TravelMatrix {
@@ -32,13 +52,32 @@ impl TravelMatrix {
         Self::from_flat(n, data)
     }
 
+    /// From rows for a route of `nodes` nodes: a wrong number of rows is named as such
+    /// before the rows' lengths are looked at (a matrix of the wrong size is not "ragged").
+    pub fn from_rows_for(nodes: usize, rows: Vec<Vec<f64>>) -> Result<Self, DomainError> {
+        if rows.len() != nodes {
+            return Err(DomainError::MatrixSizeMismatch {
+                expected: nodes,
+                found: rows.len(),
+            });
+        }
+        Self::from_rows(rows)
+    }
+
     /// From a row-major vector of n * n entries.
     pub fn from_flat(n: usize, mut data: Vec<f64>) -> Result<Self, DomainError> {
-        if data.len() != n * n {
+        // Checked: `n` may come from a file, and an overflowing n * n must not wrap around
+        // to a length that matches.
+        if n.checked_mul(n) != Some(data.len()) {
+            // Names the first row that is short or the first entry too many.
+            let (row, found) = match n {
+                0 => (0, data.len()),
+                _ => (data.len() / n, data.len() % n),
+            };
             return Err(DomainError::MatrixNotSquare {
                 expected: n,
-                row: data.len() / n.max(1),
-                found: data.len() % n.max(1),
+                row,
+                found,
             });
         }
         for (k, value) in data.iter_mut().enumerate() {
@@ -121,6 +160,37 @@ mod tests {
             TravelMatrix::from_rows(vec![vec![0.0, 1.0], vec![f64::NAN, 0.0]]).unwrap_err(),
             DomainError::MatrixNonFinite { row: 1, col: 0, .. }
         ));
+    }
+
+    #[test]
+    fn a_wrong_number_of_rows_is_a_size_mismatch() {
+        let rows = vec![vec![0.0, 1.0, 2.0], vec![1.0, 0.0, 2.0]];
+        assert_eq!(
+            TravelMatrix::from_rows_for(3, rows).unwrap_err(),
+            DomainError::MatrixSizeMismatch {
+                expected: 3,
+                found: 2
+            }
+        );
+    }
+
+    #[test]
+    fn deserializing_checks_like_the_constructors() {
+        let m = TravelMatrix::from_rows(vec![vec![0.5, 2.0], vec![4.0, 0.0]]).unwrap();
+        let json = serde_json::to_string(&m).unwrap();
+        assert_eq!(json, r#"{"n":2,"data":[0.5,2.0,4.0,0.0]}"#);
+        assert_eq!(serde_json::from_str::<TravelMatrix>(&json).unwrap(), m);
+        for bad in [
+            r#"{"n":3,"data":[1.0]}"#,
+            r#"{"n":2,"data":[0.0,-1.0,1.0,0.0]}"#,
+            r#"{"n":0,"data":[1.0]}"#,
+            // n * n overflows: must not wrap around to a matching length.
+            r#"{"n":4294967296,"data":[]}"#,
+        ] {
+            assert!(serde_json::from_str::<TravelMatrix>(bad).is_err(), "{bad}");
+        }
+        let err = serde_json::from_str::<TravelMatrix>(r#"{"n":3,"data":[1.0]}"#).unwrap_err();
+        assert!(err.to_string().contains("must be square"), "{err}");
     }
 
     #[test]

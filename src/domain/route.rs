@@ -42,9 +42,11 @@ impl std::str::FromStr for Quality {
 
 /// One day's route to plan: the station at node 0, then the stops (nodes 1..=n).
 ///
-/// Invariants (checked by [`RouteInstance::new`]): stop ids are unique and differ from the
-/// station's id; a matrix, when present, is (n+1) x (n+1) in node order.
+/// Invariants (checked by [`RouteInstance::new`], which deserializing goes through too):
+/// stop ids are unique and differ from the station's id; a matrix, when present, is
+/// (n+1) x (n+1) in node order.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawRouteInstance")]
 pub struct RouteInstance {
     pub route_id: String,
     pub station: Station,
@@ -55,6 +57,41 @@ pub struct RouteInstance {
     pub date: Option<String>,
     /// `hh:mm:ss` UTC, when known.
     pub departure_time: Option<String>,
+}
+
+/// The serialized shape of a [`RouteInstance`], unchecked: node 0 repeats the station.
+#[derive(Deserialize)]
+struct RawRouteInstance {
+    route_id: String,
+    station: Station,
+    nodes: Vec<Stop>,
+    travel: Option<TravelMatrix>,
+    date: Option<String>,
+    departure_time: Option<String>,
+}
+
+impl TryFrom<RawRouteInstance> for RouteInstance {
+    type Error = DomainError;
+
+    fn try_from(raw: RawRouteInstance) -> Result<Self, DomainError> {
+        let mut nodes = raw.nodes.into_iter();
+        let node0 = nodes
+            .next()
+            .ok_or(DomainError::MissingStation { field: "nodes[0]" })?;
+        let mut instance =
+            RouteInstance::new(raw.route_id, raw.station, nodes.collect(), raw.travel)?;
+        // Node 0 is derived from the station; one that differs (another id, place or zone)
+        // would make the station and node 0 disagree about where the route starts.
+        if instance.nodes[0] != node0 {
+            return Err(DomainError::StationNodeMismatch {
+                station: instance.station.id.clone(),
+                found: node0.id,
+            });
+        }
+        instance.date = raw.date;
+        instance.departure_time = raw.departure_time;
+        Ok(instance)
+    }
 }
 
 impl RouteInstance {
@@ -73,6 +110,7 @@ impl RouteInstance {
             if !seen.insert(stop.id.as_str()) {
                 return Err(DomainError::DuplicateStop {
                     stop: stop.id.clone(),
+                    index,
                 });
             }
         }
@@ -84,15 +122,8 @@ impl RouteInstance {
                 });
             }
         }
-        let depot = Stop {
-            id: station.id.clone(),
-            location: station.location,
-            zone: None,
-            service_time_s: None,
-            time_window: None,
-        };
         let mut nodes = Vec::with_capacity(stops.len() + 1);
-        nodes.push(depot);
+        nodes.push(depot(&station));
         nodes.extend(stops);
         Ok(RouteInstance {
             route_id: route_id.into(),
@@ -146,13 +177,42 @@ impl RouteInstance {
     }
 }
 
+/// Node 0 of a route: the station as a stop, without zone, service time or window.
+fn depot(station: &Station) -> Stop {
+    Stop {
+        id: station.id.clone(),
+        location: station.location,
+        zone: None,
+        service_time_s: None,
+        time_window: None,
+    }
+}
+
 /// A route as driven: the instance, the order the driver took and the quality label.
+/// Built (and deserialized) only through [`HistoricalRoute::new`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawHistoricalRoute")]
 pub struct HistoricalRoute {
     pub instance: RouteInstance,
     /// Node indices in driven order, starting with 0 (the station), each node exactly once.
     driven: Vec<usize>,
     pub label: Option<Quality>,
+}
+
+/// The serialized shape of a [`HistoricalRoute`], unchecked.
+#[derive(Deserialize)]
+struct RawHistoricalRoute {
+    instance: RouteInstance,
+    driven: Vec<usize>,
+    label: Option<Quality>,
+}
+
+impl TryFrom<RawHistoricalRoute> for HistoricalRoute {
+    type Error = DomainError;
+
+    fn try_from(raw: RawHistoricalRoute) -> Result<Self, DomainError> {
+        HistoricalRoute::new(raw.instance, raw.driven, raw.label)
+    }
 }
 
 impl HistoricalRoute {
@@ -235,7 +295,22 @@ pub(crate) mod tests {
         let a = Stop::new("AA", 0.0, 0.0, None).unwrap();
         let err =
             RouteInstance::new("r", station.clone(), vec![a.clone(), a.clone()], None).unwrap_err();
-        assert_eq!(err, DomainError::DuplicateStop { stop: "AA".into() });
+        assert_eq!(
+            err,
+            DomainError::DuplicateStop {
+                stop: "AA".into(),
+                index: 1
+            }
+        );
+        let st = Stop::new("ST", 0.0, 0.0, None).unwrap();
+        let err = RouteInstance::new("r", station.clone(), vec![a.clone(), st], None).unwrap_err();
+        assert_eq!(
+            err,
+            DomainError::DuplicateStop {
+                stop: "ST".into(),
+                index: 1
+            }
+        );
         let m = TravelMatrix::from_rows(vec![vec![0.0]]).unwrap();
         let err = RouteInstance::new("r", station, vec![a], Some(m)).unwrap_err();
         assert_eq!(
@@ -245,6 +320,48 @@ pub(crate) mod tests {
                 found: 1
             }
         );
+    }
+
+    #[test]
+    fn routes_round_trip_through_json_and_bad_ones_are_refused() {
+        let mut instance = three_stop_instance();
+        let rows = (0..4)
+            .map(|i| (0..4).map(|j| (i * 4 + j) as f64).collect())
+            .collect();
+        instance
+            .set_travel(TravelMatrix::from_rows(rows).unwrap())
+            .unwrap();
+        instance.date = Some("2018-07-27".into());
+        let driven = HistoricalRoute::new(instance, vec![0, 2, 1, 3], Some(Quality::Low)).unwrap();
+        let json = serde_json::to_value(&driven).unwrap();
+        assert_eq!(
+            serde_json::from_value::<HistoricalRoute>(json.clone()).unwrap(),
+            driven
+        );
+        let refused = |edit: &dyn Fn(&mut serde_json::Value)| {
+            let mut bad = json.clone();
+            edit(&mut bad);
+            serde_json::from_value::<HistoricalRoute>(bad)
+                .unwrap_err()
+                .to_string()
+        };
+        // Each of these got through the derived `Deserialize` before.
+        let err = refused(&|v| v["driven"] = serde_json::json!([0, 1, 1, 3]));
+        assert!(err.contains("visits node 1"), "{err}");
+        let err = refused(&|v| v["instance"]["nodes"][3]["id"] = "AA".into());
+        assert!(err.contains("`AA` appears more than once"), "{err}");
+        let err = refused(&|v| v["instance"]["nodes"][0]["id"] = "XX".into());
+        assert!(err.contains("must be the station `ST`"), "{err}");
+        let err = refused(&|v| v["instance"]["nodes"][0]["zone"] = "A-1.1A".into());
+        assert!(err.contains("must be the station"), "{err}");
+        let err = refused(&|v| v["instance"]["nodes"] = serde_json::json!([]));
+        assert!(err.contains("`nodes[0]` is missing"), "{err}");
+        let err = refused(&|v| {
+            v["instance"]["travel"] = serde_json::json!({"n": 1, "data": [0.0]});
+        });
+        assert!(err.contains("travel matrix has 1 rows"), "{err}");
+        let err = refused(&|v| v["instance"]["station"]["location"]["lng"] = 200.0.into());
+        assert!(err.contains("lng = 200 is out of range"), "{err}");
     }
 
     #[test]

@@ -8,21 +8,56 @@ use serde::{Deserialize, Serialize};
 pub type ZoneId = String;
 
 /// A delivery time window in seconds since the Unix epoch (UTC), `start <= end`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+///
+/// Not `Deserialize` on its own: [`Stop::with_time_window`] checks it and names the stop,
+/// and a stop reads its window through that.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub struct TimeWindow {
     pub start: i64,
     pub end: i64,
 }
 
-/// One node of a route: a drop-off or the station. Built only through [`Stop::new`],
-/// so its coordinates are finite and in range.
+/// One node of a route: a drop-off or the station. Built only through [`Stop::new`] (and
+/// deserialized through it too), so its coordinates are finite and in range.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawStop")]
 pub struct Stop {
     pub id: String,
     pub location: LatLng,
     pub zone: Option<ZoneId>,
     pub service_time_s: Option<f64>,
     pub time_window: Option<TimeWindow>,
+}
+
+/// The serialized shape of a [`Stop`], unchecked.
+#[derive(Deserialize)]
+struct RawStop {
+    id: String,
+    location: LatLng,
+    zone: Option<ZoneId>,
+    service_time_s: Option<f64>,
+    time_window: Option<RawTimeWindow>,
+}
+
+#[derive(Deserialize)]
+struct RawTimeWindow {
+    start: i64,
+    end: i64,
+}
+
+impl TryFrom<RawStop> for Stop {
+    type Error = DomainError;
+
+    fn try_from(raw: RawStop) -> Result<Self, DomainError> {
+        let mut stop = Stop::new(raw.id, raw.location.lat, raw.location.lng, raw.zone)?;
+        if let Some(seconds) = raw.service_time_s {
+            stop = stop.with_service_time(seconds)?;
+        }
+        if let Some(window) = raw.time_window {
+            stop = stop.with_time_window(window.start, window.end)?;
+        }
+        Ok(stop)
+    }
 }
 
 impl Stop {
@@ -95,14 +130,34 @@ fn check_coordinate(
 }
 
 /// The depot a route starts and ends at. `code` (e.g. `DLA3`) selects the station's learned preferences.
+/// Built (and deserialized) only through [`Station::new`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawStation")]
 pub struct Station {
     pub id: String,
     pub code: String,
     pub location: LatLng,
 }
 
+/// The serialized shape of a [`Station`], unchecked.
+#[derive(Deserialize)]
+struct RawStation {
+    id: String,
+    code: String,
+    location: LatLng,
+}
+
+impl TryFrom<RawStation> for Station {
+    type Error = DomainError;
+
+    fn try_from(raw: RawStation) -> Result<Self, DomainError> {
+        Station::new(raw.id, raw.code, raw.location.lat, raw.location.lng)
+    }
+}
+
 impl Station {
+    /// A validated station: a non-empty id (it is node 0's id, the first of every driven
+    /// or proposed sequence) and coordinates in range.
     pub fn new(
         id: impl Into<String>,
         code: impl Into<String>,
@@ -110,6 +165,9 @@ impl Station {
         lng: f64,
     ) -> Result<Self, DomainError> {
         let id = id.into();
+        if id.is_empty() {
+            return Err(DomainError::EmptyStationId);
+        }
         check_coordinate(&id, "lat", lat, 90.0)?;
         check_coordinate(&id, "lng", lng, 180.0)?;
         Ok(Station {
@@ -130,6 +188,57 @@ mod tests {
         assert_eq!(err.to_string(), "stop `AB`: lat is not a finite number");
         let err = Stop::new("AB", 10.0, 190.0, None).unwrap_err();
         assert!(err.to_string().contains("lng = 190"));
+    }
+
+    #[test]
+    fn the_station_needs_an_id_and_valid_coordinates() {
+        assert_eq!(
+            Station::new("", "DXX1", 0.0, 0.0).unwrap_err(),
+            DomainError::EmptyStationId
+        );
+        assert!(matches!(
+            Station::new("ST", "DXX1", -91.0, 0.0).unwrap_err(),
+            DomainError::CoordinateOutOfRange { field: "lat", .. }
+        ));
+    }
+
+    #[test]
+    fn stops_and_stations_deserialize_through_their_constructors() {
+        let stop = Stop::new("AB", 47.0, -122.0, Some("A-1.1A".into()))
+            .unwrap()
+            .with_service_time(30.0)
+            .unwrap()
+            .with_time_window(5, 10)
+            .unwrap();
+        let json = serde_json::to_string(&stop).unwrap();
+        assert_eq!(
+            json,
+            r#"{"id":"AB","location":{"lat":47.0,"lng":-122.0},"zone":"A-1.1A","service_time_s":30.0,"time_window":{"start":5,"end":10}}"#
+        );
+        assert_eq!(serde_json::from_str::<Stop>(&json).unwrap(), stop);
+        for bad in [
+            json.replace("47.0", "91.0"),
+            json.replace("-122.0", "-180.5"),
+            json.replace("30.0", "-1.0"),
+            json.replace(r#""end":10"#, r#""end":4"#),
+        ] {
+            assert!(serde_json::from_str::<Stop>(&bad).is_err(), "{bad}");
+        }
+        let err = serde_json::from_str::<Stop>(&json.replace("47.0", "91.0")).unwrap_err();
+        assert!(
+            err.to_string().contains("lat = 91 is out of range"),
+            "{err}"
+        );
+
+        let station = Station::new("ST", "DXX1", 47.0, -122.0).unwrap();
+        let json = serde_json::to_string(&station).unwrap();
+        assert_eq!(
+            json,
+            r#"{"id":"ST","code":"DXX1","location":{"lat":47.0,"lng":-122.0}}"#
+        );
+        assert_eq!(serde_json::from_str::<Station>(&json).unwrap(), station);
+        assert!(serde_json::from_str::<Station>(&json.replace("47.0", "-90.1")).is_err());
+        assert!(serde_json::from_str::<Station>(&json.replace(r#""ST""#, r#""""#)).is_err());
     }
 
     #[test]
