@@ -6,10 +6,10 @@ use super::engine::{Method, RouteOptions, Transitions};
 use super::error::ApiError;
 use super::extract::{whole_numbers, whole_u64};
 use super::time::parse_rfc3339;
-use crate::domain::{RouteInstance, Station, Stop, TravelMatrix};
+use crate::domain::error::Place;
+use crate::domain::{DomainError, RouteInstance, Station, Stop, TravelMatrix};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
-use std::collections::HashMap;
 use std::time::Duration;
 
 // ---------- POST /route ----------
@@ -90,37 +90,42 @@ pub struct ValidRoute {
 impl TryFrom<RouteRequest> for RouteInstance {
     type Error = ApiError;
 
+    /// The domain constructors check the route (coordinates, ids, service times, windows,
+    /// the matrix); this edge only reads what they cannot see (JSON types, the station's
+    /// id/code defaults, timestamps, the two matrix forms, this server's limits) and names
+    /// the field of whatever they refuse ([`field_of`]).
     fn try_from(request: RouteRequest) -> Result<Self, ApiError> {
-        let station = station(&request.station)?;
-        let mut seen: HashMap<&str, usize> = HashMap::with_capacity(request.stops.len());
-        seen.insert(station.id.as_str(), usize::MAX);
-        let mut stops = Vec::with_capacity(request.stops.len());
-        for (i, dto) in request.stops.iter().enumerate() {
-            if let Some(&first) = seen.get(dto.id.as_str()) {
-                let other = if first == usize::MAX {
-                    "the station's id".to_owned()
-                } else {
-                    format!("stops[{first}]")
-                };
-                return Err(ApiError::invalid(
-                    format!("stops[{i}].id"),
-                    format!("duplicate id `{}` (also {other})", dto.id),
-                ));
-            }
-            seen.insert(dto.id.as_str(), i);
-            stops.push(stop(i, dto)?);
-        }
-        let ids: Vec<&str> = std::iter::once(station.id.as_str())
+        let (station_id, code) = station_names(&request.station)?;
+        let ids: Vec<&str> = std::iter::once(station_id.as_str())
             .chain(request.stops.iter().map(|s| s.id.as_str()))
             .collect();
-        let travel = request
-            .travel_times
-            .as_ref()
-            .map(|value| travel_matrix(value, &ids))
-            .transpose()?;
+        let form = match &request.travel_times {
+            Some(Value::Object(_)) => TravelForm::ByIds(&ids),
+            _ => TravelForm::Matrix,
+        };
+        let refused = |err: DomainError| ApiError::invalid(field_of(&err, form), err.to_string());
+        let station = Station::new(
+            station_id.as_str(),
+            code,
+            request.station.lat,
+            request.station.lng,
+        )
+        .map_err(|err| refused(err.at(Place::Station)))?;
+        let stops = request
+            .stops
+            .iter()
+            .enumerate()
+            .map(|(i, dto)| stop(i, dto, &refused))
+            .collect::<Result<Vec<_>, _>>()?;
+        let travel = match &request.travel_times {
+            Some(value) => {
+                let rows = travel_rows(value, &ids)?;
+                Some(TravelMatrix::from_rows_for(ids.len(), rows).map_err(refused)?)
+            }
+            None => None,
+        };
         let route_id = request.route_id.clone().unwrap_or_else(|| "request".into());
-        RouteInstance::new(route_id, station, stops, travel)
-            .map_err(|err| ApiError::invalid("stops", err.to_string()))
+        RouteInstance::new(route_id, station, stops, travel).map_err(refused)
     }
 }
 
@@ -153,99 +158,129 @@ impl RouteRequest {
     }
 }
 
-fn station(dto: &StationDto) -> Result<Station, ApiError> {
-    let (id, code) = match (&dto.id, &dto.code) {
-        (Some(id), Some(code)) => (id.clone(), code.clone()),
-        (Some(one), None) | (None, Some(one)) => (one.clone(), one.clone()),
-        (None, None) => {
-            return Err(ApiError::invalid(
-                "station.code",
-                "the station needs a code (or an id)",
-            ))
-        }
-    };
-    if id.is_empty() {
-        return Err(ApiError::invalid("station.id", "must not be empty"));
-    }
-    check_coordinate("station.lat", dto.lat, 90.0)?;
-    check_coordinate("station.lng", dto.lng, 180.0)?;
-    Station::new(id, code, dto.lat, dto.lng)
-        .map_err(|err| ApiError::invalid("station", err.to_string()))
+/// How the request wrote `travel_times`, which decides how an entry is named: by position
+/// in the matrix form, by node ids in the challenge's map of maps.
+#[derive(Debug, Clone, Copy)]
+enum TravelForm<'a> {
+    Matrix,
+    ByIds(&'a [&'a str]),
 }
 
-fn stop(i: usize, dto: &StopDto) -> Result<Stop, ApiError> {
-    let at = |field: &str| format!("stops[{i}].{field}");
-    if dto.id.is_empty() {
-        return Err(ApiError::invalid(at("id"), "must not be empty"));
+/// The request field a domain error is about: the one place that maps the domain's
+/// refusals to request paths (`stops[3].lat`, `travel_times[2][5]`). Stop errors carry
+/// their [`Place`] (see [`DomainError::at`]); route and matrix errors carry their indices.
+fn field_of(err: &DomainError, travel: TravelForm<'_>) -> String {
+    let (place, err) = match err {
+        DomainError::At { place, error } => (Some(*place), error.as_ref()),
+        other => (None, other),
+    };
+    let node = |field: &str| match place {
+        Some(Place::Station) => format!("station.{field}"),
+        Some(Place::Stop(i)) => format!("stops[{i}].{field}"),
+        // A stop error the edge did not place: the nearest field that is surely right.
+        None => "stops".to_owned(),
+    };
+    match err {
+        DomainError::NonFiniteCoordinate { field, .. }
+        | DomainError::CoordinateOutOfRange { field, .. } => node(field),
+        DomainError::InvalidServiceTime { .. } => node("service_time_s"),
+        // A start alone is always valid: the end is what comes before it.
+        DomainError::InvalidTimeWindow { .. } => node("time_window.end"),
+        DomainError::EmptyStationId => "station.id".to_owned(),
+        DomainError::EmptyStopId { index } | DomainError::DuplicateStop { index, .. } => {
+            format!("stops[{index}].id")
+        }
+        DomainError::MissingStation { .. } => "station".to_owned(),
+        DomainError::MatrixSizeMismatch { .. } => "travel_times".to_owned(),
+        DomainError::MatrixNotSquare { row, .. } => matrix_entry(travel, *row, None),
+        DomainError::MatrixNonFinite { row, col, .. }
+        | DomainError::MatrixNegative { row, col, .. } => matrix_entry(travel, *row, Some(*col)),
+        // Not made from a route request: node 0 is built from the station, there is no
+        // driven order, and `at` never nests places.
+        DomainError::StationNodeMismatch { .. }
+        | DomainError::OrderNotFromStation { .. }
+        | DomainError::OrderDuplicate { .. }
+        | DomainError::OrderMissing { .. }
+        | DomainError::OrderUnknown { .. }
+        | DomainError::At { .. } => "stops".to_owned(),
     }
-    check_coordinate(&at("lat"), dto.lat, 90.0)?;
-    check_coordinate(&at("lng"), dto.lng, 180.0)?;
-    let mut stop = Stop::new(dto.id.clone(), dto.lat, dto.lng, dto.zone_id.clone())
-        .map_err(|err| ApiError::invalid(at("id"), err.to_string()))?;
+}
+
+/// `travel_times[row]` / `travel_times[row][col]`, or `travel_times.from` /
+/// `travel_times.from.to` in the map form.
+fn matrix_entry(travel: TravelForm<'_>, row: usize, col: Option<usize>) -> String {
+    match travel {
+        TravelForm::Matrix => match col {
+            Some(col) => format!("travel_times[{row}][{col}]"),
+            None => format!("travel_times[{row}]"),
+        },
+        TravelForm::ByIds(ids) => {
+            // The matrix was built from these ids, so the indices are in range.
+            let id = |k: usize| ids.get(k).copied().unwrap_or_default();
+            match col {
+                Some(col) => format!("travel_times.{}.{}", id(row), id(col)),
+                None => format!("travel_times.{}", id(row)),
+            }
+        }
+    }
+}
+
+/// The station's node id and code: each defaults to the other (a JSON shape rule the
+/// domain's `Station` does not have; it only refuses an empty id).
+fn station_names(dto: &StationDto) -> Result<(String, String), ApiError> {
+    match (&dto.id, &dto.code) {
+        (Some(id), Some(code)) => Ok((id.clone(), code.clone())),
+        (Some(one), None) | (None, Some(one)) => Ok((one.clone(), one.clone())),
+        (None, None) => Err(ApiError::invalid(
+            "station.code",
+            "the station needs a code (or an id)",
+        )),
+    }
+}
+
+/// Stop `i` of the request. Timestamps are read here (their format is the API's); every
+/// other rule is [`Stop`]'s, refused through `refused` with the stop's place.
+fn stop(
+    i: usize,
+    dto: &StopDto,
+    refused: &impl Fn(DomainError) -> ApiError,
+) -> Result<Stop, ApiError> {
+    let placed = |err: DomainError| refused(err.at(Place::Stop(i)));
+    let mut stop =
+        Stop::new(dto.id.as_str(), dto.lat, dto.lng, dto.zone_id.clone()).map_err(placed)?;
     if let Some(seconds) = dto.service_time_s {
-        stop = stop.with_service_time(seconds).map_err(|_| {
-            ApiError::invalid(
-                at("service_time_s"),
-                "must be a non-negative number of seconds",
-            )
-        })?;
+        stop = stop.with_service_time(seconds).map_err(placed)?;
     }
     if let Some(window) = &dto.time_window {
+        let at = |field: &str| format!("stops[{i}].time_window.{field}");
         let start = parse_rfc3339(&window.start)
-            .map_err(|detail| ApiError::invalid(at("time_window.start"), detail))?;
-        let end = parse_rfc3339(&window.end)
-            .map_err(|detail| ApiError::invalid(at("time_window.end"), detail))?;
-        stop = stop.with_time_window(start, end).map_err(|_| {
-            ApiError::invalid(at("time_window.end"), "the window ends before it starts")
-        })?;
+            .map_err(|detail| ApiError::invalid(at("start"), detail))?;
+        let end =
+            parse_rfc3339(&window.end).map_err(|detail| ApiError::invalid(at("end"), detail))?;
+        stop = stop.with_time_window(start, end).map_err(placed)?;
     }
     Ok(stop)
 }
 
-fn check_coordinate(field: &str, value: f64, limit: f64) -> Result<(), ApiError> {
-    if value.is_finite() && value.abs() <= limit {
-        Ok(())
-    } else {
-        Err(ApiError::invalid(
-            field,
-            format!("{value} is not a coordinate in [-{limit}, {limit}]"),
-        ))
-    }
-}
-
-fn travel_matrix(value: &Value, ids: &[&str]) -> Result<TravelMatrix, ApiError> {
-    let n = ids.len();
-    let rows = match value {
-        Value::Array(rows) => matrix_rows(rows, n)?,
-        Value::Object(map) => map_rows(map, ids)?,
-        _ => {
-            return Err(ApiError::invalid(
-                "travel_times",
-                "expected a matrix (array of rows) or an object {from_id: {to_id: seconds}}",
-            ))
-        }
-    };
-    TravelMatrix::from_rows(rows).map_err(|err| ApiError::invalid("travel_times", err.to_string()))
-}
-
-fn matrix_rows(rows: &[Value], n: usize) -> Result<Vec<Vec<f64>>, ApiError> {
-    if rows.len() != n {
-        return Err(ApiError::invalid(
+/// The rows of either matrix form, in node order. Only JSON types and this server's bound
+/// are checked here; the matrix's shape and signs are [`TravelMatrix`]'s rules.
+fn travel_rows(value: &Value, ids: &[&str]) -> Result<Vec<Vec<f64>>, ApiError> {
+    match value {
+        Value::Array(rows) => matrix_rows(rows),
+        Value::Object(map) => map_rows(map, ids),
+        _ => Err(ApiError::invalid(
             "travel_times",
-            format!(
-                "{} rows, expected {n} (the station, then each stop)",
-                rows.len()
-            ),
-        ));
+            "expected a matrix (array of rows) or an object {from_id: {to_id: seconds}}",
+        )),
     }
+}
+
+fn matrix_rows(rows: &[Value]) -> Result<Vec<Vec<f64>>, ApiError> {
     rows.iter()
         .enumerate()
         .map(|(i, row)| {
-            let cells = row.as_array().filter(|c| c.len() == n).ok_or_else(|| {
-                ApiError::invalid(
-                    format!("travel_times[{i}]"),
-                    format!("expected an array of {n} numbers"),
-                )
+            let cells = row.as_array().ok_or_else(|| {
+                ApiError::invalid(format!("travel_times[{i}]"), "expected an array of numbers")
             })?;
             cells
                 .iter()
@@ -283,11 +318,13 @@ fn map_rows(map: &Map<String, Value>, ids: &[&str]) -> Result<Vec<Vec<f64>>, Api
 /// and the solver's weighted sums of numbers near `f64::MAX` overflow.
 pub const MAX_TRAVEL_SECONDS: f64 = 1e9;
 
+/// One cell: a number (a negative one is left to [`TravelMatrix`], which refuses it) at
+/// most [`MAX_TRAVEL_SECONDS`], this server's bound.
 fn seconds(cell: &Value, diagonal: bool, field: impl Fn() -> String) -> Result<f64, ApiError> {
     match cell.as_f64() {
         // A node's time to itself is never travelled: any number (or null) reads as 0.
         Some(_) if diagonal => Ok(0.0),
-        Some(s) if (0.0..=MAX_TRAVEL_SECONDS).contains(&s) => Ok(s),
+        Some(s) if s <= MAX_TRAVEL_SECONDS => Ok(s),
         None if diagonal && cell.is_null() => Ok(0.0),
         _ => Err(ApiError::invalid(
             field(),
@@ -670,6 +707,65 @@ mod tests {
         assert_eq!(field(&map).as_deref(), Some("travel_times.A.ST"));
         let empty = format!(r#"{{{STATION},"stops":[]}}"#);
         assert_eq!(field(&empty).as_deref(), Some("stops"));
+    }
+
+    #[test]
+    fn domain_refusals_are_named_by_their_request_field() {
+        let one_stop =
+            |stop: &str| format!(r#"{{{STATION},"stops":[{{"id":"A","lat":1,"lng":1}},{stop}]}}"#);
+        let cases = [
+            (
+                r#"{"station":{"id":"ST","lat":1,"lng":-181},"stops":[{"id":"A","lat":1,"lng":1}]}"#
+                    .to_owned(),
+                "station.lng",
+            ),
+            (
+                r#"{"station":{"code":"","lat":1,"lng":1},"stops":[{"id":"A","lat":1,"lng":1}]}"#
+                    .to_owned(),
+                "station.id",
+            ),
+            (one_stop(r#"{"id":"","lat":1,"lng":1}"#), "stops[1].id"),
+            (one_stop(r#"{"id":"ST","lat":1,"lng":1}"#), "stops[1].id"),
+            (
+                one_stop(r#"{"id":"B","lat":1,"lng":1,"service_time_s":-5}"#),
+                "stops[1].service_time_s",
+            ),
+            (
+                one_stop(r#"{"id":"B","lat":-90.5,"lng":1}"#),
+                "stops[1].lat",
+            ),
+        ];
+        for (json, expected) in cases {
+            assert_eq!(field(&json).as_deref(), Some(expected), "{json}");
+        }
+        let with_matrix = |matrix: &str| {
+            format!(
+                r#"{{{STATION},"stops":[{{"id":"A","lat":1,"lng":1}}],"travel_times":{matrix}}}"#
+            )
+        };
+        for (matrix, expected) in [
+            // Too few rows (each of the right length) is the route's size, not raggedness.
+            ("[[0,1]]", "travel_times"),
+            ("[[0,1,2],[1,0,2],[1,2,0]]", "travel_times"),
+            ("[[0,1],[1]]", "travel_times[1]"),
+            ("[[0,1],5]", "travel_times[1]"),
+            ("[[0,-1],[1,0]]", "travel_times[0][1]"),
+            (r#"{"ST":{"A":1},"A":{"ST":-1}}"#, "travel_times.A.ST"),
+            (r#"{"ST":{"A":"x"},"A":{"ST":1}}"#, "travel_times.ST.A"),
+        ] {
+            assert_eq!(
+                field(&with_matrix(matrix)).as_deref(),
+                Some(expected),
+                "{matrix}"
+            );
+        }
+        // The detail is the domain's message, which names the stop.
+        let err = request(&one_stop(
+            r#"{"id":"B","lat":1,"lng":1,"service_time_s":-5}"#,
+        ))
+        .validate(&Limits::default())
+        .unwrap_err();
+        assert!(err.problem().detail.contains("stop `B`"), "{err}");
     }
 
     #[test]
