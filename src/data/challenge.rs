@@ -323,30 +323,11 @@ pub fn write_proposed_sequences_file(path: &Path, sequences: &Sequences) -> Resu
         .map_err(|e| e.named(path.display()))
 }
 
-/// `YYYY-MM-DD hh:mm:ss` (UTC) -> seconds since the Unix epoch.
+/// `YYYY-MM-DD hh:mm:ss` (UTC) -> seconds since the Unix epoch; `None` for anything else,
+/// an impossible date (`2018-02-31`) included. The parser is the core's, shared with the
+/// API's RFC 3339 timestamps.
 pub fn parse_utc_timestamp(text: &str) -> Option<i64> {
-    let (date, time) = text.trim().split_once([' ', 'T'])?;
-    let mut d = date.splitn(3, '-').map(|p| p.parse::<i64>().ok());
-    let (year, month, day) = (d.next()??, d.next()??, d.next()??);
-    let mut t = time.splitn(3, ':').map(|p| p.parse::<i64>().ok());
-    let (hour, minute, second) = (t.next()??, t.next()??, t.next()??);
-    let valid = (1..=12).contains(&month)
-        && (1..=31).contains(&day)
-        && (0..24).contains(&hour)
-        && (0..60).contains(&minute)
-        && (0..=60).contains(&second);
-    valid.then(|| days_from_civil(year, month, day) * 86_400 + hour * 3600 + minute * 60 + second)
-}
-
-/// Days since 1970-01-01 of a proleptic Gregorian date (H. Hinnant's algorithm).
-pub(crate) fn days_from_civil(year: i64, month: i64, day: i64) -> i64 {
-    let y = if month <= 2 { year - 1 } else { year };
-    let era = y.div_euclid(400);
-    let yoe = y - era * 400;
-    let mp = (month + 9) % 12;
-    let doy = (153 * mp + 2) / 5 + day - 1;
-    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
-    era * 146_097 + doe - 719_468
+    crate::domain::time::parse_challenge_timestamp(text).ok()
 }
 
 #[cfg(test)]
@@ -455,6 +436,9 @@ mod tests {
             Some(1_532_706_132)
         );
         assert_eq!(parse_utc_timestamp("2018-13-01 00:00:00"), None);
+        assert_eq!(parse_utc_timestamp("2018-02-31 00:00:00"), None);
+        assert_eq!(parse_utc_timestamp("2019-02-29 12:00:00"), None);
+        assert!(parse_utc_timestamp("2020-02-29 12:00:00").is_some());
         assert_eq!(parse_utc_timestamp("soon"), None);
     }
 }

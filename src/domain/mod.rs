@@ -1,12 +1,13 @@
-//! The data model: stops, stations, routes, travel matrices and zones. Constructors validate
-//! and return [`DomainError`]s that name the offending stop or field; everything downstream
-//! relies on these invariants.
+//! The data model: stops, stations, routes, travel matrices and zones, and civil time.
+//! Constructors validate and return [`DomainError`]s that name the offending stop or field;
+//! everything downstream relies on these invariants.
 
 pub mod error;
 pub mod geo;
 pub mod matrix;
 pub mod route;
 pub mod stop;
+pub mod time;
 pub mod zone;
 
 pub use error::DomainError;

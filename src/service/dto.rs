@@ -5,8 +5,8 @@ use super::config::Limits;
 use super::engine::{Method, RouteOptions, Transitions};
 use super::error::ApiError;
 use super::extract::{whole_numbers, whole_u64};
-use super::time::parse_rfc3339;
 use crate::domain::error::Place;
+use crate::domain::time::parse_rfc3339;
 use crate::domain::{DomainError, RouteInstance, Station, Stop, TravelMatrix};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
@@ -254,9 +254,9 @@ fn stop(
     if let Some(window) = &dto.time_window {
         let at = |field: &str| format!("stops[{i}].time_window.{field}");
         let start = parse_rfc3339(&window.start)
-            .map_err(|detail| ApiError::invalid(at("start"), detail))?;
-        let end =
-            parse_rfc3339(&window.end).map_err(|detail| ApiError::invalid(at("end"), detail))?;
+            .map_err(|err| ApiError::invalid(at("start"), err.to_string()))?;
+        let end = parse_rfc3339(&window.end)
+            .map_err(|err| ApiError::invalid(at("end"), err.to_string()))?;
         stop = stop.with_time_window(start, end).map_err(placed)?;
     }
     Ok(stop)
