@@ -2,10 +2,9 @@
 //! GET over a plain TCP stream; success is a 2xx status line within the timeout.
 
 use std::error::Error;
-use std::fmt;
-use std::io::{Read, Write};
+use std::io::{ErrorKind, Read, Write};
 use std::net::{TcpStream, ToSocketAddrs};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 #[derive(clap::Args, Debug)]
 pub struct HealthcheckArgs {
@@ -21,26 +20,26 @@ pub struct HealthcheckArgs {
     pub timeout_s: u64,
 }
 
-#[derive(Debug, PartialEq)]
+/// Most bytes read while looking for the end of the status line. `HTTP/1.1 503 Service
+/// Unavailable` is 32; a peer that sends this much without a line end is not answering HTTP,
+/// and the bound keeps a misbehaving one from growing the buffer.
+const MAX_STATUS_LINE: usize = 1024;
+
+#[derive(Debug, PartialEq, thiserror::Error)]
 pub enum HealthcheckError {
+    #[error("url: {0}")]
     BadUrl(String),
+    #[error("not an HTTP status line: `{0}`")]
     BadResponse(String),
+    #[error("the connection closed before the end of the status line (got `{0}`)")]
+    Truncated(String),
+    #[error("no end of the status line in the first {MAX_STATUS_LINE} bytes")]
+    StatusLineTooLong,
+    #[error("no complete status line within {0:?}")]
+    Timeout(Duration),
+    #[error("unhealthy: HTTP status {0}")]
     Unhealthy(u16),
 }
-
-impl fmt::Display for HealthcheckError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            HealthcheckError::BadUrl(detail) => write!(f, "url: {detail}"),
-            HealthcheckError::BadResponse(line) => {
-                write!(f, "not an HTTP status line: `{line}`")
-            }
-            HealthcheckError::Unhealthy(status) => write!(f, "unhealthy: HTTP status {status}"),
-        }
-    }
-}
-
-impl Error for HealthcheckError {}
 
 /// `http://host[:port][/path]` split into (host, port, path).
 #[derive(Debug, PartialEq)]
@@ -104,23 +103,61 @@ fn get(target: &Target, timeout: Duration) -> Result<String, Box<dyn Error>> {
             HealthcheckError::BadUrl(format!("`{}` resolves to nothing", target.host))
         })?;
     let mut stream = TcpStream::connect_timeout(&addr, timeout)?;
-    stream.set_read_timeout(Some(timeout))?;
     stream.set_write_timeout(Some(timeout))?;
     let request = format!(
         "GET {} HTTP/1.1\r\nHost: {}:{}\r\nUser-Agent: routelore-healthcheck\r\nConnection: close\r\n\r\n",
         target.path, target.host, target.port
     );
     stream.write_all(request.as_bytes())?;
-    // The status line is all we need; read what fits in one small buffer.
-    let mut buf = [0u8; 512];
-    let n = stream.read(&mut buf)?;
-    Ok(String::from_utf8_lossy(&buf[..n]).into_owned())
+    read_status_line(&mut stream, timeout)
+}
+
+/// Reads up to the end of the status line (`\r\n`; a bare `\n` is taken too, as RFC 9112
+/// lets a recipient do), which may arrive over several reads. `timeout` bounds the whole
+/// answer, not each read: a peer trickling bytes cannot stretch it.
+fn read_status_line(stream: &mut TcpStream, timeout: Duration) -> Result<String, Box<dyn Error>> {
+    let deadline = Instant::now() + timeout;
+    let mut line = Vec::with_capacity(128);
+    let mut chunk = [0u8; 256];
+    loop {
+        let left = deadline.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            return Err(Box::new(HealthcheckError::Timeout(timeout)));
+        }
+        stream.set_read_timeout(Some(left))?;
+        // Never more than the bound allows, so the buffer stays within MAX_STATUS_LINE.
+        let room = (MAX_STATUS_LINE - line.len()).min(chunk.len());
+        let n = match stream.read(&mut chunk[..room]) {
+            Ok(n) => n,
+            Err(err) if err.kind() == ErrorKind::Interrupted => continue,
+            Err(err) if matches!(err.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {
+                return Err(Box::new(HealthcheckError::Timeout(timeout)))
+            }
+            Err(err) => return Err(Box::new(err)),
+        };
+        if n == 0 {
+            let got = String::from_utf8_lossy(&line).into_owned();
+            return Err(Box::new(HealthcheckError::Truncated(got)));
+        }
+        let searched = line.len();
+        line.extend_from_slice(&chunk[..n]);
+        if let Some(end) = line[searched..].iter().position(|&b| b == b'\n') {
+            line.truncate(searched + end);
+            if line.last() == Some(&b'\r') {
+                line.pop();
+            }
+            return Ok(String::from_utf8_lossy(&line).into_owned());
+        }
+        if line.len() >= MAX_STATUS_LINE {
+            return Err(Box::new(HealthcheckError::StatusLineTooLong));
+        }
+    }
 }
 
 pub fn run(args: HealthcheckArgs) -> Result<(), Box<dyn Error>> {
     let target = parse_url(&args.url)?;
-    let response = get(&target, Duration::from_secs(args.timeout_s.max(1)))?;
-    match status_code(&response)? {
+    let status_line = get(&target, Duration::from_secs(args.timeout_s.max(1)))?;
+    match status_code(&status_line)? {
         code if (200..300).contains(&code) => Ok(()),
         code => Err(Box::new(HealthcheckError::Unhealthy(code))),
     }
@@ -181,8 +218,9 @@ mod tests {
         assert!(status_code("").is_err());
     }
 
-    /// A one-shot server answering every connection with `status_line`.
-    fn serve_once(status_line: &'static str) -> String {
+    /// A one-shot server that reads the request, then writes `parts` with a pause between
+    /// them (so that the client sees them in separate reads). Returns the URL.
+    fn serve_in_parts(parts: Vec<Vec<u8>>, pause: Duration) -> String {
         let listener = TcpListener::bind("127.0.0.1:0").unwrap();
         let url = format!("http://{}/healthz", listener.local_addr().unwrap());
         thread::spawn(move || {
@@ -190,26 +228,96 @@ mod tests {
             let mut buf = [0u8; 1024];
             let n = stream.read(&mut buf).unwrap();
             assert!(String::from_utf8_lossy(&buf[..n]).starts_with("GET /healthz HTTP/1.1\r\n"));
-            stream
-                .write_all(format!("{status_line}\r\nContent-Length: 0\r\n\r\n").as_bytes())
-                .unwrap();
+            for (k, part) in parts.iter().enumerate() {
+                if k > 0 {
+                    thread::sleep(pause);
+                }
+                // The client may rightly hang up early (timeout, bound): not this test's failure.
+                if stream
+                    .write_all(part)
+                    .and_then(|()| stream.flush())
+                    .is_err()
+                {
+                    return;
+                }
+            }
         });
         url
     }
 
+    /// A server answering with `status_line` and an empty body, in one write.
+    fn serve_once(status_line: &str) -> String {
+        let answer = format!("{status_line}\r\nContent-Length: 0\r\n\r\n");
+        serve_in_parts(vec![answer.into_bytes()], Duration::ZERO)
+    }
+
+    fn check(url: String) -> Result<(), Box<dyn Error>> {
+        run(HealthcheckArgs { url, timeout_s: 3 })
+    }
+
     #[test]
     fn healthy_on_2xx_and_unhealthy_otherwise() {
-        let ok = HealthcheckArgs {
-            url: serve_once("HTTP/1.1 200 OK"),
-            timeout_s: 3,
-        };
-        assert!(run(ok).is_ok());
-        let down = HealthcheckArgs {
-            url: serve_once("HTTP/1.1 503 Service Unavailable"),
-            timeout_s: 3,
-        };
-        let err = run(down).unwrap_err();
+        assert!(check(serve_once("HTTP/1.1 200 OK")).is_ok());
+        let err = check(serve_once("HTTP/1.1 503 Service Unavailable")).unwrap_err();
         assert_eq!(err.to_string(), "unhealthy: HTTP status 503");
+    }
+
+    #[test]
+    fn a_status_line_split_across_reads_is_read_whole() {
+        let pause = Duration::from_millis(50);
+        let split =
+            |first: &str, second: &str| vec![first.as_bytes().to_vec(), second.as_bytes().to_vec()];
+        let url = serve_in_parts(
+            split("HTTP/1.1 2", "00 OK\r\nContent-Length: 0\r\n\r\n"),
+            pause,
+        );
+        assert!(check(url).is_ok());
+        // Split between the CR and the LF of the line end.
+        let url = serve_in_parts(split("HTTP/1.1 204 No Content\r", "\n\r\n"), pause);
+        assert!(check(url).is_ok());
+        let url = serve_in_parts(split("HTTP/1.1 50", "3 Service Unavailable\r\n\r\n"), pause);
+        let err = check(url).unwrap_err();
+        assert_eq!(
+            err.downcast_ref::<HealthcheckError>(),
+            Some(&HealthcheckError::Unhealthy(503))
+        );
+    }
+
+    #[test]
+    fn garbage_is_not_a_status_line() {
+        let err = check(serve_once("SSH-2.0-OpenSSH_9.6")).unwrap_err();
+        assert_eq!(
+            err.downcast_ref::<HealthcheckError>(),
+            Some(&HealthcheckError::BadResponse("SSH-2.0-OpenSSH_9.6".into()))
+        );
+        // Closed before any line end.
+        let url = serve_in_parts(vec![b"HTTP/1.1 200".to_vec()], Duration::ZERO);
+        let err = check(url).unwrap_err();
+        assert_eq!(
+            err.downcast_ref::<HealthcheckError>(),
+            Some(&HealthcheckError::Truncated("HTTP/1.1 200".into()))
+        );
+        // No line end in sight: refused at the bound, not read forever.
+        let url = serve_in_parts(vec![vec![b'x'; 4 * MAX_STATUS_LINE]], Duration::ZERO);
+        let err = check(url).unwrap_err();
+        assert_eq!(
+            err.downcast_ref::<HealthcheckError>(),
+            Some(&HealthcheckError::StatusLineTooLong)
+        );
+    }
+
+    #[test]
+    fn the_timeout_bounds_the_whole_status_line() {
+        // One byte every 300 ms: each read is quick, the line as a whole is not.
+        let parts = b"HTTP/1.1 200 OK\r\n".iter().map(|&b| vec![b]).collect();
+        let url = serve_in_parts(parts, Duration::from_millis(300));
+        let started = Instant::now();
+        let err = run(HealthcheckArgs { url, timeout_s: 1 }).unwrap_err();
+        assert_eq!(
+            err.downcast_ref::<HealthcheckError>(),
+            Some(&HealthcheckError::Timeout(Duration::from_secs(1)))
+        );
+        assert!(started.elapsed() < Duration::from_secs(3));
     }
 
     #[test]
