@@ -7,7 +7,7 @@
 use super::dto::{Activation, TrainRequest, DEFAULT_HOLDOUT};
 use super::error::ApiError;
 use super::store::HistoryFilter;
-use super::time::parse_rfc3339;
+use crate::domain::time::parse_rfc3339;
 use crate::learn::{LearnError, TrainOptions};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
