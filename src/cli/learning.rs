@@ -50,6 +50,9 @@ pub struct TrainFlags {
     /// (0 excludes a label; unlisted labels keep 1).
     #[arg(long, value_parser = parse_label_weights)]
     pub label_weights: Option<LabelWeights>,
+    /// Training seed. Each station draws from its own stream, derived from this seed and
+    /// the station's code (`routelore::rng::station_seed`), so a station's model does not
+    /// depend on which other stations are trained, nor on the thread count.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Return the averaged perceptron's weights.
