@@ -266,7 +266,8 @@ paths:
           description: >-
             Repeating a request with the same key returns the first job (202, its current
             status); the same key with a different body is refused with 422 naming
-            `Idempotency-Key`, as the IETF Idempotency-Key draft has it.
+            `Idempotency-Key`, as the IETF Idempotency-Key draft has it. The header is given
+            at most once (repeated: 422).
           schema: {type: string, minLength: 1, maxLength: 255, pattern: "^[!-~]+$"}
       requestBody:
         required: true
@@ -338,6 +339,7 @@ components:
       name: version
       in: path
       required: true
+      description: A positive integer in plain decimal (`1`; `01`, `+1` and `0` are 422).
       schema: {type: integer, minimum: 1, maximum: 9223372036854775807}
     JobId:
       name: id
@@ -361,7 +363,9 @@ components:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
     UnsupportedMediaType:
-      description: The body is not sent as `application/json`.
+      description: >-
+        The body is not sent as `application/json`, or is sent with a `Content-Encoding`
+        (compressed bodies are not supported: send it uncompressed).
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}

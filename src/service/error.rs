@@ -24,6 +24,10 @@ pub enum ApiError {
     PayloadTooLarge { limit: usize },
     #[error("expected `Content-Type: application/json`")]
     UnsupportedMediaType,
+    /// A compressed body: read as plain JSON it would be garbage, and inflating it would
+    /// need a limit of its own (a small body can inflate to gigabytes).
+    #[error("`Content-Encoding: {0}` is not supported: send the JSON body uncompressed")]
+    UnsupportedEncoding(String),
     #[error("{0}")]
     NotFound(String),
     #[error("method not allowed on this path")]
@@ -67,7 +71,9 @@ impl ApiError {
             ApiError::MalformedJson { .. } => StatusCode::BAD_REQUEST,
             ApiError::InvalidField { .. } => StatusCode::UNPROCESSABLE_ENTITY,
             ApiError::PayloadTooLarge { .. } => StatusCode::PAYLOAD_TOO_LARGE,
-            ApiError::UnsupportedMediaType => StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            ApiError::UnsupportedMediaType | ApiError::UnsupportedEncoding(_) => {
+                StatusCode::UNSUPPORTED_MEDIA_TYPE
+            }
             ApiError::NotFound(_) => StatusCode::NOT_FOUND,
             ApiError::MethodNotAllowed => StatusCode::METHOD_NOT_ALLOWED,
             ApiError::Conflict(_) => StatusCode::CONFLICT,
@@ -83,7 +89,9 @@ impl ApiError {
             ApiError::MalformedJson { .. } => ("malformed-json", "Malformed JSON body"),
             ApiError::InvalidField { .. } => ("invalid-field", "Invalid field"),
             ApiError::PayloadTooLarge { .. } => ("payload-too-large", "Request body too large"),
-            ApiError::UnsupportedMediaType => ("unsupported-media-type", "Unsupported media type"),
+            ApiError::UnsupportedMediaType | ApiError::UnsupportedEncoding(_) => {
+                ("unsupported-media-type", "Unsupported media type")
+            }
             ApiError::NotFound(_) => ("not-found", "Not found"),
             ApiError::MethodNotAllowed => ("method-not-allowed", "Method not allowed"),
             ApiError::Conflict(_) => ("conflict", "Conflict"),

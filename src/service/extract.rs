@@ -26,6 +26,9 @@ impl<T: DeserializeOwned, S: Send + Sync> FromRequest<S> for ApiJson<T> {
         if !is_json(&req) {
             return Err(ApiError::UnsupportedMediaType);
         }
+        if let Some(encoding) = content_encoding(&req) {
+            return Err(ApiError::UnsupportedEncoding(encoding));
+        }
         let limit = req.extensions().get::<BodyLimit>().map_or(0, |l| l.0);
         let bytes = Bytes::from_request(req, state).await.map_err(|rejection| {
             if rejection.status() == axum::http::StatusCode::PAYLOAD_TOO_LARGE {
@@ -39,6 +42,18 @@ impl<T: DeserializeOwned, S: Send + Sync> FromRequest<S> for ApiJson<T> {
         })?;
         parse_json(&bytes).map(ApiJson)
     }
+}
+
+/// A `Content-Encoding` other than `identity`, as sent.
+fn content_encoding(req: &Request) -> Option<String> {
+    let mut codings = Vec::new();
+    for value in req.headers().get_all(header::CONTENT_ENCODING) {
+        let text = String::from_utf8_lossy(value.as_bytes());
+        codings.extend(text.split(',').map(|c| c.trim().to_owned()));
+    }
+    codings
+        .into_iter()
+        .find(|coding| !coding.is_empty() && !coding.eq_ignore_ascii_case("identity"))
 }
 
 fn is_json(req: &Request) -> bool {
@@ -87,10 +102,19 @@ fn path_error(err: serde_path_to_error::Error<serde_json::Error>) -> ApiError {
             }
         }
         Category::Syntax | Category::Eof | Category::Io => ApiError::MalformedJson {
-            field: (path != ".").then_some(path),
+            field: known_prefix(&path),
             detail: message,
         },
     }
+}
+
+/// The part of a syntax error's path that names real fields: serde_path_to_error writes
+/// `?` for a key it never finished reading (truncated or broken JSON), which names no
+/// field; `None` when nothing before it does either.
+fn known_prefix(path: &str) -> Option<String> {
+    let end = path.find('?').unwrap_or(path.len());
+    let known = path[..end].trim_end_matches('.');
+    (!known.is_empty() && known != ".").then(|| known.to_owned())
 }
 
 /// The field a "missing field `x`" message is about.
@@ -189,6 +213,26 @@ mod tests {
     #[allow(dead_code)]
     struct Body {
         stops: Vec<Stop>,
+    }
+
+    #[test]
+    fn truncated_json_names_only_the_fields_it_read() {
+        for (json, field) in [
+            (r#"{"sto"#, None),
+            (r#"{"stops":[{"id":"A","la"#, Some("stops[0]")),
+            (r#"{"stops":[{"id":"A","lat":"#, Some("stops[0].lat")),
+            (r#"{"stops":[{"id":"A","lat":1}"#, Some("stops")),
+        ] {
+            let (status, got) = field_of(json);
+            assert_eq!(status, 400, "{json}");
+            assert!(
+                !got.as_deref().unwrap_or("").contains('?'),
+                "{json}: {got:?}"
+            );
+            if field.is_some() {
+                assert_eq!(got.as_deref(), field, "{json}");
+            }
+        }
     }
 
     fn field_of(json: &str) -> (u16, Option<String>) {

@@ -19,6 +19,23 @@ async fn bad_route_bodies_name_the_field(backend: Backend) {
     app.post_raw("/route", "text/plain", b"{}")
         .await
         .assert_problem(415, None);
+    // A compressed body is refused, not read as (garbage) JSON.
+    let gzip = crate::helpers::request(
+        app.addr,
+        "POST",
+        "/route",
+        &[
+            ("content-type", "application/json"),
+            ("content-encoding", "gzip"),
+        ],
+        Some(b"\x1f\x8b\x08\x00"),
+    )
+    .await;
+    let problem = gzip.assert_problem(415, None);
+    assert!(
+        problem["detail"].as_str().unwrap().contains("gzip"),
+        "{problem}"
+    );
     let cases: Vec<(serde_json::Value, &str)> = vec![
         (json!({"stops": []}), "station"),
         (
@@ -110,6 +127,11 @@ async fn bad_path_and_train_values(backend: Backend) {
         .await
         .assert_problem(422, Some("version"));
     app.get("/models/7").await.assert_problem(404, None);
+    for spelling in ["01", "+1", "0"] {
+        app.get(&format!("/models/{spelling}"))
+            .await
+            .assert_problem(422, Some("version"));
+    }
     app.get("/train/nope").await.assert_problem(404, None);
     app.post_json("/train", &json!({"from_date": "2018-02-30"}))
         .await

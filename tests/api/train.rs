@@ -134,6 +134,10 @@ async fn idempotency_key_returns_the_first_job(backend: Backend) {
         .post_with_headers("/train", &key, &json!({"stations": ["DLA3"]}))
         .await;
     other.assert_problem(422, Some("Idempotency-Key"));
+    let twice = [("idempotency-key", "a-1"), ("idempotency-key", "a-2")];
+    app.post_with_headers("/train", &twice, &body)
+        .await
+        .assert_problem(422, Some("Idempotency-Key"));
     let spaced = [("idempotency-key", "nightly 2018-07-27")];
     app.post_with_headers("/train", &spaced, &body)
         .await

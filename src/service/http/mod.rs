@@ -91,15 +91,43 @@ async fn method_not_allowed() -> ApiError {
 }
 
 /// Parses a path segment, naming it in the error.
+/// A path's version number as the spec has it (`minimum: 1`): a positive integer written
+/// the one canonical way, so that one version has one URL (`/models/01` and `/models/+1`
+/// are not `/models/1`) and `/models/0` is a bad value (422), not a missing model (404).
 fn path_number(name: &str, text: &str) -> Result<i64, ApiError> {
-    text.parse::<i64>()
-        .map_err(|_| ApiError::invalid(name, format!("`{text}` is not an integer")))
+    let canonical = text.bytes().all(|b| b.is_ascii_digit()) && !text.starts_with('0');
+    match text.parse::<i64>() {
+        Ok(number) if canonical && number >= 1 => Ok(number),
+        _ => Err(ApiError::invalid(
+            name,
+            format!("`{text}` is not a positive integer (1, 2, ...; no sign, no leading zero)"),
+        )),
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use std::collections::BTreeSet;
+
+    #[test]
+    fn a_version_in_a_path_has_one_spelling() {
+        assert_eq!(path_number("version", "1").ok(), Some(1));
+        assert_eq!(path_number("version", "120").ok(), Some(120));
+        for bad in [
+            "0",
+            "01",
+            "+1",
+            "-1",
+            "",
+            "1.0",
+            " 1",
+            "99999999999999999999",
+        ] {
+            let err = path_number("version", bad).unwrap_err();
+            assert_eq!(err.problem().field.as_deref(), Some("version"), "{bad:?}");
+        }
+    }
 
     /// (path, method) pairs of `openapi.yaml`, from its parsed `paths`.
     fn spec_operations() -> BTreeSet<(String, String)> {

@@ -56,9 +56,17 @@ pub async fn create(
 }
 
 fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, ApiError> {
-    let Some(value) = headers.get(IDEMPOTENCY_KEY) else {
+    let mut values = headers.get_all(IDEMPOTENCY_KEY).iter();
+    let Some(value) = values.next() else {
         return Ok(None);
     };
+    // Two keys name two different requests: which one would the job be found by?
+    if values.next().is_some() {
+        return Err(ApiError::invalid(
+            "Idempotency-Key",
+            "give the header once (it was repeated)",
+        ));
+    }
     // The spec's `^[!-~]+$`, 1 to 255 long (HTTP already strips surrounding whitespace).
     let bytes = value.as_bytes();
     let text = std::str::from_utf8(bytes)

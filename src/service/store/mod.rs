@@ -29,6 +29,8 @@ pub enum StoreError {
     UnsupportedUrl(String),
     #[error("database: {0}")]
     Sqlx(#[from] sqlx::Error),
+    #[error("cannot connect to PostgreSQL at {server}: {source}")]
+    Connect { server: String, source: sqlx::Error },
     #[error("migrations: {0}")]
     Migrate(#[from] sqlx::migrate::MigrateError),
     #[error("stored {what} is corrupt: {detail}")]
@@ -98,6 +100,18 @@ impl Store {
             Store::Sqlite(pool)
         } else if url.starts_with("postgres://") || url.starts_with("postgresql://") {
             let options = PgConnectOptions::from_str(url)?;
+            // One direct connection first: the pool retries for its acquire timeout and
+            // then says only "pool timed out"; a direct attempt says why (refused, unknown
+            // host, authentication) at once.
+            match <sqlx::PgConnection as sqlx::Connection>::connect_with(&options).await {
+                Ok(probe) => {
+                    let _ = sqlx::Connection::close(probe).await;
+                }
+                Err(source) => {
+                    let server = format!("{}:{}", options.get_host(), options.get_port());
+                    return Err(StoreError::Connect { server, source });
+                }
+            }
             let pool = PgPoolOptions::new()
                 .max_connections(8)
                 .acquire_timeout(Duration::from_secs(10))
@@ -297,3 +311,23 @@ impl Store {
 
 const INSERT_MODEL: &str = "INSERT INTO models (created_at_ms, format_version, job_id, \
      metadata, metrics, artifact, active) VALUES ($1, $2, $3, $4, $5, $6, $7) RETURNING version";
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[tokio::test]
+    async fn a_refused_postgres_connection_says_so() {
+        // Port 1 on loopback: nothing listens there, the connection is refused at once.
+        let err = Store::connect("postgres://postgres@127.0.0.1:1/test")
+            .await
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(
+            err.starts_with("cannot connect to PostgreSQL at 127.0.0.1:1:"),
+            "{err}"
+        );
+        assert!(!err.contains("pool timed out"), "{err}");
+    }
+}
