@@ -803,10 +803,11 @@ components:
         attempts:
           type: integer
           description: >-
-            How many times a replica has started the job. A job whose replica dies (so
-            its lease on the job runs out) is started again by any replica, or fails when
-            that happens on its third attempt; a replica shutting down gracefully puts its
-            job back in the queue.
+            How many times a replica has started the job, less the starts a graceful
+            shutdown ended. A job whose replica dies (so its lease on the job runs out) is
+            started again by any replica, or fails when that happens on its third attempt;
+            a replica shutting down gracefully puts its job back in the queue and gives the
+            attempt back, so rolling restarts never fail a job.
         request:
           description: >-
             The request as the job runs it: checked once when it was posted, every training

@@ -16,6 +16,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 backend_tests!(
+    a_graceful_requeue_gives_the_attempt_back,
     a_live_lease_is_left_alone_and_an_expired_one_recovered,
     a_queued_job_nobody_woke_for_is_swept_up,
     a_killed_replicas_job_is_taken_over,
@@ -265,4 +266,39 @@ async fn a_runner_that_lost_its_claim_stops_quietly(backend: Backend) {
         "the lost run wrote nothing after the take-over"
     );
     app.stop().await;
+}
+
+/// A graceful shutdown puts its job back with the attempt given back: three rolling
+/// restarts, then a crash, and the job still runs (it used to fail: four interruptions).
+async fn a_graceful_requeue_gives_the_attempt_back(backend: Backend) {
+    let db = TestDb::new(backend).await;
+    let store = Store::connect(&db.url).await.unwrap();
+    store
+        .insert_job_row(&job_row("j", JobStatus::Queued, 0))
+        .await
+        .unwrap();
+    let lease = Duration::from_secs(30);
+    let requeue = JobEnd {
+        status: JobStatus::Queued,
+        error: None,
+        metrics: None,
+        progress: INITIAL_PROGRESS.into(),
+    };
+    for restart in 0..3 {
+        let owner = format!("replica-{restart}");
+        let claim = store.claim_job("j", &owner, lease).await.unwrap().unwrap();
+        assert_eq!(claim.attempt, 1, "restart {restart}");
+        assert!(store.end_job(&claim, &requeue).await.unwrap());
+        // The claim it held cannot write once the job is back in the queue.
+        assert!(!store.renew_lease(&claim, lease).await.unwrap());
+    }
+    let row = store.get_job("j").await.unwrap().unwrap();
+    assert_eq!((row.status, row.attempts), (JobStatus::Queued, 0));
+    let crashed = store
+        .claim_job("j", "replica-x", lease)
+        .await
+        .unwrap()
+        .unwrap();
+    assert_eq!(crashed.attempt, 1);
+    store.close().await;
 }

@@ -202,13 +202,19 @@ impl Store {
 
     /// Ends a job without a model (failed or cancelled) or puts it back in the queue,
     /// releasing its lease; false (and nothing written) when the claim is no longer the job's.
+    ///
+    /// Back in the queue (a graceful shutdown stopped it), the job gets its attempt back:
+    /// attempts count interruptions the job could not prevent (a replica that died), so
+    /// rolling restarts never fail a job. The next claim then has the same attempt number
+    /// but another owner, so the claim it replaces still cannot write.
     pub async fn end_job(&self, claim: &JobClaim, end: &JobEnd) -> Result<bool, StoreError> {
         let now = now_ms();
-        let finished = (end.status != JobStatus::Queued).then_some(now);
+        let requeued = end.status == JobStatus::Queued;
+        let finished = (!requeued).then_some(now);
         let sql = format!(
             "UPDATE training_jobs SET status = $4, error = $5, metrics = $6, \
              finished_at_ms = $7, updated_at_ms = $8, progress = $9, lease_owner = NULL, \
-             lease_expires_at_ms = NULL WHERE {CLAIMED}"
+             lease_expires_at_ms = NULL, attempts = attempts - $10 WHERE {CLAIMED}"
         );
         let done = with_pool!(self, pool => {
             claimed_query!(&sql, claim)
@@ -218,6 +224,7 @@ impl Store {
                 .bind(finished)
                 .bind(now)
                 .bind(&end.progress)
+                .bind(i64::from(requeued))
                 .execute(pool)
                 .await
                 .map(|r| r.rows_affected())
