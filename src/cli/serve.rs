@@ -56,6 +56,11 @@ pub struct ServeArgs {
     /// How often idle training threads look for queued jobs and expired leases, in ms.
     #[arg(long, env = "ROUTELORE_JOB_SWEEP_MS", default_value_t = millis(JobLeases::default().sweep_every))]
     pub job_sweep_ms: u64,
+    /// A stable id for this replica's job leases (one per replica, e.g. its pod name);
+    /// restarted after a crash, it takes its own interrupted jobs back at once instead of
+    /// waiting out their lease. Default: a new random id at every start.
+    #[arg(long, env = "ROUTELORE_REPLICA_ID")]
+    pub replica_id: Option<String>,
     /// Seconds shutdown waits for in-flight requests.
     #[arg(long, env = "ROUTELORE_SHUTDOWN_GRACE_S", default_value_t = 30)]
     pub shutdown_grace_s: u64,
@@ -89,6 +94,7 @@ impl ServeArgs {
                 lease: Duration::from_millis(self.job_lease_ms),
                 renew_every: Duration::from_millis(self.job_lease_renew_ms),
                 sweep_every: Duration::from_millis(self.job_sweep_ms),
+                replica_id: self.replica_id.clone(),
             },
             shutdown_grace: Duration::from_secs(self.shutdown_grace_s),
             demo: self.demo,
@@ -145,7 +151,10 @@ mod tests {
             lease: Duration::from_millis(1500),
             renew_every: Duration::from_millis(250),
             sweep_every: Duration::from_millis(100),
+            replica_id: None,
         };
         assert_eq!(leases(&flags), expected);
+        let named = leases(&["--replica-id", "routelore-0"]);
+        assert_eq!(named.replica_id.as_deref(), Some("routelore-0"));
     }
 }

@@ -53,6 +53,11 @@ pub struct JobLeases {
     /// How often an idle training thread looks for queued jobs and jobs whose lease ran
     /// out (jobs posted to this replica start at once).
     pub sweep_every: Duration,
+    /// The owner id this replica's leases carry. `None`: a new random id at every start.
+    /// With a stable id (one per replica, e.g. its pod name), a replica that restarts after
+    /// a crash takes its own interrupted jobs back at once instead of waiting out their
+    /// lease: no other process can hold a lease under its id.
+    pub replica_id: Option<String>,
 }
 
 impl Default for JobLeases {
@@ -61,6 +66,7 @@ impl Default for JobLeases {
             lease: Duration::from_secs(30),
             renew_every: Duration::from_secs(5),
             sweep_every: Duration::from_secs(5),
+            replica_id: None,
         }
     }
 }
@@ -71,6 +77,14 @@ impl JobLeases {
     pub fn problem(&self) -> Option<String> {
         if self.lease.is_zero() || self.renew_every.is_zero() || self.sweep_every.is_zero() {
             return Some("the job lease, renewal and sweep periods must be above zero".into());
+        }
+        if let Some(id) = &self.replica_id {
+            let printable = id.bytes().all(|b| b.is_ascii_graphic());
+            if id.is_empty() || id.len() > 128 || !printable {
+                return Some(format!(
+                    "the replica id `{id}` must be 1 to 128 visible ASCII characters"
+                ));
+            }
         }
         (self.renew_every >= self.lease).then(|| {
             format!(
@@ -128,6 +142,7 @@ mod tests {
             lease: ms(lease),
             renew_every: ms(renew_every),
             sweep_every: ms(sweep_every),
+            replica_id: None,
         };
         assert_eq!(leases(1_000, 200, 100).problem(), None);
         let slow_renewal = leases(1_000, 1_000, 100).problem().unwrap();

@@ -95,6 +95,9 @@ struct Context {
     /// so a restarted replica never mistakes its previous life's claims for its own.
     replica: Arc<str>,
     leases: JobLeases,
+    /// Set at start with a stable replica id: the first sweep ends this id's leases,
+    /// which can only be a previous life's (this process has claimed nothing yet).
+    reclaim_own: Arc<AtomicBool>,
 }
 
 pub struct JobRunner {
@@ -124,7 +127,11 @@ impl JobRunner {
         let wakes = Arc::new(Mutex::new(wakes));
         let live: LiveMap = Arc::default();
         let shutting_down = Arc::new(AtomicBool::new(false));
-        let replica: Arc<str> = uuid::Uuid::new_v4().simple().to_string().into();
+        let stable = workers.leases.replica_id.clone();
+        let replica: Arc<str> = stable
+            .clone()
+            .unwrap_or_else(|| uuid::Uuid::new_v4().simple().to_string())
+            .into();
         tracing::info!(replica = %replica, "training jobs: this replica's lease owner id");
         let context = Context {
             store,
@@ -136,6 +143,7 @@ impl JobRunner {
             speed_m_per_s: workers.speed_m_per_s,
             replica,
             leases: workers.leases,
+            reclaim_own: Arc::new(AtomicBool::new(stable.is_some())),
         };
         let threads = (0..count)
             .map(|n| spawn_worker(n, &context, &wakes))
@@ -238,6 +246,20 @@ fn is_shutting_down(context: &Context) -> bool {
 /// or when the store cannot say (the next sweep tries again).
 fn next_claim(context: &Context) -> Option<JobClaim> {
     let (store, rt) = (&context.store, &context.runtime);
+    if context.reclaim_own.swap(false, Ordering::SeqCst) {
+        match rt.block_on(store.end_leases_of(&context.replica)) {
+            Ok(0) => {}
+            Ok(n) => tracing::info!(
+                replica = %context.replica,
+                jobs = n,
+                "this replica restarted: its previous run's jobs are recovered now"
+            ),
+            Err(err) => {
+                // The leases run out by themselves; recovery then only takes longer.
+                tracing::warn!(error = %err, "could not end this replica's previous leases");
+            }
+        }
+    }
     let recovery = rt
         .block_on(store.recover_jobs(MAX_ATTEMPTS))
         .map_err(|err| tracing::warn!(error = %err, "could not look for training jobs"))

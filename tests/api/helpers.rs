@@ -160,6 +160,7 @@ pub fn short_leases_config(database_url: &str) -> ServiceConfig {
         lease: Duration::from_millis(1_000),
         renew_every: Duration::from_millis(200),
         sweep_every: Duration::from_millis(100),
+        replica_id: None,
     };
     config
 }

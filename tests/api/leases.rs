@@ -17,6 +17,7 @@ use std::time::Duration;
 
 backend_tests!(
     a_graceful_requeue_gives_the_attempt_back,
+    a_replica_restarted_under_its_id_takes_its_job_back_at_once,
     a_live_lease_is_left_alone_and_an_expired_one_recovered,
     a_queued_job_nobody_woke_for_is_swept_up,
     a_killed_replicas_job_is_taken_over,
@@ -301,4 +302,31 @@ async fn a_graceful_requeue_gives_the_attempt_back(backend: Backend) {
         .unwrap();
     assert_eq!(crashed.attempt, 1);
     store.close().await;
+}
+
+/// A replica with a stable id crashed mid-job (its lease still has an hour to run); started
+/// again under the same id it runs the job at once, while another replica's live lease
+/// stays untouched.
+async fn a_replica_restarted_under_its_id_takes_its_job_back_at_once(backend: Backend) {
+    let db = TestDb::new(backend).await;
+    let store = history_only(&db).await;
+    let far = now_ms() + 3_600_000;
+    for row in [
+        leased_job_row("mine", 1, "replica-7", far),
+        leased_job_row("theirs", 1, "replica-8", far),
+    ] {
+        store.insert_job_row(&row).await.unwrap();
+    }
+    store.close().await;
+    let mut config = short_leases_config(&db.url);
+    config.job_leases.replica_id = Some("replica-7".into());
+    let app = spawn_with(config, Arc::new(TestEngine::released())).await;
+    let done = app
+        .poll("/train/mine", |j| j["status"] == "succeeded")
+        .await;
+    assert_eq!(done["attempts"], 2, "{done}");
+    let theirs = app.store.get_job("theirs").await.unwrap().unwrap();
+    assert_eq!(theirs.status, JobStatus::Running);
+    assert_eq!(theirs.lease_expires_at_ms, Some(far));
+    app.stop().await;
 }

@@ -349,6 +349,24 @@ impl Store {
         })
     }
 
+    /// Ends the leases held under `owner` now (their jobs stay `running`, for the next
+    /// [`Store::recover_jobs`] to requeue or fail at once): a replica restarted with a
+    /// stable id calls it before it claims anything, so these can only be its previous
+    /// run's. Returns how many.
+    pub async fn end_leases_of(&self, owner: &str) -> Result<u64, StoreError> {
+        let done = with_pool!(self, pool => {
+            sqlx::query(
+                "UPDATE training_jobs SET lease_expires_at_ms = 0 \
+                 WHERE status = 'running' AND lease_owner = $1",
+            )
+            .bind(owner)
+            .execute(pool)
+            .await
+            .map(|r| r.rows_affected())
+        })?;
+        Ok(done)
+    }
+
     /// Inserts a job row as given (tests of recovery write `running` jobs, with or without
     /// a lease).
     pub async fn insert_job_row(&self, job: &JobRow) -> Result<(), StoreError> {
