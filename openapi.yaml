@@ -37,7 +37,7 @@ paths:
   /readyz:
     get:
       operationId: readyz
-      summary: Ready to route (database reachable, a model loaded, not draining).
+      summary: Ready to route (database reachable and, on SQLite, intact at start-up; a model loaded; not draining).
       responses:
         "200":
           description: Ready.
@@ -379,7 +379,10 @@ components:
       description: No model loaded, routing not available, or all solve slots busy (then with `Retry-After`).
       headers:
         Retry-After:
-          description: Seconds to wait (when overloaded).
+          description: >-
+            Seconds to wait (when overloaded): the requests ahead of a retry (those waiting
+            for a slot plus those being solved) times the recent mean solve time, divided
+            by the number of solve slots, rounded up; at least 1, at most 60.
           schema: {type: integer}
       content:
         application/problem+json:
@@ -401,10 +404,17 @@ components:
         field: {type: string, description: "JSON path of the bad field, e.g. `stops[3].lat`."}
     Readiness:
       type: object
-      required: [ready, database, model_loaded, draining, backend]
+      required: [ready, database, database_integrity, model_loaded, draining, backend]
       properties:
         ready: {type: boolean}
         database: {type: boolean}
+        database_integrity:
+          type: string
+          description: >-
+            SQLite: `ok`, or the first problem `PRAGMA quick_check` found when the server
+            started (the server then stays not ready until the file is repaired and the
+            server restarted). PostgreSQL: `not_checked` (it keeps its own page checksums;
+            this does not make the server not ready).
         model_loaded: {type: boolean}
         draining: {type: boolean}
         backend: {type: string, enum: [sqlite, postgres]}

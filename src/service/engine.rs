@@ -142,11 +142,14 @@ pub enum EngineError {
 /// Routing and training. Implementations are synchronous and CPU-bound: the service calls
 /// `route` on the blocking pool and `train_station` on its own training threads.
 pub trait RouteEngine: Send + Sync + 'static {
+    /// Routes one instance; stops soon after `cancel` is set (the client hung up) and then
+    /// answers [`EngineError::Cancelled`], so the solve slot is not held for nobody.
     fn route(
         &self,
         model: &Model,
         instance: &RouteInstance,
         settings: &RouteSettings,
+        cancel: &Arc<AtomicBool>,
     ) -> Result<RouteOutcome, EngineError>;
 
     /// Trains one station on its routes (the library's [`learn::train_station`]); reports
@@ -317,14 +320,20 @@ impl RouteEngine for LearnEngine {
         model: &Model,
         instance: &RouteInstance,
         settings: &RouteSettings,
+        cancel: &Arc<AtomicBool>,
     ) -> Result<RouteOutcome, EngineError> {
         let watch = CapWatch {
             inner: &self.solver,
             capped: AtomicBool::new(false),
         };
         let plan = Router::new(model, &watch)
-            .route(instance, &Self::learn_options(settings), None)
+            .route(instance, &Self::learn_options(settings), Some(cancel))
             .map_err(|e| EngineError::Failed(e.to_string()))?;
+        // A cancelled TSP call returns its best tour so far, not an error: nobody waits for
+        // this route, so it is not passed off as an answer.
+        if cancel.load(Ordering::SeqCst) {
+            return Err(EngineError::Cancelled);
+        }
         let mut warnings: Vec<String> = plan.warnings.iter().map(ToString::to_string).collect();
         if watch.capped.load(Ordering::Relaxed) {
             warnings.push(TIME_CAP_WARNING.to_owned());

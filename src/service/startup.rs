@@ -13,7 +13,7 @@ use super::telemetry::metrics_handle;
 use arc_swap::ArcSwapOption;
 use std::future::IntoFuture;
 use std::net::SocketAddr;
-use std::sync::atomic::{AtomicBool, AtomicI64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI64, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 use tokio::net::TcpListener;
@@ -69,6 +69,19 @@ impl Application {
             return Err(StartupError::JobLeases(problem));
         }
         let store = Store::connect(&config.database_url).await?;
+        // Damaged pages pass the migrations (they read a few pages) and would otherwise
+        // surface as 500s on whichever request reads them. Coming up not ready, rather
+        // than refusing to start, lets an operator still read /readyz and the log.
+        let database_integrity = store.integrity().await;
+        if !matches!(
+            database_integrity.as_str(),
+            super::store::INTEGRITY_OK | super::store::INTEGRITY_NOT_CHECKED
+        ) {
+            tracing::error!(
+                problem = %database_integrity,
+                "the SQLite database failed PRAGMA quick_check: not ready until it is repaired (sqlite3 .recover) and the server restarted"
+            );
+        }
         if config.demo {
             super::demo::prepare(&store, &engine, config.limits.speed_m_per_s).await?;
         }
@@ -103,7 +116,9 @@ impl Application {
             model: slot,
             solves,
             queue_depth: AtomicI64::new(0),
-            waiting_solves: std::sync::atomic::AtomicUsize::new(0),
+            waiting_solves: AtomicI64::new(0),
+            mean_solve_s: AtomicU64::new(0),
+            database_integrity,
             jobs,
             draining: AtomicBool::new(false),
             metrics: metrics_handle(),

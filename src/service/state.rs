@@ -7,7 +7,7 @@ use super::jobs::JobRunner;
 use super::served::ModelSlot;
 use super::store::Store;
 use metrics_exporter_prometheus::PrometheusHandle;
-use std::sync::atomic::{AtomicBool, AtomicI64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI64, AtomicU64, Ordering};
 use std::sync::Arc;
 use tokio::sync::Semaphore;
 
@@ -20,7 +20,13 @@ pub struct Inner {
     /// Routes being solved or waiting for a slot.
     pub queue_depth: AtomicI64,
     /// `POST /route` requests waiting for a solve slot (bounded by `max_waiting_solves`).
-    pub waiting_solves: std::sync::atomic::AtomicUsize,
+    pub waiting_solves: AtomicI64,
+    /// Recent mean solve time in seconds (an exponential moving average, as `f64` bits; 0
+    /// before the first solve): what `Retry-After` of a full queue is derived from.
+    pub mean_solve_s: AtomicU64,
+    /// `ok`, or the first problem SQLite's `PRAGMA quick_check` found at start-up
+    /// (`not_checked` on PostgreSQL); not ready unless `ok` or `not_checked`.
+    pub database_integrity: String,
     pub jobs: JobRunner,
     pub draining: AtomicBool,
     pub metrics: PrometheusHandle,
@@ -40,5 +46,23 @@ impl std::ops::Deref for AppState {
 impl AppState {
     pub fn is_draining(&self) -> bool {
         self.draining.load(Ordering::SeqCst)
+    }
+
+    /// The recent mean solve time in seconds (0 before any solve).
+    pub fn mean_solve_s(&self) -> f64 {
+        f64::from_bits(self.mean_solve_s.load(Ordering::Relaxed))
+    }
+
+    /// Folds one solve's duration into the recent mean (weight 1/5, so a change in load
+    /// shows within a few solves; the first solve sets it). A lost update between two
+    /// concurrent solves only skips one sample, which an estimate can afford.
+    pub fn record_solve_s(&self, seconds: f64) {
+        let old = self.mean_solve_s();
+        let new = if old > 0.0 {
+            old + (seconds - old) / 5.0
+        } else {
+            seconds
+        };
+        self.mean_solve_s.store(new.to_bits(), Ordering::Relaxed);
     }
 }

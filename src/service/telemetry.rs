@@ -16,6 +16,8 @@ pub const HTTP_DURATION: &str = "routelore_http_request_duration_seconds";
 pub const SOLVE_DURATION: &str = "routelore_solve_duration_seconds";
 pub const SOLVE_QUEUE_DEPTH: &str = "routelore_solve_queue_depth";
 pub const SOLVES_REJECTED: &str = "routelore_solves_rejected_total";
+pub const SOLVES_ABANDONED: &str = "routelore_solves_abandoned_total";
+pub const SOLVES_WAITING: &str = "routelore_solves_waiting";
 pub const TRAINING_PROGRESS: &str = "routelore_training_progress_ratio";
 pub const TRAINING_JOBS_RUNNING: &str = "routelore_training_jobs_running";
 pub const TRAINING_JOBS_FINISHED: &str = "routelore_training_jobs_finished_total";
@@ -70,6 +72,14 @@ fn describe() {
     metrics::describe_counter!(
         SOLVES_REJECTED,
         "Routes refused with 503 because all solve slots were busy"
+    );
+    metrics::describe_counter!(
+        SOLVES_ABANDONED,
+        "Solves cancelled because their client hung up before the answer"
+    );
+    metrics::describe_gauge!(
+        SOLVES_WAITING,
+        "POST /route requests waiting for a solve slot (bounded by --max-waiting-solves)"
     );
     metrics::describe_gauge!(
         TRAINING_PROGRESS,

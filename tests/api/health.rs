@@ -1,6 +1,9 @@
 use crate::backend_tests;
-use crate::helpers::{spawn_app, Backend, TestDb};
+use crate::helpers::{
+    sample_history, spawn_app, spawn_with, test_config, Backend, TestDb, TestEngine,
+};
 use routelore::service::http::routes;
+use std::sync::Arc;
 
 backend_tests!(
     health_and_request_ids,
@@ -37,6 +40,70 @@ async fn readiness_needs_a_model(backend: Backend) {
     assert_eq!(body["database"], true);
     assert_eq!(body["model_loaded"], false);
     assert_eq!(body["draining"], false);
+    let integrity = match backend {
+        Backend::Sqlite => "ok",
+        Backend::Postgres => "not_checked",
+    };
+    assert_eq!(body["database_integrity"], integrity);
+    app.stop().await;
+}
+
+/// A SQLite file with damaged data pages starts, but not ready, and `/readyz` names the
+/// integrity problem. (SQLite only: `PRAGMA quick_check` is SQLite's.)
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_damaged_sqlite_file_is_not_ready() {
+    let db = TestDb::new(Backend::Sqlite).await;
+    let file = std::path::PathBuf::from(db.url.strip_prefix("sqlite://").unwrap());
+    // The model comes from a file, so only the database's state decides readiness.
+    let model = file.with_file_name("model.json");
+    std::fs::write(&model, crate::helpers::counts_model_json()).unwrap();
+    let config = || {
+        let mut config = test_config(&db.url);
+        config.model_file = Some(model.clone());
+        config
+    };
+    let app = spawn_with(config(), Arc::new(TestEngine::default())).await;
+    let ready = app.get("/readyz").await;
+    assert_eq!(ready.status, 200, "{}", ready.text());
+    assert_eq!(ready.assert_matches_spec()["database_integrity"], "ok");
+    let stored = app.post_json("/history", &sample_history()).await;
+    assert_eq!(stored.status, 200, "{}", stored.text());
+    app.stop().await;
+
+    // Everything in the main file (the last connection to close checkpoints the WAL, but
+    // make sure), then garbage over pages in its middle: the stored routes' pages, far
+    // from page 1 (the schema) and from the migrations' tables at the start.
+    let pool = sqlx::SqlitePool::connect(&db.url).await.unwrap();
+    sqlx::query("PRAGMA wal_checkpoint(TRUNCATE)")
+        .execute(&pool)
+        .await
+        .unwrap();
+    let (page_size,): (i64,) = sqlx::query_as("PRAGMA page_size")
+        .fetch_one(&pool)
+        .await
+        .unwrap();
+    pool.close().await;
+    let page_size = u64::try_from(page_size).unwrap();
+    let pages = std::fs::metadata(&file).unwrap().len() / page_size;
+    assert!(pages > 40, "only {pages} pages");
+    {
+        use std::io::{Seek, SeekFrom, Write};
+        let mut f = std::fs::OpenOptions::new().write(true).open(&file).unwrap();
+        for page in (pages / 3..2 * pages / 3).step_by(usize::try_from(pages / 30).unwrap()) {
+            f.seek(SeekFrom::Start(page * page_size)).unwrap();
+            f.write_all(&vec![0xA5; usize::try_from(page_size).unwrap()])
+                .unwrap();
+        }
+    }
+
+    let app = spawn_with(config(), Arc::new(TestEngine::default())).await;
+    let r = app.get("/readyz").await;
+    assert_eq!(r.status, 503, "{}", r.text());
+    let body = r.assert_matches_spec();
+    assert_eq!(body["ready"], false);
+    assert_eq!(body["model_loaded"], true);
+    let problem = body["database_integrity"].as_str().unwrap();
+    assert!(problem != "ok" && !problem.is_empty(), "{body}");
     app.stop().await;
 }
 

@@ -14,7 +14,7 @@ use routelore::service::store::{JobRow, JobStatus, INITIAL_PROGRESS};
 use routelore::service::{Application, JobLeases, ServiceConfig, Shutdown, Store};
 use serde_json::{json, Value};
 use std::net::SocketAddr;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
@@ -537,8 +537,10 @@ fn dechunk(mut data: &[u8]) -> Vec<u8> {
 pub struct TestEngine {
     /// While false, `train_station` keeps running (reporting progress) until cancelled.
     pub release_training: AtomicBool,
-    /// While true, `route` waits until it turns false.
+    /// While true, `route` waits until it turns false (or its cancel flag is set).
     pub hold_routes: AtomicBool,
+    /// Calls of `route` so far (tests wait for a solve to be running).
+    pub routes_started: AtomicUsize,
     /// While true, `score` waits (having reported none of its routes scored).
     pub hold_scoring: AtomicBool,
     pub score: f64,
@@ -559,8 +561,16 @@ impl RouteEngine for TestEngine {
         _: &Model,
         instance: &RouteInstance,
         options: &RouteSettings,
+        cancel: &Arc<AtomicBool>,
     ) -> Result<RouteOutcome, EngineError> {
-        wait_while(&self.hold_routes);
+        self.routes_started.fetch_add(1, Ordering::SeqCst);
+        let deadline = Instant::now() + Duration::from_secs(10);
+        while self.hold_routes.load(Ordering::SeqCst) && Instant::now() < deadline {
+            if cancel.load(Ordering::SeqCst) {
+                return Err(EngineError::Cancelled);
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
         let _ = options;
         Ok(RouteOutcome {
             sequence: (0..instance.len()).collect(),

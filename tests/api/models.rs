@@ -64,3 +64,44 @@ async fn models_list_show_and_activate(backend: Backend) {
     assert_eq!(app.get("/models").await.json()["serving_version"], v1);
     app.stop().await;
 }
+
+backend_tests!(concurrent_activations_all_succeed);
+
+/// Activations racing each other (alternating between three models) all succeed, and one
+/// model stays active: on PostgreSQL two interleaved activations used to break the unique
+/// index `models_one_active` and answer 500.
+async fn concurrent_activations_all_succeed(backend: Backend) {
+    let db = TestDb::new(backend).await;
+    let app = spawn_app(&db).await;
+    let mut versions = Vec::new();
+    for n in 1..=3 {
+        versions.push(app.store.insert_model(&model(n), n == 1).await.unwrap());
+    }
+    let calls: Vec<_> = (0..40)
+        .map(|i| {
+            let (addr, version) = (app.addr, versions[i % versions.len()]);
+            tokio::spawn(async move {
+                crate::helpers::request(
+                    addr,
+                    "POST",
+                    &format!("/models/{version}/activate"),
+                    &[("content-type", "application/json")],
+                    None,
+                )
+                .await
+            })
+        })
+        .collect();
+    for call in calls {
+        let r = call.await.unwrap();
+        assert_eq!(r.status, 200, "{}", r.text());
+    }
+    let models = app.store.list_models().await.unwrap();
+    assert_eq!(models.iter().filter(|m| m.active).count(), 1, "{models:?}");
+    let list = app.get("/models").await.assert_matches_spec();
+    assert!(
+        versions.iter().any(|v| list["active_version"] == *v),
+        "{list}"
+    );
+    app.stop().await;
+}

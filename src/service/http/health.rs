@@ -1,7 +1,8 @@
 //! Liveness, readiness, metrics and the API description.
 
 use crate::service::state::AppState;
-use crate::service::telemetry::SOLVE_QUEUE_DEPTH;
+use crate::service::store::{INTEGRITY_NOT_CHECKED, INTEGRITY_OK};
+use crate::service::telemetry::{SOLVES_WAITING, SOLVE_QUEUE_DEPTH};
 use axum::extract::State;
 use axum::http::{header, StatusCode};
 use axum::response::IntoResponse;
@@ -16,12 +17,17 @@ pub async fn healthz() -> impl IntoResponse {
     Json(json!({"status": "ok"}))
 }
 
-/// Ready when the database answers, a model is loaded, and the server is not draining.
+/// Ready when the database answers (and SQLite's start-up check found it intact), a model
+/// is loaded, and the server is not draining.
 pub async fn readyz(State(state): State<AppState>) -> impl IntoResponse {
     let database = state.store.ping().await;
     let model_loaded = state.model.load().is_some();
     let draining = state.is_draining();
-    let ready = database && model_loaded && !draining;
+    let intact = matches!(
+        state.database_integrity.as_str(),
+        INTEGRITY_OK | INTEGRITY_NOT_CHECKED
+    );
+    let ready = database && intact && model_loaded && !draining;
     let status = if ready {
         StatusCode::OK
     } else {
@@ -30,6 +36,7 @@ pub async fn readyz(State(state): State<AppState>) -> impl IntoResponse {
     let body = json!({
         "ready": ready,
         "database": database,
+        "database_integrity": state.database_integrity,
         "model_loaded": model_loaded,
         "draining": draining,
         "backend": state.store.backend(),
@@ -39,6 +46,7 @@ pub async fn readyz(State(state): State<AppState>) -> impl IntoResponse {
 
 pub async fn metrics(State(state): State<AppState>) -> impl IntoResponse {
     metrics::gauge!(SOLVE_QUEUE_DEPTH).set(state.queue_depth.load(Ordering::SeqCst) as f64);
+    metrics::gauge!(SOLVES_WAITING).set(state.waiting_solves.load(Ordering::SeqCst) as f64);
     (
         [(
             header::CONTENT_TYPE,

@@ -9,13 +9,17 @@ use crate::service::error::ApiError;
 use crate::service::extract::{from_value, ApiJson};
 use crate::service::served::ServedModel;
 use crate::service::state::AppState;
-use crate::service::telemetry::{SOLVES_REJECTED, SOLVE_DURATION};
+use crate::service::telemetry::{SOLVES_ABANDONED, SOLVES_REJECTED, SOLVE_DURATION};
 use axum::extract::State;
 use axum::Json;
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicBool, AtomicI64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 use tokio::sync::OwnedSemaphorePermit;
+
+/// The longest `Retry-After` a full queue answers: past a minute an estimate from recent
+/// solves says little, and a client should rather look elsewhere.
+const RETRY_AFTER_CAP_S: u32 = 60;
 
 pub async fn route_one(
     State(state): State<AppState>,
@@ -23,8 +27,32 @@ pub async fn route_one(
 ) -> Result<Json<RouteResponse>, ApiError> {
     let valid = request.validate(&state.config.limits)?;
     let served = served_model(&state)?;
+    // Counted while waiting and while solving, released however this future ends.
+    let _queued = Place::take(&state.queue_depth);
     let permit = acquire_slot(&state).await?;
     solve(&state, served, valid, permit).await.map(Json)
+}
+
+/// A counter's unit held by a request: taken with an increment, given back by `Drop`. axum
+/// drops a handler's future when its client hangs up, so a decrement written after an
+/// `.await` would never run and the count would drift up for good.
+struct Place<'a> {
+    counter: &'a AtomicI64,
+    /// The count before this place was taken.
+    before: i64,
+}
+
+impl<'a> Place<'a> {
+    fn take(counter: &'a AtomicI64) -> Self {
+        let before = counter.fetch_add(1, Ordering::SeqCst);
+        Place { counter, before }
+    }
+}
+
+impl Drop for Place<'_> {
+    fn drop(&mut self) {
+        self.counter.fetch_sub(1, Ordering::SeqCst);
+    }
 }
 
 /// A solve slot: at once when one is free, else after waiting in a bounded queue
@@ -34,13 +62,14 @@ async fn acquire_slot(state: &AppState) -> Result<OwnedSemaphorePermit, ApiError
         return Ok(permit);
     }
     let limits = &state.config.limits;
-    let waiting = state.waiting_solves.fetch_add(1, Ordering::SeqCst);
-    let permit = if waiting < limits.max_waiting_solves {
+    // Taken before looking, so two requests cannot both see the last free place.
+    let waiting = Place::take(&state.waiting_solves);
+    let permit = if usize::try_from(waiting.before).is_ok_and(|n| n < limits.max_waiting_solves) {
         state.solves.clone().acquire_owned().await.ok()
     } else {
         None
     };
-    state.waiting_solves.fetch_sub(1, Ordering::SeqCst);
+    drop(waiting);
     permit.ok_or_else(|| {
         metrics::counter!(SOLVES_REJECTED).increment(1);
         ApiError::Overloaded {
@@ -48,9 +77,23 @@ async fn acquire_slot(state: &AppState) -> Result<OwnedSemaphorePermit, ApiError
                 "all {} solve slots are busy and {} requests are waiting; retry shortly",
                 limits.max_concurrent_solves, limits.max_waiting_solves
             ),
-            retry_after_s: 1,
+            retry_after_s: retry_after_s(state),
         }
     })
+}
+
+/// When a retry might find a place: the requests ahead of it (waiting plus solving) times
+/// the recent mean solve time, shared among the slots; rounded up, 1 to 60 s.
+fn retry_after_s(state: &AppState) -> u32 {
+    let slots = state.config.limits.max_concurrent_solves.max(1) as f64;
+    let ahead = state.waiting_solves.load(Ordering::SeqCst).max(0) as f64 + slots;
+    let estimate = (ahead * state.mean_solve_s() / slots).ceil();
+    if estimate.is_finite() {
+        // In range after the clamp, so the cast neither truncates nor wraps.
+        estimate.clamp(1.0, f64::from(RETRY_AFTER_CAP_S)) as u32
+    } else {
+        1
+    }
 }
 
 /// A batch: each entry validated and solved on its own, results in request order. Entries
@@ -70,21 +113,17 @@ pub async fn route_batch(
         ));
     }
     let served = served_model(&state)?;
-    let tasks: Vec<_> = batch
-        .routes
-        .into_iter()
-        .enumerate()
-        .map(|(i, value)| {
-            let (state, served) = (state.clone(), served.clone());
-            tokio::spawn(async move {
-                batch_entry(&state, served, value)
-                    .await
-                    .map_err(|e| prefixed(e, i))
-            })
-        })
-        .collect();
-    let mut results = Vec::with_capacity(tasks.len());
-    for task in tasks {
+    let mut tasks = AbortOnDrop(Vec::with_capacity(batch.routes.len()));
+    for (i, value) in batch.routes.into_iter().enumerate() {
+        let (state, served) = (state.clone(), served.clone());
+        tasks.0.push(tokio::spawn(async move {
+            batch_entry(&state, served, value)
+                .await
+                .map_err(|e| prefixed(e, i))
+        }));
+    }
+    let mut results = Vec::with_capacity(tasks.0.len());
+    for task in &mut tasks.0 {
         let entry = match task.await {
             Ok(Ok(route)) => BatchEntry::Route(route),
             Ok(Err(err)) => BatchEntry::Error(err.problem()),
@@ -102,11 +141,42 @@ async fn batch_entry(
 ) -> Result<RouteResponse, ApiError> {
     let request: RouteRequest = from_value(value)?;
     let valid = request.validate(&state.config.limits)?;
-    state.queue_depth.fetch_add(1, Ordering::SeqCst);
+    let _queued = Place::take(&state.queue_depth);
     let permit = state.solves.clone().acquire_owned().await;
-    state.queue_depth.fetch_sub(1, Ordering::SeqCst);
     let permit = permit.map_err(|_| ApiError::Unavailable("the server is shutting down".into()))?;
     solve(state, served, valid, permit).await
+}
+
+/// A batch's entry tasks, aborted when the batch's handler is dropped (its client hung up):
+/// spawned tasks outlive the handler otherwise, and would wait for and take solve slots
+/// for an answer nobody reads. Aborting drops each entry's future, whose
+/// [`CancelOnDrop`] then stops its solve.
+struct AbortOnDrop(Vec<tokio::task::JoinHandle<Result<RouteResponse, ApiError>>>);
+
+impl Drop for AbortOnDrop {
+    fn drop(&mut self) {
+        for task in &self.0 {
+            task.abort();
+        }
+    }
+}
+
+/// Held by a solve's future while the engine runs on the blocking pool: if the future is
+/// dropped first (the client hung up), sets the engine's cancel flag, so the solve stops
+/// and frees its slot instead of running to its full budget, and counts it.
+struct CancelOnDrop {
+    cancel: Arc<AtomicBool>,
+    finished: bool,
+}
+
+impl Drop for CancelOnDrop {
+    fn drop(&mut self) {
+        if !self.finished {
+            self.cancel.store(true, Ordering::SeqCst);
+            metrics::counter!(SOLVES_ABANDONED).increment(1);
+            tracing::info!("client hung up during a solve: solve cancelled");
+        }
+    }
 }
 
 /// Names a batch entry's field as `routes[i].field`.
@@ -142,7 +212,11 @@ async fn solve(
     permit: OwnedSemaphorePermit,
 ) -> Result<RouteResponse, ApiError> {
     let engine = state.engine.clone();
-    state.queue_depth.fetch_add(1, Ordering::SeqCst);
+    let mut abandon = CancelOnDrop {
+        cancel: Arc::new(AtomicBool::new(false)),
+        finished: false,
+    };
+    let cancel = abandon.cancel.clone();
     let ValidRoute {
         instance,
         options,
@@ -151,16 +225,19 @@ async fn solve(
     let version = served.version;
     let method = options.method;
     let joined = tokio::task::spawn_blocking(move || {
+        // Owned by the blocking task: the slot is free the moment the engine returns,
+        // also when the request was dropped and the engine stopped on `cancel`.
         let _permit = permit;
         let started = Instant::now();
-        let outcome = engine.route(&served.model, &instance, &options);
+        let outcome = engine.route(&served.model, &instance, &options, &cancel);
         (outcome, started.elapsed(), instance)
     })
     .await;
-    state.queue_depth.fetch_sub(1, Ordering::SeqCst);
+    abandon.finished = true;
     let (outcome, elapsed, instance) =
         joined.map_err(|err| ApiError::Internal(format!("solver task: {err}")))?;
     metrics::histogram!(SOLVE_DURATION).record(elapsed.as_secs_f64());
+    state.record_solve_s(elapsed.as_secs_f64());
     let outcome: RouteOutcome = outcome.map_err(engine_error)?;
     let nodes = instance.nodes();
     let sequence = outcome

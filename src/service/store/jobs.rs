@@ -245,7 +245,7 @@ impl Store {
         );
         let version = with_pool!(self, pool => {
             let mut tx = pool.begin().await?;
-            let version = insert_model!(&mut tx, model, activate, now);
+            let version = insert_model!(self, &mut tx, model, activate, now);
             let done = claimed_query!(&sql, claim)
                 .bind(version)
                 .bind(job_metrics)

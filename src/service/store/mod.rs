@@ -48,8 +48,11 @@ macro_rules! with_pool {
 /// Inserts a model inside the transaction `$tx`, first deactivating the active one when
 /// the new one is to be active; evaluates to its version.
 macro_rules! insert_model {
-    ($tx:expr, $model:expr, $activate:expr, $now:expr) => {{
+    ($store:expr, $tx:expr, $model:expr, $activate:expr, $now:expr) => {{
         if $activate {
+            if let Some(lock) = $store.activation_lock() {
+                sqlx::query(lock).execute(&mut **$tx).await?;
+            }
             sqlx::query("UPDATE models SET active = FALSE WHERE active")
                 .execute(&mut **$tx)
                 .await?;
@@ -227,7 +230,7 @@ impl Store {
     pub async fn insert_model(&self, model: &NewModel, activate: bool) -> Result<i64, StoreError> {
         let version = with_pool!(self, pool => {
             let mut tx = pool.begin().await?;
-            let version = insert_model!(&mut tx, model, activate, now_ms());
+            let version = insert_model!(self, &mut tx, model, activate, now_ms());
             tx.commit().await?;
             version
         });
@@ -275,6 +278,9 @@ impl Store {
     pub async fn activate_model(&self, version: i64) -> Result<bool, StoreError> {
         let found = with_pool!(self, pool => {
             let mut tx = pool.begin().await?;
+            if let Some(lock) = self.activation_lock() {
+                sqlx::query(lock).execute(&mut *tx).await?;
+            }
             sqlx::query("UPDATE models SET active = FALSE WHERE active AND version <> $1")
                 .bind(version)
                 .execute(&mut *tx)
@@ -294,6 +300,56 @@ impl Store {
         Ok(found)
     }
 }
+
+/// Serializes changes of the active model on PostgreSQL. The key is any constant no other
+/// code of this database locks; this one is "RLAM" in ASCII.
+const ACTIVATION_LOCK: &str = "SELECT pg_advisory_xact_lock(1380729165)";
+
+impl Store {
+    /// Taken first in every transaction that changes which model is active. Two such
+    /// transactions interleaving on PostgreSQL (read committed) each miss the other's
+    /// newly active row in their deactivating UPDATE and one then breaks the unique index
+    /// `models_one_active`; the transaction-scoped advisory lock makes the second wait for
+    /// the first to commit, after which its statements see the first's row. SQLite needs
+    /// nothing: its first write takes the database's one write lock until commit.
+    ///
+    /// The statement to run, or `None` when none is needed. (A no-op statement would not do
+    /// on SQLite: a transaction that reads first and writes later can fail to upgrade its
+    /// lock with `SQLITE_BUSY_SNAPSHOT`, which the busy timeout does not retry.)
+    fn activation_lock(&self) -> Option<&'static str> {
+        match self {
+            Store::Postgres(_) => Some(ACTIVATION_LOCK),
+            Store::Sqlite(_) => None,
+        }
+    }
+
+    /// SQLite: `ok`, or the first problem `PRAGMA quick_check` finds (damaged pages,
+    /// broken b-trees; it skips the slower index-content checks of `integrity_check`), or
+    /// why the check could not run. PostgreSQL: `not_checked` (it has its own checksums).
+    pub async fn integrity(&self) -> String {
+        match self {
+            Store::Sqlite(pool) => {
+                let rows: Result<Vec<(String,)>, sqlx::Error> =
+                    sqlx::query_as("PRAGMA quick_check(1)")
+                        .fetch_all(pool)
+                        .await;
+                match rows {
+                    Ok(rows) => rows.into_iter().next().map_or_else(
+                        || "PRAGMA quick_check answered nothing".to_owned(),
+                        |(first,)| first,
+                    ),
+                    Err(err) => format!("PRAGMA quick_check failed: {err}"),
+                }
+            }
+            Store::Postgres(_) => INTEGRITY_NOT_CHECKED.to_owned(),
+        }
+    }
+}
+
+/// [`Store::integrity`] of an intact SQLite file.
+pub const INTEGRITY_OK: &str = "ok";
+/// [`Store::integrity`] on PostgreSQL.
+pub const INTEGRITY_NOT_CHECKED: &str = "not_checked";
 
 const INSERT_MODEL: &str = "INSERT INTO models (created_at_ms, format_version, job_id, \
      metadata, metrics, artifact, active) VALUES ($1, $2, $3, $4, $5, $6, $7) RETURNING version";
