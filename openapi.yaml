@@ -622,7 +622,8 @@ components:
         unchanged: {type: integer}
         rejected:
           type: array
-          description: Routes not stored, because training would not read them (the challenge readers' checks, e.g. a driven order that is not a permutation of the stops, a stop without finite coordinates, an unknown route_score).
+          description: >-
+            Routes not stored, because training would not read them (the challenge readers' checks, e.g. a driven order that is not a permutation of the stops, a stop without finite coordinates, an unknown route_score) or because a value is impossible: a `date_YYYY_MM_DD` that is not a day of the calendar (`2018-02-30`), a `departure_time_utc` that is not an `hh:mm:ss` time of day (`25:99:00`), or a travel-time map that POST /route would refuse (a missing or NaN entry, a negative time, stops other than the route's). The reason names the field.
           items:
             type: object
             required: [route_id, reason]

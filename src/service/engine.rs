@@ -238,23 +238,30 @@ pub fn historical_routes(
 
 /// One stored route as training will read it, or why training would drop it: what
 /// `POST /history` checks before storing.
+///
+/// A travel matrix the readers drop (missing or NaN entries, negative times, other stops)
+/// also refuses the route: the readers would keep the route without its matrix, but a
+/// client that sent travel times means them, and `POST /route` and `POST /score` refuse
+/// the same matrix, so storing the route would quietly train on great-circle guesses.
 pub fn historical_route(record: &HistoryRecord) -> Result<HistoricalRoute, String> {
     let dataset = read_records(std::slice::from_ref(record)).map_err(|e| e.to_string())?;
-    if let Some(route) = dataset.routes.into_iter().next() {
-        return Ok(route);
-    }
-    // Problems in the other files drop only a matrix or a stop's extras, not the route.
+    // Problems in package_data drop only a stop's extras, not the route.
     let reasons: Vec<String> = dataset
         .issues
         .iter()
-        .filter(|issue| matches!(issue.file, DataFile::RouteData | DataFile::ActualSequences))
+        .filter(|issue| {
+            matches!(
+                issue.file,
+                DataFile::RouteData | DataFile::ActualSequences | DataFile::TravelTimes
+            )
+        })
         .map(|issue| format!("{}: {}", issue.file.file_name(), issue.problem))
         .collect();
-    Err(if reasons.is_empty() {
-        "the challenge readers do not accept this route".to_owned()
-    } else {
-        reasons.join("; ")
-    })
+    match dataset.routes.into_iter().next() {
+        Some(route) if reasons.is_empty() => Ok(route),
+        _ if reasons.is_empty() => Err("the challenge readers do not accept this route".to_owned()),
+        _ => Err(reasons.join("; ")),
+    }
 }
 
 /// The stored routes' slices of each challenge file, joined and read as the files are.

@@ -5,7 +5,8 @@ use serde_json::{json, Value};
 backend_tests!(
     history_is_idempotent_by_route_id,
     bad_routes_are_rejected_one_by_one,
-    routes_training_would_drop_are_rejected_at_upload
+    routes_training_would_drop_are_rejected_at_upload,
+    impossible_values_are_rejected_with_their_reason
 );
 
 async fn history_is_idempotent_by_route_id(backend: Backend) {
@@ -104,7 +105,8 @@ async fn routes_training_would_drop_are_rejected_at_upload(backend: Backend) {
     // A latitude that is not a number: the readers reject the file it is in.
     let stop = dropoff(&body, "R-wrong-type");
     body["route_data"]["R-wrong-type"]["stops"][&stop]["lat"] = json!("north");
-    // A matrix without one stop's row: training uses the route without travel times.
+    // A matrix without one stop's row: the readers would use the route without travel
+    // times, but the client meant them, so the route is refused (as POST /route would).
     let row = dropoff(&body, "R-no-matrix");
     body["travel_times"]["R-no-matrix"]
         .as_object_mut()
@@ -134,12 +136,86 @@ async fn routes_training_would_drop_are_rejected_at_upload(backend: Backend) {
     );
     assert!(reason(&ids[4]).contains("Excellent"), "{r}");
     assert!(reason("R-wrong-type").contains("route_data"), "{r}");
-    assert_eq!(r["rejected"].as_array().unwrap().len(), 6, "{r}");
-    assert_eq!(r["stored"], 2, "{r}");
+    assert!(reason("R-no-matrix").contains("travel_times.json"), "{r}");
+    assert_eq!(r["rejected"].as_array().unwrap().len(), 7, "{r}");
+    assert_eq!(r["stored"], 1, "{r}");
     let stats = app.get("/history/stats").await.json();
-    assert_eq!(stats["total_routes"], 2, "{stats}");
+    assert_eq!(stats["total_routes"], 1, "{stats}");
     assert_eq!(stats["stations"][0]["with_travel_times"], 1, "{stats}");
     app.stop().await;
+}
+
+/// Values the readers would keep but no route can have: a date not in the calendar, a
+/// departure time not of a day, a negative travel time, a matrix missing an entry. Each is
+/// rejected with a reason naming it; only the valid route is stored and counted.
+async fn impossible_values_are_rejected_with_their_reason(backend: Backend) {
+    let db = TestDb::new(backend).await;
+    let app = spawn_app(&db).await;
+    let mut body = sample_history();
+    let ids = route_ids(&body);
+    // ids[0] stays valid.
+    body["route_data"][&ids[1]]["date_YYYY_MM_DD"] = json!("2018-02-30");
+    body["route_data"][&ids[2]]["departure_time_utc"] = json!("25:99:00");
+    let (from, to) = two_stops(&body, &ids[3]);
+    body["travel_times"][&ids[3]][&from][&to] = json!(-5.0);
+    let (from, to) = two_stops(&body, &ids[4]);
+    body["travel_times"][&ids[4]][&from]
+        .as_object_mut()
+        .unwrap()
+        .remove(&to);
+    assert_eq!(ids.len(), 5, "the sample has five routes");
+
+    let r = app.post_json("/history", &body).await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let r = r.assert_matches_spec();
+    let reason = |id: &str| -> String {
+        let rejected = r["rejected"].as_array().unwrap();
+        let found = rejected.iter().find(|x| x["route_id"] == id);
+        found.unwrap_or_else(|| panic!("{id} not rejected: {r}"))["reason"]
+            .as_str()
+            .unwrap()
+            .to_owned()
+    };
+    let date = reason(&ids[1]);
+    assert!(
+        date.contains("date_YYYY_MM_DD") && date.contains("2018-02-30"),
+        "{r}"
+    );
+    let time = reason(&ids[2]);
+    assert!(
+        time.contains("departure_time_utc") && time.contains("25:99:00"),
+        "{r}"
+    );
+    let negative = reason(&ids[3]);
+    assert!(
+        negative.contains("travel_times") && negative.contains("negative"),
+        "{r}"
+    );
+    let missing = reason(&ids[4]);
+    assert!(
+        missing.contains("travel_times") && missing.contains("missing"),
+        "{r}"
+    );
+    assert_eq!(r["rejected"].as_array().unwrap().len(), 4, "{r}");
+    assert_eq!(
+        (r["stored"].as_u64(), r["unchanged"].as_u64()),
+        (Some(1), Some(0)),
+        "{r}"
+    );
+    let stats = app.get("/history/stats").await.assert_matches_spec();
+    assert_eq!(stats["total_routes"], 1, "{stats}");
+    assert_eq!(stats["stations"][0]["routes"], 1, "{stats}");
+    assert_eq!(stats["stations"][0]["with_travel_times"], 1, "{stats}");
+    app.stop().await;
+}
+
+/// Two different stops of a route's travel-time map (row, column).
+fn two_stops(body: &Value, id: &str) -> (String, String) {
+    let rows = body["travel_times"][id].as_object().unwrap();
+    let mut keys = rows.keys();
+    let from = keys.next().unwrap().clone();
+    let to = keys.next().unwrap().clone();
+    (from, to)
 }
 
 fn route_ids(body: &Value) -> Vec<String> {

@@ -1,5 +1,6 @@
 //! `POST /history` (driven routes, in the challenge's own file shapes) and its statistics.
 
+use crate::domain::time::{parse_challenge_timestamp, TimeError};
 use crate::service::dto::{HistoryRequest, HistoryResponse, HistoryStatsResponse, Rejected};
 use crate::service::engine::historical_route;
 use crate::service::error::ApiError;
@@ -80,6 +81,14 @@ fn record(
         .filter(|s| !s.is_empty())
         .ok_or("route_data.station_code is missing")?;
     let date = optional_str(entry_map, "date_YYYY_MM_DD")?;
+    // The readers keep these as text, so an impossible one would be stored, counted in
+    // `/history/stats` and matched by date filters: check them with the core's parser.
+    if let Some(date) = &date {
+        check_date(date)?;
+    }
+    if let Some(time) = optional_str(entry_map, "departure_time_utc")? {
+        check_departure_time(&time)?;
+    }
     let label = optional_str(entry_map, "route_score")?;
     if let Some(label) = &label {
         label.parse::<crate::domain::Quality>()?;
@@ -118,6 +127,32 @@ fn record(
     // A matrix the readers drop (e.g. other stops) leaves a route training uses without one.
     record.has_travel_times = route.instance.travel().is_some();
     Ok(record)
+}
+
+/// `YYYY-MM-DD`, a day of the calendar: the date part of the core's challenge timestamp.
+fn check_date(date: &str) -> Result<(), String> {
+    match parse_challenge_timestamp(&format!("{date} 00:00:00")) {
+        Ok(_) => Ok(()),
+        Err(TimeError::NoSuchDate { .. }) => Err(format!(
+            "route_data.date_YYYY_MM_DD `{date}` is not a day of the calendar"
+        )),
+        Err(_) => Err(format!(
+            "route_data.date_YYYY_MM_DD `{date}` is not a YYYY-MM-DD date"
+        )),
+    }
+}
+
+/// `hh:mm:ss`, a time of day: the time part of the core's challenge timestamp.
+fn check_departure_time(time: &str) -> Result<(), String> {
+    match parse_challenge_timestamp(&format!("1970-01-01 {time}")) {
+        Ok(_) => Ok(()),
+        Err(TimeError::NoSuchTime { .. }) => Err(format!(
+            "route_data.departure_time_utc `{time}` is not a time of day"
+        )),
+        Err(_) => Err(format!(
+            "route_data.departure_time_utc `{time}` is not an hh:mm:ss time"
+        )),
+    }
 }
 
 fn optional_str(map: &Map<String, Value>, key: &str) -> Result<Option<String>, String> {
