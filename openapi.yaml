@@ -14,6 +14,12 @@ info:
 
     Limits (`maxItems` below) are this server's defaults; a server started with other
     limits (`routelore serve --help`) answers 422 naming the field beyond them.
+
+    Connections: a request's headers must arrive within 10 s of its first byte
+    (`--header-read-timeout-ms`), a connection with no request in flight is closed after
+    60 s (`--idle-timeout-ms`), and past `--max-connections` (512) open connections a new
+    one is answered 503 (`application/problem+json`, `Retry-After: 1`) and closed at once,
+    whatever its request.
   license:
     name: MIT OR Apache-2.0
     identifier: MIT OR Apache-2.0
@@ -89,6 +95,7 @@ paths:
             application/json:
               schema: {$ref: "#/components/schemas/RouteResponse"}
         "400": {$ref: "#/components/responses/MalformedJson"}
+        "408": {$ref: "#/components/responses/RequestTimeout"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
         "415": {$ref: "#/components/responses/UnsupportedMediaType"}
         "422": {$ref: "#/components/responses/InvalidField"}
@@ -144,6 +151,7 @@ paths:
                           properties:
                             error: {$ref: "#/components/schemas/Problem"}
         "400": {$ref: "#/components/responses/MalformedJson"}
+        "408": {$ref: "#/components/responses/RequestTimeout"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
         "415": {$ref: "#/components/responses/UnsupportedMediaType"}
         "422": {$ref: "#/components/responses/InvalidField"}
@@ -170,6 +178,7 @@ paths:
             application/json:
               schema: {$ref: "#/components/schemas/ScoreResponse"}
         "400": {$ref: "#/components/responses/MalformedJson"}
+        "408": {$ref: "#/components/responses/RequestTimeout"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
         "415": {$ref: "#/components/responses/UnsupportedMediaType"}
         "422": {$ref: "#/components/responses/InvalidField"}
@@ -190,6 +199,7 @@ paths:
             application/json:
               schema: {$ref: "#/components/schemas/HistoryResponse"}
         "400": {$ref: "#/components/responses/MalformedJson"}
+        "408": {$ref: "#/components/responses/RequestTimeout"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
         "415": {$ref: "#/components/responses/UnsupportedMediaType"}
         "422": {$ref: "#/components/responses/InvalidField"}
@@ -289,6 +299,7 @@ paths:
                   job_id: {type: string}
                   status: {$ref: "#/components/schemas/JobStatus"}
         "400": {$ref: "#/components/responses/MalformedJson"}
+        "408": {$ref: "#/components/responses/RequestTimeout"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
         "415": {$ref: "#/components/responses/UnsupportedMediaType"}
         "422":
@@ -355,8 +366,13 @@ components:
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+    RequestTimeout:
+      description: The body did not arrive within the server's body timeout (`--body-read-timeout-ms`, 30 s by default).
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
     PayloadTooLarge:
-      description: The body exceeds the server's limit.
+      description: The body exceeds the server's limit (`--max-body-bytes`); a declared `Content-Length` above it is refused before the body is read.
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}

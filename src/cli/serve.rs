@@ -1,6 +1,6 @@
 //! `routelore serve`: the HTTP service.
 
-use routelore::service::{telemetry, Application, JobLeases, Limits, ServiceConfig};
+use routelore::service::{telemetry, Application, Connections, JobLeases, Limits, ServiceConfig};
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -56,6 +56,20 @@ pub struct ServeArgs {
     /// How often idle training threads look for queued jobs and expired leases, in ms.
     #[arg(long, env = "ROUTELORE_JOB_SWEEP_MS", default_value_t = millis(JobLeases::default().sweep_every))]
     pub job_sweep_ms: u64,
+    /// Most open client connections; one more is answered 503 and closed at once (keep
+    /// it well under the process's file limit, `ulimit -n`).
+    #[arg(long, env = "ROUTELORE_MAX_CONNECTIONS", default_value_t = Connections::default().max_connections)]
+    pub max_connections: usize,
+    /// Milliseconds from a request's first byte to the end of its headers before the
+    /// connection is closed.
+    #[arg(long, env = "ROUTELORE_HEADER_READ_TIMEOUT_MS", default_value_t = millis(Connections::default().header_read_timeout))]
+    pub header_read_timeout_ms: u64,
+    /// Milliseconds a request body may take to arrive (408 after).
+    #[arg(long, env = "ROUTELORE_BODY_READ_TIMEOUT_MS", default_value_t = millis(Connections::default().body_read_timeout))]
+    pub body_read_timeout_ms: u64,
+    /// Milliseconds a connection may stay open with no request in flight.
+    #[arg(long, env = "ROUTELORE_IDLE_TIMEOUT_MS", default_value_t = millis(Connections::default().idle_timeout))]
+    pub idle_timeout_ms: u64,
     /// Seconds shutdown waits for in-flight requests.
     #[arg(long, env = "ROUTELORE_SHUTDOWN_GRACE_S", default_value_t = 30)]
     pub shutdown_grace_s: u64,
@@ -89,6 +103,12 @@ impl ServeArgs {
                 lease: Duration::from_millis(self.job_lease_ms),
                 renew_every: Duration::from_millis(self.job_lease_renew_ms),
                 sweep_every: Duration::from_millis(self.job_sweep_ms),
+            },
+            connections: Connections {
+                max_connections: self.max_connections,
+                header_read_timeout: Duration::from_millis(self.header_read_timeout_ms),
+                body_read_timeout: Duration::from_millis(self.body_read_timeout_ms),
+                idle_timeout: Duration::from_millis(self.idle_timeout_ms),
             },
             shutdown_grace: Duration::from_secs(self.shutdown_grace_s),
             demo: self.demo,
@@ -128,6 +148,32 @@ mod tests {
     fn leases(args: &[&str]) -> JobLeases {
         let cli = Cli::try_parse_from(std::iter::once("serve").chain(args.iter().copied()));
         cli.unwrap().serve.config().job_leases
+    }
+
+    #[test]
+    fn connection_flags_reach_the_config() {
+        let parse = |args: &[&str]| {
+            let cli = Cli::try_parse_from(std::iter::once("serve").chain(args.iter().copied()));
+            cli.unwrap().serve.config().connections
+        };
+        assert_eq!(parse(&[]), Connections::default());
+        let flags = [
+            "--max-connections",
+            "7",
+            "--header-read-timeout-ms",
+            "100",
+            "--body-read-timeout-ms",
+            "200",
+            "--idle-timeout-ms",
+            "300",
+        ];
+        let expected = Connections {
+            max_connections: 7,
+            header_read_timeout: Duration::from_millis(100),
+            body_read_timeout: Duration::from_millis(200),
+            idle_timeout: Duration::from_millis(300),
+        };
+        assert_eq!(parse(&flags), expected);
     }
 
     #[test]

@@ -81,6 +81,51 @@ impl JobLeases {
     }
 }
 
+/// Per-connection limits of the accept loop ([`crate::service::conn`]): how long a client
+/// may take, and how many may be connected at once.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Connections {
+    /// Open connections at once; one more is answered 503 and closed at once. Well under
+    /// the usual 1,024 file limit, so stalled clients cannot use up the server's descriptors
+    /// (then nothing, health checks included, could connect).
+    pub max_connections: usize,
+    /// From a request's first byte to the end of its headers.
+    pub header_read_timeout: Duration,
+    /// Reading a request body, once its handler asks for it (408 after).
+    pub body_read_timeout: Duration,
+    /// A connection with no request in flight and no bytes moving is closed after this.
+    pub idle_timeout: Duration,
+}
+
+impl Default for Connections {
+    fn default() -> Self {
+        Connections {
+            max_connections: 512,
+            header_read_timeout: Duration::from_secs(10),
+            body_read_timeout: Duration::from_secs(30),
+            idle_timeout: Duration::from_secs(60),
+        }
+    }
+}
+
+impl Connections {
+    /// Why these limits cannot work: no connection could be served, or a zero timeout would
+    /// close every connection before its first byte.
+    pub fn problem(&self) -> Option<String> {
+        if self.max_connections == 0 {
+            return Some("the connection limit must be above zero".into());
+        }
+        let zero = [
+            self.header_read_timeout,
+            self.body_read_timeout,
+            self.idle_timeout,
+        ]
+        .iter()
+        .any(Duration::is_zero);
+        zero.then(|| "the header, body and idle timeouts must be above zero".into())
+    }
+}
+
 /// Everything [`crate::service::Application::build`] needs.
 #[derive(Debug, Clone)]
 pub struct ServiceConfig {
@@ -94,6 +139,7 @@ pub struct ServiceConfig {
     /// Threads running training jobs (they never share the solve pool).
     pub training_workers: usize,
     pub job_leases: JobLeases,
+    pub connections: Connections,
     /// How long shutdown waits for in-flight requests before giving up.
     pub shutdown_grace: Duration,
     /// On an empty database, store a synthetic station's history and train and activate a
@@ -110,6 +156,7 @@ impl Default for ServiceConfig {
             limits: Limits::default(),
             training_workers: 1,
             job_leases: JobLeases::default(),
+            connections: Connections::default(),
             shutdown_grace: Duration::from_secs(30),
             demo: false,
         }
@@ -119,6 +166,21 @@ impl Default for ServiceConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn connection_limits_are_checked() {
+        assert_eq!(Connections::default().problem(), None);
+        let none = Connections {
+            max_connections: 0,
+            ..Connections::default()
+        };
+        assert!(none.problem().unwrap().contains("above zero"));
+        let instant = Connections {
+            idle_timeout: Duration::ZERO,
+            ..Connections::default()
+        };
+        assert!(instant.problem().unwrap().contains("timeouts"));
+    }
 
     #[test]
     fn job_lease_periods_are_checked() {

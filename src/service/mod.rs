@@ -5,6 +5,7 @@
 //! core only through [`engine::RouteEngine`].
 
 pub mod config;
+pub mod conn;
 pub mod demo;
 pub mod dto;
 pub mod engine;
@@ -23,7 +24,7 @@ pub mod telemetry;
 pub mod time;
 pub mod training;
 
-pub use config::{JobLeases, Limits, ServiceConfig};
+pub use config::{Connections, JobLeases, Limits, ServiceConfig};
 pub use engine::{default_engine, RouteEngine};
 pub use error::ApiError;
 pub use startup::{Application, Shutdown, StartupError};

@@ -11,7 +11,6 @@ use super::state::{AppState, Inner};
 use super::store::{Store, StoreError};
 use super::telemetry::metrics_handle;
 use arc_swap::ArcSwapOption;
-use std::future::IntoFuture;
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicBool, AtomicI64, Ordering};
 use std::sync::Arc;
@@ -34,6 +33,8 @@ pub enum StartupError {
     Demo(#[from] super::demo::DemoError),
     #[error("{0}")]
     JobLeases(String),
+    #[error("{0}")]
+    Connections(String),
 }
 
 /// Stops a running [`Application`] gracefully, from anywhere.
@@ -67,6 +68,9 @@ impl Application {
     ) -> Result<Application, StartupError> {
         if let Some(problem) = config.job_leases.problem() {
             return Err(StartupError::JobLeases(problem));
+        }
+        if let Some(problem) = config.connections.problem() {
+            return Err(StartupError::Connections(problem));
         }
         let store = Store::connect(&config.database_url).await?;
         if config.demo {
@@ -157,13 +161,14 @@ impl Application {
         });
         let (drained_tx, drained_rx) = tokio::sync::oneshot::channel::<()>();
         let app = router(state.clone());
-        let server = tokio::spawn(
-            axum::serve(listener, app)
-                .with_graceful_shutdown(async move {
-                    let _ = drained_rx.await;
-                })
-                .into_future(),
-        );
+        let server = tokio::spawn(super::conn::serve(
+            listener,
+            app,
+            state.config.connections.clone(),
+            async move {
+                let _ = drained_rx.await;
+            },
+        ));
         stop_signal(&shutdown).await;
         state.draining.store(true, Ordering::SeqCst);
         tracing::info!("shutting down: draining in-flight requests");

@@ -20,6 +20,9 @@ pub const TRAINING_PROGRESS: &str = "routelore_training_progress_ratio";
 pub const TRAINING_JOBS_RUNNING: &str = "routelore_training_jobs_running";
 pub const TRAINING_JOBS_FINISHED: &str = "routelore_training_jobs_finished_total";
 pub const ACTIVE_MODEL_VERSION: &str = "routelore_active_model_version";
+pub const CONNECTIONS_OPEN: &str = "routelore_connections_open";
+pub const CONNECTIONS_REFUSED: &str = "routelore_connections_refused_total";
+pub const CONNECTIONS_TIMED_OUT: &str = "routelore_connections_timed_out_total";
 
 /// JSON lines on stdout, filtered by `RUST_LOG` (default `info`). Idempotent.
 pub fn init_logging() {
@@ -57,6 +60,15 @@ pub fn metrics_handle() -> PrometheusHandle {
 }
 
 fn describe() {
+    metrics::describe_gauge!(CONNECTIONS_OPEN, "Open client connections");
+    metrics::describe_counter!(
+        CONNECTIONS_REFUSED,
+        "Connections answered 503 and closed because --max-connections were open"
+    );
+    metrics::describe_counter!(
+        CONNECTIONS_TIMED_OUT,
+        "Connections closed by the header or idle timeout, by reason"
+    );
     metrics::describe_counter!(
         HTTP_REQUESTS,
         "HTTP requests by endpoint, method and status"

@@ -482,7 +482,7 @@ pub async fn request(
     parse_response(method, path, &raw)
 }
 
-fn parse_response(method: &str, path: &str, raw: &[u8]) -> Response {
+pub fn parse_response(method: &str, path: &str, raw: &[u8]) -> Response {
     let split = raw
         .windows(4)
         .position(|w| w == b"\r\n\r\n")

@@ -4,6 +4,7 @@
 // The tests run `routelore serve`: the binary (`cli`) with its server (`service`).
 #![cfg(all(feature = "cli", feature = "service"))]
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a failed test
+mod connections;
 mod demo;
 mod errors;
 mod health;

@@ -8,7 +8,7 @@ mod score;
 mod train;
 
 use super::error::ApiError;
-use super::extract::BodyLimit;
+use super::extract::{BodyLimit, BodyTimeout};
 use super::state::AppState;
 use super::telemetry::track_requests;
 use axum::extract::DefaultBodyLimit;
@@ -54,6 +54,7 @@ pub fn routes() -> Vec<(
 
 pub fn router(state: AppState) -> Router {
     let limit = state.config.limits.max_body_bytes;
+    let body_timeout = state.config.connections.body_read_timeout;
     let trace = TraceLayer::new_for_http()
         .make_span_with(|request: &Request<_>| {
             let request_id = request
@@ -76,6 +77,7 @@ pub fn router(state: AppState) -> Router {
         .layer(middleware::from_fn(track_requests))
         .layer(DefaultBodyLimit::max(limit))
         .layer(Extension(BodyLimit(limit)))
+        .layer(Extension(BodyTimeout(body_timeout)))
         .layer(trace)
         .layer(PropagateRequestIdLayer::x_request_id())
         .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
