@@ -28,6 +28,8 @@ pub enum ApiError {
     /// need a limit of its own (a small body can inflate to gigabytes).
     #[error("`Content-Encoding: {0}` is not supported: send the JSON body uncompressed")]
     UnsupportedEncoding(String),
+    #[error("the request body did not arrive within {seconds} s")]
+    BodyTimeout { seconds: f64 },
     #[error("{0}")]
     NotFound(String),
     #[error("method not allowed on this path")]
@@ -74,6 +76,7 @@ impl ApiError {
             ApiError::UnsupportedMediaType | ApiError::UnsupportedEncoding(_) => {
                 StatusCode::UNSUPPORTED_MEDIA_TYPE
             }
+            ApiError::BodyTimeout { .. } => StatusCode::REQUEST_TIMEOUT,
             ApiError::NotFound(_) => StatusCode::NOT_FOUND,
             ApiError::MethodNotAllowed => StatusCode::METHOD_NOT_ALLOWED,
             ApiError::Conflict(_) => StatusCode::CONFLICT,
@@ -92,6 +95,7 @@ impl ApiError {
             ApiError::UnsupportedMediaType | ApiError::UnsupportedEncoding(_) => {
                 ("unsupported-media-type", "Unsupported media type")
             }
+            ApiError::BodyTimeout { .. } => ("request-timeout", "Request body too slow"),
             ApiError::NotFound(_) => ("not-found", "Not found"),
             ApiError::MethodNotAllowed => ("method-not-allowed", "Method not allowed"),
             ApiError::Conflict(_) => ("conflict", "Conflict"),
