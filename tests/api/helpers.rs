@@ -239,6 +239,8 @@ impl std::ops::Deref for TestApp {
 pub struct ServerProcess {
     client: Client,
     child: std::process::Child,
+    /// Every JSON log line the server has written so far.
+    logs: Arc<std::sync::Mutex<Vec<Value>>>,
 }
 
 impl ServerProcess {
@@ -265,6 +267,8 @@ impl ServerProcess {
             .expect("start routelore serve");
         let stdout = child.stdout.take().expect("stdout");
         let (sender, receiver) = std::sync::mpsc::channel();
+        let logs: Arc<std::sync::Mutex<Vec<Value>>> = Arc::default();
+        let kept = logs.clone();
         // Reads the log to the end, so the server never blocks on a full pipe.
         std::thread::spawn(move || {
             for line in std::io::BufReader::new(stdout)
@@ -275,6 +279,7 @@ impl ServerProcess {
                 if log["fields"]["message"] == "routelore listening" {
                     let _ = sender.send(log["fields"]["addr"].as_str().map(str::to_owned));
                 }
+                kept.lock().unwrap_or_else(|e| e.into_inner()).push(log);
             }
         });
         let addr = receiver
@@ -286,7 +291,27 @@ impl ServerProcess {
         ServerProcess {
             client: Client { addr },
             child,
+            logs,
         }
+    }
+
+    /// Waits (10 s at most) for a log line that `matches`, and returns it.
+    pub async fn wait_for_log(&self, matches: impl Fn(&Value) -> bool) -> Option<Value> {
+        let deadline = Instant::now() + Duration::from_secs(10);
+        while Instant::now() < deadline {
+            let found = self
+                .logs
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .iter()
+                .find(|log| matches(log))
+                .cloned();
+            if found.is_some() {
+                return found;
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        None
     }
 }
 

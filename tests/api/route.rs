@@ -398,3 +398,24 @@ async fn retry_after_grows_when_solves_are_slow() {
     assert_eq!(waiting.await.unwrap().status, 200);
     app.stop().await;
 }
+
+/// The spec says a request's `route_id` is echoed in the log: the real binary's JSON log
+/// has it on the solve's line.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_route_id_is_in_the_log() {
+    let db = TestDb::new(Backend::Sqlite).await;
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("model.json");
+    std::fs::write(&model, crate::helpers::counts_model_json()).unwrap();
+    let server =
+        crate::helpers::ServerProcess::start_with(&db.url, &["--model", model.to_str().unwrap()]);
+    let mut body = small_route();
+    body["route_id"] = json!("R-log-42");
+    let r = server.post_json("/route", &body).await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let line = server
+        .wait_for_log(|log| log["fields"]["route_id"] == "R-log-42")
+        .await
+        .expect("a log line with the request's route_id");
+    assert_eq!(line["fields"]["message"], "route solved", "{line}");
+}

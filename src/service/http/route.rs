@@ -167,6 +167,8 @@ impl Drop for AbortOnDrop {
 struct CancelOnDrop {
     cancel: Arc<AtomicBool>,
     finished: bool,
+    /// The request's `route_id` (`request` when it had none), for the log.
+    route_id: String,
 }
 
 impl Drop for CancelOnDrop {
@@ -174,7 +176,7 @@ impl Drop for CancelOnDrop {
         if !self.finished {
             self.cancel.store(true, Ordering::SeqCst);
             metrics::counter!(SOLVES_ABANDONED).increment(1);
-            tracing::info!("client hung up during a solve: solve cancelled");
+            tracing::info!(route_id = %self.route_id, "client hung up during a solve: solve cancelled");
         }
     }
 }
@@ -215,6 +217,7 @@ async fn solve(
     let mut abandon = CancelOnDrop {
         cancel: Arc::new(AtomicBool::new(false)),
         finished: false,
+        route_id: valid.instance.route_id.clone(),
     };
     let cancel = abandon.cancel.clone();
     let ValidRoute {
@@ -238,6 +241,14 @@ async fn solve(
         joined.map_err(|err| ApiError::Internal(format!("solver task: {err}")))?;
     metrics::histogram!(SOLVE_DURATION).record(elapsed.as_secs_f64());
     state.record_solve_s(elapsed.as_secs_f64());
+    // The `route_id` the spec promises in the log, so a dispatcher's route can be found.
+    tracing::info!(
+        route_id = %instance.route_id,
+        stops = instance.len().saturating_sub(1),
+        solve_ms = elapsed.as_secs_f64() * 1e3,
+        ok = outcome.is_ok(),
+        "route solved"
+    );
     let outcome: RouteOutcome = outcome.map_err(engine_error)?;
     let nodes = instance.nodes();
     let sequence = outcome
