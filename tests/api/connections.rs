@@ -1,6 +1,6 @@
 //! Slow and stalled clients, over real sockets: the header, body and idle timeouts, the
 //! declared-length check, and the connection limit. Timeouts are short here (hundreds of
-//! milliseconds) so the tests are quick; each checks both ends of its window.
+//! milliseconds to seconds) so the tests are quick; each checks both ends of its window.
 
 use crate::helpers::{parse_response, spawn_with, test_config, Backend, TestApp, TestDb};
 use routelore::service::Connections;
@@ -9,9 +9,11 @@ use std::time::{Duration, Instant};
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::TcpStream;
 
-const HEADER: Duration = Duration::from_millis(400);
-const BODY: Duration = Duration::from_millis(400);
-const IDLE: Duration = Duration::from_millis(1_500);
+// Wide enough apart that a loaded CI machine (the whole suite runs at once) cannot blur
+// one window into the next: the checks are about which timer closed a connection.
+const HEADER: Duration = Duration::from_millis(1_000);
+const BODY: Duration = Duration::from_millis(1_000);
+const IDLE: Duration = Duration::from_millis(4_000);
 
 async fn app_with(db: &TestDb, max_connections: usize) -> TestApp {
     let mut config = test_config(&db.url);
@@ -122,7 +124,7 @@ async fn a_stalled_body_is_answered_408_after_the_body_timeout() {
     let response = parse_response("POST", "/history", &received);
     response.assert_problem(408, None);
     assert!(
-        answered >= BODY - Duration::from_millis(50) && answered < Duration::from_secs(3),
+        answered >= BODY - Duration::from_millis(50) && answered < BODY * 4,
         "answered after {answered:?}"
     );
     app.stop().await;
