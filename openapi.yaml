@@ -204,6 +204,7 @@ paths:
         "415": {$ref: "#/components/responses/UnsupportedMediaType"}
         "422": {$ref: "#/components/responses/InvalidField"}
         "500": {$ref: "#/components/responses/Internal"}
+        "503": {$ref: "#/components/responses/UploadsBusy"}
   /history/stats:
     get:
       operationId: historyStats
@@ -404,6 +405,19 @@ components:
             for a slot plus those being solved) times the recent mean solve time, divided
             by the number of solve slots, rounded up; at least 1, at most 60.
           schema: {type: integer}
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+    UploadsBusy:
+      description: >-
+        All upload slots are busy: `--max-concurrent-uploads` (default 2) `POST /history`
+        bodies are being read and stored already. Answered as soon as the headers are
+        read, before any of the body; retry after `Retry-After`.
+      headers:
+        Retry-After:
+          description: Seconds to wait before retrying (5).
+          required: true
+          schema: {type: integer, minimum: 1}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}

@@ -40,6 +40,9 @@ pub struct ServeArgs {
     /// Most routes in one POST /routes batch.
     #[arg(long, env = "ROUTELORE_MAX_BATCH_ROUTES", default_value_t = Limits::default().max_batch_routes)]
     pub max_batch_routes: usize,
+    /// POST /history uploads read at once; more get 503 with Retry-After.
+    #[arg(long, env = "ROUTELORE_MAX_CONCURRENT_UPLOADS", default_value_t = Limits::default().max_concurrent_uploads)]
+    pub max_concurrent_uploads: usize,
     /// Speed for great-circle travel times when a route has none, in metres per second.
     #[arg(long, env = "ROUTELORE_SPEED_M_PER_S", default_value_t = Limits::default().speed_m_per_s)]
     pub speed_m_per_s: f64,
@@ -101,6 +104,7 @@ impl ServeArgs {
                 default_time_budget_ms: self.default_time_budget_ms,
                 max_time_budget_ms: self.max_time_budget_ms,
                 max_batch_routes: self.max_batch_routes,
+                max_concurrent_uploads: self.max_concurrent_uploads,
                 speed_m_per_s: self.speed_m_per_s,
             },
             training_workers: self.training_workers,
@@ -180,6 +184,16 @@ mod tests {
             idle_timeout: Duration::from_millis(300),
         };
         assert_eq!(parse(&flags), expected);
+    }
+
+    #[test]
+    fn the_upload_limit_reaches_the_config() {
+        let limits = |args: &[&str]| {
+            let cli = Cli::try_parse_from(std::iter::once("serve").chain(args.iter().copied()));
+            cli.unwrap().serve.config().limits.max_concurrent_uploads
+        };
+        assert_eq!(limits(&[]), 2);
+        assert_eq!(limits(&["--max-concurrent-uploads", "5"]), 5);
     }
 
     #[test]

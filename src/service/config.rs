@@ -21,6 +21,10 @@ pub struct Limits {
     pub max_time_budget_ms: u64,
     /// Routes per `POST /routes` batch.
     pub max_batch_routes: usize,
+    /// `POST /history` bodies read and split at once; one more gets 503 with `Retry-After`
+    /// before its body is read. An upload takes about twice its body in memory while it is
+    /// split, so this times the body limit bounds what uploads can take.
+    pub max_concurrent_uploads: usize,
     /// Speed (m/s) turning great-circle metres into seconds for routes without travel
     /// times, in the models this server trains (a model keeps the speed it was trained with).
     pub speed_m_per_s: f64,
@@ -36,6 +40,7 @@ impl Default for Limits {
             default_time_budget_ms: 1_000,
             max_time_budget_ms: 10_000,
             max_batch_routes: 500,
+            max_concurrent_uploads: 2,
             speed_m_per_s: 8.0,
         }
     }

@@ -2,14 +2,14 @@
 //! stored and a model trained and activated on first start, so a fresh server routes
 //! within seconds. A database that already has history or models is left alone.
 
-use super::dto::HistoryRequest;
+use super::dto::{HistoryRequest, RawRoutes};
 use super::engine::RouteEngine;
 use super::http::history::split_routes;
 use super::job_spec::{TrainJobSpec, JOB_SPEC_VERSION};
 use super::store::{NewModel, Store};
 use crate::data::synth::{RouteJson, Synth, SynthConfig, SynthError};
 use crate::learn::{ModelParams, SolveBudget, TrainOptions};
-use serde_json::{json, Map, Value};
+use serde_json::{json, Value};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
@@ -50,7 +50,7 @@ pub fn demo_history() -> Result<HistoryRequest, DemoError> {
     let routes: Vec<RouteJson> = (0..DEMO_HISTORY_ROUTES)
         .map(|i| synth.route(i).to_json())
         .collect();
-    let part = |pick: fn(&RouteJson) -> &[u8]| -> Result<Map<String, Value>, DemoError> {
+    let part = |pick: fn(&RouteJson) -> &[u8]| -> Result<RawRoutes, DemoError> {
         let members: Vec<&[u8]> = routes.iter().map(pick).collect();
         let object = [b"{".as_slice(), &members.join(b",".as_slice()), b"}"].concat();
         Ok(serde_json::from_slice(&object)?)
@@ -100,7 +100,8 @@ pub async fn prepare(
         tracing::info!("demo: the database has history or models already; serving it as is");
         return Ok(None);
     }
-    let (records, rejected) = split_routes(&demo_history()?);
+    let (records, rejected) =
+        split_routes(demo_history()?).map_err(|err| DemoError::Failed(err.to_string()))?;
     if let Some(r) = rejected.first() {
         return Err(DemoError::Failed(format!(
             "route {}: {}",
@@ -177,7 +178,7 @@ mod tests {
     fn demo_history_is_one_station_s_storable_routes() {
         let history = demo_history().unwrap();
         assert_eq!(history.route_data.len(), DEMO_HISTORY_ROUTES);
-        let (records, rejected) = split_routes(&history);
+        let (records, rejected) = split_routes(history).unwrap();
         assert!(rejected.is_empty(), "{rejected:?}");
         assert!(records.iter().all(|r| r.station_code == "DSY1"));
         let stops = demo_route_request().unwrap()["stops"]

@@ -418,16 +418,26 @@ pub struct BatchResponse {
 
 // ---------- POST /history ----------
 
-#[derive(Debug, Clone, Deserialize)]
+/// The four challenge files of a `POST /history` body, each route's entry kept as its own
+/// JSON text. A `Value` tree of the whole body takes about ten times its size; a route's
+/// text is read into a tree only when its record is built, one route at a time
+/// (`http::history::split_routes`). The derived visitor reads each map entry by entry, so
+/// the errors (field paths, missing and unknown fields) are those of serde's derive, as
+/// they were when the maps held `Value`s. Maps by route id in id order (`Map` without
+/// `preserve_order` is one too); a route id given twice keeps its last value, as before.
+#[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HistoryRequest {
-    pub route_data: Map<String, Value>,
-    pub actual_sequences: Map<String, Value>,
+    pub route_data: RawRoutes,
+    pub actual_sequences: RawRoutes,
     #[serde(default)]
-    pub travel_times: Option<Map<String, Value>>,
+    pub travel_times: Option<RawRoutes>,
     #[serde(default)]
-    pub package_data: Option<Map<String, Value>>,
+    pub package_data: Option<RawRoutes>,
 }
+
+/// One challenge file: route id to that route's entry as it was sent.
+pub type RawRoutes = std::collections::BTreeMap<String, Box<serde_json::value::RawValue>>;
 
 /// `POST /score`: the challenge's score files' contents.
 #[derive(Debug, Clone, Deserialize)]

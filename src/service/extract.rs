@@ -33,7 +33,25 @@ impl BodyTimeout {
 impl<T: DeserializeOwned, S: Send + Sync> FromRequest<S> for ApiJson<T> {
     type Rejection = ApiError;
 
-    async fn from_request(req: Request, state: &S) -> Result<Self, Self::Rejection> {
+    async fn from_request(req: Request, _state: &S) -> Result<Self, Self::Rejection> {
+        let bytes = JsonBody::check(req)?.read().await?;
+        parse_json(&bytes).map(ApiJson)
+    }
+}
+
+/// A JSON request whose headers passed [`JsonBody::check`] and whose body is still unread:
+/// the two halves of [`ApiJson`], for a handler that must do something in between (take an
+/// upload slot before any byte is read) or parse the bytes its own way.
+#[derive(Debug)]
+pub struct JsonBody {
+    req: Request,
+    limit: usize,
+    timeout: Duration,
+}
+
+impl JsonBody {
+    /// The checks that need no byte of the body: media type, encoding, declared length.
+    pub fn check(req: Request) -> Result<Self, ApiError> {
         if !is_json(&req) {
             return Err(ApiError::UnsupportedMediaType);
         }
@@ -50,14 +68,28 @@ impl<T: DeserializeOwned, S: Send + Sync> FromRequest<S> for ApiJson<T> {
             .extensions()
             .get::<BodyTimeout>()
             .map_or(BodyTimeout::DEFAULT, |t| t.0);
+        Ok(JsonBody {
+            req,
+            limit,
+            timeout,
+        })
+    }
+
+    /// The body's bytes, within the body limit and the body read timeout.
+    pub async fn read(self) -> Result<Bytes, ApiError> {
+        let JsonBody {
+            req,
+            limit,
+            timeout,
+        } = self;
         // A client that stops sending mid-body would otherwise hold the handler, and the
         // connection, for ever: the header and idle timeouts do not run during a request.
-        let read = tokio::time::timeout(timeout, Bytes::from_request(req, state))
+        let read = tokio::time::timeout(timeout, Bytes::from_request(req, &()))
             .await
             .map_err(|_| ApiError::BodyTimeout {
                 seconds: timeout.as_secs_f64(),
             })?;
-        let bytes = read.map_err(|rejection| {
+        read.map_err(|rejection| {
             if rejection.status() == axum::http::StatusCode::PAYLOAD_TOO_LARGE {
                 ApiError::PayloadTooLarge { limit }
             } else {
@@ -66,8 +98,7 @@ impl<T: DeserializeOwned, S: Send + Sync> FromRequest<S> for ApiJson<T> {
                     detail: rejection.body_text(),
                 }
             }
-        })?;
-        parse_json(&bytes).map(ApiJson)
+        })
     }
 }
 

@@ -113,12 +113,14 @@ impl Application {
             source,
         })?;
         let solves = Arc::new(Semaphore::new(config.limits.max_concurrent_solves.max(1)));
+        let uploads = Arc::new(Semaphore::new(config.limits.max_concurrent_uploads.max(1)));
         let state = AppState(Arc::new(Inner {
             config,
             store,
             engine,
             model: slot,
             solves,
+            uploads,
             queue_depth: AtomicI64::new(0),
             waiting_solves: AtomicI64::new(0),
             mean_solve_s: AtomicU64::new(0),

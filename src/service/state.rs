@@ -17,6 +17,8 @@ pub struct Inner {
     pub engine: Arc<dyn RouteEngine>,
     pub model: ModelSlot,
     pub solves: Arc<Semaphore>,
+    /// `POST /history` bodies being read and split (`max_concurrent_uploads`).
+    pub uploads: Arc<Semaphore>,
     /// Routes being solved or waiting for a slot.
     pub queue_depth: AtomicI64,
     /// `POST /route` requests waiting for a solve slot (bounded by `max_waiting_solves`).

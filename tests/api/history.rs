@@ -1,12 +1,19 @@
 use crate::backend_tests;
-use crate::helpers::{sample_history, spawn_app, Backend, TestDb};
+use crate::helpers::{
+    parse_response, sample_history, spawn_app, spawn_with, test_config, Backend, TestDb, TestEngine,
+};
 use serde_json::{json, Value};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tokio::io::{AsyncReadExt, AsyncWriteExt};
+use tokio::net::TcpStream;
 
 backend_tests!(
     history_is_idempotent_by_route_id,
     bad_routes_are_rejected_one_by_one,
     routes_training_would_drop_are_rejected_at_upload,
-    impossible_values_are_rejected_with_their_reason
+    impossible_values_are_rejected_with_their_reason,
+    uploads_beyond_the_limit_are_refused_before_their_body
 );
 
 async fn history_is_idempotent_by_route_id(backend: Backend) {
@@ -231,4 +238,61 @@ fn actual_mut<'a>(body: &'a mut Value, id: &str) -> &'a mut serde_json::Map<Stri
     body["actual_sequences"][id]["actual"]
         .as_object_mut()
         .unwrap()
+}
+
+/// With one upload slot, an upload whose body is still arriving holds it: another upload
+/// is answered 503 with `Retry-After` at once (its body unread), and once the first is
+/// done (200) the slot is free for the next.
+async fn uploads_beyond_the_limit_are_refused_before_their_body(backend: Backend) {
+    let db = TestDb::new(backend).await;
+    let mut config = test_config(&db.url);
+    config.limits.max_concurrent_uploads = 1;
+    let app = spawn_with(config, Arc::new(TestEngine::default())).await;
+    let body = serde_json::to_vec(&sample_history()).unwrap();
+    let (first_half, second_half) = body.split_at(body.len() / 2);
+    let mut stalled = TcpStream::connect(app.addr).await.unwrap();
+    let head = format!(
+        "POST /history HTTP/1.1\r\nhost: {}\r\nconnection: close\r\n\
+         content-type: application/json\r\ncontent-length: {}\r\n\r\n",
+        app.addr,
+        body.len()
+    );
+    stalled.write_all(head.as_bytes()).await.unwrap();
+    stalled.write_all(first_half).await.unwrap();
+    stalled.flush().await.unwrap();
+    // The stalled upload takes its slot once its headers are read (at once, on loopback);
+    // a probe that came first would get 200 and store nothing. Each probe waits first, so
+    // none is likely to hold the slot just as the stalled upload's headers arrive.
+    let small = json!({"route_data": {}, "actual_sequences": {}});
+    let started = Instant::now();
+    let refused = loop {
+        tokio::time::sleep(Duration::from_millis(200)).await;
+        let r = app.post_json("/history", &small).await;
+        if r.status == 503 || started.elapsed() > Duration::from_secs(10) {
+            break r;
+        }
+        assert_eq!(r.status, 200, "{}", r.text());
+    };
+    let problem = refused.assert_problem(503, None);
+    assert!(
+        problem["detail"].as_str().unwrap().contains("upload"),
+        "{problem}"
+    );
+    let retry_after: u64 = refused
+        .header("retry-after")
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no Retry-After: {:?}", refused.headers));
+    assert!(retry_after >= 1);
+
+    stalled.write_all(second_half).await.unwrap();
+    let mut raw = Vec::new();
+    stalled.read_to_end(&mut raw).await.unwrap();
+    let first = parse_response("POST", "/history", &raw);
+    assert_eq!(first.status, 200, "{}", first.text());
+    assert_eq!(first.assert_matches_spec()["stored"], 5);
+
+    let third = app.post_json("/history", &sample_history()).await;
+    assert_eq!(third.status, 200, "{}", third.text());
+    assert_eq!(third.assert_matches_spec()["unchanged"], 5);
+    app.stop().await;
 }
