@@ -27,7 +27,7 @@ pub async fn store(
     // takes about twice its size while it is split into routes, so the slots, not the body
     // limit alone, bound the memory of uploads. A refused upload has cost no read.
     let body = JsonBody::check(req)?;
-    let _slot = state.uploads.clone().try_acquire_owned().map_err(|_| {
+    let slot = state.uploads.clone().try_acquire_owned().map_err(|_| {
         let limit = state.config.limits.max_concurrent_uploads;
         ApiError::Overloaded {
             detail: format!("{limit} history uploads are being read already; retry shortly"),
@@ -36,13 +36,15 @@ pub async fn store(
     })?;
     let bytes = body.read().await?;
     // Reading every route as training will (travel matrices included) is CPU work.
+    // The slot goes into the task and comes back with its records: a client that hangs up
+    // drops this handler, not the task, so the slot is freed only with the task's memory.
     let split = tokio::task::spawn_blocking(move || {
         let request = read_request(&bytes)?;
         // Each route's text is its own copy now: the body is no longer needed.
         drop(bytes);
-        split_routes(request)
+        split_routes(request).map(|split| (split, slot))
     });
-    let (records, rejected) = split
+    let ((records, rejected), _slot) = split
         .await
         .map_err(|err| ApiError::Internal(format!("history task: {err}")))??;
     let outcomes = state.store.put_history(&records).await?;
