@@ -59,9 +59,10 @@ pub struct ServeArgs {
     /// How often idle training threads look for queued jobs and expired leases, in ms.
     #[arg(long, env = "ROUTELORE_JOB_SWEEP_MS", default_value_t = millis(JobLeases::default().sweep_every))]
     pub job_sweep_ms: u64,
-    /// A stable id for this replica's job leases (one per replica, e.g. its pod name);
-    /// restarted after a crash, it takes its own interrupted jobs back at once instead of
-    /// waiting out their lease. Default: a new random id at every start.
+    /// The id of this replica's job leases, one per replica; restarted after a crash under
+    /// the same id, it takes its own interrupted jobs back at once instead of waiting out
+    /// their lease. Default: the host name and the listening address (`host@ip:port`), set
+    /// it when those are not unique or not stable (e.g. a pod's name).
     #[arg(long, env = "ROUTELORE_REPLICA_ID")]
     pub replica_id: Option<String>,
     /// Most open client connections; one more is answered 503 and closed at once (keep

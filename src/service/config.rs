@@ -58,10 +58,10 @@ pub struct JobLeases {
     /// How often an idle training thread looks for queued jobs and jobs whose lease ran
     /// out (jobs posted to this replica start at once).
     pub sweep_every: Duration,
-    /// The owner id this replica's leases carry. `None`: a new random id at every start.
-    /// With a stable id (one per replica, e.g. its pod name), a replica that restarts after
-    /// a crash takes its own interrupted jobs back at once instead of waiting out their
-    /// lease: no other process can hold a lease under its id.
+    /// The owner id this replica's leases carry. `None`: the host's name and the address
+    /// the server listens on (`host@127.0.0.1:8080`), which no other live process can
+    /// have. Stable across restarts, so a replica restarted after a crash takes its own
+    /// interrupted jobs back at once instead of waiting out their lease.
     pub replica_id: Option<String>,
 }
 

@@ -91,12 +91,14 @@ struct Context {
     live: LiveMap,
     shutting_down: Arc<AtomicBool>,
     speed_m_per_s: f64,
-    /// This process's replica id, the owner of the leases it takes: new at every start,
-    /// so a restarted replica never mistakes its previous life's claims for its own.
+    /// This replica's id, the owner of the leases it takes (`ServiceConfig`'s, or a random
+    /// one). Claims are fenced by owner and attempt, so a restarted replica's new claims
+    /// never pass for its previous life's.
     replica: Arc<str>,
     leases: JobLeases,
-    /// Set at start with a stable replica id: the first sweep ends this id's leases,
-    /// which can only be a previous life's (this process has claimed nothing yet).
+    /// Set at start with a stable replica id (the default one is): the first sweep ends
+    /// this id's leases, which can only be a previous life's (this process has claimed
+    /// nothing yet, and no other live process has its id).
     reclaim_own: Arc<AtomicBool>,
 }
 

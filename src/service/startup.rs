@@ -2,7 +2,7 @@
 //! the tests do), `run_until_stopped` serves until Ctrl-C, SIGTERM or [`Shutdown::trigger`],
 //! then drains in-flight requests.
 
-use super::config::ServiceConfig;
+use super::config::{JobLeases, ServiceConfig};
 use super::engine::{default_engine, parse_model, RouteEngine};
 use super::http::router;
 use super::jobs::{JobRunner, Workers};
@@ -91,16 +91,6 @@ impl Application {
         }
         let slot: ModelSlot = Arc::new(ArcSwapOption::empty());
         load_initial_model(&config, &store, &slot).await?;
-        let jobs = JobRunner::start(
-            store.clone(),
-            engine.clone(),
-            slot.clone(),
-            Workers {
-                count: config.training_workers,
-                leases: config.job_leases.clone(),
-                speed_m_per_s: config.limits.speed_m_per_s,
-            },
-        )?;
         let listener =
             TcpListener::bind(&config.bind)
                 .await
@@ -112,6 +102,19 @@ impl Application {
             bind: config.bind.clone(),
             source,
         })?;
+        let jobs = JobRunner::start(
+            store.clone(),
+            engine.clone(),
+            slot.clone(),
+            Workers {
+                count: config.training_workers,
+                leases: JobLeases {
+                    replica_id: Some(replica_id(&config.job_leases, addr)),
+                    ..config.job_leases.clone()
+                },
+                speed_m_per_s: config.limits.speed_m_per_s,
+            },
+        )?;
         let solves = Arc::new(Semaphore::new(config.limits.max_concurrent_solves.max(1)));
         let uploads = Arc::new(Semaphore::new(config.limits.max_concurrent_uploads.max(1)));
         let state = AppState(Arc::new(Inner {
@@ -275,4 +278,24 @@ async fn stop_signal(shutdown: &Shutdown) {
         () = terminate => {},
         () = shutdown.0.notified() => {},
     }
+}
+
+/// The owner id of this replica's job leases: `--replica-id` when given, else the host's
+/// name and the address this process listens on. Two live processes cannot listen on one
+/// host's address, so the default is unique among live replicas, and a replica restarted
+/// on the same host and port (a crash, then a restart) gets its id back and takes its own
+/// interrupted jobs back at once instead of waiting out their lease. Were it shared after
+/// all (two hosts set to one name, each behind its own network namespace), a job would at
+/// worst be restarted: claims are fenced by their attempt number too.
+fn replica_id(leases: &JobLeases, addr: SocketAddr) -> String {
+    if let Some(id) = &leases.replica_id {
+        return id.clone();
+    }
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .ok()
+        .or_else(|| std::env::var("HOSTNAME").ok())
+        .map(|name| name.trim().to_owned())
+        .filter(|name| !name.is_empty())
+        .unwrap_or_else(|| "localhost".to_owned());
+    format!("{host}@{addr}")
 }

@@ -17,6 +17,7 @@ use std::time::Duration;
 
 backend_tests!(
     a_graceful_requeue_gives_the_attempt_back,
+    a_replica_restarted_on_its_address_takes_its_job_back_at_once,
     a_replica_restarted_under_its_id_takes_its_job_back_at_once,
     a_live_lease_is_left_alone_and_an_expired_one_recovered,
     a_queued_job_nobody_woke_for_is_swept_up,
@@ -328,5 +329,36 @@ async fn a_replica_restarted_under_its_id_takes_its_job_back_at_once(backend: Ba
     let theirs = app.store.get_job("theirs").await.unwrap().unwrap();
     assert_eq!(theirs.status, JobStatus::Running);
     assert_eq!(theirs.lease_expires_at_ms, Some(far));
+    app.stop().await;
+}
+
+/// Without `--replica-id`, a replica's id is its host's name and listening address: a
+/// replica that crashed mid-job and is started again on the same port takes the job back
+/// at once, its lease an hour from running out.
+async fn a_replica_restarted_on_its_address_takes_its_job_back_at_once(backend: Backend) {
+    let db = TestDb::new(backend).await;
+    let store = history_only(&db).await;
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|name| name.trim().to_owned())
+        .unwrap_or_else(|_| "localhost".to_owned());
+    let owner = format!("{host}@127.0.0.1:{port}");
+    let far = now_ms() + 3_600_000;
+    store
+        .insert_job_row(&leased_job_row("crashed", 1, &owner, far))
+        .await
+        .unwrap();
+    store.close().await;
+    let mut config = short_leases_config(&db.url);
+    config.bind = format!("127.0.0.1:{port}");
+    let app = spawn_with(config, Arc::new(TestEngine::released())).await;
+    let done = app
+        .poll("/train/crashed", |j| j["status"] == "succeeded")
+        .await;
+    assert_eq!(done["attempts"], 2, "{done}");
     app.stop().await;
 }
