@@ -114,6 +114,12 @@ pub fn parse_rfc3339(text: &str) -> Result<i64, TimeError> {
     Ok(local - offset_s)
 }
 
+/// `YYYY-MM-DD`, a day of the calendar -> Unix seconds of its midnight (UTC): the date
+/// part both timestamp forms share, for the API's and the challenge's bare dates.
+pub fn parse_date(text: &str) -> Result<i64, TimeError> {
+    parse_challenge_timestamp(&format!("{text} 00:00:00"))
+}
+
 /// The challenge's `YYYY-MM-DD hh:mm:ss` (UTC, nothing after the seconds) -> Unix seconds.
 pub fn parse_challenge_timestamp(text: &str) -> Result<i64, TimeError> {
     match date_time(text, Form::Challenge)? {
@@ -195,6 +201,21 @@ fn parse_offset(text: &str) -> Option<i64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bare_dates_are_days_of_the_calendar() {
+        assert_eq!(parse_date("1970-01-02"), Ok(86_400));
+        assert!(matches!(
+            parse_date("2018-02-30"),
+            Err(TimeError::NoSuchDate { .. })
+        ));
+        for bad in ["2018-7-01", "2018-07-011", "2018-07-01 ", ""] {
+            assert!(
+                matches!(parse_date(bad), Err(TimeError::Malformed { .. })),
+                "{bad:?}"
+            );
+        }
+    }
 
     #[test]
     fn rfc3339_with_offsets_and_fractions() {

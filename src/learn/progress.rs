@@ -79,18 +79,19 @@ impl Totals {
             progress.station.to_owned(),
             (progress.done, progress.total.max(progress.done)),
         );
-        stations
-            .values()
-            .fold((0, 0), |(d, t), &(done, total)| (d + done, t + total))
+        add_up(&stations)
     }
 
     /// `(done, total)` over all stations now.
     pub fn sum(&self) -> (usize, usize) {
-        let stations = self.stations.lock().unwrap_or_else(PoisonError::into_inner);
-        stations
-            .values()
-            .fold((0, 0), |(d, t), &(done, total)| (d + done, t + total))
+        add_up(&self.stations.lock().unwrap_or_else(PoisonError::into_inner))
     }
+}
+
+fn add_up(stations: &BTreeMap<String, (usize, usize)>) -> (usize, usize) {
+    stations
+        .values()
+        .fold((0, 0), |(d, t), &(done, total)| (d + done, t + total))
 }
 
 #[cfg(test)]

@@ -7,7 +7,7 @@
 use super::dto::{Activation, TrainRequest, DEFAULT_HOLDOUT};
 use super::error::ApiError;
 use super::store::HistoryFilter;
-use crate::domain::time::parse_rfc3339;
+use crate::domain::time::parse_date;
 use crate::learn::{LearnError, TrainOptions};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -41,7 +41,7 @@ impl TryFrom<TrainRequest> for TrainJobSpec {
             ("to_date", &request.to_date),
         ] {
             if let Some(date) = date {
-                if !is_iso_date(date) {
+                if parse_date(date).is_err() {
                     return Err(ApiError::invalid(
                         field,
                         format!("`{date}` is not a YYYY-MM-DD date"),
@@ -167,10 +167,6 @@ fn parse_params(params: &Value) -> Result<TrainOptions, ApiError> {
         other => ApiError::invalid("params", other.to_string()),
     })?;
     Ok(options)
-}
-
-fn is_iso_date(text: &str) -> bool {
-    text.len() == 10 && parse_rfc3339(&format!("{text}T00:00:00Z")).is_ok()
 }
 
 #[cfg(test)]

@@ -1,6 +1,6 @@
 //! `POST /history` (driven routes, in the challenge's own file shapes) and its statistics.
 
-use crate::domain::time::{parse_challenge_timestamp, TimeError};
+use crate::domain::time::{parse_challenge_timestamp, parse_date, TimeError};
 use crate::service::dto::{
     HistoryRequest, HistoryResponse, HistoryStatsResponse, RawRoutes, Rejected,
 };
@@ -296,7 +296,7 @@ fn checked_record(
 
 /// `YYYY-MM-DD`, a day of the calendar: the date part of the core's challenge timestamp.
 fn check_date(date: &str) -> Result<(), String> {
-    match parse_challenge_timestamp(&format!("{date} 00:00:00")) {
+    match parse_date(date) {
         Ok(_) => Ok(()),
         Err(TimeError::NoSuchDate { .. }) => Err(format!(
             "route_data.date_YYYY_MM_DD `{date}` is not a day of the calendar"
