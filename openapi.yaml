@@ -466,6 +466,13 @@ components:
         route_id:
           type: [string, "null"]
           description: Echoed in logs; `request` when absent.
+        departure_time:
+          type: [string, "null"]
+          format: date-time
+          description: >-
+            When the vehicle leaves the station (RFC 3339). Needed when any stop has a
+            `time_window` (422 naming `departure_time` otherwise); the response's schedule
+            then also gives each time as RFC 3339 (UTC).
         station:
           type: object
           additionalProperties: false
@@ -502,11 +509,17 @@ components:
               zone_id:
                 type: [string, "null"]
                 description: "`null` or empty: the stop has no zone."
-              service_time_s: {type: [number, "null"], minimum: 0}
+              service_time_s:
+                type: [number, "null"]
+                minimum: 0
+                description: Seconds spent at the stop (0 when absent).
               time_window:
                 type: [object, "null"]
                 additionalProperties: false
                 required: [start, end]
+                description: >-
+                  When service may start. A stop reached before `start` waits until it; one
+                  reached after `end` is late (see `RouteResponse.schedule`).
                 properties:
                   start: {type: string, format: date-time}
                   end: {type: string, format: date-time, description: Not before `start`.}
@@ -557,14 +570,51 @@ components:
                 `iterations`, stops the solver, the response warns that the route may differ
                 between runs.
             seed: {type: [integer, "null"], minimum: 0, maximum: 18446744073709551615, default: 0}
+            time_windows:
+              type: [string, "null"]
+              enum: [soft, ignore, null]
+              default: soft
+              description: >-
+                `soft`: the stop order keeps the stops' time windows where it can. The
+                solver minimises lateness first, measured as the tour's time warp (how far
+                the vehicle would have to go back in time to reach every late stop by its
+                window's end; zero exactly when no stop is late), and then the method's own
+                objective (travel time plus zone penalties); stage 1 (the zone order) does
+                not look at windows. `ignore`: the order is the one without windows; the
+                schedule still reports lateness.
+    ScheduleEntry:
+      type: object
+      required: [id, arrival_s, wait_s, departure_s, late_s]
+      description: >-
+        One node's times in seconds after the departure, by these rules: arrival =
+        previous departure + travel time; a stop reached before its window opens waits
+        until it opens; departure = arrival + wait + service time; `late_s` = max(0,
+        arrival - window end). The station has no service time.
+      properties:
+        id: {type: string}
+        arrival_s: {type: number}
+        wait_s: {type: number}
+        departure_s: {type: number}
+        late_s: {type: number}
+        arrival: {type: string, format: date-time, description: "Only when the request had `departure_time`."}
+        departure: {type: string, format: date-time, description: "Only when the request had `departure_time`."}
     RouteResponse:
       type: object
-      required: [sequence, zone_sequence, total_travel_time_s, transitions, method, model_version, solve_ms, warnings]
+      required: [sequence, zone_sequence, total_travel_time_s, transitions, method, model_version, solve_ms, warnings, schedule, duration_s, late_stops, total_late_s]
       properties:
         sequence:
           type: array
           description: The station id, then the stop ids in visiting order.
           items: {type: string}
+        schedule:
+          type: array
+          description: >-
+            One entry per node of `sequence` (the station first, at 0), then one for the
+            return to the station.
+          items: {$ref: "#/components/schemas/ScheduleEntry"}
+        duration_s: {type: number, description: Back at the station, seconds after the departure.}
+        late_stops: {type: integer, minimum: 0, description: Stops reached after their window's end.}
+        total_late_s: {type: number, minimum: 0, description: Their lateness summed.}
         zone_sequence:
           type: array
           items: {type: string}
@@ -584,6 +634,10 @@ components:
         solve_ms: {type: number}
         warnings:
           type: array
+          description: >-
+            Anything the caller should know: capped budgets, zones never seen, and one
+            warning per late stop (the first 10 in route order, then one with the count
+            of the rest).
           items: {type: string}
     HistoryRequest:
       type: object

@@ -1,8 +1,8 @@
 //! `routelore tsp-bench DIR`: every TSPLIB instance in DIR at each budget, one thread,
 //! as Markdown tables (paste-ready for BENCHMARKS.md) or JSON lines.
 
-use super::tsp::solve_instance;
-use routelore::tsp::tsplib::{parse_optima, read_instance, TsplibInstance};
+use super::tsp::{read_problem, solve_instance, Problem};
+use routelore::tsp::tsplib::parse_optima;
 use routelore::tsp::{DefaultSolver, TspSolver};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -11,13 +11,15 @@ use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
 pub struct TspBenchArgs {
-    /// A directory of TSPLIB problem files (*.tsp, *.atsp); other files are ignored.
+    /// A directory of TSPLIB problem files (*.tsp, *.atsp) or TSPTW files (*.tsptw, solved
+    /// with their windows); other files are ignored.
     pub dir: PathBuf,
     /// Comma-separated wall-clock budgets in milliseconds.
     #[arg(long, value_delimiter = ',', default_value = "10,100,1000")]
     pub budget_ms: Vec<u64>,
-    /// Optima table (TSV with `name` and `optimal_tour_length` columns, or `name<TAB>cost`).
-    /// Defaults to DIR/optima.tsv or DIR/../optima.tsv when one exists.
+    /// Optima table (TSV with `name` and `optimal_tour_length` or `best_known_cost` columns,
+    /// or `name<TAB>cost`). Defaults to DIR/optima.tsv, DIR/../optima.tsv, DIR/bks.tsv or
+    /// DIR/../bks.tsv, the first that exists.
     #[arg(long)]
     pub optima: Option<PathBuf>,
     #[arg(long, default_value_t = 0)]
@@ -39,6 +41,8 @@ pub struct BenchRow {
     pub gap_pct: Option<f64>,
     pub ms: f64,
     pub optimal_proven: bool,
+    /// TSPTW only: total lateness of the tour (0 = feasible).
+    pub late_s: Option<f64>,
 }
 
 pub fn run(args: TspBenchArgs) -> Result<(), Box<dyn std::error::Error>> {
@@ -67,32 +71,33 @@ pub fn run(args: TspBenchArgs) -> Result<(), Box<dyn std::error::Error>> {
 }
 
 fn default_optima(dir: &Path) -> Option<PathBuf> {
-    [dir.join("optima.tsv"), dir.join("../optima.tsv")]
+    ["optima.tsv", "../optima.tsv", "bks.tsv", "../bks.tsv"]
+        .map(|name| dir.join(name))
         .into_iter()
         .find(|p| p.is_file())
 }
 
-/// Every `.tsp` / `.atsp` file in `dir`, sorted by file name.
-pub fn read_dir(dir: &Path) -> Result<Vec<TsplibInstance>, Box<dyn std::error::Error>> {
+/// Every `.tsp` / `.atsp` / `.tsptw` file in `dir`, sorted by file name.
+pub fn read_dir(dir: &Path) -> Result<Vec<Problem>, Box<dyn std::error::Error>> {
     let mut paths = Vec::new();
     for entry in std::fs::read_dir(dir)? {
         let path = entry?.path();
         let ext = path.extension().and_then(|e| e.to_str());
-        if matches!(ext, Some("tsp" | "atsp")) {
+        if matches!(ext, Some("tsp" | "atsp" | "tsptw")) {
             paths.push(path);
         }
     }
     paths.sort();
     paths
         .iter()
-        .map(|p| read_instance(p).map_err(|e| format!("{}: {e}", p.display()).into()))
+        .map(|p| read_problem(p).map_err(|e| format!("{}: {e}", p.display()).into()))
         .collect()
 }
 
 /// Solves every instance at every budget, one after the other on this thread.
 pub fn bench(
     solver: &dyn TspSolver,
-    instances: &[TsplibInstance],
+    instances: &[Problem],
     budgets_ms: &[u64],
     seed: u64,
     optima: &BTreeMap<String, f64>,
@@ -112,6 +117,7 @@ pub fn bench(
                 gap_pct: optimum.map(|o| 100.0 * (report.cost - o) / o),
                 ms: report.ms,
                 optimal_proven: report.optimal_proven,
+                late_s: report.late_s,
             });
         }
     }
@@ -125,24 +131,27 @@ pub fn markdown(title: &str, rows: &[BenchRow]) -> String {
     let mut out = format!("tsp-bench: {title}\n");
     for &budget in &budgets {
         let _ = writeln!(out, "\n#### Budget {budget} ms\n");
-        out.push_str("| instance | n | optimum | cost | gap % | ms |\n");
-        out.push_str("| --- | ---: | ---: | ---: | ---: | ---: |\n");
+        out.push_str("| instance | n | optimum | cost | gap % | ms | late s |\n");
+        out.push_str("| --- | ---: | ---: | ---: | ---: | ---: | ---: |\n");
         for r in rows.iter().filter(|r| r.budget_ms == budget) {
             let _ = writeln!(
                 out,
-                "| {} | {} | {} | {} | {} | {:.1} |",
+                "| {} | {} | {} | {} | {} | {:.1} | {} |",
                 r.instance,
                 r.n,
                 r.optimum.map_or("-".into(), |o| o.to_string()),
                 r.cost,
                 r.gap_pct.map_or("-".into(), |g| format!("{g:.2}")),
-                r.ms
+                r.ms,
+                r.late_s.map_or("-".into(), |l| l.to_string()),
             );
         }
     }
     out.push_str("\n#### Summary\n\n");
-    out.push_str("| budget ms | instances | mean gap % | max gap % | at optimum | mean ms |\n");
-    out.push_str("| ---: | ---: | ---: | ---: | ---: | ---: |\n");
+    out.push_str(
+        "| budget ms | instances | mean gap % | max gap % | at optimum | mean ms | feasible |\n",
+    );
+    out.push_str("| ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
     for &budget in &budgets {
         out.push_str(&summary_line(budget, rows));
     }
@@ -161,8 +170,13 @@ fn summary_line(budget: u64, rows: &[BenchRow]) -> String {
         let max = gaps.iter().copied().fold(f64::MIN, f64::max);
         (format!("{:.2}", mean(&gaps)), format!("{max:.2}"))
     };
+    let timed: Vec<f64> = of_budget.iter().filter_map(|r| r.late_s).collect();
+    let feasible = match timed.len() {
+        0 => "-".to_string(),
+        k => format!("{}/{k}", timed.iter().filter(|&&l| l <= 0.0).count()),
+    };
     format!(
-        "| {budget} | {} | {mean_gap} | {max_gap} | {at_optimum}/{} | {:.1} |\n",
+        "| {budget} | {} | {mean_gap} | {max_gap} | {at_optimum}/{} | {:.1} | {feasible} |\n",
         of_budget.len(),
         gaps.len(),
         mean(&ms)
@@ -208,8 +222,8 @@ NODE_COORD_SECTION\n1 0 0\n2 0 10\n3 10 10\n4 10 0\nEOF\n";
     #[test]
     fn table_has_a_row_per_instance_and_budget_and_a_summary() {
         let instances = [
-            parse_instance(ATSP5).unwrap(),
-            parse_instance(TSP4).unwrap(),
+            parse_instance(ATSP5).unwrap().into(),
+            parse_instance(TSP4).unwrap().into(),
         ];
         // The optimum of `five` is 5; claim 4 to see a non-zero gap (25 %).
         let optima = BTreeMap::from([("five".to_string(), 4.0)]);

@@ -135,6 +135,13 @@ impl RouteInstance {
         })
     }
 
+    /// The departure from the station in Unix seconds: `date` and `departure_time` (UTC)
+    /// together, when both are known and valid.
+    pub fn departure_unix(&self) -> Option<i64> {
+        let (date, time) = (self.date.as_deref()?, self.departure_time.as_deref()?);
+        crate::domain::time::parse_challenge_timestamp(&format!("{date} {time}")).ok()
+    }
+
     /// All nodes, station first.
     pub fn nodes(&self) -> &[Stop] {
         &self.nodes

@@ -93,6 +93,22 @@ pub fn civil_from_days(days: i64) -> (i64, i64, i64) {
     (year, month, day)
 }
 
+/// Unix seconds -> `YYYY-MM-DD` and `hh:mm:ss` (UTC), the challenge's date and time fields.
+pub fn date_and_time_of_day(unix: i64) -> (String, String) {
+    let (days, secs) = (unix.div_euclid(86_400), unix.rem_euclid(86_400));
+    let (y, m, d) = civil_from_days(days);
+    (
+        format!("{y:04}-{m:02}-{d:02}"),
+        format!("{:02}:{:02}:{:02}", secs / 3600, secs / 60 % 60, secs % 60),
+    )
+}
+
+/// Unix seconds -> `YYYY-MM-DDThh:mm:ssZ` (RFC 3339, UTC).
+pub fn format_rfc3339(unix: i64) -> String {
+    let (date, time) = date_and_time_of_day(unix);
+    format!("{date}T{time}Z")
+}
+
 /// `YYYY-MM-DDThh:mm:ss[.frac](Z|±hh:mm)` -> Unix seconds (the fraction dropped).
 pub fn parse_rfc3339(text: &str) -> Result<i64, TimeError> {
     let malformed = || TimeError::Malformed {
@@ -352,5 +368,15 @@ mod tests {
         assert_eq!(civil_from_days(11_016), (2000, 2, 29));
         assert_eq!(days_in_month(2100, 2), 28);
         assert_eq!(days_in_month(2400, 2), 29);
+    }
+
+    #[test]
+    fn formatting_round_trips_through_the_parsers() {
+        for text in ["2018-07-27T15:42:12Z", "1969-12-31T23:59:59Z", "2024-02-29T00:00:00Z"] {
+            let unix = parse_rfc3339(text).unwrap();
+            assert_eq!(format_rfc3339(unix), text);
+            let (date, time) = date_and_time_of_day(unix);
+            assert_eq!(parse_challenge_timestamp(&format!("{date} {time}")), Ok(unix));
+        }
     }
 }

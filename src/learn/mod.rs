@@ -6,7 +6,8 @@
 //! - [`stage1`], [`features`]: the zone order (distance, markov, markov+distance, sop) and
 //!   its features from a station's model;
 //! - [`stage2`]: the stop order with zone-order penalties and its features;
-//! - [`router`]: both stages for one route instance;
+//! - [`router`]: both stages for one route instance; [`timing`]: its service times and
+//!   time windows for stage 2 and the schedule;
 //! - [`weights`], [`model`]: the learned weights and the versioned JSON model artifact;
 //! - [`training`]: one station's training ([`train_station`]), a model from station
 //!   results ([`assemble_model`]); its parts: [`options`] and [`bounds`] (every knob and
@@ -32,6 +33,7 @@ pub mod solve;
 pub mod split;
 pub mod stage1;
 pub mod stage2;
+pub mod timing;
 pub mod training;
 mod validation;
 pub mod weights;
@@ -46,7 +48,10 @@ pub use model::{routes_by_station, Model, ModelError, ModelParams, StationModel,
 pub use options::{Stage1Setting, Stage2Setting, TrainOptions, Validation, TRAIN_ITERATIONS};
 pub use progress::{NoProgress, Phase, Progress, StationProgress, Totals};
 pub use protocol::{HeldOutRoute, MethodSpec, TrainingLabels};
-pub use router::{RouteOptions, RoutePlan, RouteWarning, Router, StopMethod, ZoneDirection};
+pub use router::{
+    RouteOptions, RoutePlan, RouteWarning, Router, StopMethod, ZoneDirection, MAX_LATE_WARNINGS,
+};
+pub use timing::{RouteTiming, WindowMode};
 pub use solve::SolveBudget;
 pub use split::{chronological_cut, split_routes, Split, SplitSpec};
 pub use stage1::ZoneMethod;

@@ -5,13 +5,14 @@ use super::error::LearnError;
 use super::features::zone_features;
 use super::instance::{InstanceZones, TravelTimes};
 use super::model::{Model, StationModel};
-use super::solve::{solve_tour, SolveBudget};
+use super::solve::{solve_timed_tour, solve_tour, SolveBudget};
 use super::stage1::ZoneMethod;
 use super::stage2::{travel_costs, ClassCounts, ZoneOrderIndex};
+use super::timing::{RouteTiming, WindowMode};
 use super::weights::Weights;
 use crate::domain::{RouteInstance, ZoneId};
 use crate::rng::derive_seed;
-use crate::tsp::TspSolver;
+use crate::tsp::{Schedule, TspSolver};
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -65,6 +66,9 @@ pub struct RouteOptions {
     pub seed: u64,
     #[serde(default)]
     pub direction: ZoneDirection,
+    /// Stage 2 (and `travel_time` routing) keeps the stops' windows, or ignores them.
+    #[serde(default)]
+    pub time_windows: WindowMode,
 }
 
 /// TSP iterations (ILS kicks) per routing call by default: deterministic, about 18 ms per
@@ -88,6 +92,7 @@ impl Default for RouteOptions {
             },
             seed: 0,
             direction: ZoneDirection::default(),
+            time_windows: WindowMode::default(),
         }
     }
 }
@@ -111,7 +116,17 @@ pub enum RouteWarning {
         missing: Vec<String>,
         unknown: Vec<String>,
     },
+    /// Stops have time windows but the route no departure time: the windows were ignored.
+    WindowsWithoutDeparture,
+    /// A stop reached after its window's end (one warning each, the first
+    /// [`MAX_LATE_WARNINGS`] in route order).
+    LateStop { stop: String, late_s: f64 },
+    /// How many late stops the warnings above do not name.
+    MoreLateStops { count: usize },
 }
+
+/// Late stops named one warning each; the rest are counted in one more.
+pub const MAX_LATE_WARNINGS: usize = 10;
 
 impl std::fmt::Display for RouteWarning {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -137,6 +152,16 @@ impl std::fmt::Display for RouteWarning {
                 f,
                 "given zone order misses {missing:?} (appended) and names unknown zones {unknown:?}"
             ),
+            RouteWarning::WindowsWithoutDeparture => write!(
+                f,
+                "stops have time windows but the route has no departure time: windows ignored"
+            ),
+            RouteWarning::LateStop { stop, late_s } => {
+                write!(f, "stop `{stop}` is reached {late_s:.0} s after its time window ends")
+            }
+            RouteWarning::MoreLateStops { count } => {
+                write!(f, "{count} more stop(s) are reached after their time window ends")
+            }
         }
     }
 }
@@ -155,6 +180,9 @@ pub struct RoutePlan {
     /// Travel time of the closed tour in seconds (great-circle over the model's speed when
     /// the route has no matrix).
     pub travel_time_s: f64,
+    /// When each node of `order` is reached and left, and the return (seconds after the
+    /// departure; windows count only when the route has a departure time).
+    pub schedule: Schedule,
     pub warnings: Vec<RouteWarning>,
 }
 
@@ -180,11 +208,18 @@ impl<'a> Router<'a> {
         let mut warnings = zone_warnings(instance, &zones);
         let station = self.model.stations.get(&instance.station.code);
         let travel = TravelTimes::new(instance, self.model.params.speed_mps);
+        let timing = RouteTiming::new(instance, &travel)?;
+        if timing.windows_without_departure {
+            warnings.push(RouteWarning::WindowsWithoutDeparture);
+        }
+        let windows = timing.for_solver(options.time_windows);
         let (order, zone_tour, counts) = match &options.stops {
             StopMethod::TravelTime => {
                 let costs = travel_costs(&travel)?;
                 let seed = derive_seed(options.seed, 2);
-                let order = solve_tour(self.solver, &costs, &options.budget, cancel, seed, None)?;
+                let budget = &options.budget;
+                let order =
+                    solve_timed_tour(self.solver, &costs, windows, budget, cancel, seed, None)?;
                 (order, Vec::new(), None)
             }
             stops => {
@@ -199,6 +234,7 @@ impl<'a> Router<'a> {
                     travel: &travel,
                     zones: &zones,
                     weights: &w,
+                    windows,
                     options,
                     cancel,
                 };
@@ -207,8 +243,11 @@ impl<'a> Router<'a> {
             }
         };
         let name = |z: usize| zones.names()[z].clone();
+        let schedule = timing.windows.schedule(&order);
+        late_warnings(instance, &schedule, &mut warnings);
         Ok(RoutePlan {
             travel_time_s: travel.tour_seconds(&order),
+            schedule,
             zone_sequence: zones.sequence(&order).into_iter().map(name).collect(),
             zone_order: zone_tour.into_iter().map(name).collect(),
             class_counts: counts,
@@ -301,6 +340,7 @@ struct Stage2<'r, 'a> {
     travel: &'r TravelTimes,
     zones: &'r InstanceZones,
     weights: &'r [f64; 7],
+    windows: Option<&'r crate::tsp::TimeWindows>,
     options: &'r RouteOptions,
     cancel: Option<&'r Arc<AtomicBool>>,
 }
@@ -347,7 +387,8 @@ impl Stage2<'_, '_> {
         // Both directions use the same seed: the comparison is between tours, not seeds.
         let seed = derive_seed(self.options.seed, 2);
         let budget = &self.options.budget;
-        let order = solve_tour(self.router.solver, &costs, budget, self.cancel, seed, None)?;
+        let (solver, cancel) = (self.router.solver, self.cancel);
+        let order = solve_timed_tour(solver, &costs, self.windows, budget, cancel, seed, None)?;
         Ok(Stage2Plan {
             counts: index.class_counts(&order),
             objective: costs.tour_cost(&order),
@@ -355,6 +396,22 @@ impl Stage2<'_, '_> {
             order,
             zone_tour,
         })
+    }
+}
+
+/// One warning per late stop in route order, up to [`MAX_LATE_WARNINGS`], then the count.
+fn late_warnings(instance: &RouteInstance, schedule: &Schedule, warnings: &mut Vec<RouteWarning>) {
+    let late: Vec<_> = schedule.visits.iter().filter(|v| v.late_s > 0.0).collect();
+    for visit in late.iter().take(MAX_LATE_WARNINGS) {
+        warnings.push(RouteWarning::LateStop {
+            stop: instance.nodes()[visit.node].id.clone(),
+            late_s: visit.late_s,
+        });
+    }
+    if late.len() > MAX_LATE_WARNINGS {
+        warnings.push(RouteWarning::MoreLateStops {
+            count: late.len() - MAX_LATE_WARNINGS,
+        });
     }
 }
 

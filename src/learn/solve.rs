@@ -1,7 +1,7 @@
 //! One TSP call as routing and training make it: a serialisable budget, the learning
 //! code's conventions for tiny tours and warm starts.
 
-use crate::tsp::{Budget, CostMatrix, SolveRequest, TspError, TspSolver};
+use crate::tsp::{Budget, CostMatrix, SolveRequest, TimeWindows, TspError, TspSolver};
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -39,6 +39,19 @@ pub(crate) fn solve_tour(
     seed: u64,
     warm: Option<&[usize]>,
 ) -> Result<Vec<usize>, TspError> {
+    solve_timed_tour(solver, costs, None, budget, cancel, seed, warm)
+}
+
+/// [`solve_tour`] keeping time windows (see [`crate::tsp::windows`]) when given.
+pub(crate) fn solve_timed_tour(
+    solver: &dyn TspSolver,
+    costs: &CostMatrix,
+    windows: Option<&TimeWindows>,
+    budget: &SolveBudget,
+    cancel: Option<&Arc<AtomicBool>>,
+    seed: u64,
+    warm: Option<&[usize]>,
+) -> Result<Vec<usize>, TspError> {
     let n = costs.n();
     if n <= 2 {
         return Ok((0..n).collect());
@@ -46,6 +59,9 @@ pub(crate) fn solve_tour(
     let mut request = SolveRequest::new(costs, budget.to_budget(cancel), seed);
     if let Some(tour) = warm.filter(|t| crate::tsp::is_valid_tour(t, n)) {
         request = request.warm(tour);
+    }
+    if let Some(w) = windows {
+        request = request.with_windows(w);
     }
     Ok(solver.solve(&request)?.tour)
 }

@@ -6,7 +6,9 @@ use super::engine::{Method, RouteSettings, Transitions};
 use super::error::ApiError;
 use super::extract::{whole_numbers, whole_u64};
 use crate::domain::error::Place;
-use crate::domain::time::parse_rfc3339;
+use crate::domain::time::{date_and_time_of_day, format_rfc3339, parse_rfc3339};
+use crate::learn::WindowMode;
+use crate::tsp::Visit;
 use crate::domain::{DomainError, RouteInstance, Station, Stop, TravelMatrix};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
@@ -20,6 +22,9 @@ pub struct RouteRequest {
     /// Echoed in logs; `request` when absent.
     #[serde(default)]
     pub route_id: Option<String>,
+    /// RFC 3339; needed when a stop has a time window.
+    #[serde(default)]
+    pub departure_time: Option<String>,
     pub station: StationDto,
     pub stops: Vec<StopDto>,
     /// A matrix in node order (station, then stops) or the challenge's map of maps.
@@ -72,6 +77,8 @@ pub struct RouteOptionsDto {
     pub time_budget_ms: Option<u64>,
     #[serde(default, deserialize_with = "whole_u64")]
     pub seed: Option<u64>,
+    #[serde(default)]
+    pub time_windows: Option<String>,
 }
 
 /// Most solver iterations a request may ask for; the time cap bounds the work anyway, this
@@ -124,8 +131,30 @@ impl TryFrom<RouteRequest> for RouteInstance {
             }
             None => None,
         };
+        let departure = match &request.departure_time {
+            Some(text) => Some(
+                parse_rfc3339(text)
+                    .map_err(|err| ApiError::invalid("departure_time", err.to_string()))?,
+            ),
+            None => None,
+        };
+        if departure.is_none() {
+            if let Some(i) = stops.iter().position(|s| s.time_window.is_some()) {
+                return Err(ApiError::invalid(
+                    "departure_time",
+                    format!("stops[{i}] has a time_window: the route needs a departure_time"),
+                ));
+            }
+        }
         let route_id = request.route_id.clone().unwrap_or_else(|| "request".into());
-        RouteInstance::new(route_id, station, stops, travel).map_err(refused)
+        let mut instance = RouteInstance::new(route_id, station, stops, travel).map_err(refused)?;
+        // The domain keeps the departure as the challenge does: a UTC date and time of day.
+        if let Some(unix) = departure {
+            let (date, time) = date_and_time_of_day(unix);
+            instance.date = Some(date);
+            instance.departure_time = Some(time);
+        }
+        Ok(instance)
     }
 }
 
@@ -379,6 +408,16 @@ fn route_options(
         iterations,
         time_budget: Duration::from_millis(budget_ms),
         seed: dto.seed.unwrap_or(0),
+        time_windows: match dto.time_windows.as_deref() {
+            None | Some("soft") => WindowMode::Soft,
+            Some("ignore") => WindowMode::Ignore,
+            Some(other) => {
+                return Err(ApiError::invalid(
+                    "options.time_windows",
+                    format!("unknown mode `{other}` (expected soft or ignore)"),
+                ))
+            }
+        },
     };
     Ok((options, warnings))
 }
@@ -393,6 +432,40 @@ pub struct RouteResponse {
     pub model_version: Option<i64>,
     pub solve_ms: f64,
     pub warnings: Vec<String>,
+    pub schedule: Vec<ScheduleEntry>,
+    pub duration_s: f64,
+    pub late_stops: usize,
+    pub total_late_s: f64,
+}
+
+/// One node's times (`openapi.yaml`, `ScheduleEntry`).
+#[derive(Debug, Clone, Serialize)]
+pub struct ScheduleEntry {
+    pub id: String,
+    pub arrival_s: f64,
+    pub wait_s: f64,
+    pub departure_s: f64,
+    pub late_s: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub arrival: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub departure: Option<String>,
+}
+
+impl ScheduleEntry {
+    /// The entry of `visit` at node `id`; RFC 3339 times when the departure is known.
+    pub fn new(id: String, visit: &Visit, departure_unix: Option<i64>) -> Self {
+        let at = |s: f64| departure_unix.map(|t0| format_rfc3339(t0 + s.round() as i64));
+        ScheduleEntry {
+            id,
+            arrival_s: visit.arrival_s,
+            wait_s: visit.wait_s,
+            departure_s: visit.departure_s,
+            late_s: visit.late_s,
+            arrival: at(visit.arrival_s),
+            departure: at(visit.departure_s),
+        }
+    }
 }
 
 // ---------- POST /routes ----------

@@ -11,10 +11,10 @@ use crate::data::dataset::{dataset_from_parts, DataFile, Dataset};
 use crate::data::travel_times_from_value;
 use crate::domain::{HistoricalRoute, RouteInstance, TravelMatrix, ZoneId};
 use crate::learn::{
-    self, ModelParams, Router, StationResult, StopMethod, TrainOptions, ZoneMethod,
+    self, ModelParams, Router, StationResult, StopMethod, TrainOptions, WindowMode, ZoneMethod,
 };
 use crate::service::store::HistoryRecord;
-use crate::tsp::{DefaultSolver, Solution, SolveRequest, TspError, TspSolver};
+use crate::tsp::{DefaultSolver, Schedule, Solution, SolveRequest, TspError, TspSolver};
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -76,6 +76,8 @@ pub struct RouteSettings {
     /// between runs.
     pub time_budget: Duration,
     pub seed: u64,
+    /// Keep the stops' time windows (`soft`) or order as if there were none.
+    pub time_windows: WindowMode,
 }
 
 /// The warning a route gets when the time cap, not the iteration budget, ended a solve.
@@ -101,6 +103,8 @@ pub struct RouteOutcome {
     pub zone_sequence: Vec<ZoneId>,
     pub total_travel_time_s: f64,
     pub transitions: Transitions,
+    /// When each node of `sequence` is reached, and the return (see [`learn::RoutePlan`]).
+    pub schedule: Schedule,
     pub warnings: Vec<String>,
 }
 
@@ -206,6 +210,7 @@ impl LearnEngine {
             },
             seed: options.seed,
             direction: default.direction,
+            time_windows: options.time_windows,
         }
     }
 }
@@ -349,6 +354,7 @@ impl RouteEngine for LearnEngine {
         let count = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
         Ok(RouteOutcome {
             sequence: plan.order,
+            schedule: plan.schedule,
             zone_sequence: plan.zone_sequence,
             total_travel_time_s: plan.travel_time_s,
             transitions: Transitions {

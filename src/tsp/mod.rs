@@ -9,12 +9,14 @@ mod exact;
 mod ils;
 mod local_search;
 mod neighbors;
+pub mod windows;
 
 pub use construct::Construction;
 pub use exact::{HeldKarp, HELD_KARP_MAX_N};
 pub use ils::{IlsConfig, IteratedLocalSearch, DEFAULT_ITERATIONS, MAX_MARGIN_DOUBLINGS};
 pub use local_search::MoveSet;
 pub use neighbors::Neighbors;
+pub use windows::{Schedule, TimeWindows, Visit, WindowSearch, WindowSearchConfig};
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -142,6 +144,9 @@ pub struct SolveRequest<'a> {
     pub seed: u64,
     /// A tour to start from (a permutation of 0..n starting at 0), e.g. last epoch's prediction.
     pub warm_start: Option<&'a [usize]>,
+    /// Time windows to keep (first the tour's time warp, then its cost, is minimised).
+    /// Solvers that know nothing of windows ignore them; [`DefaultSolver`] keeps them.
+    pub windows: Option<&'a TimeWindows>,
 }
 
 impl<'a> SolveRequest<'a> {
@@ -151,11 +156,17 @@ impl<'a> SolveRequest<'a> {
             budget,
             seed,
             warm_start: None,
+            windows: None,
         }
     }
 
     pub fn warm(mut self, tour: &'a [usize]) -> Self {
         self.warm_start = Some(tour);
+        self
+    }
+
+    pub fn with_windows(mut self, windows: &'a TimeWindows) -> Self {
+        self.windows = Some(windows);
         self
     }
 }
@@ -190,6 +201,16 @@ pub enum TspError {
     Empty,
     #[error("exact solver takes at most {max} nodes, got {n}")]
     TooLargeForExact { n: usize, max: usize },
+    #[error("time windows for {n} nodes need {n} service times and windows, got {service} and {windows}")]
+    WindowsShape {
+        n: usize,
+        service: usize,
+        windows: usize,
+    },
+    #[error("node {node}: service time or time window is not a valid interval")]
+    BadWindow { node: usize },
+    #[error("travel times must be non-negative")]
+    NegativeTime,
 }
 
 /// The one solver interface the rest of routelore calls. Implementations are pure
@@ -199,12 +220,14 @@ pub trait TspSolver: Send + Sync {
 }
 
 /// The solver routelore uses: n <= 3 trivially, n <= [`DefaultSolver::exact_max_n`] by
-/// Held-Karp (proven optimal), larger n by [`IteratedLocalSearch`].
+/// Held-Karp (proven optimal), larger n by [`IteratedLocalSearch`]; with time windows that
+/// constrain something, [`WindowSearch`] over those.
 #[derive(Debug, Clone)]
 pub struct DefaultSolver {
     /// Largest n solved exactly (at most [`HELD_KARP_MAX_N`]); 12 by default (< 1 ms).
     pub exact_max_n: usize,
     pub ils: IteratedLocalSearch,
+    pub windows: WindowSearchConfig,
 }
 
 impl Default for DefaultSolver {
@@ -212,6 +235,7 @@ impl Default for DefaultSolver {
         DefaultSolver {
             exact_max_n: 12,
             ils: IteratedLocalSearch::default(),
+            windows: WindowSearchConfig::default(),
         }
     }
 }
@@ -219,6 +243,14 @@ impl Default for DefaultSolver {
 impl TspSolver for DefaultSolver {
     fn solve(&self, request: &SolveRequest<'_>) -> Result<Solution, TspError> {
         let n = check_request(request)?;
+        if request.windows.is_some_and(TimeWindows::constrains) {
+            // The search calls `self` back without the windows for its first phase.
+            let search = WindowSearch {
+                base: self,
+                config: self.windows.clone(),
+            };
+            return search.solve(request);
+        }
         if n <= self.exact_max_n.min(HELD_KARP_MAX_N) {
             HeldKarp.solve(request)
         } else {

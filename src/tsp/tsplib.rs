@@ -17,6 +17,9 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use thiserror::Error;
 
+mod tsptw;
+pub use tsptw::{parse_tsptw, read_tsptw, TsptwInstance};
+
 /// Symmetric (`TSP`) or asymmetric (`ATSP`) problem.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ProblemKind {
@@ -254,8 +257,8 @@ pub fn parse_optima(text: &str) -> Result<BTreeMap<String, f64>, TsplibError> {
     };
     let columns: Vec<&str> = first.split('\t').map(str::trim).collect();
     let position = |name: &str| columns.iter().position(|c| c.eq_ignore_ascii_case(name));
-    let (name_col, cost_col, header_row) = match (position("name"), position("optimal_tour_length"))
-    {
+    let cost = position("optimal_tour_length").or_else(|| position("best_known_cost"));
+    let (name_col, cost_col, header_row) = match (position("name"), cost) {
         (Some(n), Some(c)) => (n, c, true),
         _ => (0, 1, false),
     };
@@ -562,8 +565,10 @@ struct RawFile<'a> {
 }
 
 /// Sections whose lines are data; any other line after a section ends it.
-const SECTIONS: [&str; 6] = [
+const SECTIONS: [&str; 8] = [
     NODE_COORD_SECTION,
+    tsptw::TIME_WINDOW_SECTION,
+    tsptw::SERVICE_TIME_SECTION,
     EDGE_WEIGHT_SECTION,
     TOUR_SECTION,
     "DISPLAY_DATA_SECTION",

@@ -2,7 +2,7 @@
 //! the blocking pool, and the active model read once per request.
 
 use crate::service::dto::{
-    BatchEntry, BatchRequest, BatchResponse, RouteRequest, RouteResponse, ValidRoute,
+    BatchEntry, BatchRequest, BatchResponse, RouteRequest, RouteResponse, ScheduleEntry, ValidRoute,
 };
 use crate::service::engine::{EngineError, RouteOutcome};
 use crate::service::error::ApiError;
@@ -259,7 +259,20 @@ async fn solve(
         .ok_or_else(|| ApiError::Internal("engine returned a node outside the route".into()))?;
     let mut all_warnings = warnings;
     all_warnings.extend(outcome.warnings);
+    let departure = instance.departure_unix();
+    let plan = &outcome.schedule;
+    let schedule = plan
+        .visits
+        .iter()
+        .chain([&plan.back])
+        .map(|v| nodes.get(v.node).map(|s| ScheduleEntry::new(s.id.clone(), v, departure)))
+        .collect::<Option<Vec<_>>>()
+        .ok_or_else(|| ApiError::Internal("schedule names a node outside the route".into()))?;
     Ok(RouteResponse {
+        schedule,
+        duration_s: plan.duration_s,
+        late_stops: plan.late_stops,
+        total_late_s: plan.total_late_s,
         sequence,
         zone_sequence: outcome.zone_sequence,
         total_travel_time_s: outcome.total_travel_time_s,

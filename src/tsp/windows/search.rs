@@ -1,0 +1,591 @@
+//! The search with time windows: lexicographic (time warp, then cost) iterated local search.
+//!
+//! Phase 1 is the plain solver on the cost alone (so a route whose cost-best tour already
+//! keeps every window is answered exactly as without windows). When that tour has time
+//! warp, phase 2 starts from the better (lexicographically) of that tour and the stops in
+//! order of their windows' ends, and improves it with
+//! - relocation: a segment of 1..=3 nodes moved to any other place, forward or backward;
+//! - 2-opt: a path of up to [`WindowSearchConfig::max_reversal`] nodes reversed;
+//!
+//! each move priced in O(1) from prefix and suffix time-warp summaries per position
+//! ([`super::segment`]) and pieces grown one node at a time while scanning the positions,
+//! plus prefix sums of the arc costs in both directions. A forward relocation scan stops
+//! once the part of the tour before the insertion point has more warp than the whole
+//! current tour (warp never shrinks as a sequence grows), a backward one likewise for the
+//! part after it. Kicks are segment swaps; acceptance is the plain solver's
+//! record-to-record rule on the lexicographic objective.
+
+use super::segment::Segment;
+use super::TimeWindows;
+use crate::tsp::{Budget, CostMatrix, Solution, SolveRequest, SolveStats, TspError, TspSolver};
+use rand::Rng as _;
+use std::collections::VecDeque;
+use std::time::{Duration, Instant};
+
+/// Knobs of [`WindowSearch`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct WindowSearchConfig {
+    /// Longest path a 2-opt move reverses.
+    pub max_reversal: usize,
+    /// Longest segment a kick moves.
+    pub kick_max_segment: usize,
+    /// Share of a deadline budget phase 1 (cost alone) may use.
+    pub cost_phase_share: f64,
+    /// Record-to-record margin in mean arc costs (as [`crate::tsp::IlsConfig::accept_margin`]).
+    pub accept_margin: f64,
+    /// Phase-2 kicks when the budget sets no limit.
+    pub default_iterations: u64,
+}
+
+impl Default for WindowSearchConfig {
+    fn default() -> Self {
+        WindowSearchConfig {
+            max_reversal: 40,
+            kick_max_segment: 8,
+            cost_phase_share: 0.2,
+            accept_margin: 0.3,
+            default_iterations: crate::tsp::DEFAULT_ITERATIONS,
+        }
+    }
+}
+
+/// Solves a request with [`SolveRequest::windows`] by the two phases above; without
+/// windows (or with windows that constrain nothing) it is `base` alone.
+#[derive(Clone)]
+pub struct WindowSearch<'b> {
+    pub base: &'b dyn TspSolver,
+    pub config: WindowSearchConfig,
+}
+
+impl TspSolver for WindowSearch<'_> {
+    fn solve(&self, request: &SolveRequest<'_>) -> Result<Solution, TspError> {
+        let started = Instant::now();
+        let n = crate::tsp::check_request(request)?;
+        let Some(w) = request.windows.filter(|w| w.constrains()) else {
+            return self.base.solve(request);
+        };
+        if w.n() != n {
+            return Err(TspError::WindowsShape {
+                n,
+                service: w.n(),
+                windows: w.n(),
+            });
+        }
+        let (phase1, phase2) = split_budget(&request.budget, self.config.cost_phase_share);
+        let first = self.base.solve(&SolveRequest {
+            windows: None,
+            budget: phase1,
+            ..request.clone()
+        })?;
+        let mut state = State::new(request.costs, w, &first.tour, self.config.max_reversal);
+        if state.warp <= WARP_EPS || n <= 2 || phase2.expired() {
+            return Ok(first);
+        }
+        let by_close = order_by_close(w);
+        let candidate = State::new(request.costs, w, &by_close, self.config.max_reversal);
+        if candidate.better_than(state.warp, state.cost) {
+            state = candidate;
+        }
+        let mut run = Run {
+            config: &self.config,
+            budget: &phase2,
+            rng: crate::rng::seeded(crate::rng::derive_seed(request.seed, 7)),
+            iterations: 0,
+        };
+        let stopped_by_budget = run.search(&mut state);
+        let tour = state.tour;
+        Ok(Solution {
+            cost: request.costs.tour_cost(&tour),
+            tour,
+            stats: SolveStats {
+                iterations: first.stats.iterations + run.iterations,
+                elapsed: started.elapsed(),
+                stopped_by_budget: stopped_by_budget || first.stats.stopped_by_budget,
+                proven_optimal: false,
+            },
+        })
+    }
+}
+
+/// Lateness below this many seconds is rounding, not lateness.
+const WARP_EPS: f64 = 1e-6;
+
+/// The budgets of the two phases: an iteration limit applies to each in full (phase 1 is
+/// then exactly the windowless solve), a deadline is shared.
+fn split_budget(budget: &Budget, share: f64) -> (Budget, Budget) {
+    let mut first = budget.clone();
+    if let Some(deadline) = budget.deadline {
+        let left = deadline.saturating_duration_since(Instant::now());
+        first.deadline = Some(Instant::now() + Duration::from_secs_f64(left.as_secs_f64() * share));
+    }
+    (first, budget.clone())
+}
+
+/// The depot, then the other nodes by the end of their window (then its start, then id).
+fn order_by_close(w: &TimeWindows) -> Vec<usize> {
+    let mut rest: Vec<usize> = (1..w.n()).collect();
+    rest.sort_by(|&a, &b| {
+        w.close[a]
+            .total_cmp(&w.close[b])
+            .then(w.open[a].total_cmp(&w.open[b]))
+            .then(a.cmp(&b))
+    });
+    std::iter::once(0).chain(rest).collect()
+}
+
+/// A tour (a path from the depot at position 0; the return is implicit) with everything
+/// moves are priced from.
+struct State<'a> {
+    w: &'a TimeWindows,
+    c: &'a CostMatrix,
+    n: usize,
+    tour: Vec<usize>,
+    pos: Vec<usize>,
+    /// `fwd[k]`: the departure and `tour[1..=k]`.
+    fwd: Vec<Segment>,
+    /// `bwd[k]`: `tour[k..]` and the return (`bwd[n]` is the return alone).
+    bwd: Vec<Segment>,
+    /// `cf[k]`: cost of the path `tour[0..=k]`; `cb[k]`: of the same path driven backwards.
+    cf: Vec<f64>,
+    cb: Vec<f64>,
+    warp: f64,
+    cost: f64,
+    cost_eps: f64,
+    /// [`WindowSearchConfig::max_reversal`].
+    max_reversal: usize,
+    queue: VecDeque<usize>,
+    queued: Vec<bool>,
+}
+
+/// An improving move found by a scan.
+#[derive(Debug, Clone, Copy)]
+enum Move {
+    /// The segment at positions `i..i + len` goes after position `j` (`j` outside it).
+    Relocate { i: usize, len: usize, j: usize },
+    /// Positions `i..=j` reversed.
+    Reverse { i: usize, j: usize },
+}
+
+impl<'a> State<'a> {
+    fn new(c: &'a CostMatrix, w: &'a TimeWindows, tour: &[usize], max_reversal: usize) -> Self {
+        let n = tour.len();
+        let mean = if n > 1 {
+            c.as_slice().iter().map(|x| x.abs()).sum::<f64>() / (n * n) as f64
+        } else {
+            1.0
+        };
+        let mut s = State {
+            w,
+            c,
+            n,
+            tour: tour.to_vec(),
+            pos: vec![0; n],
+            fwd: vec![Segment::departure(); n],
+            bwd: vec![Segment::arrival(w); n + 1],
+            cf: vec![0.0; n],
+            cb: vec![0.0; n],
+            warp: 0.0,
+            cost: 0.0,
+            cost_eps: 1e-9 * mean.max(1e-9),
+            max_reversal,
+            queue: VecDeque::with_capacity(n),
+            queued: vec![false; n],
+        };
+        s.rebuild(1, n - 1);
+        s
+    }
+
+    /// Node at position k, the return (the depot) at k = n.
+    #[inline]
+    fn at(&self, k: usize) -> usize {
+        if k >= self.n {
+            0
+        } else {
+            self.tour[k]
+        }
+    }
+
+    #[inline]
+    fn arc(&self, a: usize, b: usize) -> f64 {
+        self.c.cost(a, b)
+    }
+
+    /// Recomputes the summaries after positions `lo..=hi` changed.
+    fn rebuild(&mut self, lo: usize, hi: usize) {
+        let n = self.n;
+        for k in lo..n {
+            self.pos[self.tour[k]] = k;
+        }
+        self.pos[self.tour[0]] = 0;
+        for k in lo.max(1)..n {
+            self.fwd[k] = self.fwd[k - 1].join(&Segment::node(self.w, self.tour[k]), self.w);
+            self.cf[k] = self.cf[k - 1] + self.arc(self.tour[k - 1], self.tour[k]);
+            self.cb[k] = self.cb[k - 1] + self.arc(self.tour[k], self.tour[k - 1]);
+        }
+        for k in (1..=hi.min(n - 1)).rev() {
+            self.bwd[k] = Segment::node(self.w, self.tour[k]).join(&self.bwd[k + 1], self.w);
+        }
+        self.warp = self.fwd[n - 1].join(&self.bwd[n], self.w).warp;
+        self.cost = self.cf[n - 1] + self.arc(self.tour[n - 1], self.tour[0]);
+    }
+
+    fn restore(&mut self, tour: &[usize]) {
+        self.tour.copy_from_slice(tour);
+        self.rebuild(1, self.n - 1);
+    }
+
+    #[inline]
+    fn better_than(&self, warp: f64, cost: f64) -> bool {
+        lex_better(self.warp, self.cost, warp, cost, self.cost_eps)
+    }
+
+    fn activate(&mut self, v: usize) {
+        if v != 0 && !self.queued[v] {
+            self.queued[v] = true;
+            self.queue.push_back(v);
+        }
+    }
+
+    /// Local search until no active node improves; false if the budget ran out.
+    fn optimize(&mut self, budget: &Budget) -> bool {
+        let mut polls = 0u32;
+        while let Some(v) = self.queue.pop_front() {
+            self.queued[v] = false;
+            polls += 1;
+            if polls % 4 == 0 && budget.expired() {
+                return false;
+            }
+            if let Some(m) = self.best_move(self.pos[v]) {
+                self.apply(m);
+                self.activate(v);
+            }
+        }
+        true
+    }
+
+    /// The best improving move that starts or ends at position `i` (none if none improves).
+    fn best_move(&self, i: usize) -> Option<Move> {
+        let mut best = (self.warp, self.cost, None);
+        for len in 1..=3 {
+            if i + len > self.n {
+                break;
+            }
+            self.scan_forward(i, len, &mut best);
+            self.scan_backward(i, len, &mut best);
+        }
+        self.scan_reversals_from(i, &mut best);
+        self.scan_reversals_to(i, &mut best);
+        best.2
+    }
+
+    #[inline]
+    fn offer(&self, best: &mut (f64, f64, Option<Move>), warp: f64, cost: f64, m: Move) {
+        if lex_better(warp, cost, best.0, best.1, self.cost_eps) {
+            *best = (warp, cost, Some(m));
+        }
+    }
+
+    /// The segment at positions `i..i + len`.
+    fn segment(&self, i: usize, len: usize) -> Segment {
+        let mut seg = Segment::node(self.w, self.tour[i]);
+        for k in i + 1..i + len {
+            seg = seg.join(&Segment::node(self.w, self.tour[k]), self.w);
+        }
+        seg
+    }
+
+    /// Moves the segment `i..i + len` after a later position j.
+    fn scan_forward(&self, i: usize, len: usize, best: &mut (f64, f64, Option<Move>)) {
+        let w = self.w;
+        let seg = self.segment(i, len);
+        let (p, s0, s1, q) = (self.at(i - 1), self.at(i), self.at(i + len - 1), self.at(i + len));
+        let removed = self.arc(p, q) - self.arc(p, s0) - self.arc(s1, q);
+        let mut partial = self.fwd[i - 1];
+        for j in i + len..self.n {
+            let x = self.tour[j];
+            partial = partial.join(&Segment::node(w, x), w);
+            if partial.warp > self.warp + WARP_EPS {
+                break;
+            }
+            let y = self.at(j + 1);
+            let cost = self.cost + removed - self.arc(x, y) + self.arc(x, s0) + self.arc(s1, y);
+            if self.warp <= WARP_EPS && cost >= best.1 - self.cost_eps {
+                continue;
+            }
+            let warp = partial.join(&seg, w).join(&self.bwd[j + 1], w).warp;
+            self.offer(best, warp, cost, Move::Relocate { i, len, j });
+        }
+    }
+
+    /// Moves the segment `i..i + len` after an earlier position j (`j + 1 < i`).
+    fn scan_backward(&self, i: usize, len: usize, best: &mut (f64, f64, Option<Move>)) {
+        let w = self.w;
+        let seg = self.segment(i, len);
+        let (p, s0, s1, q) = (self.at(i - 1), self.at(i), self.at(i + len - 1), self.at(i + len));
+        let removed = self.arc(p, q) - self.arc(p, s0) - self.arc(s1, q);
+        let mut tail = self.bwd[i + len];
+        for j in (0..i.saturating_sub(1)).rev() {
+            let y = self.tour[j + 1];
+            tail = Segment::node(w, y).join(&tail, w);
+            if tail.warp > self.warp + WARP_EPS {
+                break;
+            }
+            let x = self.tour[j];
+            let cost = self.cost + removed - self.arc(x, y) + self.arc(x, s0) + self.arc(s1, y);
+            if self.warp <= WARP_EPS && cost >= best.1 - self.cost_eps {
+                continue;
+            }
+            let warp = self.fwd[j].join(&seg, w).join(&tail, w).warp;
+            self.offer(best, warp, cost, Move::Relocate { i, len, j });
+        }
+    }
+
+    /// Reverses `i..=j` for later j.
+    fn scan_reversals_from(&self, i: usize, best: &mut (f64, f64, Option<Move>)) {
+        let w = self.w;
+        let mut rev = Segment::node(w, self.tour[i]);
+        let last = (i + self.max_reversal).min(self.n - 1);
+        for j in i + 1..=last {
+            rev = Segment::node(w, self.tour[j]).join(&rev, w);
+            let cost = self.reversal_cost(i, j);
+            if self.warp <= WARP_EPS && cost >= best.1 - self.cost_eps {
+                continue;
+            }
+            let warp = self.fwd[i - 1].join(&rev, w).join(&self.bwd[j + 1], w).warp;
+            self.offer(best, warp, cost, Move::Reverse { i, j });
+        }
+    }
+
+    /// Reverses `h..=i` for earlier h.
+    fn scan_reversals_to(&self, i: usize, best: &mut (f64, f64, Option<Move>)) {
+        let w = self.w;
+        let mut rev = Segment::node(w, self.tour[i]);
+        let first = i.saturating_sub(self.max_reversal).max(1);
+        for h in (first..i).rev() {
+            rev = rev.join(&Segment::node(w, self.tour[h]), w);
+            let cost = self.reversal_cost(h, i);
+            if self.warp <= WARP_EPS && cost >= best.1 - self.cost_eps {
+                continue;
+            }
+            let warp = self.fwd[h - 1].join(&rev, w).join(&self.bwd[i + 1], w).warp;
+            self.offer(best, warp, cost, Move::Reverse { i: h, j: i });
+        }
+    }
+
+    /// The tour's cost with positions `i..=j` reversed.
+    #[inline]
+    fn reversal_cost(&self, i: usize, j: usize) -> f64 {
+        let (a, b, c, d) = (self.at(i - 1), self.at(i), self.at(j), self.at(j + 1));
+        self.cost - self.arc(a, b) - self.arc(c, d) + self.arc(a, c) + self.arc(b, d)
+            - (self.cf[j] - self.cf[i])
+            + (self.cb[j] - self.cb[i])
+    }
+
+    fn apply(&mut self, m: Move) {
+        let (lo, hi) = match m {
+            Move::Relocate { i, len, j } if j > i => {
+                self.tour[i..=j].rotate_left(len);
+                (i, j)
+            }
+            Move::Relocate { i, len, j } => {
+                self.tour[j + 1..i + len].rotate_right(len);
+                (j + 1, i + len - 1)
+            }
+            Move::Reverse { i, j } => {
+                self.tour[i..=j].reverse();
+                (i, j)
+            }
+        };
+        self.rebuild(lo, hi);
+        for k in [lo.saturating_sub(1), lo, hi, hi + 1] {
+            if k < self.n {
+                self.activate(self.tour[k]);
+            }
+        }
+    }
+}
+
+/// True if (warp, cost) is lexicographically smaller than (best_warp, best_cost).
+#[inline]
+fn lex_better(warp: f64, cost: f64, best_warp: f64, best_cost: f64, cost_eps: f64) -> bool {
+    warp < best_warp - WARP_EPS || (warp <= best_warp + WARP_EPS && cost < best_cost - cost_eps)
+}
+
+struct Run<'c> {
+    config: &'c WindowSearchConfig,
+    budget: &'c Budget,
+    rng: crate::rng::Rng,
+    iterations: u64,
+}
+
+impl Run<'_> {
+    /// Iterated local search; leaves the best tour in `state`. True if stopped by budget.
+    fn search(&mut self, state: &mut State<'_>) -> bool {
+        for k in 1..state.n {
+            state.activate(state.tour[k]);
+        }
+        if !state.optimize(self.budget) {
+            return true;
+        }
+        let n = state.n;
+        if n < 5 {
+            return false;
+        }
+        let limit = match self.budget.max_iterations {
+            Some(limit) => limit,
+            None if self.budget.deadline.is_none() && self.budget.cancel.is_none() => {
+                self.config.default_iterations
+            }
+            None => u64::MAX,
+        };
+        let margin = self.config.accept_margin * state.cost.abs() / n as f64;
+        let mut best = state.tour.clone();
+        let (mut best_warp, mut best_cost) = (state.warp, state.cost);
+        let mut saved = state.tour.clone();
+        let (mut saved_warp, mut saved_cost) = (state.warp, state.cost);
+        let mut by_budget = self.budget.max_iterations.is_some();
+        while self.iterations < limit {
+            if self.budget.expired() {
+                by_budget = true;
+                break;
+            }
+            self.iterations += 1;
+            self.kick(state);
+            let finished = state.optimize(self.budget);
+            if state.better_than(best_warp, best_cost) {
+                best.copy_from_slice(&state.tour);
+                (best_warp, best_cost) = (state.warp, state.cost);
+            }
+            if !finished {
+                by_budget = true;
+                break;
+            }
+            let keeps = !lex_better(saved_warp, saved_cost, state.warp, state.cost, 0.0);
+            let near_best = state.warp <= best_warp + WARP_EPS && state.cost <= best_cost + margin;
+            if keeps || near_best {
+                saved.copy_from_slice(&state.tour);
+                (saved_warp, saved_cost) = (state.warp, state.cost);
+            } else {
+                state.restore(&saved);
+            }
+        }
+        state.restore(&best);
+        by_budget
+    }
+
+    /// Swaps two adjacent segments of the path (positions 1..n).
+    fn kick(&mut self, state: &mut State<'_>) {
+        let n = state.n;
+        let max_seg = self.config.kick_max_segment.clamp(1, (n - 1) / 2);
+        let l1 = self.rng.gen_range(1..=max_seg);
+        let l2 = self.rng.gen_range(1..=max_seg);
+        let start = self.rng.gen_range(1..=n - l1 - l2);
+        state.tour[start..start + l1 + l2].rotate_left(l1);
+        let hi = start + l1 + l2 - 1;
+        state.rebuild(start, hi);
+        for k in [start - 1, start, start + l2 - 1, start + l2, hi, hi + 1] {
+            if k < n {
+                state.activate(state.tour[k]);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tsp::{is_valid_tour, DefaultSolver, Schedule};
+    use proptest::prelude::*;
+
+    /// Random points; windows built around a random hidden order's schedule, each `slack`
+    /// seconds wide on either side of the hidden arrival, so that order keeps them all.
+    fn around_hidden_order(n: usize, seed: u64, slack: f64) -> (CostMatrix, TimeWindows, Vec<usize>) {
+        let mut rng = crate::rng::seeded(seed);
+        let pts: Vec<(f64, f64)> = (0..n)
+            .map(|_| (rng.gen_range(0.0..1000.0), rng.gen_range(0.0..1000.0)))
+            .collect();
+        let times = CostMatrix::from_fn(n, |i, j| {
+            let (a, b) = (pts[i], pts[j]);
+            ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt() + ((i * 7 + j * 3) % 5) as f64
+        })
+        .unwrap();
+        let mut hidden: Vec<usize> = (1..n).collect();
+        for k in (1..hidden.len()).rev() {
+            hidden.swap(k, rng.gen_range(0..=k));
+        }
+        hidden.insert(0, 0);
+        let service: Vec<f64> = (0..n).map(|_| rng.gen_range(0.0..30.0)).collect();
+        let open = TimeWindows::new(times.clone(), service.clone(), vec![None; n], None).unwrap();
+        let schedule = Schedule::of(&hidden, &open);
+        let mut windows = vec![None; n];
+        for visit in &schedule.visits[1..] {
+            let t = visit.arrival_s;
+            windows[visit.node] = Some(((t - slack).max(0.0), t + slack));
+        }
+        let w = TimeWindows::new(times.clone(), service, windows, None).unwrap();
+        (times, w, hidden)
+    }
+
+    fn solve(costs: &CostMatrix, w: &TimeWindows, iterations: u64, seed: u64) -> Solution {
+        let request = SolveRequest::new(costs, Budget::iterations(iterations), seed).with_windows(w);
+        DefaultSolver::default().solve(&request).unwrap()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+        /// Where some order keeps every window, the search finds one that does.
+        #[test]
+        fn finds_a_tour_without_late_stops_when_one_exists(n in 4usize..60, seed in 0u64..1000, slack in 30.0f64..400.0) {
+            let (costs, w, hidden) = around_hidden_order(n, seed, slack);
+            prop_assert_eq!(w.schedule(&hidden).total_late_s, 0.0);
+            let sol = solve(&costs, &w, 200, seed);
+            prop_assert!(is_valid_tour(&sol.tour, n));
+            prop_assert!((sol.cost - costs.tour_cost(&sol.tour)).abs() < 1e-6);
+            let schedule = w.schedule(&sol.tour);
+            prop_assert_eq!(schedule.late_stops, 0, "late {:?}", schedule.total_late_s);
+        }
+
+        #[test]
+        fn same_seed_and_iterations_give_the_same_tour(n in 5usize..50, seed in 0u64..1000) {
+            let (costs, w, _) = around_hidden_order(n, seed, 60.0);
+            prop_assert_eq!(solve(&costs, &w, 50, seed).tour, solve(&costs, &w, 50, seed).tour);
+        }
+    }
+
+    #[test]
+    fn windows_that_constrain_nothing_leave_the_plain_answer() {
+        let (costs, w, _) = around_hidden_order(40, 3, 1e9);
+        let plain = DefaultSolver::default()
+            .solve(&SolveRequest::new(&costs, Budget::iterations(100), 1))
+            .unwrap();
+        assert_eq!(solve(&costs, &w, 100, 1).tour, plain.tour);
+    }
+
+    #[test]
+    fn the_cost_is_optimised_among_the_tours_that_keep_the_windows() {
+        // Wide windows around a hidden random order: keeping them is easy, so the tour found
+        // should cost far less than the hidden order while staying on time.
+        let (costs, w, hidden) = around_hidden_order(80, 11, 2000.0);
+        let sol = solve(&costs, &w, 300, 0);
+        assert_eq!(w.schedule(&sol.tour).late_stops, 0);
+        assert!(sol.cost < 0.8 * costs.tour_cost(&hidden), "{} vs {}", sol.cost, costs.tour_cost(&hidden));
+    }
+
+    #[test]
+    fn impossible_windows_give_a_valid_tour_with_the_lateness_reported() {
+        let times = CostMatrix::from_fn(5, |_, _| 100.0).unwrap();
+        let w = TimeWindows::new(
+            times.clone(),
+            vec![0.0; 5],
+            vec![None, Some((0.0, 10.0)), Some((0.0, 10.0)), None, None],
+            None,
+        )
+        .unwrap();
+        let sol = solve(&times, &w, 20, 0);
+        assert!(is_valid_tour(&sol.tour, 5));
+        let schedule = w.schedule(&sol.tour);
+        // One of the two 10-second windows can be reached at 100, the other at 200 at best.
+        assert_eq!(schedule.late_stops, 2);
+        assert_eq!(schedule.total_late_s, 90.0 + 190.0);
+    }
+}
