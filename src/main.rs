@@ -22,7 +22,7 @@ enum Command {
     // A CLI built without the `service` feature has no server to run: no subcommand.
     #[cfg(feature = "service")]
     Serve(cli::serve::ServeArgs),
-    /// Solve one TSPLIB instance (.tsp / .atsp).
+    /// Solve one TSPLIB instance (.tsp / .atsp) or TSPTW instance (.tsptw).
     Tsp(cli::tsp::TspArgs),
     /// Solve every TSPLIB instance in a directory at several budgets; Markdown table.
     TspBench(cli::tsp_bench::TspBenchArgs),
@@ -38,6 +38,8 @@ enum Command {
     Route(cli::route::RouteArgs),
     /// Train on a split's training part and score every method on its test part.
     Evaluate(cli::evaluate::EvaluateArgs),
+    /// Time windows on the routes with package data: kept, late, solve time, stop score.
+    WindowsBench(cli::windows_bench::WindowsBenchArgs),
     /// GET a health URL and exit 0 on a 2xx answer (the container's HEALTHCHECK).
     Healthcheck(cli::healthcheck::HealthcheckArgs),
 }
@@ -55,6 +57,7 @@ fn main() -> ExitCode {
         Command::Train(args) => cli::train::run(args),
         Command::Route(args) => cli::route::run(args),
         Command::Evaluate(args) => cli::evaluate::run(args),
+        Command::WindowsBench(args) => cli::windows_bench::run(args),
         Command::Healthcheck(args) => cli::healthcheck::run(args),
     };
     match result {

@@ -13,3 +13,4 @@ pub mod synth;
 pub mod train;
 pub mod tsp;
 pub mod tsp_bench;
+pub mod windows_bench;

@@ -5,7 +5,7 @@ use super::learning::{progress_bar, solve_budget};
 use rayon::prelude::*;
 use routelore::data::{load_instances_from_files, write_proposed_sequences_file, Sequences};
 use routelore::domain::RouteInstance;
-use routelore::learn::{MethodSpec, Model, RouteOptions, Router};
+use routelore::learn::{MethodSpec, Model, RouteOptions, Router, WindowMode};
 use routelore::tsp::DefaultSolver;
 use std::error::Error;
 use std::path::PathBuf;
@@ -22,9 +22,15 @@ pub struct RouteArgs {
     /// new_travel_times.json; without it, great-circle times at the model's speed.
     #[arg(long)]
     travel_times: Option<PathBuf>,
-    /// new_package_data.json (service times, time windows).
+    /// new_package_data.json: a stop's service time is the sum of its packages' planned
+    /// service times, its window the intersection of theirs (an empty one is reported and
+    /// dropped); the departure is the route's date and departure_time_utc.
     #[arg(long)]
     package_data: Option<PathBuf>,
+    /// `soft`: stage 2 keeps the stops' windows where it can (lateness first, then its
+    /// objective); `ignore`: order as if there were none. Late stops are warned about.
+    #[arg(long, default_value = "soft", value_parser = parse_window_mode)]
+    time_windows: WindowMode,
     /// Where to write proposed_sequences.json.
     #[arg(long)]
     out: PathBuf,
@@ -58,6 +64,7 @@ pub fn run(args: RouteArgs) -> Result<(), Box<dyn Error>> {
     let mut options = RouteOptions {
         budget: solve_budget(args.iterations, args.budget_ms),
         seed: args.seed,
+        time_windows: args.time_windows,
         ..RouteOptions::default()
     };
     if let Some(method) = &args.method {
@@ -93,6 +100,14 @@ pub fn run(args: RouteArgs) -> Result<(), Box<dyn Error>> {
         args.out.display()
     );
     Ok(())
+}
+
+fn parse_window_mode(text: &str) -> Result<WindowMode, String> {
+    match text {
+        "soft" => Ok(WindowMode::Soft),
+        "ignore" => Ok(WindowMode::Ignore),
+        _ => Err(format!("`{text}`: expected soft or ignore")),
+    }
 }
 
 /// The stop ids in proposed order and the warnings. A route the router fails on keeps its

@@ -41,6 +41,8 @@ pub struct TspReport {
 #[derive(Debug, Clone)]
 pub struct Problem {
     pub name: String,
+    /// The file name without its extension (tables of optima may use it instead of `NAME`).
+    pub stem: String,
     pub dimension: usize,
     pub costs: CostMatrix,
     pub windows: Option<TimeWindows>,
@@ -49,6 +51,7 @@ pub struct Problem {
 impl From<TsplibInstance> for Problem {
     fn from(i: TsplibInstance) -> Self {
         Problem {
+            stem: i.name.clone(),
             name: i.name,
             dimension: i.dimension,
             costs: i.costs,
@@ -60,6 +63,7 @@ impl From<TsplibInstance> for Problem {
 impl From<TsptwInstance> for Problem {
     fn from(i: TsptwInstance) -> Self {
         Problem {
+            stem: i.name.clone(),
             name: i.name,
             dimension: i.dimension,
             costs: i.costs,
@@ -70,11 +74,15 @@ impl From<TsptwInstance> for Problem {
 
 /// Reads a `.tsptw` file as TSPTW, anything else as TSPLIB.
 pub fn read_problem(path: &std::path::Path) -> Result<Problem, TsplibError> {
-    if path.extension().and_then(|e| e.to_str()) == Some("tsptw") {
-        Ok(read_tsptw(path)?.into())
+    let mut problem: Problem = if path.extension().and_then(|e| e.to_str()) == Some("tsptw") {
+        read_tsptw(path)?.into()
     } else {
-        Ok(read_instance(path)?.into())
+        read_instance(path)?.into()
+    };
+    if let Some(stem) = path.file_stem().and_then(|s| s.to_str()) {
+        problem.stem = stem.to_owned();
     }
+    Ok(problem)
 }
 
 pub fn run(args: TspArgs) -> Result<(), Box<dyn std::error::Error>> {

@@ -107,7 +107,12 @@ pub fn bench(
         for instance in instances {
             let report = solve_instance(solver, instance, budget_ms, seed)
                 .map_err(|e| format!("{}: {e}", instance.name))?;
-            let optimum = optima.get(&instance.name).copied();
+            // A file's NAME may differ from its file name (n40w20.001.tsptw says
+            // `n40w20.001.txt`); the table may use either.
+            let optimum = optima
+                .get(&instance.name)
+                .or_else(|| optima.get(&instance.stem))
+                .copied();
             rows.push(BenchRow {
                 instance: instance.name.clone(),
                 n: instance.dimension,

@@ -598,8 +598,13 @@ impl RouteEngine for TestEngine {
             std::thread::sleep(Duration::from_millis(5));
         }
         let _ = options;
+        let sequence: Vec<usize> = (0..instance.len()).collect();
+        let travel = routelore::learn::TravelTimes::new(instance, 8.0);
+        let timing = routelore::learn::RouteTiming::new(instance, &travel)
+            .map_err(|e| EngineError::BadInput(e.to_string()))?;
         Ok(RouteOutcome {
-            sequence: (0..instance.len()).collect(),
+            schedule: timing.windows.schedule(&sequence),
+            sequence,
             zone_sequence: vec![],
             total_travel_time_s: 0.0,
             transitions: Transitions::default(),

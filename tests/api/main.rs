@@ -20,3 +20,4 @@ mod score;
 mod spec;
 mod train;
 mod training_path;
+mod windows;
