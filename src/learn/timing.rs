@@ -93,3 +93,92 @@ mod tests {
         assert!(timing.for_solver(WindowMode::Soft).is_none());
     }
 }
+
+#[cfg(test)]
+mod schedule_properties {
+    use crate::domain::{RouteInstance, Station, Stop, TravelMatrix};
+    use crate::learn::{Model, ModelParams, RouteOptions, Router, WindowMode};
+    use crate::tsp::DefaultSolver;
+    use proptest::prelude::*;
+    use rand::Rng as _;
+
+    /// A random route of `n` stops in two zones with a matrix, service times and windows
+    /// (absolute Unix seconds) on some stops.
+    fn random_route(n: usize, seed: u64) -> RouteInstance {
+        let mut rng = crate::rng::seeded(seed);
+        let t0 = 1_532_703_600; // 2018-07-27 15:00:00 UTC
+        let station = Station::new("ST", "DXX1", 47.0, -122.0).unwrap();
+        let stops: Vec<Stop> = (0..n)
+            .map(|k| {
+                let zone = format!("A-1.{}A", k % 2 + 1);
+                let mut s = Stop::new(format!("S{k}"), 47.0 + rng.gen_range(0.0..0.05), -122.0, Some(zone))
+                    .unwrap()
+                    .with_service_time(rng.gen_range(0.0..60.0))
+                    .unwrap();
+                if rng.gen_bool(0.4) {
+                    let start = t0 + rng.gen_range(0..3_000);
+                    s = s.with_time_window(start, start + rng.gen_range(0..2_000)).unwrap();
+                }
+                s
+            })
+            .collect();
+        let rows: Vec<Vec<f64>> = (0..=n)
+            .map(|i| (0..=n).map(|j| if i == j { 0.0 } else { rng.gen_range(30.0..400.0) }).collect())
+            .collect();
+        let matrix = TravelMatrix::from_rows_for(n + 1, rows).unwrap();
+        let mut r = RouteInstance::new("R", station, stops, Some(matrix)).unwrap();
+        r.date = Some("2018-07-27".into());
+        r.departure_time = Some("15:00:00".into());
+        r
+    }
+
+    /// The schedule of `order` recomputed from the instance's own fields, in absolute time.
+    fn recompute(r: &RouteInstance, order: &[usize]) -> Vec<(f64, f64, f64, f64)> {
+        let t0 = r.departure_unix().unwrap() as f64;
+        let m = r.travel().unwrap();
+        let (mut clock, mut out) = (t0, Vec::new());
+        let mut prev: Option<usize> = None;
+        for &v in order.iter().chain([&0]) {
+            let arrival = prev.map_or(t0, |p| clock + m.get(p, v));
+            let node = &r.nodes()[v];
+            let (wait, late) = match node.time_window.filter(|_| v != 0) {
+                Some(w) => (((w.start as f64) - arrival).max(0.0), (arrival - w.end as f64).max(0.0)),
+                None => (0.0, 0.0),
+            };
+            let service = if v == 0 { 0.0 } else { node.service_time_s.unwrap_or(0.0) };
+            clock = arrival + wait + service;
+            out.push((arrival - t0, wait, clock - t0, late));
+            prev = Some(v);
+        }
+        out
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(16))]
+        #[test]
+        fn the_plans_schedule_is_the_rules_applied_to_its_order(n in 1usize..30, seed in 0u64..1000, soft: bool) {
+            let r = random_route(n, seed);
+            let model = Model::empty(ModelParams::default());
+            let options = RouteOptions {
+                time_windows: if soft { WindowMode::Soft } else { WindowMode::Ignore },
+                ..RouteOptions::default()
+            };
+            let plan = Router::new(&model, &DefaultSolver::default()).route(&r, &options, None).unwrap();
+            let reported: Vec<(f64, f64, f64, f64)> = plan
+                .schedule
+                .visits
+                .iter()
+                .chain([&plan.schedule.back])
+                .map(|v| (v.arrival_s, v.wait_s, v.departure_s, v.late_s))
+                .collect();
+            let expected = recompute(&r, &plan.order);
+            prop_assert_eq!(reported.len(), expected.len());
+            for (a, b) in reported.iter().zip(&expected) {
+                prop_assert!((a.0 - b.0).abs() < 1e-6 && (a.1 - b.1).abs() < 1e-6
+                    && (a.2 - b.2).abs() < 1e-6 && (a.3 - b.3).abs() < 1e-6, "{:?} vs {:?}", a, b);
+            }
+            let late = expected[..expected.len() - 1].iter().filter(|e| e.3 > 0.0).count();
+            prop_assert_eq!(plan.schedule.late_stops, late);
+        }
+    }
+}

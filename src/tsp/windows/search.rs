@@ -35,6 +35,11 @@ pub struct WindowSearchConfig {
     pub accept_margin: f64,
     /// Phase-2 kicks when the budget sets no limit.
     pub default_iterations: u64,
+    /// Unless the budget is a deadline alone, phase 2 ends after this many kicks in a row
+    /// without a new best (0, the default: never early). Measured on the real routes with
+    /// windows, 100 cut the p99 solve time from 116 to 98 ms but moved the held-out stop
+    /// score from 0.0584 to 0.0607 (BENCHMARKS.md, "Schedules and time windows").
+    pub patience: u64,
 }
 
 impl Default for WindowSearchConfig {
@@ -45,6 +50,7 @@ impl Default for WindowSearchConfig {
             cost_phase_share: 0.2,
             accept_margin: 0.3,
             default_iterations: crate::tsp::DEFAULT_ITERATIONS,
+            patience: 0,
         }
     }
 }
@@ -77,12 +83,13 @@ impl TspSolver for WindowSearch<'_> {
             budget: phase1,
             ..request.clone()
         })?;
-        let mut state = State::new(request.costs, w, &first.tour, self.config.max_reversal);
+        let max_reversal = self.config.max_reversal;
+        let mut state = State::new(request.costs, w, &first.tour, max_reversal);
         if state.warp <= WARP_EPS || n <= 2 || phase2.expired() {
             return Ok(first);
         }
         let by_close = order_by_close(w);
-        let candidate = State::new(request.costs, w, &by_close, self.config.max_reversal);
+        let candidate = State::new(request.costs, w, &by_close, max_reversal);
         if candidate.better_than(state.warp, state.cost) {
             state = candidate;
         }
@@ -106,6 +113,10 @@ impl TspSolver for WindowSearch<'_> {
         })
     }
 }
+
+/// Cheaper relocations of one segment checked for warp, at most (each check walks part of
+/// the tour).
+const ON_TIME_CHECKS: usize = 16;
 
 /// Lateness below this many seconds is rounding, not lateness.
 const WARP_EPS: f64 = 1e-6;
@@ -270,8 +281,13 @@ impl<'a> State<'a> {
             if i + len > self.n {
                 break;
             }
-            self.scan_forward(i, len, &mut best);
-            self.scan_backward(i, len, &mut best);
+            if self.warp <= WARP_EPS {
+                // On time: only cheaper tours can be better, and few are cheaper.
+                self.scan_on_time(i, len, &mut best);
+            } else {
+                self.scan_forward(i, len, &mut best);
+                self.scan_backward(i, len, &mut best);
+            }
         }
         self.scan_reversals_from(i, &mut best);
         self.scan_reversals_to(i, &mut best);
@@ -292,6 +308,56 @@ impl<'a> State<'a> {
             seg = seg.join(&Segment::node(self.w, self.tour[k]), self.w);
         }
         seg
+    }
+
+    /// The cheapest relocation of the segment `i..i + len` that keeps every window: every
+    /// position priced by cost alone (O(1) each), then the cheaper ones checked for warp by
+    /// walking the part the segment moves over, cheapest first, at most
+    /// [`ON_TIME_CHECKS`] of them.
+    fn scan_on_time(&self, i: usize, len: usize, best: &mut (f64, f64, Option<Move>)) {
+        let (p, s0, s1, q) = (self.at(i - 1), self.at(i), self.at(i + len - 1), self.at(i + len));
+        let removed = self.arc(p, q) - self.arc(p, s0) - self.arc(s1, q);
+        let mut cheaper: Vec<(f64, usize)> = Vec::new();
+        for j in (0..self.n).filter(|j| !(i - 1..i + len).contains(j)) {
+            let (x, y) = (self.tour[j], self.at(j + 1));
+            let cost = self.cost + removed - self.arc(x, y) + self.arc(x, s0) + self.arc(s1, y);
+            if cost < best.1 - self.cost_eps {
+                cheaper.push((cost, j));
+            }
+        }
+        cheaper.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        for &(cost, j) in cheaper.iter().take(ON_TIME_CHECKS) {
+            if self.relocation_on_time(i, len, j) {
+                self.offer(best, 0.0, cost, Move::Relocate { i, len, j });
+                return;
+            }
+        }
+    }
+
+    /// True if moving the segment `i..i + len` after position j leaves no time warp.
+    fn relocation_on_time(&self, i: usize, len: usize, j: usize) -> bool {
+        let w = self.w;
+        let seg = self.segment(i, len);
+        let on_time = |s: &Segment| s.warp <= WARP_EPS;
+        if j > i {
+            let mut partial = self.fwd[i - 1];
+            for k in i + len..=j {
+                partial = partial.join(&Segment::node(w, self.tour[k]), w);
+                if !on_time(&partial) {
+                    return false;
+                }
+            }
+            on_time(&partial.join(&seg, w).join(&self.bwd[j + 1], w))
+        } else {
+            let mut partial = self.fwd[j].join(&seg, w);
+            for k in j + 1..i {
+                partial = partial.join(&Segment::node(w, self.tour[k]), w);
+                if !on_time(&partial) {
+                    return false;
+                }
+            }
+            on_time(&partial.join(&self.bwd[i + len], w))
+        }
     }
 
     /// Moves the segment `i..i + len` after a later position j.
@@ -444,7 +510,19 @@ impl Run<'_> {
         let mut saved = state.tour.clone();
         let (mut saved_warp, mut saved_cost) = (state.warp, state.cost);
         let mut by_budget = self.budget.max_iterations.is_some();
+        // A deadline alone asks for the best tour in that time; an iteration budget (with or
+        // without a time cap) for a reproducible answer, which patience does not change.
+        let counted = self.budget.max_iterations.is_some() || self.budget.deadline.is_none();
+        let patience = match self.config.patience {
+            p if p > 0 && counted => p,
+            _ => u64::MAX,
+        };
+        let mut last_best = 0;
         while self.iterations < limit {
+            if self.iterations - last_best >= patience {
+                by_budget = false;
+                break;
+            }
             if self.budget.expired() {
                 by_budget = true;
                 break;
@@ -455,6 +533,7 @@ impl Run<'_> {
             if state.better_than(best_warp, best_cost) {
                 best.copy_from_slice(&state.tour);
                 (best_warp, best_cost) = (state.warp, state.cost);
+                last_best = self.iterations;
             }
             if !finished {
                 by_budget = true;
