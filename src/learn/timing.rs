@@ -35,7 +35,10 @@ impl RouteTiming {
         let n = instance.len();
         let times = CostMatrix::from_fn(n, |i, j| travel.get(i, j))?;
         let nodes = instance.nodes();
-        let service: Vec<f64> = nodes.iter().map(|s| s.service_time_s.unwrap_or(0.0)).collect();
+        let service: Vec<f64> = nodes
+            .iter()
+            .map(|s| s.service_time_s.unwrap_or(0.0))
+            .collect();
         let any_window = nodes.iter().skip(1).any(|s| s.time_window.is_some());
         let departure = instance.departure_unix();
         let windows: Vec<Option<(f64, f64)>> = match departure {
@@ -74,15 +77,22 @@ mod tests {
         r.departure_time = Some("15:00:00".into());
         let t0 = r.departure_unix().unwrap();
         let mut stops: Vec<_> = r.stops().to_vec();
-        stops[0] = stops[0].clone().with_time_window(t0 + 600, t0 + 1200).unwrap();
+        stops[0] = stops[0]
+            .clone()
+            .with_time_window(t0 + 600, t0 + 1200)
+            .unwrap();
         stops[1] = stops[1].clone().with_service_time(30.0).unwrap();
-        let mut with = RouteInstance::new(r.route_id.clone(), r.station.clone(), stops, None).unwrap();
+        let mut with =
+            RouteInstance::new(r.route_id.clone(), r.station.clone(), stops, None).unwrap();
         with.date = r.date.clone();
         with.departure_time = r.departure_time.clone();
         let travel = TravelTimes::new(&with, 10.0);
         let timing = RouteTiming::new(&with, &travel).unwrap();
         assert!(timing.has_windows && !timing.windows_without_departure);
-        assert_eq!((timing.windows.open[1], timing.windows.close[1]), (600.0, 1200.0));
+        assert_eq!(
+            (timing.windows.open[1], timing.windows.close[1]),
+            (600.0, 1200.0)
+        );
         assert_eq!(timing.windows.service[2], 30.0);
         assert!(timing.for_solver(WindowMode::Soft).is_some());
         assert!(timing.for_solver(WindowMode::Ignore).is_none());
@@ -111,19 +121,36 @@ mod schedule_properties {
         let stops: Vec<Stop> = (0..n)
             .map(|k| {
                 let zone = format!("A-1.{}A", k % 2 + 1);
-                let mut s = Stop::new(format!("S{k}"), 47.0 + rng.gen_range(0.0..0.05), -122.0, Some(zone))
-                    .unwrap()
-                    .with_service_time(rng.gen_range(0.0..60.0))
-                    .unwrap();
+                let mut s = Stop::new(
+                    format!("S{k}"),
+                    47.0 + rng.gen_range(0.0..0.05),
+                    -122.0,
+                    Some(zone),
+                )
+                .unwrap()
+                .with_service_time(rng.gen_range(0.0..60.0))
+                .unwrap();
                 if rng.gen_bool(0.4) {
                     let start = t0 + rng.gen_range(0..3_000);
-                    s = s.with_time_window(start, start + rng.gen_range(0..2_000)).unwrap();
+                    s = s
+                        .with_time_window(start, start + rng.gen_range(0..2_000))
+                        .unwrap();
                 }
                 s
             })
             .collect();
         let rows: Vec<Vec<f64>> = (0..=n)
-            .map(|i| (0..=n).map(|j| if i == j { 0.0 } else { rng.gen_range(30.0..400.0) }).collect())
+            .map(|i| {
+                (0..=n)
+                    .map(|j| {
+                        if i == j {
+                            0.0
+                        } else {
+                            rng.gen_range(30.0..400.0)
+                        }
+                    })
+                    .collect()
+            })
             .collect();
         let matrix = TravelMatrix::from_rows_for(n + 1, rows).unwrap();
         let mut r = RouteInstance::new("R", station, stops, Some(matrix)).unwrap();
@@ -142,10 +169,17 @@ mod schedule_properties {
             let arrival = prev.map_or(t0, |p| clock + m.get(p, v));
             let node = &r.nodes()[v];
             let (wait, late) = match node.time_window.filter(|_| v != 0) {
-                Some(w) => (((w.start as f64) - arrival).max(0.0), (arrival - w.end as f64).max(0.0)),
+                Some(w) => (
+                    ((w.start as f64) - arrival).max(0.0),
+                    (arrival - w.end as f64).max(0.0),
+                ),
                 None => (0.0, 0.0),
             };
-            let service = if v == 0 { 0.0 } else { node.service_time_s.unwrap_or(0.0) };
+            let service = if v == 0 {
+                0.0
+            } else {
+                node.service_time_s.unwrap_or(0.0)
+            };
             clock = arrival + wait + service;
             out.push((arrival - t0, wait, clock - t0, late));
             prev = Some(v);

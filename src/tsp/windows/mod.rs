@@ -77,7 +77,7 @@ impl TimeWindows {
         if return_by.is_finite() {
             windowed += 1;
         }
-        if times.as_slice().iter().any(|t| !(*t >= 0.0)) {
+        if times.as_slice().iter().any(|t| t.is_nan() || *t < 0.0) {
             return Err(TspError::NegativeTime);
         }
         Ok(TimeWindows {
