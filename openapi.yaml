@@ -253,7 +253,7 @@ paths:
   /models/{version}/activate:
     post:
       operationId: activateModel
-      summary: Make this model the active one and serve it (roll forward or back).
+      summary: Make this model the active one and serve it (roll forward or back); every replica on the database serves it within moments (a PostgreSQL notification) or, at worst, its next `--model-check-ms`.
       parameters:
         - {$ref: "#/components/parameters/Version"}
       responses:
@@ -438,7 +438,7 @@ components:
         field: {type: string, description: "JSON path of the bad field, e.g. `stops[3].lat`."}
     Readiness:
       type: object
-      required: [ready, database, database_integrity, model_loaded, draining, backend]
+      required: [ready, database, database_integrity, model_loaded, serving_version, active_version, model_error, model_notifications, draining, backend]
       properties:
         ready: {type: boolean}
         database: {type: boolean}
@@ -450,6 +450,29 @@ components:
             server restarted). PostgreSQL: `not_checked` (it keeps its own page checksums;
             this does not make the server not ready).
         model_loaded: {type: boolean}
+        serving_version:
+          type: [integer, "null"]
+          description: The model version this replica routes with (null for none, or a `--model` file).
+        active_version:
+          type: [integer, "null"]
+          description: >-
+            The database's active model version at this replica's last check (every
+            `--model-check-ms`, and at once on a PostgreSQL notification of a change). It
+            differs from `serving_version` only briefly, or while `model_error` is set.
+        model_error:
+          type: [string, "null"]
+          description: >-
+            Why the active version could not be loaded (e.g. an artifact of a newer format):
+            the replica keeps serving `serving_version`, stays ready, retries at every check,
+            and `routelore_model_behind` is 1 until it loads.
+        model_notifications:
+          type: string
+          enum: [listening, reconnecting, "off", unsupported]
+          description: >-
+            Whether this replica hears of model changes (and new training tasks) at once:
+            `listening` (PostgreSQL), `reconnecting` (its listening connection is down; the
+            periodic check still runs), `off` (`--model-notifications false`, or serving a
+            `--model` file), `unsupported` (SQLite: one replica).
         draining: {type: boolean}
         backend: {type: string, enum: [sqlite, postgres]}
     RouteRequest:
@@ -813,20 +836,25 @@ components:
       enum: [queued, running, succeeded, failed, cancelled]
     Job:
       type: object
-      required: [job_id, status, progress, metrics, model_version, error, cancel_requested, attempts, request, created_at, started_at, finished_at]
+      required: [job_id, status, progress, stations, metrics, model_version, error, cancel_requested, attempts, request, created_at, started_at, finished_at]
       properties:
         job_id: {type: string}
         status: {$ref: "#/components/schemas/JobStatus"}
         progress:
           type: object
           description: >-
-            Live on the replica running the job, otherwise as it last wrote it (every new
-            phase at once, within a phase at most a second old). Phases in order: queued,
-            loading history, reading routes, training, `training <station>: <stage>` per
-            station, evaluating holdout, storing model, done. `done` of `total` counts
-            training's TSP calls, then (evaluating holdout) the holdout routes scored per
-            model; phases that count nothing keep the last count. `done` never exceeds
-            `total` nor decreases within a count; `total` may grow during training.
+            The job's totals over its stations. A job is first planned (its history read,
+            one task per station), then its stations train as tasks on any replica's
+            training threads, each scoring its own holdout. Live on the replica running a
+            part, otherwise as it last wrote it (every new phase at once, within a phase at
+            most a second old). Phases in order: queued, loading history, reading routes,
+            training (several stations at once, or none started yet), `training <station>:
+            <stage>` while one station trains, evaluating holdout (every station trained),
+            done. `done` of `total` sums training's TSP calls over the stations, then
+            (evaluating holdout) the holdout routes scored per model; phases that count
+            nothing keep the last count. `done` never exceeds `total`; it decreases only
+            when a station's task starts over (its replica died); `total` may grow during
+            training.
           required: [phase, epoch, done, total, eta_s]
           properties:
             phase: {type: string}
@@ -837,6 +865,27 @@ components:
               type: [number, "null"]
               minimum: 0
               description: Seconds until `done` reaches `total` at the rate observed so far; null until at least 3% of the count and 3 s have been observed.
+        stations:
+          type: array
+          description: >-
+            One entry per station task, in code order (empty until the job is planned). A
+            task is claimed by one replica with a lease, like a job; a replica killed
+            mid-task loses that task's progress only, and another replica runs it again
+            once the lease runs out. Cancelling the job stops every task.
+          items:
+            type: object
+            additionalProperties: false
+            required: [code, status, phase, done, total, attempts, replica]
+            properties:
+              code: {type: string}
+              status: {$ref: "#/components/schemas/JobStatus"}
+              phase: {type: string, description: "`queued`, `loading history`, `training <station>: <stage>`, `evaluating holdout`, `done`."}
+              done: {type: integer, minimum: 0, description: Training's TSP calls made.}
+              total: {type: integer, minimum: 0, description: Training's TSP calls planned.}
+              attempts: {type: integer, minimum: 0}
+              replica:
+                type: [string, "null"]
+                description: The id (`--replica-id`) of the replica running the task, or that ran it last.
         metrics: {type: [object, "null"]}
         model_version: {type: [integer, "null"]}
         error: {type: [string, "null"]}
@@ -844,11 +893,12 @@ components:
         attempts:
           type: integer
           description: >-
-            How many times a replica has started the job, less the starts a graceful
-            shutdown ended. A job whose replica dies (so its lease on the job runs out) is
-            started again by any replica, or fails when that happens on its third attempt;
-            a replica shutting down gracefully puts its job back in the queue and gives the
-            attempt back, so rolling restarts never fail a job.
+            How many times a replica has started the job's planning or, when more, its
+            most interrupted station's task, less the starts a graceful shutdown ended. Work
+            whose replica dies (so its lease runs out) is started again by any replica, or
+            fails the job when that happens on its third attempt; a replica shutting down
+            gracefully puts its work back in the queue and gives the attempt back, so
+            rolling restarts never fail a job.
         request:
           description: >-
             The request as the job runs it: checked once when it was posted, every training

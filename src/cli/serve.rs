@@ -1,6 +1,8 @@
 //! `routelore serve`: the HTTP service.
 
-use routelore::service::{telemetry, Application, Connections, JobLeases, Limits, ServiceConfig};
+use routelore::service::{
+    telemetry, Application, Connections, JobLeases, Limits, ModelSyncConfig, ServiceConfig,
+};
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -65,6 +67,16 @@ pub struct ServeArgs {
     /// it when those are not unique or not stable (e.g. a pod's name).
     #[arg(long, env = "ROUTELORE_REPLICA_ID")]
     pub replica_id: Option<String>,
+    /// How often this replica reads the database's active model version and loads it when
+    /// it changed, in milliseconds: the safety net for lost change notifications (and the
+    /// only path on SQLite).
+    #[arg(long, env = "ROUTELORE_MODEL_CHECK_MS", default_value_t = millis(ModelSyncConfig::default().check_every))]
+    pub model_check_ms: u64,
+    /// Listen for PostgreSQL notifications of a change of the active model (and of new
+    /// training tasks), so every replica follows within moments; `false` behind a pooler
+    /// that cannot keep a LISTEN (then the periodic check alone).
+    #[arg(long, env = "ROUTELORE_MODEL_NOTIFICATIONS", default_value_t = true, action = clap::ArgAction::Set)]
+    pub model_notifications: bool,
     /// Most open client connections; one more is answered 503 and closed at once (keep
     /// it well under the process's file limit, `ulimit -n`).
     #[arg(long, env = "ROUTELORE_MAX_CONNECTIONS", default_value_t = Connections::default().max_connections)]
@@ -114,6 +126,10 @@ impl ServeArgs {
                 renew_every: Duration::from_millis(self.job_lease_renew_ms),
                 sweep_every: Duration::from_millis(self.job_sweep_ms),
                 replica_id: self.replica_id.clone(),
+            },
+            model_sync: ModelSyncConfig {
+                check_every: Duration::from_millis(self.model_check_ms),
+                notifications: self.model_notifications,
             },
             connections: Connections {
                 max_connections: self.max_connections,
@@ -184,6 +200,21 @@ mod tests {
             body_read_timeout: Duration::from_millis(200),
             idle_timeout: Duration::from_millis(300),
         };
+        assert_eq!(parse(&flags), expected);
+    }
+
+    #[test]
+    fn model_sync_flags_reach_the_config() {
+        let parse = |args: &[&str]| {
+            let cli = Cli::try_parse_from(std::iter::once("serve").chain(args.iter().copied()));
+            cli.unwrap().serve.config().model_sync
+        };
+        assert_eq!(parse(&[]), ModelSyncConfig::default());
+        let expected = ModelSyncConfig {
+            check_every: Duration::from_millis(250),
+            notifications: false,
+        };
+        let flags = ["--model-check-ms", "250", "--model-notifications", "false"];
         assert_eq!(parse(&flags), expected);
     }
 

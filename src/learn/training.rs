@@ -27,8 +27,9 @@ use crate::tsp::TspSolver;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
-/// What training one station produced: its model and a summary of its routes.
-#[derive(Debug, Clone, PartialEq)]
+/// What training one station produced: its model and a summary of its routes. Serde: the
+/// service stores it between a station's task and the job's assembly.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StationResult {
     pub code: String,
     pub model: StationModel,

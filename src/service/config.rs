@@ -100,6 +100,34 @@ impl JobLeases {
     }
 }
 
+/// How a replica keeps serving the database's active model ([`crate::service::model_sync`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelSyncConfig {
+    /// How often the active version is read (the safety net for lost notifications, and
+    /// the only path on SQLite): one indexed single-row query per period.
+    pub check_every: Duration,
+    /// Listen for PostgreSQL notifications of a change (off: e.g. behind a pooler in
+    /// transaction mode, which cannot keep a `LISTEN`).
+    pub notifications: bool,
+}
+
+impl Default for ModelSyncConfig {
+    fn default() -> Self {
+        ModelSyncConfig {
+            check_every: Duration::from_secs(1),
+            notifications: true,
+        }
+    }
+}
+
+impl ModelSyncConfig {
+    pub fn problem(&self) -> Option<String> {
+        self.check_every
+            .is_zero()
+            .then(|| "the model check period must be above zero".into())
+    }
+}
+
 /// Per-connection limits of the accept loop ([`crate::service::conn`]): how long a client
 /// may take, and how many may be connected at once.
 #[derive(Debug, Clone, PartialEq)]
@@ -158,6 +186,7 @@ pub struct ServiceConfig {
     /// Threads running training jobs (they never share the solve pool).
     pub training_workers: usize,
     pub job_leases: JobLeases,
+    pub model_sync: ModelSyncConfig,
     pub connections: Connections,
     /// How long shutdown waits for in-flight requests before giving up.
     pub shutdown_grace: Duration,
@@ -175,6 +204,7 @@ impl Default for ServiceConfig {
             limits: Limits::default(),
             training_workers: 1,
             job_leases: JobLeases::default(),
+            model_sync: ModelSyncConfig::default(),
             connections: Connections::default(),
             shutdown_grace: Duration::from_secs(30),
             demo: false,

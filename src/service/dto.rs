@@ -525,11 +525,26 @@ pub struct ProgressDto {
     pub eta_s: Option<f64>,
 }
 
+/// One station's task of a planned job.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct StationTaskDto {
+    pub code: String,
+    pub status: crate::service::store::JobStatus,
+    pub phase: String,
+    /// Training's TSP calls.
+    pub done: u64,
+    pub total: u64,
+    pub attempts: i64,
+    /// The replica that runs it, or ran it last.
+    pub replica: Option<String>,
+}
+
 #[derive(Debug, Clone, Serialize)]
 pub struct JobResponse {
     pub job_id: String,
     pub status: crate::service::store::JobStatus,
     pub progress: ProgressDto,
+    pub stations: Vec<StationTaskDto>,
     pub metrics: Option<Value>,
     pub model_version: Option<i64>,
     pub error: Option<String>,

@@ -1,23 +1,26 @@
 //! Training jobs: a bounded set of worker threads (never the solve pool), progress,
 //! cancellation, and the activation policy. Jobs live in the store, so they survive
-//! restarts and are shared by the replicas on one database: a thread claims a job with a
-//! lease that it renews while the job runs ([`crate::service::store`] has the claim
-//! rules), and idle threads sweep for queued jobs and for jobs whose lease ran out (their
-//! replica is gone).
+//! restarts and are shared by the replicas on one database.
+//!
+//! A job is worked on in two kinds of pieces, both claimed with a lease that the claiming
+//! thread renews ([`crate::service::store`] has the claim rules): first its planning (one
+//! thread reads the job's history and turns each station into a task, [`plan`]), then one
+//! task per station, which any idle thread of any replica claims ([`task`]); the thread
+//! that ends the last task publishes the model in the same transaction ([`publish`]).
+//! Idle threads sweep for queued work and for work whose lease ran out (its replica is
+//! gone); a notification of new tasks (PostgreSQL) wakes them at once.
+
+mod plan;
+pub mod publish;
+mod task;
 
 use super::config::JobLeases;
-use super::dto::{Activation, ProgressDto};
-use super::engine::{EngineError, Model, PhaseProgress, RouteEngine};
-use super::job_spec::TrainJobSpec;
-use super::progress::{progress, Count, Meter, Report};
-use super::served::{serve_model, ModelSlot, ServedModel};
-use super::store::{
-    JobClaim, JobEnd, JobStatus, NewModel, Recovery, Store, StoreError, INITIAL_PROGRESS,
-};
-use super::telemetry::{TRAINING_JOBS_FINISHED, TRAINING_JOBS_RUNNING, TRAINING_PROGRESS};
-use super::training::{self, TrainedModel};
-use crate::domain::HistoricalRoute;
-use crate::learn::ModelParams;
+use super::dto::ProgressDto;
+use super::engine::RouteEngine;
+use super::model_sync::ModelSync;
+use super::progress::progress;
+use super::store::{JobClaim, Store, StoreError, TaskClaim};
+use super::task_progress::TaskProgress;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError, SyncSender};
@@ -26,42 +29,54 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 use tokio::runtime::Handle;
 
-/// A job interrupted this many times (its replica stopped, or lost its lease) is failed
-/// instead of re-queued.
+/// A job's planning, or a station's task, interrupted this many times (its replica
+/// stopped, or lost its lease) fails (and its job with it) instead of being re-queued.
 pub const MAX_ATTEMPTS: i64 = 3;
 /// Progress is written to the store at most this often within a phase (it is always live
 /// in memory, and a new phase is written at once): what other replicas show.
 const PERSIST_EVERY: Duration = Duration::from_secs(1);
-/// How often a running job reads the store for a cancel requested on another replica.
+/// How often running work reads the store for a cancel requested on another replica.
 const CANCEL_POLL: Duration = Duration::from_secs(1);
 
-/// A running job's in-memory state.
+/// Running work's in-memory state: a job being planned, or one station's task.
 #[derive(Debug)]
-pub struct LiveJob {
+pub struct LiveWork {
     /// What the engine polls: set by a user's cancel, by shutdown, or by a lost claim.
     stop: Arc<AtomicBool>,
     user_cancelled: AtomicBool,
-    /// Set when a write found the claim gone: another replica runs the job now, so this
+    /// Set when a write found the claim gone: another replica runs the work now, so this
     /// run stops and writes nothing more (its results would overwrite the newer run's).
     lost: AtomicBool,
+    /// Planning: the job's progress.
     progress: Mutex<ProgressDto>,
+    /// A task: its progress.
+    task: Mutex<TaskProgress>,
 }
 
-impl LiveJob {
-    /// A user's cancel, from a `DELETE` on this replica or one recorded in the store.
+impl LiveWork {
+    fn new(cancelled: bool) -> LiveWork {
+        LiveWork {
+            stop: Arc::new(AtomicBool::new(cancelled)),
+            user_cancelled: AtomicBool::new(cancelled),
+            lost: AtomicBool::new(false),
+            progress: Mutex::new(progress("loading history", None, 0, 0, None)),
+            task: Mutex::default(),
+        }
+    }
+
+    /// A user's cancel (on this replica or recorded in the store), or the job has ended.
     fn cancel(&self) {
         self.user_cancelled.store(true, Ordering::SeqCst);
         self.stop.store(true, Ordering::SeqCst);
     }
 
-    /// The claim is gone (the lease ran out and another replica took the job over).
-    fn lose(&self, claim: &JobClaim) {
+    /// The claim is gone (the lease ran out and another replica took the work over).
+    fn lose(&self, what: &str) {
         if !self.lost.swap(true, Ordering::SeqCst) {
             tracing::warn!(
-                job_id = %claim.job_id,
-                attempt = claim.attempt,
-                "this replica's lease on the training job ran out and another claim replaced \
-                 it: stopping the job here without writing its results"
+                work = what,
+                "this replica's lease ran out and another claim replaced it: stopping here \
+                 without writing the results"
             );
         }
         self.stop.store(true, Ordering::SeqCst);
@@ -70,9 +85,18 @@ impl LiveJob {
     fn is_lost(&self) -> bool {
         self.lost.load(Ordering::SeqCst)
     }
+
+    fn is_user_cancelled(&self) -> bool {
+        self.user_cancelled.load(Ordering::SeqCst)
+    }
 }
 
-type LiveMap = Arc<Mutex<HashMap<String, Arc<LiveJob>>>>;
+/// Keyed by job id (planning) or [`task_key`].
+type LiveMap = Arc<Mutex<HashMap<String, Arc<LiveWork>>>>;
+
+fn task_key(job_id: &str, station: &str) -> String {
+    format!("{job_id}/{station}")
+}
 
 /// The training threads: how many, and how they share jobs with other replicas.
 #[derive(Debug, Clone)]
@@ -82,11 +106,35 @@ pub struct Workers {
     pub speed_m_per_s: f64,
 }
 
+/// Wakes idle training threads. Dropped senders (shutdown) end the idle threads.
+#[derive(Clone)]
+pub struct Waker {
+    sender: Arc<Mutex<Option<SyncSender<()>>>>,
+    threads: usize,
+}
+
+impl Waker {
+    /// One idle thread: a job was queued here.
+    pub fn wake(&self) {
+        if let Some(sender) = lock(&self.sender).as_ref() {
+            // Full: every thread has a wake-up pending already.
+            let _ = sender.try_send(());
+        }
+    }
+
+    /// Every idle thread: tasks are ready.
+    pub fn wake_all(&self) {
+        for _ in 0..self.threads {
+            self.wake();
+        }
+    }
+}
+
 #[derive(Clone)]
 struct Context {
     store: Store,
     engine: Arc<dyn RouteEngine>,
-    model: ModelSlot,
+    sync: Arc<ModelSync>,
     runtime: Handle,
     live: LiveMap,
     shutting_down: Arc<AtomicBool>,
@@ -100,14 +148,15 @@ struct Context {
     /// this id's leases, which can only be a previous life's (this process has claimed
     /// nothing yet, and no other live process has its id).
     reclaim_own: Arc<AtomicBool>,
+    waker: Waker,
 }
 
 pub struct JobRunner {
-    /// Wakes an idle training thread; dropped at shutdown, which ends the idle threads.
-    waker: Mutex<Option<SyncSender<()>>>,
+    waker: Waker,
     live: LiveMap,
     shutting_down: Arc<AtomicBool>,
     threads: Mutex<Vec<JoinHandle<()>>>,
+    replica: Arc<str>,
 }
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
@@ -115,17 +164,21 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 }
 
 impl JobRunner {
-    /// Starts the training threads; each looks for work at once (jobs queued, or left by a
-    /// replica that is gone), when woken, and every sweep period.
+    /// Starts the training threads; each looks for work at once (jobs and tasks queued, or
+    /// left by a replica that is gone), when woken, and every sweep period.
     pub fn start(
         store: Store,
         engine: Arc<dyn RouteEngine>,
-        model: ModelSlot,
+        sync: Arc<ModelSync>,
         workers: Workers,
     ) -> Result<JobRunner, StoreError> {
         let count = workers.count.max(1);
         // Bounded: one pending wake-up per thread is all that can matter.
-        let (waker, wakes) = sync_channel::<()>(count);
+        let (sender, wakes) = sync_channel::<()>(count);
+        let waker = Waker {
+            sender: Arc::new(Mutex::new(Some(sender))),
+            threads: count,
+        };
         let wakes = Arc::new(Mutex::new(wakes));
         let live: LiveMap = Arc::default();
         let shutting_down = Arc::new(AtomicBool::new(false));
@@ -138,64 +191,81 @@ impl JobRunner {
         let context = Context {
             store,
             engine,
-            model,
+            sync,
             runtime: Handle::current(),
             live: live.clone(),
             shutting_down: shutting_down.clone(),
             speed_m_per_s: workers.speed_m_per_s,
-            replica,
+            replica: replica.clone(),
             leases: workers.leases,
             reclaim_own: Arc::new(AtomicBool::new(stable.is_some())),
+            waker: waker.clone(),
         };
         let threads = (0..count)
             .map(|n| spawn_worker(n, &context, &wakes))
             .collect::<Result<Vec<_>, _>>()?;
-        for _ in 0..count {
-            let _ = waker.try_send(());
-        }
+        waker.wake_all();
         Ok(JobRunner {
-            waker: Mutex::new(Some(waker)),
+            waker,
             live,
             shutting_down,
             threads: Mutex::new(threads),
+            replica,
         })
     }
 
     /// Wakes an idle training thread: a job was queued here. (Idle threads of every
     /// replica find it at their next sweep anyway; this starts it at once.)
     pub fn wake(&self) {
-        if let Some(waker) = lock(&self.waker).as_ref() {
-            // Full: every thread has a wake-up pending already.
-            let _ = waker.try_send(());
-        }
+        self.waker.wake();
     }
 
-    /// The in-memory progress of a running job.
+    /// What wakes this replica's idle threads (a notification of tasks calls it).
+    pub fn waker(&self) -> Waker {
+        self.waker.clone()
+    }
+
+    /// This replica's lease owner id (what a task's `replica` shows).
+    pub fn replica(&self) -> &str {
+        &self.replica
+    }
+
+    /// The in-memory progress of a job this replica is planning.
     pub fn live_progress(&self, id: &str) -> Option<ProgressDto> {
         let live = lock(&self.live).get(id).cloned()?;
         let progress = lock(&live.progress).clone();
         Some(progress)
     }
 
-    /// Tells a running job to stop; false when it is not running here.
-    pub fn cancel(&self, id: &str) -> bool {
-        match lock(&self.live).get(id) {
-            Some(job) => {
-                job.cancel();
-                true
-            }
-            None => false,
-        }
+    /// The in-memory progress of a station's task running here.
+    pub fn live_task(&self, job_id: &str, station: &str) -> Option<TaskProgress> {
+        let live = lock(&self.live).get(&task_key(job_id, station)).cloned()?;
+        let progress = lock(&live.task).clone();
+        Some(progress)
     }
 
-    /// Stops taking jobs, asks running ones to stop (they go back to the queue, for another
-    /// replica or the next start), and waits for the threads up to `grace`.
+    /// Tells a job's planning and tasks running here to stop; false when none runs here.
+    pub fn cancel(&self, id: &str) -> bool {
+        let prefix = format!("{id}/");
+        let live = lock(&self.live);
+        let mut found = false;
+        for (key, work) in live.iter() {
+            if key == id || key.starts_with(&prefix) {
+                work.cancel();
+                found = true;
+            }
+        }
+        found
+    }
+
+    /// Stops taking work, asks running work to stop (it goes back to the queue, for
+    /// another replica or the next start), and waits for the threads up to `grace`.
     pub fn shutdown(&self, grace: Duration) {
         self.shutting_down.store(true, Ordering::SeqCst);
-        for job in lock(&self.live).values() {
-            job.stop.store(true, Ordering::SeqCst);
+        for work in lock(&self.live).values() {
+            work.stop.store(true, Ordering::SeqCst);
         }
-        lock(&self.waker).take();
+        lock(&self.waker.sender).take();
         let deadline = Instant::now() + grace;
         let threads = std::mem::take(&mut *lock(&self.threads));
         for thread in threads {
@@ -224,6 +294,12 @@ fn spawn_worker(
         })
 }
 
+/// A claimed piece of work.
+enum Work {
+    Plan(JobClaim),
+    Task(TaskClaim),
+}
+
 fn work(context: &Context, wakes: &Mutex<Receiver<()>>) {
     loop {
         // Woken or not, once the sweep period is over the thread looks for work.
@@ -231,9 +307,13 @@ fn work(context: &Context, wakes: &Mutex<Receiver<()>>) {
         if woken == Err(RecvTimeoutError::Disconnected) || is_shutting_down(context) {
             return;
         }
-        while let Some(claim) = next_claim(context) {
-            if let Err(err) = run_job(context, &claim) {
-                tracing::error!(job_id = %claim.job_id, error = %err, "training job bookkeeping failed");
+        while let Some(work) = next_work(context) {
+            let done = match &work {
+                Work::Plan(claim) => plan::run(context, claim),
+                Work::Task(claim) => task::run(context, claim),
+            };
+            if let Err(err) = done {
+                tracing::error!(error = %err, "training job bookkeeping failed");
             }
         }
     }
@@ -243,18 +323,19 @@ fn is_shutting_down(context: &Context) -> bool {
     context.shutting_down.load(Ordering::SeqCst)
 }
 
-/// Recovers the jobs of replicas that are gone, then claims the oldest queued job that no
-/// other replica (or thread) claims first. `None` when there is none, when shutting down,
-/// or when the store cannot say (the next sweep tries again).
-fn next_claim(context: &Context) -> Option<JobClaim> {
+/// Recovers the work of replicas that are gone, then claims the first queued task of the
+/// oldest job, else the oldest queued job to plan, that no other replica (or thread)
+/// claims first. `None` when there is none, when shutting down, or when the store cannot
+/// say (the next sweep tries again).
+fn next_work(context: &Context) -> Option<Work> {
     let (store, rt) = (&context.store, &context.runtime);
     if context.reclaim_own.swap(false, Ordering::SeqCst) {
         match rt.block_on(store.end_leases_of(&context.replica)) {
             Ok(0) => {}
             Ok(n) => tracing::info!(
                 replica = %context.replica,
-                jobs = n,
-                "this replica restarted: its previous run's jobs are recovered now"
+                leases = n,
+                "this replica restarted: its previous run's jobs and tasks are recovered now"
             ),
             Err(err) => {
                 // The leases run out by themselves; recovery then only takes longer.
@@ -262,19 +343,48 @@ fn next_claim(context: &Context) -> Option<JobClaim> {
             }
         }
     }
-    let recovery = rt
+    let looked = |err: StoreError| tracing::warn!(error = %err, "could not look for training work");
+    let jobs = rt
         .block_on(store.recover_jobs(MAX_ATTEMPTS))
-        .map_err(|err| tracing::warn!(error = %err, "could not look for training jobs"))
+        .map_err(looked)
         .ok()?;
-    log_recovery(&recovery);
-    for id in &recovery.queued {
+    for id in &jobs.requeued {
+        tracing::info!(job_id = %id, "recovered training job: its replica's lease ran out");
+    }
+    for id in &jobs.failed {
+        tracing::warn!(job_id = %id, "training job failed: its lease ran out on its last attempt");
+    }
+    let tasks = rt
+        .block_on(store.recover_tasks(MAX_ATTEMPTS))
+        .map_err(looked)
+        .ok()?;
+    for (id, station) in &tasks.requeued {
+        tracing::info!(job_id = %id, station = %station, "recovered training task: its replica's lease ran out");
+    }
+    for (id, station) in &tasks.failed {
+        tracing::warn!(job_id = %id, station = %station, "training job failed: a task's lease ran out on its last attempt");
+    }
+    let lease = context.leases.lease;
+    for (id, station) in &tasks.queued {
         if is_shutting_down(context) {
             return None;
         }
-        let claim = store.claim_job(id, &context.replica, context.leases.lease);
-        match rt.block_on(claim) {
-            Ok(Some(claim)) => return Some(claim),
+        match rt.block_on(store.claim_task(id, station, &context.replica, lease)) {
+            Ok(Some(claim)) => return Some(Work::Task(claim)),
             Ok(None) => {} // cancelled, or claimed elsewhere first
+            Err(err) => {
+                tracing::warn!(job_id = %id, station = %station, error = %err, "could not claim training task");
+                return None;
+            }
+        }
+    }
+    for id in &jobs.queued {
+        if is_shutting_down(context) {
+            return None;
+        }
+        match rt.block_on(store.claim_job(id, &context.replica, lease)) {
+            Ok(Some(claim)) => return Some(Work::Plan(claim)),
+            Ok(None) => {}
             Err(err) => {
                 tracing::warn!(job_id = %id, error = %err, "could not claim training job");
                 return None;
@@ -284,62 +394,36 @@ fn next_claim(context: &Context) -> Option<JobClaim> {
     None
 }
 
-fn log_recovery(recovery: &Recovery) {
-    for id in &recovery.requeued {
-        tracing::info!(job_id = %id, "recovered training job: its replica's lease ran out");
+/// A lease to keep: a job's planning, or a task.
+#[derive(Clone)]
+enum Lease {
+    Job(JobClaim),
+    Task(TaskClaim),
+}
+
+impl Lease {
+    fn job_id(&self) -> &str {
+        match self {
+            Lease::Job(claim) => &claim.job_id,
+            Lease::Task(claim) => &claim.job_id,
+        }
     }
-    for id in &recovery.failed {
-        tracing::warn!(job_id = %id, "training job failed: its lease ran out on its last attempt");
+
+    fn describe(&self) -> String {
+        match self {
+            Lease::Job(claim) => format!("job {} (attempt {})", claim.job_id, claim.attempt),
+            Lease::Task(claim) => format!(
+                "job {} station {} (attempt {})",
+                claim.job_id, claim.station, claim.attempt
+            ),
+        }
     }
 }
 
-fn run_job(context: &Context, claim: &JobClaim) -> Result<(), StoreError> {
-    let (store, rt, id) = (&context.store, &context.runtime, claim.job_id.as_str());
-    let Some(row) = rt.block_on(store.get_job(id))? else {
-        return Ok(());
-    };
-    let live = Arc::new(LiveJob {
-        stop: Arc::new(AtomicBool::new(row.cancel_requested)),
-        user_cancelled: AtomicBool::new(row.cancel_requested),
-        lost: AtomicBool::new(false),
-        progress: Mutex::new(progress(LOADING, None, 0, 0, None)),
-    });
-    lock(&context.live).insert(id.to_owned(), live.clone());
-    // Checked after the insert: a shutdown that began meanwhile either sees this job in
-    // the map or is seen here, and the job goes straight back to the queue.
-    if is_shutting_down(context) {
-        live.stop.store(true, Ordering::SeqCst);
-    }
-    let watch = rt.spawn(watch(
-        store.clone(),
-        claim.clone(),
-        live.clone(),
-        context.leases.clone(),
-    ));
-    metrics::gauge!(TRAINING_JOBS_RUNNING).increment(1.0);
-    tracing::info!(job_id = %id, attempt = claim.attempt, "training job started");
-    let reporter = Reporter::new(context, claim, &live);
-    let outcome = run_training(context, &row.request, &reporter);
-    watch.abort();
-    lock(&context.live).remove(id);
-    metrics::gauge!(TRAINING_JOBS_RUNNING).decrement(1.0);
-    let status = match outcome {
-        Ok(Finished::Model) => Some(JobStatus::Succeeded),
-        Ok(Finished::Lost) => None,
-        // Another replica runs the job now: its run writes how the job ends.
-        _ if live.is_lost() => None,
-        Ok(Finished::Stopped) => stopped(context, &reporter)?,
-        Err(reason) => failed(context, &reporter, reason)?,
-    };
-    if let Some(status) = status {
-        metrics::counter!(TRAINING_JOBS_FINISHED, "status" => status.as_str()).increment(1);
-    }
-    Ok(())
-}
-
-/// While a job runs: renews its lease, and sets its cancel flag once the store says a user
-/// asked (a `DELETE` may reach any replica, and only this one can stop the job).
-async fn watch(store: Store, claim: JobClaim, live: Arc<LiveJob>, leases: JobLeases) {
+/// While work runs: renews its lease, and sets its cancel flag once the store says a user
+/// asked (a `DELETE` may reach any replica, and only this one can stop the work) or, for a
+/// task, that its job has ended.
+async fn watch(store: Store, lease: Lease, live: Arc<LiveWork>, leases: JobLeases) {
     let mut cancel_poll = tokio::time::interval(CANCEL_POLL);
     let mut renewal = tokio::time::interval(leases.renew_every);
     renewal.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
@@ -348,336 +432,51 @@ async fn watch(store: Store, claim: JobClaim, live: Arc<LiveJob>, leases: JobLea
     loop {
         tokio::select! {
             _ = cancel_poll.tick(), if !cancelled => {
-                cancelled = poll_cancel(&store, &claim.job_id, &live).await;
+                let stopping = match &lease {
+                    Lease::Job(claim) => store.cancel_requested(&claim.job_id).await,
+                    Lease::Task(claim) => store.job_stopping(&claim.job_id).await,
+                };
+                match stopping {
+                    Ok(true) => {
+                        live.cancel();
+                        cancelled = true;
+                    }
+                    Ok(false) => {}
+                    Err(err) => {
+                        tracing::warn!(job_id = %lease.job_id(), error = %err, "could not read cancel flag");
+                    }
+                }
             }
             _ = renewal.tick() => {
-                if !renew(&store, &claim, &live, leases.lease).await {
-                    return;
+                let renewed = match &lease {
+                    Lease::Job(claim) => store.renew_lease(claim, leases.lease).await,
+                    Lease::Task(claim) => store.renew_task_lease(claim, leases.lease).await,
+                };
+                match renewed {
+                    Ok(true) => {}
+                    Ok(false) => {
+                        live.lose(&lease.describe());
+                        return;
+                    }
+                    // A failed write keeps the work going: if the lease runs out meanwhile,
+                    // its next write learns that another replica took it over.
+                    Err(err) => {
+                        tracing::warn!(job_id = %lease.job_id(), error = %err, "could not renew the lease");
+                    }
                 }
             }
         }
     }
 }
 
-/// True once a user asked the job to stop (and the job was told).
-async fn poll_cancel(store: &Store, id: &str, live: &LiveJob) -> bool {
-    match store.cancel_requested(id).await {
-        Ok(true) => {
-            live.cancel();
-            true
-        }
-        Ok(false) => false,
-        Err(err) => {
-            tracing::warn!(job_id = %id, error = %err, "could not read cancel flag");
-            false
-        }
-    }
-}
+/// Whether a phase's progress is due to be written: at once on a new phase, then at most
+/// every [`PERSIST_EVERY`].
+#[derive(Default)]
+struct Throttle(Mutex<Option<(Instant, String)>>);
 
-/// Renews the lease; false once the claim is gone. A failed write keeps the job going: if
-/// the lease runs out meanwhile, its next write learns that another replica took it over.
-async fn renew(store: &Store, claim: &JobClaim, live: &LiveJob, lease: Duration) -> bool {
-    match store.renew_lease(claim, lease).await {
-        Ok(true) => true,
-        Ok(false) => {
-            live.lose(claim);
-            false
-        }
-        Err(err) => {
-            tracing::warn!(job_id = %claim.job_id, error = %err, "could not renew the job's lease");
-            true
-        }
-    }
-}
-
-/// The end of a job without a model: a re-queued job shows `queued` again, one that stopped
-/// shows where it was (without an ETA).
-fn ended(status: JobStatus, error: Option<String>, reporter: &Reporter<'_>) -> JobEnd {
-    let progress = match status {
-        JobStatus::Queued => INITIAL_PROGRESS.to_owned(),
-        _ => reporter.final_progress(None),
-    };
-    JobEnd {
-        status,
-        error,
-        metrics: None,
-        progress,
-    }
-}
-
-/// Writes how a job ended; false (the run is lost) when its claim is gone.
-fn write_end(context: &Context, reporter: &Reporter<'_>, end: &JobEnd) -> Result<bool, StoreError> {
-    let written = context
-        .runtime
-        .block_on(context.store.end_job(reporter.claim, end))?;
-    if !written {
-        reporter.live.lose(reporter.claim);
-    }
-    Ok(written)
-}
-
-/// A stopped job is cancelled when a user asked, and re-queued when shutdown stopped it.
-/// `None` when the claim turned out to be gone.
-fn stopped(context: &Context, reporter: &Reporter<'_>) -> Result<Option<JobStatus>, StoreError> {
-    let status = if reporter.live.user_cancelled.load(Ordering::SeqCst) {
-        JobStatus::Cancelled
-    } else {
-        JobStatus::Queued
-    };
-    if !write_end(context, reporter, &ended(status, None, reporter))? {
-        return Ok(None);
-    }
-    tracing::info!(job_id = %reporter.claim.job_id, status = status.as_str(), "training job stopped");
-    Ok(Some(status))
-}
-
-fn failed(
-    context: &Context,
-    reporter: &Reporter<'_>,
-    reason: String,
-) -> Result<Option<JobStatus>, StoreError> {
-    let end = ended(JobStatus::Failed, Some(reason.clone()), reporter);
-    if !write_end(context, reporter, &end)? {
-        return Ok(None);
-    }
-    tracing::warn!(job_id = %reporter.claim.job_id, error = %reason, "training job failed");
-    Ok(Some(JobStatus::Failed))
-}
-
-enum Finished {
-    Model,
-    Stopped,
-    /// The model was not stored: the claim was gone by then.
-    Lost,
-}
-
-/// The phases the job itself reports (the engine names the training ones).
-const LOADING: &str = "loading history";
-const EVALUATING: &str = "evaluating holdout";
-const STORING: &str = "storing model";
-/// A succeeded job's last phase.
-const DONE: &str = "done";
-
-/// Runs a claimed job's training from its stored spec to the stored model.
-fn run_training(
-    context: &Context,
-    stored: &str,
-    reporter: &Reporter<'_>,
-) -> Result<Finished, String> {
-    let rt = &context.runtime;
-    let stop = &reporter.live.stop;
-    reporter.report(None, PhaseProgress::uncounted(LOADING));
-    let spec = TrainJobSpec::from_stored(stored)?;
-    let history = rt
-        .block_on(context.store.load_history(&spec.history_filter()))
-        .map_err(|err| err.to_string())?;
-    if history.is_empty() {
-        return Err("no stored history matches the requested stations and dates".into());
-    }
-    let params = ModelParams {
-        speed_mps: context.speed_m_per_s,
-        ..ModelParams::default()
-    };
-    let report = |p: PhaseProgress| reporter.report(Some(Count::Training), p);
-    let trained =
-        training::train_from_history(&*context.engine, &spec, params, &history, &report, stop);
-    if stop.load(Ordering::SeqCst) {
-        return Ok(Finished::Stopped);
-    }
-    let trained = trained.map_err(|err| err.to_string())?;
-    let current = context.model.load_full();
-    let scores = holdout_scores(
-        context,
-        &trained.model,
-        current.as_deref(),
-        &trained.holdout,
-        reporter,
-    )?;
-    if stop.load(Ordering::SeqCst) {
-        return Ok(Finished::Stopped);
-    }
-    let activate = activation(spec.activate, current.is_some(), scores);
-    publish(
-        context,
-        Trained {
-            trained,
-            scores,
-            activate,
-        },
-        reporter,
-    )
-}
-
-/// The holdout scores of the new model and of the active one (`None`: not scored), counted
-/// as their own phase: every holdout route the engine scores, for each model.
-fn holdout_scores(
-    context: &Context,
-    new: &Model,
-    current: Option<&ServedModel>,
-    holdout: &[HistoricalRoute],
-    reporter: &Reporter<'_>,
-) -> Result<(Option<f64>, Option<f64>), String> {
-    if holdout.is_empty() {
-        return Ok((None, None));
-    }
-    let holdout: Vec<&HistoricalRoute> = holdout.iter().collect();
-    let models = 1 + u64::from(current.is_some());
-    let score = |k: u64, model: &Model| {
-        let report = |done: u64, total: u64| {
-            let p = PhaseProgress {
-                phase: EVALUATING.into(),
-                epoch: None,
-                done: k * total + done,
-                total: models * total,
-            };
-            reporter.report(Some(Count::Holdout), p);
-        };
-        context.engine.score(model, &holdout, &report)
-    };
-    // A holdout without travel times cannot be scored: no score, not a failed job.
-    let new_score = match score(0, new) {
-        Err(EngineError::BadInput(_)) => None,
-        Ok(score) => Some(score),
-        Err(e) => return Err(format!("scoring the new model: {e}")),
-    };
-    let current_score = current.and_then(|served| score(1, &served.model).ok());
-    Ok((new_score, current_score))
-}
-
-/// The activation policy, given the new and the active model's holdout scores.
-fn activation(policy: Activation, has_current: bool, scores: (Option<f64>, Option<f64>)) -> bool {
-    match policy {
-        Activation::Always => true,
-        Activation::Never => false,
-        Activation::IfBetter => match scores {
-            (new_score, None) => !has_current || new_score.is_some(),
-            (Some(new), Some(old)) => new < old,
-            (None, Some(_)) => false,
-        },
-    }
-}
-
-/// A trained and evaluated model, with the activation decided.
-struct Trained {
-    trained: TrainedModel,
-    scores: (Option<f64>, Option<f64>),
-    activate: bool,
-}
-
-/// Stores the model (and the job's success) and serves it when activated, unless the
-/// claim is gone by then (another replica's run of the job publishes instead).
-fn publish(
-    context: &Context,
-    trained: Trained,
-    reporter: &Reporter<'_>,
-) -> Result<Finished, String> {
-    let (claim, id) = (reporter.claim, reporter.claim.job_id.as_str());
-    reporter.report(None, PhaseProgress::uncounted(STORING));
-    let Trained {
-        trained: stored,
-        scores: (new_score, current_score),
-        activate,
-    } = trained;
-    let (holdout_routes, training_routes) = (stored.holdout.len(), stored.training_routes);
-    let metrics = serde_json::json!({
-        "training_routes": training_routes,
-        "holdout_routes": holdout_routes,
-        "holdout_score": new_score,
-        "active_model_holdout_score": current_score,
-        "activated": activate,
-        "training": stored.metrics,
-    });
-    let metrics = metrics.to_string();
-    let new = NewModel {
-        format_version: i64::from(stored.model.format_version),
-        job_id: Some(id.to_owned()),
-        metadata: stored.metadata.to_string(),
-        metrics: metrics.clone(),
-        artifact: stored.artifact_json,
-    };
-    let progress = reporter.final_progress(Some(DONE));
-    let finish = context
-        .store
-        .finish_job_with_model(claim, &new, activate, &metrics, &progress);
-    let version = context
-        .runtime
-        .block_on(finish)
-        .map_err(|e| e.to_string())?;
-    let Some(version) = version else {
-        reporter.live.lose(claim);
-        return Ok(Finished::Lost);
-    };
-    tracing::info!(job_id = %id, version, activate, "training job stored a model");
-    if activate {
-        serve_model(
-            &context.model,
-            ServedModel {
-                version: Some(version),
-                model: stored.model,
-            },
-        );
-    }
-    Ok(Finished::Model)
-}
-
-/// Turns engine progress into shown progress (see [`Meter`]), a metric, and store writes:
-/// at once on a new phase, throttled within one.
-struct Reporter<'a> {
-    context: &'a Context,
-    claim: &'a JobClaim,
-    live: &'a LiveJob,
-    meter: Mutex<Meter>,
-    /// When progress was last written, and in which phase.
-    persisted: Mutex<Option<(Instant, String)>>,
-}
-
-impl<'a> Reporter<'a> {
-    fn new(context: &'a Context, claim: &'a JobClaim, live: &'a LiveJob) -> Self {
-        Reporter {
-            context,
-            claim,
-            live,
-            meter: Mutex::default(),
-            persisted: Mutex::new(None),
-        }
-    }
-
-    fn report(&self, count: Option<Count>, p: PhaseProgress) {
-        let report = Report {
-            phase: &p.phase,
-            epoch: p.epoch,
-            count,
-            done: p.done,
-            total: p.total,
-        };
-        let dto = lock(&self.meter).show(&report, Instant::now());
-        if dto.total > 0 {
-            metrics::gauge!(TRAINING_PROGRESS).set(dto.done as f64 / dto.total as f64);
-        }
-        *lock(&self.live.progress) = dto.clone();
-        if self.persist_due(&dto.phase) {
-            self.persist(&dto);
-        }
-    }
-
-    /// Writes progress for other replicas to show; a refused write means the claim is gone.
-    fn persist(&self, dto: &ProgressDto) {
-        if self.live.is_lost() {
-            return;
-        }
-        let json = serde_json::to_string(dto).unwrap_or_default();
-        let write = self.context.store.update_job_progress(self.claim, &json);
-        match self.context.runtime.block_on(write) {
-            Ok(true) => {}
-            Ok(false) => self.live.lose(self.claim),
-            Err(err) => {
-                tracing::warn!(job_id = %self.claim.job_id, error = %err, "could not persist progress")
-            }
-        }
-    }
-
-    fn persist_due(&self, phase: &str) -> bool {
-        let mut last = lock(&self.persisted);
+impl Throttle {
+    fn due(&self, phase: &str) -> bool {
+        let mut last = lock(&self.0);
         let due = last
             .as_ref()
             .is_none_or(|(at, written)| written != phase || at.elapsed() >= PERSIST_EVERY);
@@ -685,16 +484,5 @@ impl<'a> Reporter<'a> {
             *last = Some((Instant::now(), phase.to_owned()));
         }
         due
-    }
-
-    /// The progress a job ends with, as JSON: where it was, in `phase` when given, no ETA.
-    fn final_progress(&self, phase: Option<&str>) -> String {
-        let mut last = lock(&self.live.progress).clone();
-        if let Some(phase) = phase {
-            last.phase = phase.to_owned();
-        }
-        last.epoch = None;
-        last.eta_s = None;
-        serde_json::to_string(&last).unwrap_or_else(|_| INITIAL_PROGRESS.to_owned())
     }
 }

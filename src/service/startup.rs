@@ -6,6 +6,7 @@ use super::config::{JobLeases, ServiceConfig};
 use super::engine::{default_engine, parse_model, RouteEngine};
 use super::http::router;
 use super::jobs::{JobRunner, Workers};
+use super::model_sync::ModelSync;
 use super::served::{serve_model, ModelSlot, ServedModel};
 use super::state::{AppState, Inner};
 use super::store::{Store, StoreError};
@@ -35,6 +36,8 @@ pub enum StartupError {
     JobLeases(String),
     #[error("{0}")]
     Connections(String),
+    #[error("{0}")]
+    ModelSync(String),
 }
 
 /// Stops a running [`Application`] gracefully, from anywhere.
@@ -52,6 +55,8 @@ pub struct Application {
     addr: SocketAddr,
     state: AppState,
     shutdown: Shutdown,
+    /// The model check and the listener ([`ModelSync::start`]), stopped at shutdown.
+    sync_tasks: Vec<tokio::task::JoinHandle<()>>,
 }
 
 impl Application {
@@ -72,6 +77,9 @@ impl Application {
         if let Some(problem) = config.connections.problem() {
             return Err(StartupError::Connections(problem));
         }
+        if let Some(problem) = config.model_sync.problem() {
+            return Err(StartupError::ModelSync(problem));
+        }
         let store = Store::connect(&config.database_url).await?;
         // Damaged pages pass the migrations (they read a few pages) and would otherwise
         // surface as 500s on whichever request reads them. Coming up not ready, rather
@@ -90,7 +98,21 @@ impl Application {
             super::demo::prepare(&store, &engine, config.limits.speed_m_per_s).await?;
         }
         let slot: ModelSlot = Arc::new(ArcSwapOption::empty());
-        load_initial_model(&config, &store, &slot).await?;
+        let follows = config.model_file.is_none();
+        let sync = ModelSync::new(
+            slot.clone(),
+            store.clone(),
+            config.model_sync.clone(),
+            follows,
+        );
+        if follows {
+            sync.refresh().await;
+            if slot.load().is_none() {
+                tracing::warn!("no active model loaded from the database: POST /route answers 503 until one is trained or activated");
+            }
+        } else {
+            load_model_file(&config, &slot).await?;
+        }
         let listener =
             TcpListener::bind(&config.bind)
                 .await
@@ -105,7 +127,7 @@ impl Application {
         let jobs = JobRunner::start(
             store.clone(),
             engine.clone(),
-            slot.clone(),
+            sync.clone(),
             Workers {
                 count: config.training_workers,
                 leases: JobLeases {
@@ -115,6 +137,8 @@ impl Application {
                 speed_m_per_s: config.limits.speed_m_per_s,
             },
         )?;
+        let waker = jobs.waker();
+        let sync_tasks = sync.start(move || waker.wake_all());
         let solves = Arc::new(Semaphore::new(config.limits.max_concurrent_solves.max(1)));
         let uploads = Arc::new(Semaphore::new(config.limits.max_concurrent_uploads.max(1)));
         let state = AppState(Arc::new(Inner {
@@ -122,6 +146,7 @@ impl Application {
             store,
             engine,
             model: slot,
+            sync,
             solves,
             uploads,
             queue_depth: AtomicI64::new(0),
@@ -137,6 +162,7 @@ impl Application {
             addr,
             state,
             shutdown: Shutdown::default(),
+            sync_tasks,
         })
     }
 
@@ -167,6 +193,7 @@ impl Application {
             state,
             shutdown,
             addr,
+            sync_tasks,
         } = self;
         tracing::info!(%addr, backend = state.store.backend(), "routelore listening");
         let upkeep = tokio::spawn({
@@ -203,6 +230,9 @@ impl Application {
             }
         };
         upkeep.abort();
+        for task in sync_tasks {
+            task.abort();
+        }
         let jobs_state = state.clone();
         let _ = tokio::task::spawn_blocking(move || jobs_state.jobs.shutdown(grace)).await;
         state.store.close().await;
@@ -211,48 +241,26 @@ impl Application {
     }
 }
 
-async fn load_initial_model(
-    config: &ServiceConfig,
-    store: &Store,
-    slot: &ModelSlot,
-) -> Result<(), StartupError> {
-    if let Some(path) = &config.model_file {
-        let file_error = |detail: String| StartupError::ModelFile {
-            path: path.display().to_string(),
-            detail,
-        };
-        let text = tokio::fs::read_to_string(path)
-            .await
-            .map_err(|e| file_error(e.to_string()))?;
-        let model = parse_model(&text).map_err(|e| file_error(e.to_string()))?;
-        serve_model(
-            slot,
-            ServedModel {
-                version: None,
-                model,
-            },
-        );
-        return Ok(());
-    }
-    let Some(version) = store.active_model_version().await? else {
-        tracing::warn!("no active model in the database: POST /route answers 503 until one is trained or activated");
+/// Serves `--model FILE` (the database's active model is then not followed).
+async fn load_model_file(config: &ServiceConfig, slot: &ModelSlot) -> Result<(), StartupError> {
+    let Some(path) = &config.model_file else {
         return Ok(());
     };
-    let Some(artifact) = store.model_artifact(version).await? else {
-        return Ok(());
+    let file_error = |detail: String| StartupError::ModelFile {
+        path: path.display().to_string(),
+        detail,
     };
-    match parse_model(&artifact) {
-        Ok(model) => serve_model(
-            slot,
-            ServedModel {
-                version: Some(version),
-                model,
-            },
-        ),
-        Err(err) => {
-            tracing::error!(version, error = %err, "the active model cannot be loaded; serving none")
-        }
-    }
+    let text = tokio::fs::read_to_string(path)
+        .await
+        .map_err(|e| file_error(e.to_string()))?;
+    let model = parse_model(&text).map_err(|e| file_error(e.to_string()))?;
+    serve_model(
+        slot,
+        ServedModel {
+            version: None,
+            model,
+        },
+    );
     Ok(())
 }
 

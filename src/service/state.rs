@@ -4,6 +4,7 @@
 use super::config::ServiceConfig;
 use super::engine::RouteEngine;
 use super::jobs::JobRunner;
+use super::model_sync::ModelSync;
 use super::served::ModelSlot;
 use super::store::Store;
 use metrics_exporter_prometheus::PrometheusHandle;
@@ -16,6 +17,8 @@ pub struct Inner {
     pub store: Store,
     pub engine: Arc<dyn RouteEngine>,
     pub model: ModelSlot,
+    /// Keeps `model` the database's active one.
+    pub sync: Arc<ModelSync>,
     pub solves: Arc<Semaphore>,
     /// `POST /history` bodies being read and split (`max_concurrent_uploads`).
     pub uploads: Arc<Semaphore>,

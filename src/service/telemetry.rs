@@ -22,6 +22,9 @@ pub const TRAINING_PROGRESS: &str = "routelore_training_progress_ratio";
 pub const TRAINING_JOBS_RUNNING: &str = "routelore_training_jobs_running";
 pub const TRAINING_JOBS_FINISHED: &str = "routelore_training_jobs_finished_total";
 pub const ACTIVE_MODEL_VERSION: &str = "routelore_active_model_version";
+pub const MODEL_BEHIND: &str = "routelore_model_behind";
+pub const MODEL_LOAD_FAILURES: &str = "routelore_model_load_failures_total";
+pub const TRAINING_TASKS_FINISHED: &str = "routelore_training_tasks_finished_total";
 pub const CONNECTIONS_OPEN: &str = "routelore_connections_open";
 pub const CONNECTIONS_REFUSED: &str = "routelore_connections_refused_total";
 pub const CONNECTIONS_TIMED_OUT: &str = "routelore_connections_timed_out_total";
@@ -97,11 +100,26 @@ fn describe() {
         TRAINING_PROGRESS,
         "Progress of the running training job, 0 to 1"
     );
-    metrics::describe_gauge!(TRAINING_JOBS_RUNNING, "Training jobs running now");
+    metrics::describe_gauge!(
+        TRAINING_JOBS_RUNNING,
+        "Training jobs this replica's threads work on now (planning one, or a station's task)"
+    );
     metrics::describe_counter!(TRAINING_JOBS_FINISHED, "Training jobs finished, by status");
     metrics::describe_gauge!(
         ACTIVE_MODEL_VERSION,
         "Version of the model serving requests (0: none)"
+    );
+    metrics::describe_gauge!(
+        MODEL_BEHIND,
+        "1 while the database's active model could not be loaded and an older one is served"
+    );
+    metrics::describe_counter!(
+        MODEL_LOAD_FAILURES,
+        "Failed loads of the database's active model (each check retries)"
+    );
+    metrics::describe_counter!(
+        TRAINING_TASKS_FINISHED,
+        "Training tasks (one station of a job) this replica ended, by status"
     );
 }
 

@@ -11,7 +11,7 @@ use super::store::HistoryRecord;
 use crate::domain::HistoricalRoute;
 use crate::learn::{
     assemble_model, planned_totals, routes_by_station, split_routes, ModelParams, SplitSpec,
-    StationProgress,
+    StationProgress, StationResult, TrainOptions,
 };
 use serde_json::{json, Value};
 use std::sync::atomic::AtomicBool;
@@ -86,6 +86,20 @@ pub fn train_from_history(
         stations.push(engine.train_station(station_routes, &params, options, &report, cancel)?);
     }
     let model = assemble_model(stations, params, options);
+    let (artifact_json, metadata) = describe_model(&model, options)?;
+    Ok(TrainedModel {
+        metadata,
+        metrics: json!({"routes_used": training.len(), "routes_unreadable": rejected}),
+        training_routes: training.len(),
+        model,
+        artifact_json,
+        holdout,
+    })
+}
+
+/// A model's artifact, serialised once, and the metadata the store keeps beside it
+/// (training summary, weights per station, the options).
+pub fn describe_model(model: &Model, options: &TrainOptions) -> Result<(String, Value), EngineError> {
     let mut artifact = Vec::new();
     model
         .to_writer(&mut artifact)
@@ -100,16 +114,91 @@ pub fn train_from_history(
             (code.clone(), weights)
         })
         .collect();
-    Ok(TrainedModel {
-        metadata: json!({
-            "training": serde_json::to_value(&model.training).unwrap_or_default(),
-            "weights": weights,
-            "options": serde_json::to_value(options).unwrap_or_default(),
-        }),
-        metrics: json!({"routes_used": training.len(), "routes_unreadable": rejected}),
-        training_routes: training.len(),
-        model,
-        artifact_json,
+    let metadata = json!({
+        "training": serde_json::to_value(&model.training).unwrap_or_default(),
+        "weights": weights,
+        "options": serde_json::to_value(options).unwrap_or_default(),
+    });
+    Ok((artifact_json, metadata))
+}
+
+/// What planning a job found in its history.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Planned {
+    /// Each station with training routes, in code order, with its planned TSP calls.
+    pub stations: Vec<(String, usize)>,
+    /// Stored routes the readers could not read.
+    pub rejected: usize,
+}
+
+/// The stations a job trains: its history read and split as [`train_from_history`] does.
+pub fn plan_stations(
+    spec: &TrainJobSpec,
+    history: &[HistoryRecord],
+) -> Result<Planned, EngineError> {
+    let (routes, rejected) = historical_routes(history)?;
+    if routes.is_empty() {
+        return Err(EngineError::BadInput(format!(
+            "none of the {} stored routes could be read",
+            history.len()
+        )));
+    }
+    let (training, _) = holdout_split(routes, spec.holdout_fraction);
+    if training.is_empty() {
+        return Err(EngineError::BadInput("no stored route has stops".into()));
+    }
+    let stations = routes_by_station(&training)
+        .into_iter()
+        .map(|(code, routes)| (code.to_owned(), spec.options.planned_calls(&routes)))
+        .collect();
+    Ok(Planned { stations, rejected })
+}
+
+/// One station of a job, trained.
+#[derive(Debug, Clone)]
+pub struct StationPart {
+    pub result: StationResult,
+    pub training_routes: usize,
+    /// The station's chronologically last `holdout_fraction` of routes.
+    pub holdout: Vec<HistoricalRoute>,
+}
+
+/// Trains station `code` of a job from its stored routes (`history` may hold others':
+/// they are left out), split as the whole job's history would be: a station's split
+/// depends on its own routes only. `progress` gets the station's training phases.
+pub fn train_station_part(
+    engine: &dyn RouteEngine,
+    spec: &TrainJobSpec,
+    params: &ModelParams,
+    code: &str,
+    history: &[HistoryRecord],
+    progress: &dyn Fn(PhaseProgress),
+    cancel: &Arc<AtomicBool>,
+) -> Result<StationPart, EngineError> {
+    let (routes, _) = historical_routes(history)?;
+    let routes: Vec<HistoricalRoute> = routes
+        .into_iter()
+        .filter(|r| r.instance.station.code == code)
+        .collect();
+    let (training, holdout) = holdout_split(routes, spec.holdout_fraction);
+    let refs: Vec<&HistoricalRoute> = training.iter().collect();
+    if refs.is_empty() {
+        return Err(EngineError::BadInput(format!(
+            "no stored route of station {code} to train on"
+        )));
+    }
+    let report = |p: &StationProgress<'_>| {
+        progress(PhaseProgress {
+            phase: training_phase(p.station, p.phase),
+            epoch: u32::try_from(p.epoch).ok(),
+            done: p.done as u64,
+            total: p.total.max(p.done) as u64,
+        })
+    };
+    let result = engine.train_station(&refs, params, &spec.options, &report, cancel)?;
+    Ok(StationPart {
+        result,
+        training_routes: refs.len(),
         holdout,
     })
 }

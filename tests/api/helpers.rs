@@ -184,6 +184,7 @@ pub fn job_row(id: &str, status: JobStatus, attempts: i64) -> JobRow {
         updated_at_ms: 1,
         lease_owner: None,
         lease_expires_at_ms: None,
+        plan: None,
     }
 }
 
@@ -293,6 +294,12 @@ impl ServerProcess {
             child,
             logs,
         }
+    }
+
+    /// Kills the process with SIGKILL (no shutdown of any kind) and reaps it.
+    pub fn kill(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
     }
 
     /// Waits (10 s at most) for a log line that `matches`, and returns it.
@@ -711,4 +718,31 @@ pub fn counts_model_json() -> String {
     let mut out = Vec::new();
     model.to_writer(&mut out).expect("write model");
     String::from_utf8(out).expect("utf-8")
+}
+
+/// A synthetic data set of `stations` stations (`DSY1`, `DSY2`, ...), small enough to train
+/// in seconds, as a `POST /history` body.
+pub fn synth_history(stations: usize, routes_per_station: usize, seed: u64) -> Value {
+    let config = routelore::data::synth::SynthConfig {
+        stations,
+        routes_per_station,
+        min_stops: 15,
+        max_stops: 30,
+        mean_stops: 20.0,
+        sd_stops: 4.0,
+        seed,
+        ..routelore::data::synth::SynthConfig::default()
+    };
+    let dir = tempfile::tempdir().expect("temp dir");
+    routelore::data::synth::write_dataset(&config, dir.path()).expect("synth data set");
+    let read = |name: &str| -> Value {
+        let text = std::fs::read_to_string(dir.path().join(name)).expect("synth file");
+        serde_json::from_str(&text).expect("synth json")
+    };
+    json!({
+        "route_data": read("route_data.json"),
+        "actual_sequences": read("actual_sequences.json"),
+        "travel_times": read("travel_times.json"),
+        "package_data": read("package_data.json"),
+    })
 }

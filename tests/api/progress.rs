@@ -204,14 +204,15 @@ async fn holdout_evaluation_is_its_own_counted_phase(backend: Backend) {
             "job {job}: {held}"
         );
         // A new phase is written at once (not a second later with the next report: none
-        // comes while scoring is held), for the replicas that do not run the job.
+        // comes while scoring is held), for the replicas that do not run the station's
+        // task.
         let deadline = Instant::now() + Duration::from_secs(2);
         loop {
-            let row = app.store.get_job(&id).await.unwrap().unwrap();
-            if row.progress.contains("evaluating holdout") {
+            let tasks = app.store.list_tasks(&id).await.unwrap();
+            if tasks[0].progress.contains("evaluating holdout") {
                 break;
             }
-            assert!(Instant::now() < deadline, "not stored: {}", row.progress);
+            assert!(Instant::now() < deadline, "not stored: {}", tasks[0].progress);
             tokio::time::sleep(Duration::from_millis(10)).await;
         }
         engine.hold_scoring.store(false, Ordering::SeqCst);

@@ -18,7 +18,9 @@ pub async fn healthz() -> impl IntoResponse {
 }
 
 /// Ready when the database answers (and SQLite's start-up check found it intact), a model
-/// is loaded, and the server is not draining.
+/// is loaded, and the server is not draining. A replica still serving an older model
+/// because the active one failed to load stays ready (it serves; it never serves nothing)
+/// and says why in `model_error`.
 pub async fn readyz(State(state): State<AppState>) -> impl IntoResponse {
     let database = state.store.ping().await;
     let model_loaded = state.model.load().is_some();
@@ -33,11 +35,16 @@ pub async fn readyz(State(state): State<AppState>) -> impl IntoResponse {
     } else {
         StatusCode::SERVICE_UNAVAILABLE
     };
+    let sync = state.sync.status();
     let body = json!({
         "ready": ready,
         "database": database,
         "database_integrity": state.database_integrity,
         "model_loaded": model_loaded,
+        "serving_version": state.sync.serving_version(),
+        "active_version": sync.active_version,
+        "model_error": sync.model_error,
+        "model_notifications": sync.model_notifications,
         "draining": draining,
         "backend": state.store.backend(),
     });

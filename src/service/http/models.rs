@@ -4,7 +4,6 @@ use super::path_number;
 use crate::service::dto::{ModelResponse, ModelsResponse};
 use crate::service::engine::parse_model;
 use crate::service::error::ApiError;
-use crate::service::served::{serve_model, ServedModel};
 use crate::service::state::AppState;
 use crate::service::store::ModelRow;
 use crate::service::time::format_rfc3339_ms;
@@ -72,13 +71,8 @@ pub async fn activate(
     if !state.store.activate_model(version).await? {
         return Err(missing());
     }
-    serve_model(
-        &state.model,
-        ServedModel {
-            version: Some(version),
-            model,
-        },
-    );
+    // Here at once; the other replicas hear of it from the database.
+    state.sync.serve(version, model).await;
     tracing::info!(version, "model activated");
     let row = state.store.get_model(version).await?.ok_or_else(missing)?;
     Ok(Json(response(row, Some(version))))

@@ -5,8 +5,9 @@ use crate::service::error::ApiError;
 use crate::service::extract::ApiJson;
 use crate::service::job_spec::TrainJobSpec;
 use crate::service::state::AppState;
-use crate::service::store::{CreateJob, JobRow, JobStatus};
-use crate::service::time::format_rfc3339_ms;
+use crate::service::store::{CreateJob, JobRow, JobStatus, TaskRow};
+use crate::service::task_progress::{job_progress, TaskView};
+use crate::service::time::{format_rfc3339_ms, now_ms};
 use axum::extract::{Path, State};
 use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
@@ -86,7 +87,16 @@ pub async fn show(
     Path(id): Path<String>,
 ) -> Result<Json<JobResponse>, ApiError> {
     let job = state.store.get_job(&id).await?.ok_or_else(|| no_job(&id))?;
-    Ok(Json(response(&state, job)))
+    let tasks = tasks_of(&state, &job).await?;
+    Ok(Json(response(&state, job, &tasks)))
+}
+
+/// A planned job's tasks (none before it is planned).
+async fn tasks_of(state: &AppState, job: &JobRow) -> Result<Vec<TaskRow>, ApiError> {
+    if job.plan.is_none() {
+        return Ok(Vec::new());
+    }
+    Ok(state.store.list_tasks(&job.id).await?)
 }
 
 /// Cancels: at once when queued (200), by flagging the runner when running (202).
@@ -112,41 +122,63 @@ pub async fn cancel(
     } else {
         StatusCode::OK
     };
-    Ok((status, Json(response(&state, job))).into_response())
+    let tasks = tasks_of(&state, &job).await?;
+    Ok((status, Json(response(&state, job, &tasks))).into_response())
 }
 
 fn no_job(id: &str) -> ApiError {
     ApiError::NotFound(format!("training job `{id}` does not exist"))
 }
 
-fn response(state: &AppState, job: JobRow) -> JobResponse {
-    // Live when this replica runs the job; otherwise what the replica running it (or the
+fn response(state: &AppState, job: JobRow, tasks: &[TaskRow]) -> JobResponse {
+    // Live when this replica runs the work; otherwise what the replica running it (or the
     // one that ran it) last wrote.
+    let running = job.status == JobStatus::Running;
+    let views: Vec<TaskView<'_>> = tasks
+        .iter()
+        .map(|t| {
+            let live = running
+                .then(|| state.jobs.live_task(&t.job_id, &t.station_code))
+                .flatten()
+                .filter(|_| t.status == JobStatus::Running);
+            TaskView::new(t, live)
+        })
+        .collect();
     let stored: Option<ProgressDto> = serde_json::from_str(&job.progress).ok();
-    let mut progress = state
-        .jobs
-        .live_progress(&job.id)
-        .filter(|_| job.status == JobStatus::Running)
-        .or(stored)
-        .unwrap_or(ProgressDto {
-            phase: job.status.as_str().into(),
-            epoch: None,
-            done: 0,
-            total: 0,
-            eta_s: None,
-        });
+    let mut progress = if job.plan.is_some() && job.status != JobStatus::Succeeded {
+        job_progress(&views, job.status, now_ms())
+    } else {
+        state
+            .jobs
+            .live_progress(&job.id)
+            .filter(|_| running)
+            .or(stored)
+            .unwrap_or(ProgressDto {
+                phase: job.status.as_str().into(),
+                epoch: None,
+                done: 0,
+                total: 0,
+                eta_s: None,
+            })
+    };
     // Rows written by other (e.g. older) replicas are not trusted to keep done <= total.
     progress.done = progress.done.min(progress.total);
+    // The job's attempts: its planning's, or its most interrupted station's.
+    let attempts = tasks
+        .iter()
+        .map(|t| t.attempts)
+        .fold(job.attempts, i64::max);
     let json = |text: &str| serde_json::from_str(text).unwrap_or(serde_json::Value::Null);
     JobResponse {
         job_id: job.id,
         status: job.status,
         progress,
+        stations: views.iter().map(TaskView::station).collect(),
         metrics: job.metrics.as_deref().map(json),
         model_version: job.model_version,
         error: job.error,
         cancel_requested: job.cancel_requested,
-        attempts: job.attempts,
+        attempts,
         // As the job runs it, every parameter resolved.
         request: TrainJobSpec::from_stored(&job.request)
             .ok()

@@ -25,9 +25,15 @@ macro_rules! insert_job {
     };
 }
 
-const JOB_COLUMNS: &str = "id, status, request, progress, metrics, model_version, error, \
+/// The columns a job row is written with ([`Store::insert_job_row`]).
+const JOB_FIELDS: &str = "id, status, request, progress, metrics, model_version, error, \
      attempts, cancel_requested, created_at_ms, started_at_ms, finished_at_ms, updated_at_ms, \
      lease_owner, lease_expires_at_ms";
+
+/// The columns a [`JobRow`] is read from: [`JOB_FIELDS`] and its plan.
+pub(super) const JOB_COLUMNS: &str = "id, status, request, progress, metrics, model_version, \
+     error, attempts, cancel_requested, created_at_ms, started_at_ms, finished_at_ms, \
+     updated_at_ms, lease_owner, lease_expires_at_ms, plan";
 
 /// `$sql` bound to a claim as `$1` (job id), `$2` (owner) and `$3` (attempt); its `WHERE`
 /// ends in [`CLAIMED`].
@@ -43,16 +49,16 @@ macro_rules! claimed_query {
 /// The `WHERE` of a write by the runner holding a claim (see [`claimed_query!`]).
 const CLAIMED: &str = "id = $1 AND status = 'running' AND lease_owner = $2 AND attempts = $3";
 
-/// A running job whose lease is over, or that has none (a row from before leases), with
-/// the current time as `$2`.
-const LEASE_OVER: &str =
-    "status = 'running' AND (lease_expires_at_ms IS NULL OR lease_expires_at_ms <= $2)";
+/// A running job being planned whose lease is over, or that has none (a row from before
+/// leases), with the current time as `$2`. (A planned job has no lease: its tasks do.)
+const LEASE_OVER: &str = "status = 'running' AND plan IS NULL \
+     AND (lease_expires_at_ms IS NULL OR lease_expires_at_ms <= $2)";
 
 /// Job ids as queried.
 type IdRows = Vec<(String,)>;
 
 /// `now` plus `lease`, in Unix ms.
-fn expiry(now: i64, lease: Duration) -> i64 {
+pub(super) fn expiry(now: i64, lease: Duration) -> i64 {
     now.saturating_add(i64::try_from(lease.as_millis()).unwrap_or(i64::MAX))
 }
 
@@ -272,11 +278,14 @@ impl Store {
     }
 
     /// Asks a job to stop: a queued job is cancelled at once, a running one is flagged
-    /// (its runner stops it). Returns the job as it now stands.
+    /// (its runners stop it), and a planned job's queued tasks are cancelled at once (the
+    /// job too, when none of its tasks is running). Returns the job as it now stands.
     pub async fn request_cancel(&self, id: &str) -> Result<Option<JobRow>, StoreError> {
         let now = now_ms();
         with_pool!(self, pool => {
             let mut tx = pool.begin().await?;
+            // The first statement writes the job row: it locks it (as every transaction
+            // ending a task does first), so the job's end is decided once.
             sqlx::query(
                 "UPDATE training_jobs SET status = 'cancelled', cancel_requested = TRUE, \
                  finished_at_ms = $2, updated_at_ms = $2 WHERE id = $1 AND status = 'queued'",
@@ -293,6 +302,12 @@ impl Store {
             .bind(now)
             .execute(&mut *tx)
             .await?;
+            sqlx::query(CANCEL_QUEUED_TASKS)
+                .bind(id)
+                .bind(now)
+                .execute(&mut *tx)
+                .await?;
+            let _ended = settle_job!(self, &mut tx, id, now, None);
             tx.commit().await?;
         });
         self.get_job(id).await
@@ -349,11 +364,22 @@ impl Store {
         })
     }
 
-    /// Ends the leases held under `owner` now (their jobs stay `running`, for the next
-    /// [`Store::recover_jobs`] to requeue or fail at once): a replica restarted with a
+    /// Ends the leases held under `owner` now, of jobs and of tasks (they stay `running`,
+    /// for the next [`Store::recover_jobs`] and [`Store::recover_tasks`] to requeue or fail
+    /// at once): a replica restarted with a
     /// stable id calls it before it claims anything, so these can only be its previous
     /// run's. Returns how many.
     pub async fn end_leases_of(&self, owner: &str) -> Result<u64, StoreError> {
+        let tasks = with_pool!(self, pool => {
+            sqlx::query(
+                "UPDATE training_tasks SET lease_expires_at_ms = 0 \
+                 WHERE status = 'running' AND lease_owner = $1",
+            )
+            .bind(owner)
+            .execute(pool)
+            .await
+            .map(|r| r.rows_affected())
+        })?;
         let done = with_pool!(self, pool => {
             sqlx::query(
                 "UPDATE training_jobs SET lease_expires_at_ms = 0 \
@@ -364,14 +390,14 @@ impl Store {
             .await
             .map(|r| r.rows_affected())
         })?;
-        Ok(done)
+        Ok(done + tasks)
     }
 
     /// Inserts a job row as given (tests of recovery write `running` jobs, with or without
     /// a lease).
     pub async fn insert_job_row(&self, job: &JobRow) -> Result<(), StoreError> {
         let sql = format!(
-            "INSERT INTO training_jobs ({JOB_COLUMNS}) \
+            "INSERT INTO training_jobs ({JOB_FIELDS}) \
              VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15)"
         );
         with_pool!(self, pool => {

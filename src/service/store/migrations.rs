@@ -22,6 +22,11 @@ pub(super) const SQLITE: Embedded = &[
         "job_leases",
         include_str!("../../../migrations/sqlite/0002_job_leases.sql"),
     ),
+    (
+        3,
+        "training_tasks",
+        include_str!("../../../migrations/sqlite/0003_training_tasks.sql"),
+    ),
 ];
 
 pub(super) const POSTGRES: Embedded = &[
@@ -34,6 +39,11 @@ pub(super) const POSTGRES: Embedded = &[
         2,
         "job_leases",
         include_str!("../../../migrations/postgres/0002_job_leases.sql"),
+    ),
+    (
+        3,
+        "training_tasks",
+        include_str!("../../../migrations/postgres/0003_training_tasks.sql"),
     ),
 ];
 

@@ -69,12 +69,117 @@ macro_rules! insert_model {
             .bind($activate)
             .fetch_one(&mut **$tx)
             .await?;
+        if $activate {
+            if let Some(notify) = $store.notify_sql(notify::MODEL_CHANNEL) {
+                sqlx::query(notify).execute(&mut **$tx).await?;
+            }
+        }
         version
     }};
 }
 
-// Declared after the macros above, which it uses.
+/// Inside the transaction `$tx`, whose first statement locked job `$id`'s row: ends a
+/// running, planned job whose tasks say it is over (one failed; or none left to run, all
+/// succeeded, or some cancelled). All succeeded: `$publish` (when given) builds the model,
+/// stored and the job succeeded in this same transaction. Evaluates to how the job ended,
+/// `None` when it goes on (or was not running).
+macro_rules! settle_job {
+    ($store:expr, $tx:expr, $id:expr, $now:expr, $publish:expr) => {{
+        let sql = format!("SELECT {} FROM training_jobs WHERE id = $1", jobs::JOB_COLUMNS);
+        let job: Option<JobTuple> = sqlx::query_as(&sql)
+            .bind($id)
+            .fetch_optional(&mut **$tx)
+            .await?;
+        let job = job.map(JobRow::try_from).transpose()?;
+        let publish: Option<Publish<'_>> = $publish;
+        match job {
+            Some(job) if job.status == JobStatus::Running && job.plan.is_some() => {
+                let sql = format!(
+                    "SELECT {} FROM training_tasks WHERE job_id = $1 ORDER BY station_code",
+                    tasks::TASK_COLUMNS
+                );
+                let rows: Vec<TaskTuple> =
+                    sqlx::query_as(&sql).bind($id).fetch_all(&mut **$tx).await?;
+                let rows = rows
+                    .into_iter()
+                    .map(TaskRow::try_from)
+                    .collect::<Result<Vec<_>, _>>()?;
+                let mut settle = tasks::settlement(&rows);
+                if let (Some(tasks::Settle::Publish), Some(publish)) = (&settle, publish) {
+                    let (active,): (i64,) =
+                        sqlx::query_as("SELECT COUNT(*) FROM models WHERE active")
+                            .fetch_one(&mut **$tx)
+                            .await?;
+                    settle = Some(match publish(&job, &rows, active > 0) {
+                        Ok(publication) => tasks::Settle::Published(publication),
+                        Err(reason) => tasks::Settle::Fail(reason),
+                    });
+                }
+                match settle {
+                    None | Some(tasks::Settle::Publish) => None,
+                    Some(tasks::Settle::Fail(reason)) => {
+                        sqlx::query(tasks::FAIL_JOB)
+                            .bind($id)
+                            .bind(&reason)
+                            .bind($now)
+                            .execute(&mut **$tx)
+                            .await?;
+                        sqlx::query(CANCEL_QUEUED_TASKS)
+                            .bind($id)
+                            .bind($now)
+                            .execute(&mut **$tx)
+                            .await?;
+                        Some(JobEnded {
+                            status: JobStatus::Failed,
+                            model_version: None,
+                            activated: false,
+                        })
+                    }
+                    Some(tasks::Settle::Cancel) => {
+                        sqlx::query(tasks::CANCEL_JOB)
+                            .bind($id)
+                            .bind($now)
+                            .execute(&mut **$tx)
+                            .await?;
+                        Some(JobEnded {
+                            status: JobStatus::Cancelled,
+                            model_version: None,
+                            activated: false,
+                        })
+                    }
+                    Some(tasks::Settle::Published(p)) => {
+                        let version = insert_model!($store, $tx, &p.model, p.activate, $now);
+                        sqlx::query(tasks::SUCCEED_JOB)
+                            .bind($id)
+                            .bind(version)
+                            .bind(&p.metrics)
+                            .bind($now)
+                            .bind(&p.progress)
+                            .execute(&mut **$tx)
+                            .await?;
+                        Some(JobEnded {
+                            status: JobStatus::Succeeded,
+                            model_version: Some(version),
+                            activated: p.activate,
+                        })
+                    }
+                }
+            }
+            _ => None,
+        }
+    }};
+}
+
+/// Cancels a job's queued tasks (`$1` the job, `$2` now).
+const CANCEL_QUEUED_TASKS: &str = "UPDATE training_tasks SET status = 'cancelled', \
+     finished_at_ms = $2, updated_at_ms = $2 WHERE job_id = $1 AND status = 'queued'";
+
+// Declared after the macros above, which they use.
 mod jobs;
+mod notify;
+mod tasks;
+
+pub use notify::{Listener, Notice};
 
 const MODEL_COLUMNS: &str =
     "version, created_at_ms, format_version, job_id, metadata, metrics, active";
@@ -216,12 +321,18 @@ impl Store {
         let sql = format!(
             "SELECT {HISTORY_COLUMNS} FROM history_routes \
              WHERE ($1 IS NULL OR route_date >= $1) AND ($2 IS NULL OR route_date <= $2) \
-             ORDER BY route_id"
+             AND ($3 IS NULL OR station_code = $3) ORDER BY route_id"
         );
+        // One station (a station's training task): only its rows are read.
+        let one = match filter.stations.as_deref() {
+            Some([one]) => Some(one.as_str()),
+            _ => None,
+        };
         let rows: Vec<HistoryTuple> = with_pool!(self, pool => {
             sqlx::query_as(&sql)
                 .bind(&filter.from_date)
                 .bind(&filter.to_date)
+                .bind(one)
                 .fetch_all(pool)
                 .await
         })?;
@@ -303,6 +414,9 @@ impl Store {
                 .bind(version)
                 .execute(&mut *tx)
                 .await?;
+            if let Some(notify) = self.notify_sql(notify::MODEL_CHANNEL) {
+                sqlx::query(notify).execute(&mut *tx).await?;
+            }
             if done.rows_affected() == 1 {
                 tx.commit().await?;
                 true

@@ -206,6 +206,9 @@ pub struct JobRow {
     pub lease_owner: Option<String>,
     /// When that lease runs out unless renewed, Unix ms.
     pub lease_expires_at_ms: Option<i64>,
+    /// Once planned, the plan (JSON): its stations are tasks ([`TaskRow`]), which hold the
+    /// leases from then on.
+    pub plan: Option<String>,
 }
 
 pub(super) type JobTuple = (
@@ -224,6 +227,7 @@ pub(super) type JobTuple = (
     i64,
     Option<String>,
     Option<i64>,
+    Option<String>,
 );
 
 impl TryFrom<JobTuple> for JobRow {
@@ -249,6 +253,7 @@ impl TryFrom<JobTuple> for JobRow {
             updated_at_ms: t.12,
             lease_owner: t.13,
             lease_expires_at_ms: t.14,
+            plan: t.15,
         })
     }
 }
@@ -293,4 +298,144 @@ pub struct Recovery {
     pub failed: Vec<String>,
     /// Every queued job, oldest first.
     pub queued: Vec<String>,
+}
+
+/// One station of a planned job, to insert.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NewTask {
+    pub station_code: String,
+    /// Training's TSP calls as planned (what the station shows before it starts).
+    pub planned_calls: i64,
+}
+
+/// One station's task as stored.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskRow {
+    pub job_id: String,
+    pub station_code: String,
+    pub status: JobStatus,
+    pub planned_calls: i64,
+    pub attempts: i64,
+    pub lease_owner: Option<String>,
+    pub lease_expires_at_ms: Option<i64>,
+    /// The replica that claimed it last (kept when its lease ends).
+    pub replica: Option<String>,
+    /// JSON, the task's progress as its runner last wrote it.
+    pub progress: String,
+    /// JSON, the station's trained model and holdout scores, once succeeded.
+    pub result: Option<String>,
+    pub error: Option<String>,
+    pub created_at_ms: i64,
+    pub started_at_ms: Option<i64>,
+    pub finished_at_ms: Option<i64>,
+    pub updated_at_ms: i64,
+}
+
+pub(super) type TaskTuple = (
+    String,
+    String,
+    String,
+    i64,
+    i64,
+    Option<String>,
+    Option<i64>,
+    Option<String>,
+    String,
+    Option<String>,
+    Option<String>,
+    i64,
+    Option<i64>,
+    Option<i64>,
+    i64,
+);
+
+impl TryFrom<TaskTuple> for TaskRow {
+    type Error = StoreError;
+    fn try_from(t: TaskTuple) -> Result<Self, StoreError> {
+        let status = t.2.parse().map_err(|detail| StoreError::Corrupt {
+            what: format!("task `{}/{}`", t.0, t.1),
+            detail,
+        })?;
+        Ok(TaskRow {
+            job_id: t.0,
+            station_code: t.1,
+            status,
+            planned_calls: t.3,
+            attempts: t.4,
+            lease_owner: t.5,
+            lease_expires_at_ms: t.6,
+            replica: t.7,
+            progress: t.8,
+            result: t.9,
+            error: t.10,
+            created_at_ms: t.11,
+            started_at_ms: t.12,
+            finished_at_ms: t.13,
+            updated_at_ms: t.14,
+        })
+    }
+}
+
+/// One replica's claim on a running task, fenced as [`JobClaim`] is.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TaskClaim {
+    pub job_id: String,
+    pub station: String,
+    pub owner: String,
+    pub attempt: i64,
+}
+
+/// How a task ended: `Succeeded` with its result, `Failed` with its error, `Cancelled`, or
+/// `Queued` (back in the queue, its attempt given back: a graceful shutdown stopped it).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskEnd {
+    pub status: JobStatus,
+    pub result: Option<String>,
+    pub error: Option<String>,
+    pub progress: String,
+}
+
+/// What the model of a job whose every task succeeded is published as (built by the
+/// caller from the job and its tasks, inside the publishing transaction).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Publication {
+    pub model: NewModel,
+    pub activate: bool,
+    /// The job's metrics, JSON.
+    pub metrics: String,
+    /// The job's last progress, JSON.
+    pub progress: String,
+}
+
+/// Builds a job's [`Publication`] from the job, its tasks (all succeeded) and whether the
+/// database has an active model; an error fails the job with that reason.
+pub type Publish<'a> = &'a (dyn Fn(&JobRow, &[TaskRow], bool) -> Result<Publication, String> + Sync);
+
+/// A job that ended with one of its tasks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct JobEnded {
+    pub status: JobStatus,
+    pub model_version: Option<i64>,
+    pub activated: bool,
+}
+
+/// What [`super::Store::end_task`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TaskEnded {
+    /// Nothing written: the claim was no longer the task's.
+    Lost,
+    /// The task ended (as asked, or cancelled when its job had ended), and with it the
+    /// job when this was its last task.
+    Ended { job: Option<JobEnded> },
+}
+
+/// What [`super::Store::recover_tasks`] did, and what is left to run.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TaskRecovery {
+    /// `(job, station)` of tasks whose lease had run out, back in the queue.
+    pub requeued: Vec<(String, String)>,
+    /// Tasks whose lease ran out on their last allowed attempt (their job failed).
+    pub failed: Vec<(String, String)>,
+    /// Every queued task of a running job, oldest job first, stations in code order.
+    pub queued: Vec<(String, String)>,
 }

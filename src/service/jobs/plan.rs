@@ -1,0 +1,239 @@
+//! Planning a claimed job: its history read and split once, each station with training
+//! routes becomes a task (with its planned TSP calls), in one transaction that also ends
+//! the job's own lease. A planning thread that stops (cancel, shutdown, a lost lease)
+//! ends the job as the single-thread jobs did: cancelled, back in the queue, or nothing.
+
+use super::publish::{JobPlan, PLAN_VERSION};
+use super::{lock, watch, Context, Lease, LiveWork, Throttle};
+use crate::service::dto::ProgressDto;
+use crate::service::engine::{EngineError, PhaseProgress};
+use crate::service::job_spec::TrainJobSpec;
+use crate::service::progress::{Count, Meter, Report};
+use crate::service::store::{JobClaim, JobEnd, JobStatus, NewTask, StoreError, INITIAL_PROGRESS};
+use crate::service::telemetry::{TRAINING_JOBS_FINISHED, TRAINING_JOBS_RUNNING};
+use crate::service::training::plan_stations;
+use std::sync::atomic::Ordering;
+use std::sync::{Arc, Mutex};
+
+const LOADING: &str = "loading history";
+const READING: &str = "reading routes";
+/// The phase of a planned job before any station trains.
+const TRAINING: &str = "training";
+
+enum Planned {
+    Tasks,
+    Stopped,
+    /// The claim was gone by then: nothing was written.
+    Lost,
+}
+
+pub(super) fn run(context: &Context, claim: &JobClaim) -> Result<(), StoreError> {
+    let (store, rt, id) = (&context.store, &context.runtime, claim.job_id.as_str());
+    let Some(row) = rt.block_on(store.get_job(id))? else {
+        return Ok(());
+    };
+    let live = Arc::new(LiveWork::new(row.cancel_requested));
+    lock(&context.live).insert(id.to_owned(), live.clone());
+    // Checked after the insert: a shutdown that began meanwhile either sees this job in
+    // the map or is seen here, and the job goes straight back to the queue.
+    if super::is_shutting_down(context) {
+        live.stop.store(true, Ordering::SeqCst);
+    }
+    let watch = rt.spawn(watch(
+        store.clone(),
+        Lease::Job(claim.clone()),
+        live.clone(),
+        context.leases.clone(),
+    ));
+    metrics::gauge!(TRAINING_JOBS_RUNNING).increment(1.0);
+    tracing::info!(job_id = %id, attempt = claim.attempt, "training job started: planning its stations");
+    let reporter = Reporter::new(context, claim, &live);
+    let outcome = plan(context, &row.request, &reporter);
+    watch.abort();
+    lock(&context.live).remove(id);
+    metrics::gauge!(TRAINING_JOBS_RUNNING).decrement(1.0);
+    let status = match outcome {
+        Ok(Planned::Tasks) => {
+            // This thread takes a task next; the others may take the rest.
+            context.waker.wake_all();
+            None
+        }
+        Ok(Planned::Lost) => None,
+        _ if live.is_lost() => None,
+        Ok(Planned::Stopped) => stopped(context, &reporter)?,
+        Err(reason) => failed(context, &reporter, reason)?,
+    };
+    if let Some(status) = status {
+        metrics::counter!(TRAINING_JOBS_FINISHED, "status" => status.as_str()).increment(1);
+    }
+    Ok(())
+}
+
+/// Reads the job's history, and stores its plan and one task per station.
+fn plan(context: &Context, stored: &str, reporter: &Reporter<'_>) -> Result<Planned, String> {
+    let (store, rt) = (&context.store, &context.runtime);
+    let stop = &reporter.live.stop;
+    reporter.report(LOADING);
+    let spec = TrainJobSpec::from_stored(stored)?;
+    let history = rt
+        .block_on(store.load_history(&spec.history_filter()))
+        .map_err(|err| err.to_string())?;
+    if history.is_empty() {
+        return Err("no stored history matches the requested stations and dates".into());
+    }
+    if stop.load(Ordering::SeqCst) {
+        return Ok(Planned::Stopped);
+    }
+    reporter.report(READING);
+    let planned = plan_stations(&spec, &history).map_err(|err: EngineError| err.to_string())?;
+    if stop.load(Ordering::SeqCst) {
+        return Ok(Planned::Stopped);
+    }
+    let plan = JobPlan {
+        format_version: PLAN_VERSION,
+        speed_m_per_s: context.speed_m_per_s,
+        routes_unreadable: planned.rejected,
+    };
+    let tasks: Vec<NewTask> = planned
+        .stations
+        .iter()
+        .map(|(code, calls)| NewTask {
+            station_code: code.clone(),
+            planned_calls: i64::try_from(*calls).unwrap_or(i64::MAX),
+        })
+        .collect();
+    let total: usize = planned.stations.iter().map(|(_, calls)| calls).sum();
+    let progress = ProgressDto {
+        phase: TRAINING.into(),
+        epoch: None,
+        done: 0,
+        total: total as u64,
+        eta_s: None,
+    };
+    let plan_json = serde_json::to_string(&plan).map_err(|e| e.to_string())?;
+    let progress = serde_json::to_string(&progress).map_err(|e| e.to_string())?;
+    let stored = rt.block_on(store.plan_job(reporter.claim, &plan_json, &tasks, &progress));
+    if !stored.map_err(|e| e.to_string())? {
+        reporter.live.lose(&format!("job {}", reporter.claim.job_id));
+        return Ok(Planned::Lost);
+    }
+    tracing::info!(job_id = %reporter.claim.job_id, stations = tasks.len(), "training job planned: one task per station");
+    Ok(Planned::Tasks)
+}
+
+/// The end of a job without a plan: a re-queued job shows `queued` again, one that stopped
+/// shows where it was.
+fn ended(status: JobStatus, error: Option<String>, reporter: &Reporter<'_>) -> JobEnd {
+    let progress = match status {
+        JobStatus::Queued => INITIAL_PROGRESS.to_owned(),
+        _ => reporter.final_progress(),
+    };
+    JobEnd {
+        status,
+        error,
+        metrics: None,
+        progress,
+    }
+}
+
+/// Writes how a job ended; false (the run is lost) when its claim is gone.
+fn write_end(context: &Context, reporter: &Reporter<'_>, end: &JobEnd) -> Result<bool, StoreError> {
+    let written = context
+        .runtime
+        .block_on(context.store.end_job(reporter.claim, end))?;
+    if !written {
+        reporter
+            .live
+            .lose(&format!("job {}", reporter.claim.job_id));
+    }
+    Ok(written)
+}
+
+/// A stopped job is cancelled when a user asked, and re-queued when shutdown stopped it.
+/// `None` when the claim turned out to be gone.
+fn stopped(context: &Context, reporter: &Reporter<'_>) -> Result<Option<JobStatus>, StoreError> {
+    let status = if reporter.live.is_user_cancelled() {
+        JobStatus::Cancelled
+    } else {
+        JobStatus::Queued
+    };
+    if !write_end(context, reporter, &ended(status, None, reporter))? {
+        return Ok(None);
+    }
+    tracing::info!(job_id = %reporter.claim.job_id, status = status.as_str(), "training job stopped");
+    Ok(Some(status))
+}
+
+fn failed(
+    context: &Context,
+    reporter: &Reporter<'_>,
+    reason: String,
+) -> Result<Option<JobStatus>, StoreError> {
+    let end = ended(JobStatus::Failed, Some(reason.clone()), reporter);
+    if !write_end(context, reporter, &end)? {
+        return Ok(None);
+    }
+    tracing::warn!(job_id = %reporter.claim.job_id, error = %reason, "training job failed");
+    Ok(Some(JobStatus::Failed))
+}
+
+/// Shows planning's phases, live and in the store (at once on a new phase).
+struct Reporter<'a> {
+    context: &'a Context,
+    claim: &'a JobClaim,
+    live: &'a LiveWork,
+    meter: Mutex<Meter>,
+    throttle: Throttle,
+}
+
+impl<'a> Reporter<'a> {
+    fn new(context: &'a Context, claim: &'a JobClaim, live: &'a LiveWork) -> Self {
+        Reporter {
+            context,
+            claim,
+            live,
+            meter: Mutex::default(),
+            throttle: Throttle::default(),
+        }
+    }
+
+    fn report(&self, phase: &str) {
+        let p = PhaseProgress::uncounted(phase);
+        let report = Report {
+            phase: &p.phase,
+            epoch: p.epoch,
+            count: None::<Count>,
+            done: p.done,
+            total: p.total,
+        };
+        let dto = lock(&self.meter).show(&report, std::time::Instant::now());
+        *lock(&self.live.progress) = dto.clone();
+        if self.throttle.due(&dto.phase) {
+            self.persist(&dto);
+        }
+    }
+
+    /// Writes progress for other replicas to show; a refused write means the claim is gone.
+    fn persist(&self, dto: &ProgressDto) {
+        if self.live.is_lost() {
+            return;
+        }
+        let json = serde_json::to_string(dto).unwrap_or_default();
+        let write = self.context.store.update_job_progress(self.claim, &json);
+        match self.context.runtime.block_on(write) {
+            Ok(true) => {}
+            Ok(false) => self.live.lose(&format!("job {}", self.claim.job_id)),
+            Err(err) => {
+                tracing::warn!(job_id = %self.claim.job_id, error = %err, "could not persist progress")
+            }
+        }
+    }
+
+    /// Where planning stopped, as JSON, without an ETA.
+    fn final_progress(&self) -> String {
+        let mut last = lock(&self.live.progress).clone();
+        last.epoch = None;
+        last.eta_s = None;
+        serde_json::to_string(&last).unwrap_or_else(|_| INITIAL_PROGRESS.to_owned())
+    }
+}

@@ -1,0 +1,142 @@
+//! A job's model, from its stations' task results: assembled by the library, scored by
+//! the holdout scores the tasks computed, activated by the job's policy. Runs inside the
+//! transaction that ends the job's last task ([`crate::service::store::Store::end_task`]).
+
+use crate::learn::{assemble_model, ModelParams, StationResult};
+use crate::service::dto::Activation;
+use crate::service::engine::Model;
+use crate::service::job_spec::TrainJobSpec;
+use crate::service::store::{JobRow, JobStatus, NewModel, Publication, TaskRow};
+use crate::service::task_progress::{job_progress, TaskView};
+use crate::service::time::now_ms;
+use crate::service::training::describe_model;
+use serde::{Deserialize, Serialize};
+
+/// The stored plan's format.
+pub const PLAN_VERSION: u32 = 1;
+
+/// What planning fixed for all of a job's tasks, whichever replica runs them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JobPlan {
+    pub format_version: u32,
+    /// The model parameters' speed (m/s), the planning replica's `--speed-m-per-s`: every
+    /// station trains with the same parameters.
+    pub speed_m_per_s: f64,
+    /// Stored routes the readers could not read.
+    pub routes_unreadable: usize,
+}
+
+impl JobPlan {
+    pub fn params(&self) -> ModelParams {
+        ModelParams {
+            speed_mps: self.speed_m_per_s,
+            ..ModelParams::default()
+        }
+    }
+
+    pub fn from_stored(text: Option<&str>) -> Result<JobPlan, String> {
+        let text = text.ok_or("the job has no plan")?;
+        let plan: JobPlan =
+            serde_json::from_str(text).map_err(|e| format!("stored plan is unreadable: {e}"))?;
+        if plan.format_version != PLAN_VERSION {
+            return Err(format!(
+                "stored plan has format_version {}; this build reads {PLAN_VERSION}",
+                plan.format_version
+            ));
+        }
+        Ok(plan)
+    }
+}
+
+/// What a station's task stores when it succeeds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TaskResult {
+    pub station: StationResult,
+    pub training_routes: usize,
+    pub holdout_routes: usize,
+    /// Holdout routes with travel times: what each score is the mean over.
+    pub scored_routes: usize,
+    /// The station's new model on its holdout (`None`: not scored).
+    pub new_score: Option<f64>,
+    /// The model served when the task ran, on the same routes.
+    pub current_score: Option<f64>,
+}
+
+/// The activation policy, given the new and the active model's holdout scores.
+pub fn activation(
+    policy: Activation,
+    has_current: bool,
+    scores: (Option<f64>, Option<f64>),
+) -> bool {
+    match policy {
+        Activation::Always => true,
+        Activation::Never => false,
+        Activation::IfBetter => match scores {
+            (new_score, None) => !has_current || new_score.is_some(),
+            (Some(new), Some(old)) => new < old,
+            (None, Some(_)) => false,
+        },
+    }
+}
+
+/// The mean over every scored route of the stations that have the score.
+fn combined(results: &[TaskResult], score: fn(&TaskResult) -> Option<f64>) -> Option<f64> {
+    let (sum, routes) = results
+        .iter()
+        .filter_map(|r| Some((score(r)? * r.scored_routes as f64, r.scored_routes)))
+        .fold((0.0, 0), |(s, n), (x, k)| (s + x, n + k));
+    (routes > 0).then(|| sum / routes as f64)
+}
+
+/// The publication of a job whose tasks all succeeded, and the model itself (to serve it
+/// at once when activated).
+pub fn publication(
+    job: &JobRow,
+    tasks: &[TaskRow],
+    has_active: bool,
+) -> Result<(Publication, Model), String> {
+    let spec = TrainJobSpec::from_stored(&job.request)?;
+    let plan = JobPlan::from_stored(job.plan.as_deref())?;
+    let mut results = Vec::with_capacity(tasks.len());
+    for task in tasks {
+        let text = task.result.as_deref().unwrap_or("");
+        let result: TaskResult = serde_json::from_str(text)
+            .map_err(|e| format!("station {}: stored result is unreadable: {e}", task.station_code))?;
+        results.push(result);
+    }
+    let new_score = combined(&results, |r| r.new_score);
+    let current_score = combined(&results, |r| r.current_score);
+    let activate = activation(spec.activate, has_active, (new_score, current_score));
+    let training_routes: usize = results.iter().map(|r| r.training_routes).sum();
+    let holdout_routes: usize = results.iter().map(|r| r.holdout_routes).sum();
+    let model = assemble_model(
+        results.into_iter().map(|r| r.station),
+        plan.params(),
+        &spec.options,
+    );
+    let (artifact, metadata) = describe_model(&model, &spec.options).map_err(|e| e.to_string())?;
+    let metrics = serde_json::json!({
+        "training_routes": training_routes,
+        "holdout_routes": holdout_routes,
+        "holdout_score": new_score,
+        "active_model_holdout_score": current_score,
+        "activated": activate,
+        "training": {"routes_used": training_routes, "routes_unreadable": plan.routes_unreadable},
+    })
+    .to_string();
+    let views: Vec<TaskView<'_>> = tasks.iter().map(|t| TaskView::new(t, None)).collect();
+    let progress = job_progress(&views, JobStatus::Succeeded, now_ms());
+    let publication = Publication {
+        model: NewModel {
+            format_version: i64::from(model.format_version),
+            job_id: Some(job.id.clone()),
+            metadata: metadata.to_string(),
+            metrics: metrics.clone(),
+            artifact,
+        },
+        activate,
+        metrics,
+        progress: serde_json::to_string(&progress).unwrap_or_default(),
+    };
+    Ok((publication, model))
+}

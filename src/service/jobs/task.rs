@@ -1,0 +1,328 @@
+//! Running one station's task: its routes read and split, the station trained (the
+//! library's one-station training), its holdout scored with the new station model and
+//! with the served one, the result stored; the transaction that stores the last task's
+//! result publishes the job's model ([`super::publish`]).
+//!
+//! A replica killed mid-task loses that task's progress only: the others keep their
+//! stored results, and the task itself is claimed again once its lease runs out.
+
+use super::publish::{publication, JobPlan, TaskResult};
+use super::{lock, task_key, watch, Context, Lease, LiveWork, Throttle};
+use crate::domain::HistoricalRoute;
+use crate::learn::{assemble_model, ModelParams};
+use crate::service::engine::{EngineError, Model, PhaseProgress};
+use crate::service::job_spec::TrainJobSpec;
+use crate::service::progress::{Count, Meter, Report};
+use crate::service::served::ServedModel;
+use crate::service::store::{
+    JobEnded, JobRow, JobStatus, Publication, StoreError, TaskClaim, TaskEnd, TaskEnded, TaskRow,
+};
+use crate::service::task_progress::{TaskProgress, TaskStage};
+use crate::service::telemetry::{
+    TRAINING_JOBS_FINISHED, TRAINING_JOBS_RUNNING, TRAINING_PROGRESS, TRAINING_TASKS_FINISHED,
+};
+use crate::service::time::now_ms;
+use crate::service::training::{train_station_part, StationPart};
+use std::sync::atomic::Ordering;
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+const LOADING: &str = "loading history";
+const EVALUATING: &str = "evaluating holdout";
+const DONE: &str = "done";
+
+pub(super) fn run(context: &Context, claim: &TaskClaim) -> Result<(), StoreError> {
+    let (store, rt) = (&context.store, &context.runtime);
+    let Some(job) = rt.block_on(store.get_job(&claim.job_id))? else {
+        return Ok(());
+    };
+    let key = task_key(&claim.job_id, &claim.station);
+    let live = Arc::new(LiveWork::new(job.cancel_requested));
+    lock(&context.live).insert(key.clone(), live.clone());
+    if super::is_shutting_down(context) {
+        live.stop.store(true, Ordering::SeqCst);
+    }
+    let watch = rt.spawn(watch(
+        store.clone(),
+        Lease::Task(claim.clone()),
+        live.clone(),
+        context.leases.clone(),
+    ));
+    metrics::gauge!(TRAINING_JOBS_RUNNING).increment(1.0);
+    tracing::info!(job_id = %claim.job_id, station = %claim.station, attempt = claim.attempt, "training task started");
+    let reporter = Reporter::new(context, claim, &live);
+    let outcome = train(context, &job, claim, &reporter);
+    watch.abort();
+    lock(&context.live).remove(&key);
+    metrics::gauge!(TRAINING_JOBS_RUNNING).decrement(1.0);
+    if live.is_lost() {
+        return Ok(());
+    }
+    let end = match outcome {
+        Ok(Some(result)) => TaskEnd {
+            status: JobStatus::Succeeded,
+            result: Some(serde_json::to_string(&result).unwrap_or_default()),
+            error: None,
+            progress: reporter.finished(),
+        },
+        Ok(None) => TaskEnd {
+            status: if live.is_user_cancelled() {
+                JobStatus::Cancelled
+            } else {
+                JobStatus::Queued
+            },
+            result: None,
+            error: None,
+            progress: reporter.stopped(),
+        },
+        Err(reason) => TaskEnd {
+            status: JobStatus::Failed,
+            result: None,
+            error: Some(reason),
+            progress: reporter.stopped(),
+        },
+    };
+    end_task(context, claim, &live, &end)
+}
+
+/// Stores how the task ended (and, when it was the last, the job's model); serves the
+/// model at once when it was activated here.
+fn end_task(
+    context: &Context,
+    claim: &TaskClaim,
+    live: &LiveWork,
+    end: &TaskEnd,
+) -> Result<(), StoreError> {
+    let built: Mutex<Option<Model>> = Mutex::default();
+    let publish = |job: &JobRow, tasks: &[TaskRow], has_active: bool| {
+        let (publication, model): (Publication, Model) = publication(job, tasks, has_active)?;
+        *lock(&built) = Some(model);
+        Ok(publication)
+    };
+    let ended = context
+        .runtime
+        .block_on(context.store.end_task(claim, end, &publish))?;
+    let job = match ended {
+        TaskEnded::Lost => {
+            live.lose(&format!("job {} station {}", claim.job_id, claim.station));
+            return Ok(());
+        }
+        TaskEnded::Ended { job } => job,
+    };
+    metrics::counter!(TRAINING_TASKS_FINISHED, "status" => end.status.as_str()).increment(1);
+    tracing::info!(job_id = %claim.job_id, station = %claim.station, status = end.status.as_str(), error = ?end.error, "training task ended");
+    let Some(JobEnded {
+        status,
+        model_version,
+        activated,
+    }) = job
+    else {
+        return Ok(());
+    };
+    metrics::counter!(TRAINING_JOBS_FINISHED, "status" => status.as_str()).increment(1);
+    tracing::info!(job_id = %claim.job_id, status = status.as_str(), version = ?model_version, activated, "training job ended with its last task");
+    let model = lock(&built).take();
+    if let (true, Some(version), Some(model)) = (activated, model_version, model) {
+        context.runtime.block_on(context.sync.serve(version, model));
+    }
+    Ok(())
+}
+
+/// Trains the station and scores its holdout: `Ok(None)` when stopped.
+fn train(
+    context: &Context,
+    job: &JobRow,
+    claim: &TaskClaim,
+    reporter: &Reporter<'_>,
+) -> Result<Option<TaskResult>, String> {
+    let (store, rt, code) = (&context.store, &context.runtime, claim.station.as_str());
+    let stop = &reporter.live.stop;
+    reporter.stage(TaskStage::Loading, LOADING);
+    let spec = TrainJobSpec::from_stored(&job.request)?;
+    let plan = JobPlan::from_stored(job.plan.as_deref())?;
+    let mut filter = spec.history_filter();
+    filter.stations = Some(vec![code.to_owned()]);
+    let history = rt
+        .block_on(store.load_history(&filter))
+        .map_err(|err| err.to_string())?;
+    let params = plan.params();
+    let report = |p: PhaseProgress| reporter.training(p);
+    let part = train_station_part(
+        &*context.engine,
+        &spec,
+        &params,
+        code,
+        &history,
+        &report,
+        stop,
+    );
+    if stop.load(Ordering::SeqCst) {
+        return Ok(None);
+    }
+    let part = part.map_err(|err| err.to_string())?;
+    let scores = holdout_scores(context, &part, &params, &spec, reporter)?;
+    if stop.load(Ordering::SeqCst) {
+        return Ok(None);
+    }
+    let scored_routes = part
+        .holdout
+        .iter()
+        .filter(|r| r.instance.travel().is_some())
+        .count();
+    Ok(Some(TaskResult {
+        holdout_routes: part.holdout.len(),
+        training_routes: part.training_routes,
+        scored_routes,
+        new_score: scores.0,
+        current_score: scores.1,
+        station: part.result,
+    }))
+}
+
+/// The station's holdout scores: its new model's and the served model's (`None`: not
+/// scored), counted as the task's holdout phase: every holdout route, for each model.
+fn holdout_scores(
+    context: &Context,
+    part: &StationPart,
+    params: &ModelParams,
+    spec: &TrainJobSpec,
+    reporter: &Reporter<'_>,
+) -> Result<(Option<f64>, Option<f64>), String> {
+    if part.holdout.is_empty() {
+        return Ok((None, None));
+    }
+    let new = assemble_model([part.result.clone()], params.clone(), &spec.options);
+    let current = context.sync.slot().load_full();
+    let holdout: Vec<&HistoricalRoute> = part.holdout.iter().collect();
+    let models = 1 + u64::from(current.is_some());
+    let score = |k: u64, model: &Model| {
+        let report = |done: u64, total: u64| reporter.holdout(k * total + done, models * total);
+        context.engine.score(model, &holdout, &report)
+    };
+    // A holdout without travel times cannot be scored: no score, not a failed task.
+    let new_score = match score(0, &new) {
+        Err(EngineError::BadInput(_)) => None,
+        Ok(score) => Some(score),
+        Err(e) => return Err(format!("scoring the new model: {e}")),
+    };
+    let current_score = current
+        .as_deref()
+        .and_then(|served: &ServedModel| score(1, &served.model).ok());
+    Ok((new_score, current_score))
+}
+
+/// Shows a task's progress, live and in the store: at once on a new phase, throttled
+/// within one.
+struct Reporter<'a> {
+    context: &'a Context,
+    claim: &'a TaskClaim,
+    live: &'a LiveWork,
+    meter: Mutex<Meter>,
+    throttle: Throttle,
+}
+
+impl<'a> Reporter<'a> {
+    fn new(context: &'a Context, claim: &'a TaskClaim, live: &'a LiveWork) -> Self {
+        Reporter {
+            context,
+            claim,
+            live,
+            meter: Mutex::default(),
+            throttle: Throttle::default(),
+        }
+    }
+
+    fn update(&self, change: impl FnOnce(&mut TaskProgress)) {
+        let progress = {
+            let mut progress = lock(&self.live.task);
+            change(&mut progress);
+            progress.clone()
+        };
+        if progress.total > 0 {
+            metrics::gauge!(TRAINING_PROGRESS).set(progress.done as f64 / progress.total as f64);
+        }
+        if self.throttle.due(&progress.phase) {
+            self.persist(&progress);
+        }
+    }
+
+    fn stage(&self, stage: TaskStage, phase: &str) {
+        self.update(|p| {
+            p.stage = stage;
+            p.phase = phase.to_owned();
+            p.epoch = None;
+        });
+    }
+
+    /// A training report (the engine's, with this station's counts).
+    fn training(&self, p: PhaseProgress) {
+        let report = Report {
+            phase: &p.phase,
+            epoch: p.epoch,
+            count: Some(Count::Training),
+            done: p.done,
+            total: p.total,
+        };
+        let shown = lock(&self.meter).show(&report, Instant::now());
+        self.update(|t| {
+            t.stage = TaskStage::Training;
+            t.phase = shown.phase;
+            t.epoch = shown.epoch;
+            t.done = shown.done;
+            t.total = shown.total;
+        });
+    }
+
+    /// Scoring the holdout: `done` of `total` routes over both models. The first call
+    /// ends training's count (its done is its total).
+    fn holdout(&self, done: u64, total: u64) {
+        self.update(|t| {
+            if t.stage != TaskStage::Evaluating {
+                t.stage = TaskStage::Evaluating;
+                t.phase = EVALUATING.into();
+                t.epoch = None;
+                t.done = t.total;
+                t.holdout_started_at_ms = Some(now_ms());
+            }
+            t.holdout_total = t.holdout_total.max(total);
+            t.holdout_done = t.holdout_done.max(done.min(t.holdout_total));
+        });
+    }
+
+    /// Writes progress for other replicas to show; a refused write means the claim is gone.
+    fn persist(&self, progress: &TaskProgress) {
+        if self.live.is_lost() {
+            return;
+        }
+        let json = progress.to_json();
+        let write = self.context.store.update_task_progress(self.claim, &json);
+        match self.context.runtime.block_on(write) {
+            Ok(true) => {}
+            Ok(false) => self.live.lose(&format!(
+                "job {} station {}",
+                self.claim.job_id, self.claim.station
+            )),
+            Err(err) => {
+                tracing::warn!(job_id = %self.claim.job_id, station = %self.claim.station, error = %err, "could not persist progress")
+            }
+        }
+    }
+
+    /// A succeeded task's last progress, JSON.
+    fn finished(&self) -> String {
+        let mut last = lock(&self.live.task).clone();
+        if last.stage != TaskStage::Evaluating {
+            // No holdout: training's count is the last.
+            last.done = last.total;
+        }
+        last.stage = TaskStage::Done;
+        last.phase = DONE.into();
+        last.epoch = None;
+        last.to_json()
+    }
+
+    /// Where a stopped task was, JSON.
+    fn stopped(&self) -> String {
+        lock(&self.live.task).to_json()
+    }
+}

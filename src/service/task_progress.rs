@@ -1,0 +1,234 @@
+//! A planned job's progress, from its stations' tasks: what `GET /train/{id}` shows as the
+//! job's `progress` and `stations` on any replica. A task's runner writes its own progress
+//! ([`TaskProgress`]); the job's figures are the sums over its tasks, its ETA the rate
+//! observed since its tasks were created (any replica computes the same from the rows).
+
+use super::dto::{ProgressDto, StationTaskDto};
+use super::store::{JobStatus, TaskRow};
+use serde::{Deserialize, Serialize};
+
+/// Where a task is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TaskStage {
+    #[default]
+    Queued,
+    /// Reading its station's routes.
+    Loading,
+    Training,
+    /// Scoring the holdout: training is over.
+    Evaluating,
+    Done,
+}
+
+/// A task's progress as its runner writes it.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct TaskProgress {
+    pub stage: TaskStage,
+    pub phase: String,
+    pub epoch: Option<u32>,
+    /// Training's TSP calls.
+    pub done: u64,
+    pub total: u64,
+    /// Holdout routes scored (per model) of those to score, once training is over.
+    #[serde(default)]
+    pub holdout_done: u64,
+    #[serde(default)]
+    pub holdout_total: u64,
+    /// When scoring began, Unix ms.
+    #[serde(default)]
+    pub holdout_started_at_ms: Option<i64>,
+}
+
+impl TaskProgress {
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(self).unwrap_or_default()
+    }
+
+    /// Training is over (the task scores its holdout, or has ended after that).
+    fn trained(&self) -> bool {
+        matches!(self.stage, TaskStage::Evaluating | TaskStage::Done)
+    }
+}
+
+/// A task with the progress to show for it: its runner's live one on this replica, else
+/// what the row says.
+pub struct TaskView<'a> {
+    pub row: &'a TaskRow,
+    pub progress: TaskProgress,
+}
+
+impl<'a> TaskView<'a> {
+    pub fn new(row: &'a TaskRow, live: Option<TaskProgress>) -> TaskView<'a> {
+        let stored = || serde_json::from_str(&row.progress).unwrap_or_default();
+        let mut progress: TaskProgress = live.unwrap_or_else(stored);
+        if row.status == JobStatus::Queued {
+            // What a re-queued task did is lost: it starts over from its planned calls.
+            progress = TaskProgress {
+                phase: "queued".into(),
+                total: u64::try_from(row.planned_calls).unwrap_or(0),
+                ..TaskProgress::default()
+            };
+        }
+        progress.done = progress.done.min(progress.total);
+        progress.holdout_done = progress.holdout_done.min(progress.holdout_total);
+        TaskView { row, progress }
+    }
+
+    pub fn station(&self) -> StationTaskDto {
+        StationTaskDto {
+            code: self.row.station_code.clone(),
+            status: self.row.status,
+            phase: self.progress.phase.clone(),
+            done: self.progress.done,
+            total: self.progress.total,
+            attempts: self.row.attempts,
+            replica: self.row.replica.clone(),
+        }
+    }
+}
+
+/// An ETA needs this share of the count's work observed, over at least this long (as
+/// [`super::progress::Meter`] has it for one replica's own job).
+const ETA_MIN_FRACTION: f64 = 0.03;
+const ETA_MIN_ELAPSED_MS: i64 = 3_000;
+
+fn eta_s(done: u64, total: u64, since_ms: Option<i64>, now_ms: i64) -> Option<f64> {
+    let elapsed = now_ms.saturating_sub(since_ms?);
+    let enough = elapsed >= ETA_MIN_ELAPSED_MS
+        && done > 0
+        && done as f64 >= ETA_MIN_FRACTION * total as f64;
+    enough.then(|| elapsed as f64 / 1000.0 / done as f64 * total.saturating_sub(done) as f64)
+}
+
+/// The job's progress: training's calls summed over its stations until every station is
+/// trained, then the holdout routes scored (when there are any); the phase is the one
+/// station's when one is training, else `training`; `done` once succeeded.
+pub fn job_progress(tasks: &[TaskView<'_>], status: JobStatus, now_ms: i64) -> ProgressDto {
+    let sum = |f: fn(&TaskProgress) -> u64| tasks.iter().map(|t| f(&t.progress)).sum::<u64>();
+    let (done, total) = (sum(|p| p.done), sum(|p| p.total));
+    let (held_done, held_total) = (sum(|p| p.holdout_done), sum(|p| p.holdout_total));
+    let all_trained = tasks.iter().all(|t| t.progress.trained());
+    let holdout = all_trained && held_total > 0;
+    let finished = status.is_finished();
+    let mut shown = if holdout {
+        let since = tasks
+            .iter()
+            .filter_map(|t| t.progress.holdout_started_at_ms)
+            .min();
+        ProgressDto {
+            phase: "evaluating holdout".into(),
+            epoch: None,
+            done: held_done,
+            total: held_total,
+            eta_s: eta_s(held_done, held_total, since, now_ms),
+        }
+    } else {
+        let training: Vec<&TaskView<'_>> = tasks
+            .iter()
+            .filter(|t| t.progress.stage == TaskStage::Training)
+            .collect();
+        let (phase, epoch) = match training.as_slice() {
+            [one] => (one.progress.phase.clone(), one.progress.epoch),
+            _ => ("training".to_owned(), None),
+        };
+        let since = tasks.iter().map(|t| t.row.created_at_ms).min();
+        ProgressDto {
+            phase,
+            epoch,
+            done,
+            total,
+            eta_s: eta_s(done, total, since, now_ms),
+        }
+    };
+    if status == JobStatus::Succeeded {
+        shown.phase = "done".into();
+        shown.epoch = None;
+    }
+    if finished {
+        shown.eta_s = None;
+    }
+    shown
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(code: &str, status: JobStatus, planned: i64, progress: &TaskProgress) -> TaskRow {
+        TaskRow {
+            job_id: "j".into(),
+            station_code: code.into(),
+            status,
+            planned_calls: planned,
+            attempts: 1,
+            lease_owner: None,
+            lease_expires_at_ms: None,
+            replica: Some("r".into()),
+            progress: progress.to_json(),
+            result: None,
+            error: None,
+            created_at_ms: 0,
+            started_at_ms: None,
+            finished_at_ms: None,
+            updated_at_ms: 0,
+        }
+    }
+
+    fn training(code: &str, done: u64, total: u64) -> TaskProgress {
+        TaskProgress {
+            stage: TaskStage::Training,
+            phase: format!("training {code}: stage 1"),
+            epoch: Some(0),
+            done,
+            total,
+            ..TaskProgress::default()
+        }
+    }
+
+    #[test]
+    fn stations_add_up_and_one_training_station_names_the_phase() {
+        let a = row("A", JobStatus::Running, 10, &training("A", 5, 10));
+        let b = row("B", JobStatus::Queued, 20, &TaskProgress::default());
+        let views = [TaskView::new(&a, None), TaskView::new(&b, None)];
+        let p = job_progress(&views, JobStatus::Running, 10_000);
+        assert_eq!((p.phase.as_str(), p.done, p.total), ("training A: stage 1", 5, 30));
+        // 5 calls in 10 s, 25 left: 50 s.
+        assert_eq!(p.eta_s, Some(50.0));
+        let b = row("B", JobStatus::Running, 20, &training("B", 1, 20));
+        let views = [TaskView::new(&a, None), TaskView::new(&b, None)];
+        let p = job_progress(&views, JobStatus::Running, 1_000);
+        assert_eq!((p.phase.as_str(), p.done, p.total, p.eta_s), ("training", 6, 30, None));
+    }
+
+    #[test]
+    fn the_holdout_count_follows_once_every_station_is_trained() {
+        let evaluating = TaskProgress {
+            stage: TaskStage::Evaluating,
+            phase: "evaluating holdout".into(),
+            done: 10,
+            total: 10,
+            holdout_done: 1,
+            holdout_total: 4,
+            holdout_started_at_ms: Some(0),
+            ..TaskProgress::default()
+        };
+        let done = TaskProgress {
+            stage: TaskStage::Done,
+            holdout_done: 2,
+            holdout_total: 2,
+            ..evaluating.clone()
+        };
+        let a = row("A", JobStatus::Running, 10, &evaluating);
+        let b = row("B", JobStatus::Succeeded, 10, &done);
+        let views = [TaskView::new(&a, None), TaskView::new(&b, None)];
+        let p = job_progress(&views, JobStatus::Running, 1_000);
+        assert_eq!((p.phase.as_str(), p.done, p.total), ("evaluating holdout", 3, 6));
+        let p = job_progress(&views, JobStatus::Succeeded, 1_000);
+        assert_eq!((p.phase.as_str(), p.eta_s), ("done", None));
+        // A re-queued task starts over: its planned calls, nothing done.
+        let c = row("C", JobStatus::Queued, 7, &training("C", 5, 9));
+        let view = TaskView::new(&c, None);
+        assert_eq!((view.progress.done, view.progress.total), (0, 7));
+    }
+}
