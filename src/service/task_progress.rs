@@ -95,9 +95,8 @@ const ETA_MIN_ELAPSED_MS: i64 = 3_000;
 
 fn eta_s(done: u64, total: u64, since_ms: Option<i64>, now_ms: i64) -> Option<f64> {
     let elapsed = now_ms.saturating_sub(since_ms?);
-    let enough = elapsed >= ETA_MIN_ELAPSED_MS
-        && done > 0
-        && done as f64 >= ETA_MIN_FRACTION * total as f64;
+    let enough =
+        elapsed >= ETA_MIN_ELAPSED_MS && done > 0 && done as f64 >= ETA_MIN_FRACTION * total as f64;
     enough.then(|| elapsed as f64 / 1000.0 / done as f64 * total.saturating_sub(done) as f64)
 }
 
@@ -192,13 +191,19 @@ mod tests {
         let b = row("B", JobStatus::Queued, 20, &TaskProgress::default());
         let views = [TaskView::new(&a, None), TaskView::new(&b, None)];
         let p = job_progress(&views, JobStatus::Running, 10_000);
-        assert_eq!((p.phase.as_str(), p.done, p.total), ("training A: stage 1", 5, 30));
+        assert_eq!(
+            (p.phase.as_str(), p.done, p.total),
+            ("training A: stage 1", 5, 30)
+        );
         // 5 calls in 10 s, 25 left: 50 s.
         assert_eq!(p.eta_s, Some(50.0));
         let b = row("B", JobStatus::Running, 20, &training("B", 1, 20));
         let views = [TaskView::new(&a, None), TaskView::new(&b, None)];
         let p = job_progress(&views, JobStatus::Running, 1_000);
-        assert_eq!((p.phase.as_str(), p.done, p.total, p.eta_s), ("training", 6, 30, None));
+        assert_eq!(
+            (p.phase.as_str(), p.done, p.total, p.eta_s),
+            ("training", 6, 30, None)
+        );
     }
 
     #[test]
@@ -223,7 +228,10 @@ mod tests {
         let b = row("B", JobStatus::Succeeded, 10, &done);
         let views = [TaskView::new(&a, None), TaskView::new(&b, None)];
         let p = job_progress(&views, JobStatus::Running, 1_000);
-        assert_eq!((p.phase.as_str(), p.done, p.total), ("evaluating holdout", 3, 6));
+        assert_eq!(
+            (p.phase.as_str(), p.done, p.total),
+            ("evaluating holdout", 3, 6)
+        );
         let p = job_progress(&views, JobStatus::Succeeded, 1_000);
         assert_eq!((p.phase.as_str(), p.eta_s), ("done", None));
         // A re-queued task starts over: its planned calls, nothing done.

@@ -99,7 +99,10 @@ pub fn train_from_history(
 
 /// A model's artifact, serialised once, and the metadata the store keeps beside it
 /// (training summary, weights per station, the options).
-pub fn describe_model(model: &Model, options: &TrainOptions) -> Result<(String, Value), EngineError> {
+pub fn describe_model(
+    model: &Model,
+    options: &TrainOptions,
+) -> Result<(String, Value), EngineError> {
     let mut artifact = Vec::new();
     model
         .to_writer(&mut artifact)

@@ -211,11 +211,13 @@ async fn a_renewal_no_sooner_than_the_lease_is_refused_at_startup() {
     assert!(err.to_string().contains("shorter than the lease"), "{err}");
 }
 
-/// Replaces the claim on running job `id` behind its runner's back, as a replica that
-/// recovered it after its lease ran out would: a later attempt, another owner, a live lease.
+/// Replaces the claim on the running task of job `id` behind its runner's back, as a
+/// replica that recovered it after its lease ran out would: a later attempt, another
+/// owner, a live lease.
 async fn take_over(db: &TestDb, backend: Backend, id: &str) {
-    const SQL: &str = "UPDATE training_jobs SET attempts = attempts + 1, \
-         lease_owner = 'replica-thief', lease_expires_at_ms = $2 WHERE id = $1";
+    const SQL: &str = "UPDATE training_tasks SET attempts = attempts + 1, \
+         lease_owner = 'replica-thief', replica = 'replica-thief', lease_expires_at_ms = $2 \
+         WHERE job_id = $1 AND status = 'running'";
     let far = now_ms() + 3_600_000;
     // The same statement through either backend's pool.
     macro_rules! run_on {
@@ -236,8 +238,9 @@ async fn take_over(db: &TestDb, backend: Backend, id: &str) {
     }
 }
 
-/// A runner whose claim was replaced stops the job at its next write and leaves the row to
-/// the new claim: no progress, end or model of its own, and its thread is free again.
+/// A runner whose task claim was replaced stops the task at its next write and leaves the
+/// rows to the new claim: no progress, end or model of its own, and its thread is free
+/// again.
 async fn a_runner_that_lost_its_claim_stops_quietly(backend: Backend) {
     let db = TestDb::new(backend).await;
     let engine = Arc::new(TestEngine::default());
@@ -247,9 +250,11 @@ async fn a_runner_that_lost_its_claim_stops_quietly(backend: Backend) {
         .await;
     let id = r.json()["job_id"].as_str().unwrap().to_owned();
     let path = format!("/train/{id}");
-    app.poll(&path, |j| j["status"] == "running").await;
+    app.poll(&path, |j| j["stations"][0]["status"] == "running")
+        .await;
     take_over(&db, backend, &id).await;
     let taken = app.store.get_job(&id).await.unwrap().unwrap();
+    let taken_task = app.store.list_tasks(&id).await.unwrap();
 
     // One training thread: the next job runs only once the lost run has stopped.
     let r = app
@@ -267,6 +272,8 @@ async fn a_runner_that_lost_its_claim_stops_quietly(backend: Backend) {
         after, taken,
         "the lost run wrote nothing after the take-over"
     );
+    let after_task = app.store.list_tasks(&id).await.unwrap();
+    assert_eq!(after_task, taken_task, "nor to its task");
     app.stop().await;
 }
 

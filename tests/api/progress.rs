@@ -212,7 +212,11 @@ async fn holdout_evaluation_is_its_own_counted_phase(backend: Backend) {
             if tasks[0].progress.contains("evaluating holdout") {
                 break;
             }
-            assert!(Instant::now() < deadline, "not stored: {}", tasks[0].progress);
+            assert!(
+                Instant::now() < deadline,
+                "not stored: {}",
+                tasks[0].progress
+            );
             tokio::time::sleep(Duration::from_millis(10)).await;
         }
         engine.hold_scoring.store(false, Ordering::SeqCst);

@@ -81,23 +81,42 @@ async fn the_active_model_reaches_every_replica_within_2_s() {
     // A job's publish on A reaches B.
     let v1 = train(&a).await;
     let delay = served_after(&b, v1, Instant::now()).await;
-    assert!(delay < TWO_S, "B served v{v1} {delay:?} after the job ended on A");
+    assert!(
+        delay < TWO_S,
+        "B served v{v1} {delay:?} after the job ended on A"
+    );
     let v2 = train(&a).await;
     let delay = served_after(&b, v2, Instant::now()).await;
-    assert!(delay < TWO_S, "B served v{v2} {delay:?} after the job ended on A");
+    assert!(
+        delay < TWO_S,
+        "B served v{v2} {delay:?} after the job ended on A"
+    );
 
     // A rollback on B reaches A.
     let asked = Instant::now();
-    let r = b.post_json(&format!("/models/{v1}/activate"), &json!({})).await;
+    let r = b
+        .post_json(&format!("/models/{v1}/activate"), &json!({}))
+        .await;
     assert_eq!(r.status, 200, "{}", r.text());
     let delay = served_after(&a, v1, asked).await;
-    assert!(delay < TWO_S, "A served v{v1} {delay:?} after B activated it");
+    assert!(
+        delay < TWO_S,
+        "A served v{v1} {delay:?} after B activated it"
+    );
     let models = a.get("/models").await.assert_matches_spec();
-    assert_eq!((models["active_version"].as_i64(), models["serving_version"].as_i64()), (Some(v1), Some(v1)));
+    assert_eq!(
+        (
+            models["active_version"].as_i64(),
+            models["serving_version"].as_i64()
+        ),
+        (Some(v1), Some(v1))
+    );
 
     // C hears nothing: its periodic check brings it within its period.
     let asked = Instant::now();
-    let r = a.post_json(&format!("/models/{v2}/activate"), &json!({})).await;
+    let r = a
+        .post_json(&format!("/models/{v2}/activate"), &json!({}))
+        .await;
     assert_eq!(r.status, 200, "{}", r.text());
     let delay = served_after(&c, v2, asked).await;
     assert!(
@@ -118,10 +137,15 @@ async fn the_active_model_reaches_every_replica_within_2_s() {
     assert_eq!(closed.len(), 2, "A's and B's listening connections");
     admin.close().await;
     let asked = Instant::now();
-    let r = a.post_json(&format!("/models/{v1}/activate"), &json!({})).await;
+    let r = a
+        .post_json(&format!("/models/{v1}/activate"), &json!({}))
+        .await;
     assert_eq!(r.status, 200, "{}", r.text());
     let delay = served_after(&b, v1, asked).await;
-    assert!(delay < TWO_S, "B served v{v1} {delay:?} after its listener was cut");
+    assert!(
+        delay < TWO_S,
+        "B served v{v1} {delay:?} after its listener was cut"
+    );
     let deadline = Instant::now() + TWO_S;
     while readyz(&b).await["model_notifications"] != "listening" {
         assert!(Instant::now() < deadline, "{}", readyz(&b).await);
@@ -143,7 +167,10 @@ async fn a_model_that_cannot_be_loaded_leaves_the_previous_one_serving(backend: 
         Arc::new(TestEngine::released()),
     )
     .await;
-    assert_eq!(app.post_json("/history", &sample_history()).await.status, 200);
+    assert_eq!(
+        app.post_json("/history", &sample_history()).await.status,
+        200
+    );
     let good = train(&app).await;
     let unreadable = NewModel {
         format_version: 999,
@@ -179,7 +206,9 @@ async fn a_model_that_cannot_be_loaded_leaves_the_previous_one_serving(backend: 
     assert!(metrics.contains("routelore_model_behind"), "{metrics}");
 
     // Rolled back to a loadable version: the error clears.
-    let r = app.post_json(&format!("/models/{good}/activate"), &json!({})).await;
+    let r = app
+        .post_json(&format!("/models/{good}/activate"), &json!({}))
+        .await;
     assert_eq!(r.status, 200, "{}", r.text());
     let ready = readyz(&app).await;
     assert_eq!(ready["model_error"], Value::Null, "{ready}");

@@ -5,8 +5,8 @@
 
 use crate::backend_tests;
 use crate::helpers::{
-    postgres_url, short_leases_config, spawn_with, synth_history, Backend, Client,
-    ServerProcess, TestApp, TestDb, TestEngine,
+    postgres_url, short_leases_config, spawn_with, synth_history, Backend, Client, ServerProcess,
+    TestApp, TestDb, TestEngine,
 };
 use routelore::service::default_engine;
 use routelore::service::store::{
@@ -35,7 +35,9 @@ async fn run_job(poster: &Client, watcher: &Client, body: &Value) -> Value {
     assert_eq!(r.status, 202, "{}", r.text());
     let path = format!("/train/{}", r.json()["job_id"].as_str().unwrap());
     watcher
-        .poll(&path, |j| !matches!(j["status"].as_str(), Some("queued" | "running")))
+        .poll(&path, |j| {
+            !matches!(j["status"].as_str(), Some("queued" | "running"))
+        })
         .await
 }
 
@@ -79,10 +81,22 @@ async fn two_replicas_train_the_model_one_replica_trains() {
     let together = run_job(&a, &b, &job_body()).await;
     assert_eq!(together["status"], "succeeded", "{together}");
     let stations = together["stations"].as_array().unwrap();
-    let codes: Vec<&str> = stations.iter().map(|s| s["code"].as_str().unwrap()).collect();
+    let codes: Vec<&str> = stations
+        .iter()
+        .map(|s| s["code"].as_str().unwrap())
+        .collect();
     assert_eq!(codes, ["DSY1", "DSY2", "DSY3"], "{together}");
-    assert!(stations.iter().all(|s| s["status"] == "succeeded" && s["done"] == s["total"]), "{together}");
-    assert_eq!(replicas(&together).len(), 2, "both replicas ran tasks: {together}");
+    assert!(
+        stations
+            .iter()
+            .all(|s| s["status"] == "succeeded" && s["done"] == s["total"]),
+        "{together}"
+    );
+    assert_eq!(
+        replicas(&together).len(),
+        2,
+        "both replicas ran tasks: {together}"
+    );
     let shared_model = artifact(&a, &together).await;
     a.stop().await;
     b.stop().await;
@@ -98,7 +112,10 @@ async fn two_replicas_train_the_model_one_replica_trains() {
     let parsed: Value = serde_json::from_str(&single_model).unwrap();
     assert_eq!(parsed["stations"].as_object().unwrap().len(), 3);
     assert!(shared_model == single_model, "the two models differ");
-    assert_eq!(together["metrics"]["training_routes"], single["metrics"]["training_routes"]);
+    assert_eq!(
+        together["metrics"]["training_routes"],
+        single["metrics"]["training_routes"]
+    );
 }
 
 /// Replica A (`routelore serve` in a process of its own) is killed with SIGKILL while it
@@ -147,15 +164,29 @@ async fn a_replica_killed_mid_task_loses_only_that_task() {
     config.job_leases.replica_id = Some("replica-b".into());
     let b = spawn_with(config, default_engine()).await;
     let done = b
-        .poll(&path, |j| !matches!(j["status"].as_str(), Some("queued" | "running")))
+        .poll(&path, |j| {
+            !matches!(j["status"].as_str(), Some("queued" | "running"))
+        })
         .await;
     let took = killed.elapsed();
     assert_eq!(done["status"], "succeeded", "{done}");
     assert!(done["model_version"].is_i64(), "{done}");
     let s = &done["stations"];
-    assert_eq!((s[0]["replica"].as_str(), s[0]["attempts"].as_i64()), (Some(a_id.as_str()), Some(1)), "{done}");
-    assert_eq!((s[1]["replica"].as_str(), s[1]["attempts"].as_i64()), (Some("replica-b"), Some(2)), "{done}");
-    assert_eq!((s[2]["replica"].as_str(), s[2]["attempts"].as_i64()), (Some("replica-b"), Some(1)), "{done}");
+    assert_eq!(
+        (s[0]["replica"].as_str(), s[0]["attempts"].as_i64()),
+        (Some(a_id.as_str()), Some(1)),
+        "{done}"
+    );
+    assert_eq!(
+        (s[1]["replica"].as_str(), s[1]["attempts"].as_i64()),
+        (Some("replica-b"), Some(2)),
+        "{done}"
+    );
+    assert_eq!(
+        (s[2]["replica"].as_str(), s[2]["attempts"].as_i64()),
+        (Some("replica-b"), Some(1)),
+        "{done}"
+    );
     assert_eq!(done["attempts"], 2, "{done}");
     // Within the lease, a sweep and B's own training of the two stations it ran (plus
     // B's start and the polling).
@@ -173,8 +204,16 @@ async fn a_replica_killed_mid_task_loses_only_that_task() {
 async fn cancel_stops_every_task(backend: Backend) {
     let db = TestDb::new(backend).await;
     // Training runs until cancelled.
-    let a = spawn_with(short_leases_config(&db.url), Arc::new(TestEngine::default())).await;
-    let b = spawn_with(short_leases_config(&db.url), Arc::new(TestEngine::default())).await;
+    let a = spawn_with(
+        short_leases_config(&db.url),
+        Arc::new(TestEngine::default()),
+    )
+    .await;
+    let b = spawn_with(
+        short_leases_config(&db.url),
+        Arc::new(TestEngine::default()),
+    )
+    .await;
     assert_eq!(a.post_json("/history", &three_stations()).await.status, 200);
     let r = a.post_json("/train", &json!({"activate": "always"})).await;
     let path = format!("/train/{}", r.json()["job_id"].as_str().unwrap());
@@ -243,8 +282,16 @@ async fn the_last_two_tasks_ending_at_once_publish_once(backend: Backend) {
             planned_calls: 1,
         });
         assert!(one.plan_job(&claim, "{}", &tasks, "{}").await.unwrap());
-        let first = one.claim_task(&id, "S1", "replica-1", lease).await.unwrap().unwrap();
-        let second = two.claim_task(&id, "S2", "replica-2", lease).await.unwrap().unwrap();
+        let first = one
+            .claim_task(&id, "S1", "replica-1", lease)
+            .await
+            .unwrap()
+            .unwrap();
+        let second = two
+            .claim_task(&id, "S2", "replica-2", lease)
+            .await
+            .unwrap()
+            .unwrap();
         let (a, b) = tokio::join!(
             one.end_task(&first, &end, &publish),
             two.end_task(&second, &end, &publish)

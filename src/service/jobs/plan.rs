@@ -114,7 +114,9 @@ fn plan(context: &Context, stored: &str, reporter: &Reporter<'_>) -> Result<Plan
     let progress = serde_json::to_string(&progress).map_err(|e| e.to_string())?;
     let stored = rt.block_on(store.plan_job(reporter.claim, &plan_json, &tasks, &progress));
     if !stored.map_err(|e| e.to_string())? {
-        reporter.live.lose(&format!("job {}", reporter.claim.job_id));
+        reporter
+            .live
+            .lose(&format!("job {}", reporter.claim.job_id));
         return Ok(Planned::Lost);
     }
     tracing::info!(job_id = %reporter.claim.job_id, stations = tasks.len(), "training job planned: one task per station");

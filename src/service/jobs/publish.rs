@@ -100,8 +100,12 @@ pub fn publication(
     let mut results = Vec::with_capacity(tasks.len());
     for task in tasks {
         let text = task.result.as_deref().unwrap_or("");
-        let result: TaskResult = serde_json::from_str(text)
-            .map_err(|e| format!("station {}: stored result is unreadable: {e}", task.station_code))?;
+        let result: TaskResult = serde_json::from_str(text).map_err(|e| {
+            format!(
+                "station {}: stored result is unreadable: {e}",
+                task.station_code
+            )
+        })?;
         results.push(result);
     }
     let new_score = combined(&results, |r| r.new_score);

@@ -53,8 +53,21 @@ pub(super) fn run(context: &Context, claim: &TaskClaim) -> Result<(), StoreError
     let reporter = Reporter::new(context, claim, &live);
     let outcome = train(context, &job, claim, &reporter);
     watch.abort();
-    lock(&context.live).remove(&key);
     metrics::gauge!(TRAINING_JOBS_RUNNING).decrement(1.0);
+    // The live entry stays until the end is stored: until then this replica shows the
+    // task's last progress, never the older one its row may still hold.
+    let ended = end(context, claim, &live, &reporter, outcome);
+    lock(&context.live).remove(&key);
+    ended
+}
+
+fn end(
+    context: &Context,
+    claim: &TaskClaim,
+    live: &LiveWork,
+    reporter: &Reporter<'_>,
+    outcome: Result<Option<TaskResult>, String>,
+) -> Result<(), StoreError> {
     if live.is_lost() {
         return Ok(());
     }
@@ -63,7 +76,7 @@ pub(super) fn run(context: &Context, claim: &TaskClaim) -> Result<(), StoreError
             status: JobStatus::Succeeded,
             result: Some(serde_json::to_string(&result).unwrap_or_default()),
             error: None,
-            progress: reporter.finished(),
+            progress: reporter.finished().to_json(),
         },
         Ok(None) => TaskEnd {
             status: if live.is_user_cancelled() {
@@ -82,7 +95,7 @@ pub(super) fn run(context: &Context, claim: &TaskClaim) -> Result<(), StoreError
             progress: reporter.stopped(),
         },
     };
-    end_task(context, claim, &live, &end)
+    end_task(context, claim, live, &end)
 }
 
 /// Stores how the task ended (and, when it was the last, the job's model); serves the
@@ -308,9 +321,9 @@ impl<'a> Reporter<'a> {
         }
     }
 
-    /// A succeeded task's last progress, JSON.
-    fn finished(&self) -> String {
-        let mut last = lock(&self.live.task).clone();
+    /// A succeeded task's last progress, shown live from now on.
+    fn finished(&self) -> TaskProgress {
+        let mut last = lock(&self.live.task);
         if last.stage != TaskStage::Evaluating {
             // No holdout: training's count is the last.
             last.done = last.total;
@@ -318,7 +331,7 @@ impl<'a> Reporter<'a> {
         last.stage = TaskStage::Done;
         last.phase = DONE.into();
         last.epoch = None;
-        last.to_json()
+        last.clone()
     }
 
     /// Where a stopped task was, JSON.

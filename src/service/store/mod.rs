@@ -85,7 +85,10 @@ macro_rules! insert_model {
 /// `None` when it goes on (or was not running).
 macro_rules! settle_job {
     ($store:expr, $tx:expr, $id:expr, $now:expr, $publish:expr) => {{
-        let sql = format!("SELECT {} FROM training_jobs WHERE id = $1", jobs::JOB_COLUMNS);
+        let sql = format!(
+            "SELECT {} FROM training_jobs WHERE id = $1",
+            jobs::JOB_COLUMNS
+        );
         let job: Option<JobTuple> = sqlx::query_as(&sql)
             .bind($id)
             .fetch_optional(&mut **$tx)

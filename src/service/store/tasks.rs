@@ -146,8 +146,9 @@ impl Store {
 
     /// A job's tasks, in station code order (none before it is planned).
     pub async fn list_tasks(&self, job_id: &str) -> Result<Vec<TaskRow>, StoreError> {
-        let sql =
-            format!("SELECT {TASK_COLUMNS} FROM training_tasks WHERE job_id = $1 ORDER BY station_code");
+        let sql = format!(
+            "SELECT {TASK_COLUMNS} FROM training_tasks WHERE job_id = $1 ORDER BY station_code"
+        );
         let rows: Vec<TaskTuple> =
             with_pool!(self, pool => sqlx::query_as(&sql).bind(job_id).fetch_all(pool).await)?;
         rows.into_iter().map(TaskRow::try_from).collect()
@@ -192,7 +193,8 @@ impl Store {
         claim: &TaskClaim,
         lease: Duration,
     ) -> Result<bool, StoreError> {
-        let sql = format!("UPDATE training_tasks SET lease_expires_at_ms = $5 WHERE {TASK_CLAIMED}");
+        let sql =
+            format!("UPDATE training_tasks SET lease_expires_at_ms = $5 WHERE {TASK_CLAIMED}");
         let done = with_pool!(self, pool => {
             task_claimed!(&sql, claim)
                 .bind(jobs::expiry(now_ms(), lease))

@@ -409,7 +409,8 @@ pub struct Publication {
 
 /// Builds a job's [`Publication`] from the job, its tasks (all succeeded) and whether the
 /// database has an active model; an error fails the job with that reason.
-pub type Publish<'a> = &'a (dyn Fn(&JobRow, &[TaskRow], bool) -> Result<Publication, String> + Sync);
+pub type Publish<'a> =
+    &'a (dyn Fn(&JobRow, &[TaskRow], bool) -> Result<Publication, String> + Sync);
 
 /// A job that ended with one of its tasks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
