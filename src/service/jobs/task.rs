@@ -204,7 +204,7 @@ fn holdout_scores(
     if part.holdout.is_empty() {
         return Ok((None, None));
     }
-    let new = assemble_model([part.result.clone()], params.clone(), &spec.options);
+    let new = assemble_model([part.result.clone()], *params, &spec.options);
     let current = context.sync.slot().load_full();
     let holdout: Vec<&HistoricalRoute> = part.holdout.iter().collect();
     let models = 1 + u64::from(current.is_some());
