@@ -14,6 +14,8 @@ command -v nginx >/dev/null || { echo "nginx is not installed (apt-get install n
 
 db=routelore_balancer_$$
 tmp=$(mktemp -d)
+# nginx workers run as an unprivileged user when started as root: they write the temp dirs.
+chmod 755 "$tmp"
 pids=()
 cleanup() {
     for pid in "${pids[@]}"; do kill "$pid" 2>/dev/null || true; done
