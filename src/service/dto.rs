@@ -672,7 +672,7 @@ mod tests {
     #[test]
     fn valid_request_becomes_an_instance_with_the_station_first() {
         let json = format!(
-            r#"{{{STATION},"stops":[{{"id":"AA","lat":47.01,"lng":-122.0,"zone_id":"A-1.1A"}},
+            r#"{{{STATION},"departure_time":"2018-07-27T14:30:00+02:00","stops":[{{"id":"AA","lat":47.01,"lng":-122.0,"zone_id":"A-1.1A"}},
             {{"id":"BB","lat":47.02,"lng":-122.0,"time_window":{{"start":"2018-07-27T15:00:00Z","end":"2018-07-27T16:00:00Z"}}}}],
             "travel_times":[[0,1,2],[1,1e308,3],[2,3,0]],"options":{{"method":"markov","seed":7.0}}}}"#
         );
@@ -684,6 +684,10 @@ mod tests {
         assert_eq!(valid.instance.travel().unwrap().get(2, 1), 3.0);
         assert_eq!(valid.options.method, Method::Markov);
         assert_eq!(valid.options.seed, 7);
+        // The departure is kept as the challenge keeps it: a UTC date and time of day.
+        assert_eq!(valid.instance.date.as_deref(), Some("2018-07-27"));
+        assert_eq!(valid.instance.departure_time.as_deref(), Some("12:30:00"));
+        assert_eq!(valid.options.time_windows, crate::learn::WindowMode::Soft);
         assert_eq!(
             valid.options.iterations,
             crate::learn::router::ROUTE_ITERATIONS

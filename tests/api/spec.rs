@@ -152,7 +152,13 @@ fn the_checker_rejects_bodies_the_spec_does_not_allow() {
     let route = serde_json::json!({
         "sequence": ["ST", "A"], "zone_sequence": [], "total_travel_time_s": 1.5,
         "transitions": {"same": 0, "next": 0, "next2": 0, "prev": 0, "prev2": 0, "far": 0},
-        "method": "sop", "model_version": 1, "solve_ms": 0.1, "warnings": []
+        "method": "sop", "model_version": 1, "solve_ms": 0.1, "warnings": [],
+        "schedule": [
+            {"id": "ST", "arrival_s": 0.0, "wait_s": 0.0, "departure_s": 0.0, "late_s": 0.0},
+            {"id": "A", "arrival_s": 0.7, "wait_s": 0.0, "departure_s": 0.7, "late_s": 0.0},
+            {"id": "ST", "arrival_s": 1.5, "wait_s": 0.0, "departure_s": 1.5, "late_s": 0.0}
+        ],
+        "duration_s": 1.5, "late_stops": 0, "total_late_s": 0.0
     });
     assert_eq!(
         check("POST", "/route", 200, "application/json", &route),
@@ -161,6 +167,9 @@ fn the_checker_rejects_bodies_the_spec_does_not_allow() {
     let mut broken = route.clone();
     broken["total_travel_time_s"] = Value::Null;
     assert!(check("POST", "/route", 200, "application/json", &broken).is_err());
+    let mut unscheduled = route.clone();
+    unscheduled.as_object_mut().unwrap().remove("schedule");
+    assert!(check("POST", "/route", 200, "application/json", &unscheduled).is_err());
     assert!(check("POST", "/route", 201, "application/json", &route).is_err());
     assert!(check("POST", "/route", 200, "text/html", &route).is_err());
     let bad_date = serde_json::json!({"version": 1, "created_at": "yesterday"});

@@ -168,6 +168,22 @@ struct State<'a> {
     queued: Vec<bool>,
 }
 
+/// A segment taken out of the tour, to be priced between other nodes.
+struct Relocation {
+    s0: usize,
+    s1: usize,
+    /// The tour's cost without the segment.
+    without: f64,
+}
+
+impl Relocation {
+    /// The tour's cost with the segment between x and its successor y.
+    #[inline]
+    fn cost(&self, state: &State<'_>, x: usize, y: usize) -> f64 {
+        self.without - state.arc(x, y) + state.arc(x, self.s0) + state.arc(self.s1, y)
+    }
+}
+
 /// An improving move found by a scan.
 #[derive(Debug, Clone, Copy)]
 enum Move {
@@ -301,6 +317,21 @@ impl<'a> State<'a> {
         }
     }
 
+    /// The cost of the tour without the segment `i..i + len` (its neighbours joined).
+    fn relocation(&self, i: usize, len: usize) -> Relocation {
+        let (p, s0, s1, q) = (
+            self.at(i - 1),
+            self.at(i),
+            self.at(i + len - 1),
+            self.at(i + len),
+        );
+        Relocation {
+            s0,
+            s1,
+            without: self.cost + self.arc(p, q) - self.arc(p, s0) - self.arc(s1, q),
+        }
+    }
+
     /// The segment at positions `i..i + len`.
     fn segment(&self, i: usize, len: usize) -> Segment {
         let mut seg = Segment::node(self.w, self.tour[i]);
@@ -315,17 +346,11 @@ impl<'a> State<'a> {
     /// walking the part the segment moves over, cheapest first, at most
     /// [`ON_TIME_CHECKS`] of them.
     fn scan_on_time(&self, i: usize, len: usize, best: &mut (f64, f64, Option<Move>)) {
-        let (p, s0, s1, q) = (
-            self.at(i - 1),
-            self.at(i),
-            self.at(i + len - 1),
-            self.at(i + len),
-        );
-        let removed = self.arc(p, q) - self.arc(p, s0) - self.arc(s1, q);
+        let relocation = self.relocation(i, len);
         let mut cheaper: Vec<(f64, usize)> = Vec::new();
         for j in (0..self.n).filter(|j| !(i - 1..i + len).contains(j)) {
             let (x, y) = (self.tour[j], self.at(j + 1));
-            let cost = self.cost + removed - self.arc(x, y) + self.arc(x, s0) + self.arc(s1, y);
+            let cost = relocation.cost(self, x, y);
             if cost < best.1 - self.cost_eps {
                 cheaper.push((cost, j));
             }
@@ -369,13 +394,7 @@ impl<'a> State<'a> {
     fn scan_forward(&self, i: usize, len: usize, best: &mut (f64, f64, Option<Move>)) {
         let w = self.w;
         let seg = self.segment(i, len);
-        let (p, s0, s1, q) = (
-            self.at(i - 1),
-            self.at(i),
-            self.at(i + len - 1),
-            self.at(i + len),
-        );
-        let removed = self.arc(p, q) - self.arc(p, s0) - self.arc(s1, q);
+        let relocation = self.relocation(i, len);
         let mut partial = self.fwd[i - 1];
         for j in i + len..self.n {
             let x = self.tour[j];
@@ -384,7 +403,7 @@ impl<'a> State<'a> {
                 break;
             }
             let y = self.at(j + 1);
-            let cost = self.cost + removed - self.arc(x, y) + self.arc(x, s0) + self.arc(s1, y);
+            let cost = relocation.cost(self, x, y);
             if self.warp <= WARP_EPS && cost >= best.1 - self.cost_eps {
                 continue;
             }
@@ -397,13 +416,7 @@ impl<'a> State<'a> {
     fn scan_backward(&self, i: usize, len: usize, best: &mut (f64, f64, Option<Move>)) {
         let w = self.w;
         let seg = self.segment(i, len);
-        let (p, s0, s1, q) = (
-            self.at(i - 1),
-            self.at(i),
-            self.at(i + len - 1),
-            self.at(i + len),
-        );
-        let removed = self.arc(p, q) - self.arc(p, s0) - self.arc(s1, q);
+        let relocation = self.relocation(i, len);
         let mut tail = self.bwd[i + len];
         for j in (0..i.saturating_sub(1)).rev() {
             let y = self.tour[j + 1];
@@ -412,7 +425,7 @@ impl<'a> State<'a> {
                 break;
             }
             let x = self.tour[j];
-            let cost = self.cost + removed - self.arc(x, y) + self.arc(x, s0) + self.arc(s1, y);
+            let cost = relocation.cost(self, x, y);
             if self.warp <= WARP_EPS && cost >= best.1 - self.cost_eps {
                 continue;
             }
