@@ -75,6 +75,47 @@ paths:
           content:
             application/yaml:
               schema: {type: string}
+  /:
+    get:
+      operationId: page
+      summary: The web page over this API (routes on a map, models, training), for a browser.
+      description: >-
+        Static files compiled into the binary; the page calls only this origin. Its
+        responses carry `Content-Security-Policy` (scripts, styles and requests from this
+        origin only; images also from the `--map-tiles` origin when one is set),
+        `X-Content-Type-Options: nosniff`, `Referrer-Policy: no-referrer` and
+        `X-Frame-Options: DENY`.
+      responses:
+        "200":
+          description: The page.
+          headers:
+            Content-Security-Policy: {$ref: "#/components/headers/ContentSecurityPolicy"}
+          content:
+            text/html:
+              schema: {type: string}
+  /ui/{asset}:
+    get:
+      operationId: pageAsset
+      summary: A file of the web page (its script and style, and the vendored Leaflet with its licence).
+      parameters:
+        - name: asset
+          in: path
+          required: true
+          schema: {type: string}
+          description: "`app.js`, `app.css`, `leaflet.js`, `leaflet.css` or `leaflet-LICENSE.txt`."
+      responses:
+        "200":
+          description: The file.
+          headers:
+            Content-Security-Policy: {$ref: "#/components/headers/ContentSecurityPolicy"}
+          content:
+            text/javascript:
+              schema: {type: string}
+            text/css:
+              schema: {type: string}
+            text/plain:
+              schema: {type: string}
+        "404": {$ref: "#/components/responses/NotFound"}
   /route:
     post:
       operationId: route
@@ -205,6 +246,47 @@ paths:
         "422": {$ref: "#/components/responses/InvalidField"}
         "500": {$ref: "#/components/responses/Internal"}
         "503": {$ref: "#/components/responses/UploadsBusy"}
+    get:
+      operationId: listHistory
+      summary: Stored history routes (without their stops), in route id order, a page at a time.
+      description: >-
+        Filters combine: a station, and a date range (inclusive; `from_date` not after
+        `to_date`, else 422 naming `to_date`). Routes without a date match no date filter.
+        Pages are keyed by route id: pass the response's `next_cursor` as `cursor` for the
+        next page, until it is `null`. A parameter given twice, unknown, empty or out of
+        range is answered 422 naming it.
+      parameters:
+        - name: station
+          in: query
+          required: false
+          schema: {type: string, minLength: 1}
+          description: A station code (`DBO1`).
+        - name: from_date
+          in: query
+          required: false
+          schema: {type: string, format: date}
+        - name: to_date
+          in: query
+          required: false
+          schema: {type: string, format: date}
+        - name: limit
+          in: query
+          required: false
+          schema: {type: integer, minimum: 1, maximum: 500, default: 50}
+          description: Routes per page, at most 500.
+        - name: cursor
+          in: query
+          required: false
+          schema: {type: string, minLength: 1}
+          description: "`next_cursor` of the previous page: the routes after it."
+      responses:
+        "200":
+          description: One page of routes.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/HistoryPage"}
+        "422": {$ref: "#/components/responses/InvalidField"}
+        "500": {$ref: "#/components/responses/Internal"}
   /history/stats:
     get:
       operationId: historyStats
@@ -215,6 +297,28 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/HistoryStats"}
+        "500": {$ref: "#/components/responses/Internal"}
+  /history/{route_id}:
+    get:
+      operationId: getHistoryRoute
+      summary: One stored route, as a POST /route request with its driven order.
+      description: >-
+        `request` is the route as training reads it (station, stops with zones, service
+        times and time windows, travel times by node id when stored), ready to send to
+        `POST /route`; `actual_sequence` is the driver's order of its node ids, the
+        station first.
+      parameters:
+        - name: route_id
+          in: path
+          required: true
+          schema: {type: string}
+      responses:
+        "200":
+          description: The route.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/HistoryRoute"}
+        "404": {$ref: "#/components/responses/NotFound"}
         "500": {$ref: "#/components/responses/Internal"}
   /models:
     get:
@@ -356,6 +460,14 @@ components:
     JobId:
       name: id
       in: path
+      required: true
+      schema: {type: string}
+  headers:
+    ContentSecurityPolicy:
+      description: >-
+        `default-src 'none'; script-src 'self'; style-src 'self'; img-src 'self' data:
+        [the --map-tiles origin]; connect-src 'self'; font-src 'self'; base-uri 'none';
+        form-action 'none'; frame-ancestors 'none'`
       required: true
       schema: {type: string}
   responses:
@@ -693,6 +805,42 @@ components:
               low: {type: integer}
               first_date: {type: [string, "null"]}
               last_date: {type: [string, "null"]}
+    HistorySummary:
+      type: object
+      required: [route_id, station_code, date, label, stop_count, has_travel_times]
+      properties:
+        route_id: {type: string}
+        station_code: {type: string}
+        date: {type: [string, "null"], format: date}
+        label: {type: [string, "null"], enum: [High, Medium, Low, null]}
+        stop_count: {type: integer, description: The route's nodes, the station included.}
+        has_travel_times: {type: boolean}
+    HistoryPage:
+      type: object
+      required: [routes, next_cursor]
+      properties:
+        routes:
+          type: array
+          items: {$ref: "#/components/schemas/HistorySummary"}
+        next_cursor:
+          type: [string, "null"]
+          description: The `cursor` of the next page; `null` on the last one.
+    HistoryRoute:
+      type: object
+      required: [route_id, station_code, date, departure_time, label, stop_count, has_travel_times, request, actual_sequence]
+      properties:
+        route_id: {type: string}
+        station_code: {type: string}
+        date: {type: [string, "null"], format: date}
+        departure_time: {type: [string, "null"], description: "`hh:mm:ss` UTC, as stored."}
+        label: {type: [string, "null"], enum: [High, Medium, Low, null]}
+        stop_count: {type: integer}
+        has_travel_times: {type: boolean}
+        request: {$ref: "#/components/schemas/RouteRequest"}
+        actual_sequence:
+          type: array
+          description: The node ids in driven order, the station first.
+          items: {type: string}
     Model:
       type: object
       required: [version, created_at, format_version, job_id, active, serving, metadata, metrics]

@@ -5,7 +5,8 @@ request is also a valid one.
 Each rule is written in the spec's descriptions and checked by the server with a 422 naming
 the field (tests/api/errors.rs): distinct node ids and a travel-time matrix covering them on
 POST /route, time windows that do not end before they start, a scorable reference side on
-POST /score, `from_date` not after `to_date` and one body per Idempotency-Key on POST /train.
+POST /score, `from_date` not after `to_date` and one body per Idempotency-Key on POST /train,
+and `from_date` not after `to_date` in GET /history's query.
 Negative cases are left alone, and no check is switched off.
 """
 
@@ -22,9 +23,14 @@ _TIMESTAMP = re.compile(
 @schemathesis.hook
 def map_case(context, case):
     meta = case.meta
-    if meta is None or not meta.generation.mode.is_positive or not isinstance(case.body, dict):
+    if meta is None or not meta.generation.mode.is_positive:
         return case
-    repair = _REPAIRS.get((case.operation.method.upper(), case.operation.path))
+    key = (case.operation.method.upper(), case.operation.path)
+    if isinstance(case.query, dict) and key in _QUERY_REPAIRS:
+        _QUERY_REPAIRS[key](case)
+    if not isinstance(case.body, dict):
+        return case
+    repair = _REPAIRS.get(key)
     if repair is not None:
         repair(case)
     return case
@@ -160,4 +166,17 @@ _REPAIRS = {
     ("POST", "/routes"): _routes,
     ("POST", "/score"): _score,
     ("POST", "/train"): _train,
+}
+
+
+def _history_query(case):
+    # GET /history's date range, like POST /train's: `from_date` not after `to_date`.
+    query = case.query
+    start, end = query.get("from_date"), query.get("to_date")
+    if isinstance(start, str) and isinstance(end, str) and start > end:
+        query["from_date"], query["to_date"] = end, start
+
+
+_QUERY_REPAIRS = {
+    ("GET", "/history"): _history_query,
 }

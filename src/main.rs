@@ -36,6 +36,8 @@ enum Command {
     Train(cli::train::TrainArgs),
     /// Propose stop sequences for new routes with a model (proposed_sequences.json).
     Route(cli::route::RouteArgs),
+    /// Draw one route as an SVG picture: the proposal beside the driven order, by zone.
+    Render(cli::render::RenderArgs),
     /// Train on a split's training part and score every method on its test part.
     Evaluate(cli::evaluate::EvaluateArgs),
     /// GET a health URL and exit 0 on a 2xx answer (the container's HEALTHCHECK).
@@ -54,6 +56,7 @@ fn main() -> ExitCode {
         Command::Score(args) => cli::score::run(args),
         Command::Train(args) => cli::train::run(args),
         Command::Route(args) => cli::route::run(args),
+        Command::Render(args) => cli::render::run(args),
         Command::Evaluate(args) => cli::evaluate::run(args),
         Command::Healthcheck(args) => cli::healthcheck::run(args),
     };

@@ -4,11 +4,13 @@ pub mod evaluate;
 pub mod healthcheck;
 pub mod inspect;
 pub mod learning;
+pub mod render;
 pub mod route;
 pub mod score;
 // `serve` runs src/service: a CLI built without `service` offers the core's commands only.
 #[cfg(feature = "service")]
 pub mod serve;
+pub mod svg;
 pub mod synth;
 pub mod train;
 pub mod tsp;

@@ -1,5 +1,6 @@
 //! `routelore serve`: the HTTP service.
 
+use routelore::service::map_tiles::MapTiles;
 use routelore::service::{telemetry, Application, Connections, JobLeases, Limits, ServiceConfig};
 use std::path::PathBuf;
 use std::time::Duration;
@@ -86,6 +87,12 @@ pub struct ServeArgs {
     /// model for it, then serve (examples/demo-route-request.json routes against it).
     #[arg(long, env = "ROUTELORE_DEMO")]
     pub demo: bool,
+    /// A tile server's URL template for the web page's map
+    /// (`https://tile.example/{z}/{x}/{y}.png`; `{s}.` as the first host label for
+    /// subdomains). Unset: the map draws the stops and paths without tiles, and the page
+    /// loads nothing from anywhere but this server.
+    #[arg(long, env = "ROUTELORE_MAP_TILES")]
+    pub map_tiles: Option<MapTiles>,
 }
 
 impl ServeArgs {
@@ -123,6 +130,7 @@ impl ServeArgs {
             },
             shutdown_grace: Duration::from_secs(self.shutdown_grace_s),
             demo: self.demo,
+            map_tiles: self.map_tiles.clone(),
         }
     }
 }

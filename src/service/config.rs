@@ -1,5 +1,6 @@
 //! What the service is started with: where it listens, its database, and its limits.
 
+use super::map_tiles::MapTiles;
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -164,6 +165,8 @@ pub struct ServiceConfig {
     /// On an empty database, store a synthetic station's history and train and activate a
     /// model before serving ([`crate::service::demo`]).
     pub demo: bool,
+    /// The web page's map tiles; `None` draws the map without tiles.
+    pub map_tiles: Option<MapTiles>,
 }
 
 impl Default for ServiceConfig {
@@ -178,6 +181,7 @@ impl Default for ServiceConfig {
             connections: Connections::default(),
             shutdown_grace: Duration::from_secs(30),
             demo: false,
+            map_tiles: None,
         }
     }
 }

@@ -14,6 +14,7 @@ pub mod extract;
 pub mod http;
 pub mod job_spec;
 pub mod jobs;
+pub mod map_tiles;
 mod objects_only;
 pub mod progress;
 pub mod served;

@@ -2,7 +2,9 @@
 
 mod health;
 pub(crate) mod history;
+mod history_read;
 mod models;
+mod page;
 mod route;
 mod score;
 mod train;
@@ -31,11 +33,18 @@ pub fn routes() -> Vec<(
         ("/readyz", &["get"], get(health::readyz)),
         ("/metrics", &["get"], get(health::metrics)),
         ("/openapi.yaml", &["get"], get(health::openapi)),
+        ("/", &["get"], get(page::index)),
+        ("/ui/{asset}", &["get"], get(page::asset)),
         ("/route", &["post"], post(route::route_one)),
         ("/routes", &["post"], post(route::route_batch)),
         ("/score", &["post"], post(score::score)),
-        ("/history", &["post"], post(history::store)),
+        (
+            "/history",
+            &["get", "post"],
+            get(history_read::list).post(history::store),
+        ),
         ("/history/stats", &["get"], get(history::stats)),
+        ("/history/{route_id}", &["get"], get(history_read::show)),
         ("/models", &["get"], get(models::list)),
         ("/models/{version}", &["get"], get(models::show)),
         (

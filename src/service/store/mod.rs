@@ -73,8 +73,11 @@ macro_rules! insert_model {
     }};
 }
 
-// Declared after the macros above, which it uses.
+// Declared after the macros above, which they use.
+mod history_pages;
 mod jobs;
+
+pub use history_pages::{HistoryPage, HistoryQuery, HistorySummary};
 
 const MODEL_COLUMNS: &str =
     "version, created_at_ms, format_version, job_id, metadata, metrics, active";

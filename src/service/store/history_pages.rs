@@ -1,0 +1,94 @@
+//! Reading stored history a route at a time: the pages `GET /history` lists (summaries,
+//! without the routes' content) and the one route `GET /history/{route_id}` shows.
+
+use super::*;
+
+/// Which routes a page lists, and where it starts.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct HistoryQuery {
+    pub station: Option<String>,
+    /// `YYYY-MM-DD`, inclusive.
+    pub from_date: Option<String>,
+    /// `YYYY-MM-DD`, inclusive.
+    pub to_date: Option<String>,
+    /// The routes after this route id (the previous page's last).
+    pub after: Option<String>,
+    pub limit: usize,
+}
+
+/// One page of route summaries, in route id order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HistoryPage {
+    pub routes: Vec<HistorySummary>,
+    /// The last route id of this page when more routes follow it.
+    pub next_after: Option<String>,
+}
+
+/// A stored route without its content.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct HistorySummary {
+    pub route_id: String,
+    pub station_code: String,
+    pub date: Option<String>,
+    pub label: Option<String>,
+    pub stop_count: i64,
+    pub has_travel_times: bool,
+}
+
+type SummaryTuple = (String, String, Option<String>, Option<String>, i64, bool);
+
+impl From<SummaryTuple> for HistorySummary {
+    fn from(t: SummaryTuple) -> Self {
+        HistorySummary {
+            route_id: t.0,
+            station_code: t.1,
+            date: t.2,
+            label: t.3,
+            stop_count: t.4,
+            has_travel_times: t.5,
+        }
+    }
+}
+
+impl Store {
+    /// One page of the routes matching `query`. Keyed by route id (not an offset), so a
+    /// route stored while a client pages through neither repeats nor hides another; the
+    /// (station, date) index serves the filters, the primary key the order.
+    pub async fn history_page(&self, query: &HistoryQuery) -> Result<HistoryPage, StoreError> {
+        const SQL: &str = "SELECT route_id, station_code, route_date, label, stop_count, \
+             has_travel_times FROM history_routes \
+             WHERE ($1 IS NULL OR station_code = $1) \
+             AND ($2 IS NULL OR route_date >= $2) AND ($3 IS NULL OR route_date <= $3) \
+             AND ($4 IS NULL OR route_id > $4) \
+             ORDER BY route_id LIMIT $5";
+        // One more than asked: whether it comes back says whether a next page exists.
+        let fetch = i64::try_from(query.limit.saturating_add(1)).unwrap_or(i64::MAX);
+        let rows: Vec<SummaryTuple> = with_pool!(self, pool => {
+            sqlx::query_as(SQL)
+                .bind(&query.station)
+                .bind(&query.from_date)
+                .bind(&query.to_date)
+                .bind(&query.after)
+                .bind(fetch)
+                .fetch_all(pool)
+                .await
+        })?;
+        let mut routes: Vec<HistorySummary> = rows.into_iter().map(Into::into).collect();
+        let next_after = if routes.len() > query.limit {
+            routes.truncate(query.limit);
+            routes.last().map(|r| r.route_id.clone())
+        } else {
+            None
+        };
+        Ok(HistoryPage { routes, next_after })
+    }
+
+    /// One stored route, content included.
+    pub async fn history_route(&self, route_id: &str) -> Result<Option<HistoryRecord>, StoreError> {
+        let sql = format!("SELECT {HISTORY_COLUMNS} FROM history_routes WHERE route_id = $1");
+        let row: Option<HistoryTuple> = with_pool!(self, pool => {
+            sqlx::query_as(&sql).bind(route_id).fetch_optional(pool).await
+        })?;
+        Ok(row.map(HistoryRecord::from))
+    }
+}
