@@ -83,6 +83,9 @@ def check_route_view(page, base, shots):
             const markers = sequence.map((id) => {
                 const m = document.querySelector(`path[data-stop="${CSS.escape(id)}"]`);
                 if (!m) return null;
+                // Leaflet leaves a marker far outside the view undrawn ("M0 0"): the map
+                // is fitted to the stops, and a station far out may be one.
+                if (m.getAttribute('d') === 'M0 0') return 'undrawn';
                 const b = m.getBBox();
                 return [b.x + b.width / 2, b.y + b.height / 2];
             });
@@ -95,6 +98,9 @@ def check_route_view(page, base, shots):
     assert len(vertices) == len(sequence), f"the path has {len(vertices)} vertices for {len(sequence)} nodes"
     for i, (vertex, marker, stop) in enumerate(zip(vertices, markers, sequence)):
         assert marker is not None, f"no marker for {stop}"
+        if marker == "undrawn":
+            assert i == 0, f"stop {stop} is outside the map's view"
+            continue
         dx, dy = vertex[0] - marker[0], vertex[1] - marker[1]
         assert (dx * dx + dy * dy) ** 0.5 <= PIXEL_TOLERANCE, f"vertex {i} is not at stop {stop}: {vertex} vs {marker}"
 

@@ -282,7 +282,10 @@
     toggle.disabled = !actual;
     if (!actual) toggle.checked = false;
     setDriven(toggle.checked);
-    const bounds = L.latLngBounds([...nodes.values()].map((n) => [n.lat, n.lng]));
+    // Fitted to the stops: a station far out (a depot on the edge of town) would shrink
+    // them to a corner; it stays drawn, a zoom-out away.
+    const stops = [...nodes.values()].filter((n) => !n.station);
+    const bounds = L.latLngBounds((stops.length ? stops : [...nodes.values()]).map((n) => [n.lat, n.lng]));
     map.fitBounds(bounds, { padding: [20, 20] });
   }
 
@@ -401,7 +404,7 @@
       const dates = training.first_date ? ` ${training.first_date} to ${training.last_date}` : "";
       const holdout = metrics.holdout_routes !== undefined ? `, ${metrics.holdout_routes} held out` : "";
       tr.appendChild(el("td", `${training.routes === undefined ? "?" : training.routes} routes (${stations})${dates}${holdout}`));
-      tr.appendChild(el("td", m.job_id || "file"));
+      tr.appendChild(el("td", m.job_id || "-"));
       const action = el("td");
       if (!m.active) {
         const button = el("button", "Activate", "activate");

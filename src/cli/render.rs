@@ -73,7 +73,7 @@ pub fn run(args: RenderArgs) -> Result<(), Box<dyn Error>> {
     }
     if let Some(order) = actual {
         panels.push(Panel {
-            title: "driven by the driver".into(),
+            title: "driven".into(),
             caption: summary(&instance, &order),
             order,
         });
@@ -125,18 +125,18 @@ fn proposal(
         seed: args.seed,
         ..RouteOptions::default()
     };
-    let mut name = "the model's method".to_owned();
+    let mut name = "learned".to_owned();
     if let Some(method) = &args.method {
         options.zones = method.zones.clone();
         options.stops = method.stops.clone();
-        name = method.name().to_owned();
+        name = method.name().replace('_', " ");
     }
     let solver = DefaultSolver::default();
     let plan = Router::new(&model, &solver).route(instance, &options, None)?;
     for warning in &plan.warnings {
         eprintln!("warning: {warning}");
     }
-    Ok(Some((format!("proposed ({name})"), plan.order)))
+    Ok(Some((format!("proposed: {name}"), plan.order)))
 }
 
 #[derive(Clone, Copy)]

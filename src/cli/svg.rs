@@ -2,7 +2,7 @@
 //! order) side by side on the same projection, stops coloured by zone, the path drawn in
 //! its zones' colours. The same colours as the web page (`web/app.js`, `zoneColour`).
 
-use routelore::domain::RouteInstance;
+use routelore::domain::{haversine_m, RouteInstance};
 use std::fmt::Write;
 
 /// One order of a route's nodes to draw, with its title and a line under it.
@@ -84,6 +84,14 @@ pub fn route_svg(instance: &RouteInstance, heading: &str, panels: &[Panel]) -> S
                     y - 6.0,
                     escape(&stop.id)
                 );
+                let _ = writeln!(
+                    svg,
+                    r##"<text x="{:.1}" y="{:.1}" font-size="11" text-anchor="{}">station, {:.0} km from the first stop</text>"##,
+                    x,
+                    y - 10.0,
+                    if x > PANEL / 2.0 { "end" } else { "start" },
+                    station_km(instance, &panel.order)
+                );
             } else {
                 let _ = writeln!(
                     svg,
@@ -98,6 +106,15 @@ pub fn route_svg(instance: &RouteInstance, heading: &str, panels: &[Panel]) -> S
     }
     svg.push_str("</svg>\n");
     svg
+}
+
+/// Great-circle kilometres from the station to the order's first stop.
+fn station_km(instance: &RouteInstance, order: &[usize]) -> f64 {
+    let nodes = instance.nodes();
+    match (nodes.first(), order.get(1).and_then(|&i| nodes.get(i))) {
+        (Some(station), Some(first)) => haversine_m(station.location, first.location) / 1000.0,
+        _ => 0.0,
+    }
 }
 
 fn polyline(points: &[(f64, f64)]) -> String {
@@ -119,8 +136,14 @@ struct Projection {
 }
 
 impl Projection {
+    /// Fitted to the stops: a station often lies far out of their area (a depot on the
+    /// edge of town), and fitting it too would shrink the stops to a corner; it is drawn
+    /// on the panel's edge in its direction instead ([`Projection::clamped`]).
     fn fit(instance: &RouteInstance) -> Self {
-        let nodes = instance.nodes();
+        let nodes = match instance.stops() {
+            [] => instance.nodes(),
+            stops => stops,
+        };
         let n = nodes.len().max(1) as f64;
         let mean_lat = nodes.iter().map(|s| s.location.lat).sum::<f64>() / n;
         let kx = mean_lat.to_radians().cos();
@@ -150,10 +173,25 @@ impl Projection {
     }
 
     fn point(&self, lat: f64, lng: f64) -> (f64, f64) {
-        (
+        let (x, y) = (
             self.offset.0 + (lng - self.lng0) * self.kx * self.scale,
             self.offset.1 + (self.lat0 - lat) * self.scale,
-        )
+        );
+        Self::clamped(x, y)
+    }
+
+    /// A point outside the panel moved to its frame, along the line from the centre.
+    fn clamped(x: f64, y: f64) -> (f64, f64) {
+        let (lo, hi) = (MARGIN / 2.0, PANEL - MARGIN / 2.0 - 24.0);
+        let centre = (lo + hi) / 2.0;
+        let (dx, dy) = (x - centre, y - centre);
+        let half = (hi - lo) / 2.0;
+        let reach = dx.abs().max(dy.abs());
+        if reach <= half {
+            (x, y)
+        } else {
+            (centre + dx * half / reach, centre + dy * half / reach)
+        }
     }
 }
 
