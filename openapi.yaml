@@ -259,7 +259,7 @@ paths:
         - name: station
           in: query
           required: false
-          schema: {type: string, minLength: 1}
+          schema: {type: string, minLength: 1, pattern: "^[^\\x00]+$"}
           description: A station code (`DBO1`).
         - name: from_date
           in: query
@@ -277,7 +277,7 @@ paths:
         - name: cursor
           in: query
           required: false
-          schema: {type: string, minLength: 1}
+          schema: {type: string, minLength: 1, pattern: "^[^\\x00]+$"}
           description: "`next_cursor` of the previous page: the routes after it."
       responses:
         "200":
