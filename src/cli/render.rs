@@ -104,11 +104,14 @@ fn load_route(args: &RenderArgs) -> Result<RouteInstance, Box<dyn Error>> {
     Ok(instance)
 }
 
+/// A proposal's panel title and its order (node indices).
+type Proposal = (String, Vec<usize>);
+
 /// The proposal's panel title and order, if one was asked for.
 fn proposal(
     args: &RenderArgs,
     instance: &RouteInstance,
-) -> Result<Option<(String, Vec<usize>)>, Box<dyn Error>> {
+) -> Result<Option<Proposal>, Box<dyn Error>> {
     if let Some(path) = &args.proposed {
         let order = file_order(instance, path, Sequences::Proposed)?;
         return Ok(Some(("proposed".into(), order)));
