@@ -101,8 +101,8 @@ paths:
         - name: asset
           in: path
           required: true
-          schema: {type: string}
-          description: "`app.js`, `app.css`, `leaflet.js`, `leaflet.css` or `leaflet-LICENSE.txt`."
+          schema: {type: string, enum: [app.js, app.css, leaflet.js, leaflet.css, leaflet-LICENSE.txt]}
+          description: Another name is 404.
       responses:
         "200":
           description: The file.

@@ -206,6 +206,19 @@ mod tests {
     }
 
     #[test]
+    fn map_tiles_reach_the_config_once_checked() {
+        let parse = |args: &[&str]| {
+            Cli::try_parse_from(std::iter::once("serve").chain(args.iter().copied()))
+                .map(|cli| cli.serve.config().map_tiles)
+        };
+        assert_eq!(parse(&[]).ok(), Some(None));
+        let tiles = parse(&["--map-tiles", "https://t.example/{z}/{x}/{y}.png"]);
+        let origin = tiles.ok().flatten().map(|t| t.origin().to_owned());
+        assert_eq!(origin.as_deref(), Some("https://t.example"));
+        assert!(parse(&["--map-tiles", "https://t.example/tiles.png"]).is_err());
+    }
+
+    #[test]
     fn job_lease_flags_reach_the_config() {
         assert_eq!(leases(&[]), JobLeases::default());
         let flags = [
