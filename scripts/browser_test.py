@@ -111,6 +111,12 @@ def check_route_view(page, base, shots):
     zones = page.locator("#zone-sequence li").count()
     assert zones == len(route.json()["zone_sequence"]), f"{zones} zones shown"
     assert page.locator("#transitions tbody td").count() == 6
+    # The schedule, when the server's POST /route answers with one.
+    schedule = route.json().get("schedule")
+    if schedule is not None:
+        page.wait_for_selector("#schedule-block:not([hidden])")
+        rows = page.locator("#schedule tbody tr").count()
+        assert rows == len(schedule), f"{rows} schedule rows for {len(schedule)} entries"
 
     # Hovering a stop names it, its zone and its place in both orders.
     # (A stop whose marker no other covers, so the mouse reaches it.)

@@ -336,6 +336,8 @@
       if (score) text = score.score === null ? score.reason || "not scored" : `${score.score.toFixed(4)} (LMRRC, lower is better)`;
       row("score vs driven", text);
     }
+    if (typeof response.duration_s === "number") row("back at the station", `${seconds(response.duration_s)} after the departure`);
+    if (typeof response.total_late_s === "number" && response.total_late_s > 0) row("total lateness", seconds(response.total_late_s));
     if (response.warnings.length) row("warnings", response.warnings.join("; "));
     const zones = $("zone-sequence");
     clear(zones);
@@ -370,7 +372,9 @@
     clear(body);
     response.schedule.forEach((entry, i) => {
       const tr = el("tr", null, entry.late_s > 0 ? "late" : "");
-      for (const v of [i, entry.id, seconds(entry.arrival_s), seconds(entry.wait_s), seconds(entry.departure_s), entry.late_s > 0 ? seconds(entry.late_s) : ""]) {
+      // Times after the departure; with the clock time (UTC) when the request had one.
+      const clock = (text) => (typeof text === "string" ? ` (${text.slice(11, 19)} UTC)` : "");
+      for (const v of [i, entry.id, seconds(entry.arrival_s) + clock(entry.arrival), seconds(entry.wait_s), seconds(entry.departure_s) + clock(entry.departure), entry.late_s > 0 ? seconds(entry.late_s) : ""]) {
         tr.appendChild(el("td", v));
       }
       body.appendChild(tr);

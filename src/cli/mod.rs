@@ -15,3 +15,4 @@ pub mod synth;
 pub mod train;
 pub mod tsp;
 pub mod tsp_bench;
+pub mod windows_bench;

@@ -158,6 +158,12 @@ async fn a_stored_route_comes_back_as_a_route_request(backend: Backend) {
     assert_eq!(route["route_id"], route_id.as_str());
     assert_eq!(route["date"], uploaded["date_YYYY_MM_DD"]);
     assert_eq!(route["departure_time"], uploaded["departure_time_utc"]);
+    let departure = format!(
+        "{}T{}Z",
+        uploaded["date_YYYY_MM_DD"].as_str().unwrap(),
+        uploaded["departure_time_utc"].as_str().unwrap()
+    );
+    assert_eq!(route["request"]["departure_time"], departure.as_str());
     let request = &route["request"];
     let stops = uploaded["stops"].as_object().unwrap();
     let (station_id, station) = stops.iter().find(|(_, s)| s["type"] == "Station").unwrap();
@@ -216,7 +222,13 @@ async fn a_stored_route_comes_back_as_a_route_request(backend: Backend) {
     assert_eq!(activated.status, 200, "{}", activated.text());
     let routed = app.post_json("/route", request).await;
     assert_eq!(routed.status, 200, "{}", routed.text());
-    routed.assert_matches_spec();
+    let routed = routed.assert_matches_spec();
+    // With its departure, the route is scheduled: one entry per node and the return.
+    assert_eq!(
+        routed["schedule"].as_array().unwrap().len(),
+        sent.len() + 2,
+        "{routed}"
+    );
     app.get("/history/no-such-route")
         .await
         .assert_problem(404, None);

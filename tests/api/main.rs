@@ -22,3 +22,4 @@ mod score;
 mod spec;
 mod train;
 mod training_path;
+mod windows;

@@ -147,6 +147,13 @@ fn route_view(record: &HistoryRecord) -> Result<Value, ApiError> {
 fn route_request(route: &HistoricalRoute) -> Value {
     let instance = &route.instance;
     let station = &instance.station;
+    // The departure as POST /route takes it (RFC 3339, UTC), which it needs to place time
+    // windows; a route stored without a date and time keeps its stops, not their windows.
+    let departure = match (&instance.date, &instance.departure_time) {
+        (Some(date), Some(time)) => Some(format!("{date}T{time}Z")),
+        _ => None,
+    };
+    let with_windows = departure.is_some();
     let mut request = json!({
         "route_id": instance.route_id,
         "station": {
@@ -155,8 +162,11 @@ fn route_request(route: &HistoricalRoute) -> Value {
             "lat": station.location.lat,
             "lng": station.location.lng,
         },
-        "stops": instance.stops().iter().map(stop).collect::<Vec<_>>(),
+        "stops": instance.stops().iter().map(|s| stop(s, with_windows)).collect::<Vec<_>>(),
     });
+    if let Some(departure) = departure {
+        request["departure_time"] = json!(departure);
+    }
     if let Some(travel) = instance.travel() {
         let nodes = instance.nodes();
         let rows: Map<String, Value> = nodes
@@ -176,7 +186,7 @@ fn route_request(route: &HistoricalRoute) -> Value {
     request
 }
 
-fn stop(stop: &Stop) -> Value {
+fn stop(stop: &Stop, with_windows: bool) -> Value {
     let mut value = json!({
         "id": stop.id,
         "lat": stop.location.lat,
@@ -186,7 +196,7 @@ fn stop(stop: &Stop) -> Value {
     if let Some(seconds) = stop.service_time_s {
         value["service_time_s"] = json!(seconds);
     }
-    if let Some(window) = stop.time_window {
+    if let Some(window) = stop.time_window.filter(|_| with_windows) {
         let at = |s: i64| format_rfc3339_ms(s.saturating_mul(1000));
         value["time_window"] = json!({"start": at(window.start), "end": at(window.end)});
     }
