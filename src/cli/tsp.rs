@@ -1,12 +1,8 @@
 //! `routelore tsp FILE`: solve one TSPLIB instance (or one of LKH-3's TSPTW files) and
 //! print the tour.
 
-use routelore::tsp::tsplib::{
-    read_instance, read_tsptw, TsplibError, TsplibInstance, TsptwInstance,
-};
-use routelore::tsp::{
-    Budget, CostMatrix, DefaultSolver, SolveRequest, TimeWindows, TspError, TspSolver,
-};
+use routelore::tsp::tsplib::{read_instance, read_tsptw, TsplibError, TsplibInstance, TsptwInstance};
+use routelore::tsp::{Budget, CostMatrix, DefaultSolver, SolveRequest, TimeWindows, TspError, TspSolver};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Instant;

@@ -63,11 +63,7 @@ impl Tally {
 pub fn run(args: WindowsBenchArgs) -> Result<(), Box<dyn Error>> {
     let dataset = load_dataset(&args.data, &LoadOptions::all())?;
     let split = split_routes(dataset.routes, &args.split);
-    let test_ids: BTreeSet<String> = split
-        .test
-        .iter()
-        .map(|r| r.instance.route_id.clone())
-        .collect();
+    let test_ids: BTreeSet<String> = split.test.iter().map(|r| r.instance.route_id.clone()).collect();
     let options = args.train.options();
     let bar = progress_bar(training_calls(&split.train, &options), "TSP calls");
     let trained = Instant::now();
@@ -107,16 +103,9 @@ fn measure(
     let mut windows = 0;
     for route in routes {
         let instance = &route.instance;
-        let timing = RouteTiming::new(
-            instance,
-            &TravelTimes::new(instance, model.params.speed_mps),
-        )?;
+        let timing = RouteTiming::new(instance, &TravelTimes::new(instance, model.params.speed_mps))?;
         driven.add(route, &timing.windows.schedule(route.driven()));
-        windows += instance
-            .stops()
-            .iter()
-            .filter(|s| s.time_window.is_some())
-            .count();
+        windows += instance.stops().iter().filter(|s| s.time_window.is_some()).count();
         let mut plans = Vec::new();
         for (mode, tally, ms) in [
             (WindowMode::Ignore, &mut ignore, &mut ms_ignore),
@@ -145,15 +134,9 @@ fn measure(
         routes.len(),
         score_ignore.len()
     );
-    out.push_str(
-        "| order | windows met | late stops | routes with a late stop | total lateness h |\n",
-    );
+    out.push_str("| order | windows met | late stops | routes with a late stop | total lateness h |\n");
     out.push_str("| --- | ---: | ---: | ---: | ---: |\n");
-    for (name, t) in [
-        ("driven", &driven),
-        ("default, `ignore`", &ignore),
-        ("default, `soft`", &soft),
-    ] {
+    for (name, t) in [("driven", &driven), ("default, `ignore`", &ignore), ("default, `soft`", &soft)] {
         let _ = writeln!(
             out,
             "| {name} | {} ({:.1}%) | {} | {} | {:.2} |",
@@ -164,14 +147,8 @@ fn measure(
             t.late_s / 3600.0
         );
     }
-    let (mi, pi) = (
-        percentile(&mut ms_ignore, 0.5),
-        percentile(&mut ms_ignore, 0.99),
-    );
-    let (ms, ps) = (
-        percentile(&mut ms_soft, 0.5),
-        percentile(&mut ms_soft, 0.99),
-    );
+    let (mi, pi) = (percentile(&mut ms_ignore, 0.5), percentile(&mut ms_ignore, 0.99));
+    let (ms, ps) = (percentile(&mut ms_soft, 0.5), percentile(&mut ms_soft, 0.99));
     let _ = writeln!(
         out,
         "\nsolve ms, one thread: `ignore` median {mi:.1} / p99 {pi:.1}; `soft` median {ms:.1} / p99 {ps:.1}; ratio {:.2} / {:.2}",

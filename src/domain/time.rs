@@ -372,18 +372,11 @@ mod tests {
 
     #[test]
     fn formatting_round_trips_through_the_parsers() {
-        for text in [
-            "2018-07-27T15:42:12Z",
-            "1969-12-31T23:59:59Z",
-            "2024-02-29T00:00:00Z",
-        ] {
+        for text in ["2018-07-27T15:42:12Z", "1969-12-31T23:59:59Z", "2024-02-29T00:00:00Z"] {
             let unix = parse_rfc3339(text).unwrap();
             assert_eq!(format_rfc3339(unix), text);
             let (date, time) = date_and_time_of_day(unix);
-            assert_eq!(
-                parse_challenge_timestamp(&format!("{date} {time}")),
-                Ok(unix)
-            );
+            assert_eq!(parse_challenge_timestamp(&format!("{date} {time}")), Ok(unix));
         }
     }
 }

@@ -51,11 +51,11 @@ pub use protocol::{HeldOutRoute, MethodSpec, TrainingLabels};
 pub use router::{
     RouteOptions, RoutePlan, RouteWarning, Router, StopMethod, ZoneDirection, MAX_LATE_WARNINGS,
 };
+pub use timing::{RouteTiming, WindowMode};
 pub use solve::SolveBudget;
 pub use split::{chronological_cut, split_routes, Split, SplitSpec};
 pub use stage1::ZoneMethod;
 pub use stage2::{ArcClass, ClassCounts};
-pub use timing::{RouteTiming, WindowMode};
 pub use training::{assemble_model, planned_totals, train_model, train_station, StationResult};
 pub use validation::CHALLENGER_Z;
 pub use weights::Weights;

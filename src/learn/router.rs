@@ -157,16 +157,10 @@ impl std::fmt::Display for RouteWarning {
                 "stops have time windows but the route has no departure time: windows ignored"
             ),
             RouteWarning::LateStop { stop, late_s } => {
-                write!(
-                    f,
-                    "stop `{stop}` is reached {late_s:.0} s after its time window ends"
-                )
+                write!(f, "stop `{stop}` is reached {late_s:.0} s after its time window ends")
             }
             RouteWarning::MoreLateStops { count } => {
-                write!(
-                    f,
-                    "{count} more stop(s) are reached after their time window ends"
-                )
+                write!(f, "{count} more stop(s) are reached after their time window ends")
             }
         }
     }

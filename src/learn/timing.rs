@@ -35,10 +35,7 @@ impl RouteTiming {
         let n = instance.len();
         let times = CostMatrix::from_fn(n, |i, j| travel.get(i, j))?;
         let nodes = instance.nodes();
-        let service: Vec<f64> = nodes
-            .iter()
-            .map(|s| s.service_time_s.unwrap_or(0.0))
-            .collect();
+        let service: Vec<f64> = nodes.iter().map(|s| s.service_time_s.unwrap_or(0.0)).collect();
         let any_window = nodes.iter().skip(1).any(|s| s.time_window.is_some());
         let departure = instance.departure_unix();
         let windows: Vec<Option<(f64, f64)>> = match departure {
@@ -77,22 +74,15 @@ mod tests {
         r.departure_time = Some("15:00:00".into());
         let t0 = r.departure_unix().unwrap();
         let mut stops: Vec<_> = r.stops().to_vec();
-        stops[0] = stops[0]
-            .clone()
-            .with_time_window(t0 + 600, t0 + 1200)
-            .unwrap();
+        stops[0] = stops[0].clone().with_time_window(t0 + 600, t0 + 1200).unwrap();
         stops[1] = stops[1].clone().with_service_time(30.0).unwrap();
-        let mut with =
-            RouteInstance::new(r.route_id.clone(), r.station.clone(), stops, None).unwrap();
+        let mut with = RouteInstance::new(r.route_id.clone(), r.station.clone(), stops, None).unwrap();
         with.date = r.date.clone();
         with.departure_time = r.departure_time.clone();
         let travel = TravelTimes::new(&with, 10.0);
         let timing = RouteTiming::new(&with, &travel).unwrap();
         assert!(timing.has_windows && !timing.windows_without_departure);
-        assert_eq!(
-            (timing.windows.open[1], timing.windows.close[1]),
-            (600.0, 1200.0)
-        );
+        assert_eq!((timing.windows.open[1], timing.windows.close[1]), (600.0, 1200.0));
         assert_eq!(timing.windows.service[2], 30.0);
         assert!(timing.for_solver(WindowMode::Soft).is_some());
         assert!(timing.for_solver(WindowMode::Ignore).is_none());

@@ -26,11 +26,7 @@ async fn app_with_model(backend: Backend) -> (TestDb, TestApp) {
     };
     let version = app.store.insert_model(&model, false).await.unwrap();
     let r = app
-        .post_raw(
-            &format!("/models/{version}/activate"),
-            "application/json",
-            b"",
-        )
+        .post_raw(&format!("/models/{version}/activate"), "application/json", b"")
         .await;
     assert_eq!(r.status, 200, "{}", r.text());
     (db, app)
@@ -40,13 +36,7 @@ async fn app_with_model(backend: Backend) -> (TestDb, TestApp) {
 /// driving back (10 s vs 50 s on top of 100 s per step), so without windows the route is
 /// ST, AA, BB, CC; CC's window closes 320 s after the departure, which only CC-first keeps.
 fn line_route(departure: bool, window: bool) -> Value {
-    let t = |i: i64, j: i64| {
-        if i == j {
-            0
-        } else {
-            100 * (i - j).abs() + if i < j { 10 } else { 50 }
-        }
-    };
+    let t = |i: i64, j: i64| if i == j { 0 } else { 100 * (i - j).abs() + if i < j { 10 } else { 50 } };
     let matrix: Vec<Vec<i64>> = (0..4).map(|i| (0..4).map(|j| t(i, j)).collect()).collect();
     let stop = |id: &str, lat: f64| json!({"id": id, "lat": lat, "lng": -122.0, "zone_id": "A-1.1A", "service_time_s": 30});
     let mut cc = stop("CC", 47.03);
@@ -67,23 +57,12 @@ fn line_route(departure: bool, window: bool) -> Value {
 /// The schedule of `sequence` recomputed from the request by the spec's rules.
 fn recomputed(body: &Value, sequence: &[String]) -> Vec<(f64, f64, f64, f64)> {
     let ids: Vec<String> = std::iter::once("ST".to_string())
-        .chain(
-            body["stops"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|s| s["id"].as_str().unwrap().to_string()),
-        )
+        .chain(body["stops"].as_array().unwrap().iter().map(|s| s["id"].as_str().unwrap().to_string()))
         .collect();
     let index = |id: &str| ids.iter().position(|x| x == id).unwrap();
     let t = |a: usize, b: usize| body["travel_times"][a][b].as_f64().unwrap();
     let stop = |k: usize| &body["stops"][k - 1];
-    let departure = routelore::domain::time::parse_rfc3339(
-        body["departure_time"]
-            .as_str()
-            .unwrap_or("1970-01-01T00:00:00Z"),
-    )
-    .unwrap();
+    let departure = routelore::domain::time::parse_rfc3339(body["departure_time"].as_str().unwrap_or("1970-01-01T00:00:00Z")).unwrap();
     let mut out = Vec::new();
     let (mut clock, mut prev) = (0.0, None::<usize>);
     for id in sequence.iter().map(String::as_str).chain(["ST"]) {
@@ -93,10 +72,7 @@ fn recomputed(body: &Value, sequence: &[String]) -> Vec<(f64, f64, f64, f64)> {
         if v != 0 && out.len() < sequence.len() {
             service = stop(v)["service_time_s"].as_f64().unwrap_or(0.0);
             if let Some(w) = stop(v)["time_window"].as_object() {
-                let at = |k: &str| {
-                    (routelore::domain::time::parse_rfc3339(w[k].as_str().unwrap()).unwrap()
-                        - departure) as f64
-                };
+                let at = |k: &str| (routelore::domain::time::parse_rfc3339(w[k].as_str().unwrap()).unwrap() - departure) as f64;
                 wait = (at("start") - arrival).max(0.0);
                 late = (arrival - at("end")).max(0.0);
             }
@@ -139,21 +115,13 @@ async fn soft_keeps_a_window_that_ignore_breaks(backend: Backend) {
     assert_eq!(plain["total_late_s"], 70.0);
     assert_eq!(schedule_of(&plain), recomputed(&body, &sequence_of(&plain)));
     let warnings = plain["warnings"].as_array().unwrap();
-    assert!(
-        warnings
-            .iter()
-            .any(|w| w.as_str().unwrap().contains("`CC` is reached 70 s after")),
-        "{warnings:?}"
-    );
+    assert!(warnings.iter().any(|w| w.as_str().unwrap().contains("`CC` is reached 70 s after")), "{warnings:?}");
 
     let r = app.post_json("/route", &body).await;
     assert_eq!(r.status, 200, "{}", r.text());
     let soft = r.assert_matches_spec();
     assert_eq!(sequence_of(&soft), ["ST", "CC", "BB", "AA"]);
-    assert_eq!(
-        (soft["late_stops"].clone(), soft["total_late_s"].clone()),
-        (json!(0), json!(0.0))
-    );
+    assert_eq!((soft["late_stops"].clone(), soft["total_late_s"].clone()), (json!(0), json!(0.0)));
     let schedule = schedule_of(&soft);
     assert_eq!(schedule, recomputed(&body, &sequence_of(&soft)));
     // The station first at 0, then one entry per stop, then the return.

@@ -265,11 +265,7 @@ async fn solve(
         .visits
         .iter()
         .chain([&plan.back])
-        .map(|v| {
-            nodes
-                .get(v.node)
-                .map(|s| ScheduleEntry::new(s.id.clone(), v, departure))
-        })
+        .map(|v| nodes.get(v.node).map(|s| ScheduleEntry::new(s.id.clone(), v, departure)))
         .collect::<Option<Vec<_>>>()
         .ok_or_else(|| ApiError::Internal("schedule names a node outside the route".into()))?;
     Ok(RouteResponse {

@@ -69,10 +69,7 @@ pub fn parse_tsptw(text: &str) -> Result<TsptwInstance, TsplibError> {
         }
     }
     let return_by = windows[0].as_ref().map(|w| w[1]);
-    let service: Vec<f64> = service
-        .iter()
-        .map(|s| s.as_ref().map_or(0.0, |s| s[0]))
-        .collect();
+    let service: Vec<f64> = service.iter().map(|s| s.as_ref().map_or(0.0, |s| s[0])).collect();
     let windows = TimeWindows::new(costs.clone(), service, spec, return_by)?;
     Ok(TsptwInstance {
         name: file.name(),
@@ -110,10 +107,8 @@ fn per_node(
                 node: v as i64 + 1,
             });
         }
-        let parsed: Result<Vec<f64>, _> = tokens[1..]
-            .iter()
-            .map(|t| number(line, section, t))
-            .collect();
+        let parsed: Result<Vec<f64>, _> =
+            tokens[1..].iter().map(|t| number(line, section, t)).collect();
         out[v] = Some(parsed?);
     }
     Ok(out)
@@ -134,10 +129,7 @@ TIME_WINDOW_SECTION\n1 0 100\n2 10 20\n3 0 15\nDEPOT_SECTION\n1\n-1\nEOF\n";
         assert_eq!(inst.costs.cost(0, 2), 9.0);
         // 0 -> 1 (arrive 5, wait to 10) -> 2 (arrive 14) -> back at 23.
         let s = inst.windows.schedule(&[0, 1, 2]);
-        assert_eq!(
-            (s.visits[1].wait_s, s.visits[2].arrival_s, s.duration_s),
-            (5.0, 14.0, 23.0)
-        );
+        assert_eq!((s.visits[1].wait_s, s.visits[2].arrival_s, s.duration_s), (5.0, 14.0, 23.0));
         assert_eq!(s.total_late_s, 0.0);
         // 0 -> 2 (arrive 9) -> 1 (arrive 13, inside 10..20) -> back at 18.
         let s = inst.windows.schedule(&[0, 2, 1]);
@@ -149,15 +141,9 @@ TIME_WINDOW_SECTION\n1 0 100\n2 10 20\n3 0 15\nDEPOT_SECTION\n1\n-1\nEOF\n";
     fn refuses_other_types_and_missing_windows() {
         assert!(parse_tsptw(&SMALL.replace("TSPTW", "TSP")).is_err());
         let cut = SMALL.replace("TIME_WINDOW_SECTION\n1 0 100\n2 10 20\n3 0 15\n", "");
-        assert!(matches!(
-            parse_tsptw(&cut),
-            Err(TsplibError::MissingSection { .. })
-        ));
+        assert!(matches!(parse_tsptw(&cut), Err(TsplibError::MissingSection { .. })));
         let twice = SMALL.replace("3 0 15", "2 0 15");
-        assert!(matches!(
-            parse_tsptw(&twice),
-            Err(TsplibError::DuplicateNode { .. })
-        ));
+        assert!(matches!(parse_tsptw(&twice), Err(TsplibError::DuplicateNode { .. })));
     }
 
     #[test]

@@ -122,10 +122,7 @@ mod tests {
         assert_eq!(s.duration_s, 72.0);
         assert_eq!(s.late_stops, 1);
         assert_eq!(s.total_late_s, 5.0);
-        assert_eq!(
-            s.visits.iter().map(|v| v.node).collect::<Vec<_>>(),
-            [0, 1, 2, 3]
-        );
+        assert_eq!(s.visits.iter().map(|v| v.node).collect::<Vec<_>>(), [0, 1, 2, 3]);
     }
 
     #[test]
@@ -148,13 +145,8 @@ mod tests {
 
     #[test]
     fn a_lone_depot_is_back_at_once() {
-        let w = TimeWindows::new(
-            CostMatrix::new(1, vec![0.0]).unwrap(),
-            vec![0.0],
-            vec![None],
-            None,
-        )
-        .unwrap();
+        let w = TimeWindows::new(CostMatrix::new(1, vec![0.0]).unwrap(), vec![0.0], vec![None], None)
+            .unwrap();
         let s = Schedule::of(&[0], &w);
         assert_eq!(s.duration_s, 0.0);
         assert_eq!(s.visits.len(), 1);

@@ -298,12 +298,7 @@ impl<'a> State<'a> {
     fn scan_forward(&self, i: usize, len: usize, best: &mut (f64, f64, Option<Move>)) {
         let w = self.w;
         let seg = self.segment(i, len);
-        let (p, s0, s1, q) = (
-            self.at(i - 1),
-            self.at(i),
-            self.at(i + len - 1),
-            self.at(i + len),
-        );
+        let (p, s0, s1, q) = (self.at(i - 1), self.at(i), self.at(i + len - 1), self.at(i + len));
         let removed = self.arc(p, q) - self.arc(p, s0) - self.arc(s1, q);
         let mut partial = self.fwd[i - 1];
         for j in i + len..self.n {
@@ -326,12 +321,7 @@ impl<'a> State<'a> {
     fn scan_backward(&self, i: usize, len: usize, best: &mut (f64, f64, Option<Move>)) {
         let w = self.w;
         let seg = self.segment(i, len);
-        let (p, s0, s1, q) = (
-            self.at(i - 1),
-            self.at(i),
-            self.at(i + len - 1),
-            self.at(i + len),
-        );
+        let (p, s0, s1, q) = (self.at(i - 1), self.at(i), self.at(i + len - 1), self.at(i + len));
         let removed = self.arc(p, q) - self.arc(p, s0) - self.arc(s1, q);
         let mut tail = self.bwd[i + len];
         for j in (0..i.saturating_sub(1)).rev() {
@@ -509,11 +499,7 @@ mod tests {
 
     /// Random points; windows built around a random hidden order's schedule, each `slack`
     /// seconds wide on either side of the hidden arrival, so that order keeps them all.
-    fn around_hidden_order(
-        n: usize,
-        seed: u64,
-        slack: f64,
-    ) -> (CostMatrix, TimeWindows, Vec<usize>) {
+    fn around_hidden_order(n: usize, seed: u64, slack: f64) -> (CostMatrix, TimeWindows, Vec<usize>) {
         let mut rng = crate::rng::seeded(seed);
         let pts: Vec<(f64, f64)> = (0..n)
             .map(|_| (rng.gen_range(0.0..1000.0), rng.gen_range(0.0..1000.0)))
@@ -541,8 +527,7 @@ mod tests {
     }
 
     fn solve(costs: &CostMatrix, w: &TimeWindows, iterations: u64, seed: u64) -> Solution {
-        let request =
-            SolveRequest::new(costs, Budget::iterations(iterations), seed).with_windows(w);
+        let request = SolveRequest::new(costs, Budget::iterations(iterations), seed).with_windows(w);
         DefaultSolver::default().solve(&request).unwrap()
     }
 
@@ -583,12 +568,7 @@ mod tests {
         let (costs, w, hidden) = around_hidden_order(80, 11, 2000.0);
         let sol = solve(&costs, &w, 300, 0);
         assert_eq!(w.schedule(&sol.tour).late_stops, 0);
-        assert!(
-            sol.cost < 0.8 * costs.tour_cost(&hidden),
-            "{} vs {}",
-            sol.cost,
-            costs.tour_cost(&hidden)
-        );
+        assert!(sol.cost < 0.8 * costs.tour_cost(&hidden), "{} vs {}", sol.cost, costs.tour_cost(&hidden));
     }
 
     #[test]

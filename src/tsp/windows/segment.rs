@@ -100,20 +100,11 @@ mod tests {
         let mut spec = Vec::new();
         for _ in 0..n {
             let open: f64 = rng.gen_range(0.0..300.0);
-            spec.push(
-                rng.gen_bool(0.7)
-                    .then(|| (open, open + rng.gen_range(0.0..120.0))),
-            );
+            spec.push(rng.gen_bool(0.7).then(|| (open, open + rng.gen_range(0.0..120.0))));
         }
         spec[0] = None;
         let service: Vec<f64> = (0..n)
-            .map(|v| {
-                if v == 0 {
-                    0.0
-                } else {
-                    rng.gen_range(0.0..20.0)
-                }
-            })
+            .map(|v| if v == 0 { 0.0 } else { rng.gen_range(0.0..20.0) })
             .collect();
         let return_by = rng.gen_bool(0.5).then(|| rng.gen_range(100.0..800.0));
         TimeWindows::new(times, service, spec, return_by).unwrap()
