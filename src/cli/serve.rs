@@ -1,5 +1,6 @@
 //! `routelore serve`: the HTTP service.
 
+use routelore::service::map_tiles::MapTiles;
 use routelore::service::{
     telemetry, Application, Connections, JobLeases, Limits, ModelSyncConfig, ServiceConfig,
 };
@@ -98,6 +99,12 @@ pub struct ServeArgs {
     /// model for it, then serve (examples/demo-route-request.json routes against it).
     #[arg(long, env = "ROUTELORE_DEMO")]
     pub demo: bool,
+    /// A tile server's URL template for the web page's map
+    /// (`https://tile.example/{z}/{x}/{y}.png`; `{s}.` as the first host label for
+    /// subdomains). Unset: the map draws the stops and paths without tiles, and the page
+    /// loads nothing from anywhere but this server.
+    #[arg(long, env = "ROUTELORE_MAP_TILES")]
+    pub map_tiles: Option<MapTiles>,
 }
 
 impl ServeArgs {
@@ -139,6 +146,7 @@ impl ServeArgs {
             },
             shutdown_grace: Duration::from_secs(self.shutdown_grace_s),
             demo: self.demo,
+            map_tiles: self.map_tiles.clone(),
         }
     }
 }
@@ -226,6 +234,19 @@ mod tests {
         };
         assert_eq!(limits(&[]), 2);
         assert_eq!(limits(&["--max-concurrent-uploads", "5"]), 5);
+    }
+
+    #[test]
+    fn map_tiles_reach_the_config_once_checked() {
+        let parse = |args: &[&str]| {
+            Cli::try_parse_from(std::iter::once("serve").chain(args.iter().copied()))
+                .map(|cli| cli.serve.config().map_tiles)
+        };
+        assert_eq!(parse(&[]).ok(), Some(None));
+        let tiles = parse(&["--map-tiles", "https://t.example/{z}/{x}/{y}.png"]);
+        let origin = tiles.ok().flatten().map(|t| t.origin().to_owned());
+        assert_eq!(origin.as_deref(), Some("https://t.example"));
+        assert!(parse(&["--map-tiles", "https://t.example/tiles.png"]).is_err());
     }
 
     #[test]

@@ -178,11 +178,14 @@ const CANCEL_QUEUED_TASKS: &str = "UPDATE training_tasks SET status = 'cancelled
      finished_at_ms = $2, updated_at_ms = $2 WHERE job_id = $1 AND status = 'queued'";
 
 // Declared after the macros above, which they use.
+mod history_pages;
 mod jobs;
 mod notify;
 mod tasks;
 
 pub use notify::{Listener, Notice};
+
+pub use history_pages::{HistoryPage, HistoryQuery, HistorySummary};
 
 const MODEL_COLUMNS: &str =
     "version, created_at_ms, format_version, job_id, metadata, metrics, active";
