@@ -649,7 +649,8 @@ components:
               service_time_s:
                 type: [number, "null"]
                 minimum: 0
-                description: Seconds spent at the stop (0 when absent).
+                maximum: 1000000000
+                description: Seconds spent at the stop (0 when absent), at most 10^9.
               time_window:
                 type: [object, "null"]
                 additionalProperties: false
@@ -733,8 +734,8 @@ components:
         wait_s: {type: number}
         departure_s: {type: number}
         late_s: {type: number}
-        arrival: {type: string, format: date-time, description: "Only when the request had `departure_time`."}
-        departure: {type: string, format: date-time, description: "Only when the request had `departure_time`."}
+        arrival: {type: string, format: date-time, description: "Only when the request had `departure_time` (and the time is before the year 10000)."}
+        departure: {type: string, format: date-time, description: "Only when the request had `departure_time` (and the time is before the year 10000)."}
     RouteResponse:
       type: object
       required: [sequence, zone_sequence, total_travel_time_s, transitions, method, model_version, solve_ms, warnings, schedule, duration_s, late_stops, total_late_s]

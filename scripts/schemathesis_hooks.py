@@ -4,7 +4,8 @@ request is also a valid one.
 
 Each rule is written in the spec's descriptions and checked by the server with a 422 naming
 the field (tests/api/errors.rs): distinct node ids and a travel-time matrix covering them on
-POST /route, time windows that do not end before they start, a scorable reference side on
+POST /route, time windows that do not end before they start and come with a
+`departure_time`, a scorable reference side on
 POST /score, `from_date` not after `to_date` and one body per Idempotency-Key on POST /train,
 and `from_date` not after `to_date` in GET /history's query.
 Negative cases are left alone, and no check is switched off.
@@ -58,6 +59,10 @@ def _route_body(body):
     for stop in stops:
         if isinstance(stop, dict) and isinstance(stop.get("time_window"), dict):
             _order_window(stop["time_window"])
+    # A stop's window needs the route's departure (its description says so).
+    windowed = any(isinstance(s, dict) and isinstance(s.get("time_window"), dict) for s in stops)
+    if windowed and not isinstance(body.get("departure_time"), str):
+        body["departure_time"] = "2018-07-27T15:00:00Z"
     times = body.get("travel_times")
     if isinstance(times, list):
         body["travel_times"] = _matrix(_numbers(times), len(ids))

@@ -278,6 +278,14 @@ fn stop(
     let mut stop =
         Stop::new(dto.id.as_str(), dto.lat, dto.lng, dto.zone_id.clone()).map_err(placed)?;
     if let Some(seconds) = dto.service_time_s {
+        // This server's bound, as for travel times: larger ones are surely mistakes, and
+        // sums of numbers near `f64::MAX` overflow the schedule.
+        if seconds > MAX_TRAVEL_SECONDS {
+            return Err(ApiError::invalid(
+                format!("stops[{i}].service_time_s"),
+                format!("at most {MAX_TRAVEL_SECONDS:e} seconds"),
+            ));
+        }
         stop = stop.with_service_time(seconds).map_err(placed)?;
     }
     if let Some(window) = &dto.time_window {
@@ -438,6 +446,9 @@ pub struct RouteResponse {
     pub total_late_s: f64,
 }
 
+/// 9999-12-31T23:59:59Z, the last second RFC 3339 can write.
+const LAST_RFC3339_SECOND: i64 = 253_402_300_799;
+
 /// One node's times (`openapi.yaml`, `ScheduleEntry`).
 #[derive(Debug, Clone, Serialize)]
 pub struct ScheduleEntry {
@@ -455,7 +466,12 @@ pub struct ScheduleEntry {
 impl ScheduleEntry {
     /// The entry of `visit` at node `id`; RFC 3339 times when the departure is known.
     pub fn new(id: String, visit: &Visit, departure_unix: Option<i64>) -> Self {
-        let at = |s: f64| departure_unix.map(|t0| format_rfc3339(t0 + s.round() as i64));
+        // RFC 3339 has four-digit years: a time past 9999-12-31 (huge service times) has
+        // its seconds only.
+        let at = |s: f64| {
+            let t = departure_unix?.checked_add((s.round() < 1e15).then_some(s.round() as i64)?)?;
+            (t <= LAST_RFC3339_SECOND).then(|| format_rfc3339(t))
+        };
         ScheduleEntry {
             id,
             arrival_s: visit.arrival_s,
