@@ -711,6 +711,32 @@ mod tests {
     }
 
     #[test]
+    fn service_times_are_bounded_and_far_times_have_no_rfc3339_form() {
+        let long =
+            format!(r#"{{{STATION},"stops":[{{"id":"A","lat":1,"lng":1,"service_time_s":2e9}}]}}"#);
+        assert_eq!(field(&long).as_deref(), Some("stops[0].service_time_s"));
+        let visit = |s: f64| Visit {
+            node: 1,
+            arrival_s: s,
+            wait_s: 0.0,
+            departure_s: s,
+            late_s: 0.0,
+        };
+        let t0 = Some(1_532_703_600);
+        let near = ScheduleEntry::new("A".into(), &visit(60.0), t0);
+        assert_eq!(near.arrival.as_deref(), Some("2018-07-27T15:01:00Z"));
+        // Past 9999-12-31 (and past i64 seconds): the seconds only, no panic.
+        for far in [3e11, 1e300, f64::INFINITY] {
+            let entry = ScheduleEntry::new("A".into(), &visit(far), t0);
+            assert_eq!((entry.arrival, entry.departure), (None, None));
+        }
+        assert_eq!(
+            ScheduleEntry::new("A".into(), &visit(60.0), None).arrival,
+            None
+        );
+    }
+
+    #[test]
     fn bad_values_name_their_field() {
         let bad_lat = format!(
             r#"{{{STATION},"stops":[{{"id":"A","lat":1,"lng":1}},{{"id":"B","lat":91,"lng":1}}]}}"#
