@@ -10,7 +10,7 @@ use routelore::learn::{
 use routelore::service::engine::{
     EngineError, Model, RouteEngine, RouteOutcome, RouteSettings, Transitions,
 };
-use routelore::service::store::{JobRow, JobStatus, INITIAL_PROGRESS};
+use routelore::service::store::{JobRow, JobStatus, NewModel, INITIAL_PROGRESS};
 use routelore::service::{Application, JobLeases, ServiceConfig, Shutdown, Store};
 use serde_json::{json, Value};
 use std::net::SocketAddr;
@@ -218,6 +218,20 @@ pub async fn spawn_with(config: ServiceConfig, engine: Arc<dyn RouteEngine>) -> 
 }
 
 impl TestApp {
+    /// Stores [`counts_model`] and activates it over HTTP (`POST /models/{v}/activate`);
+    /// its version.
+    pub async fn activate_counts_model(&self) -> i64 {
+        let version = self
+            .store
+            .insert_model(&counts_model(), false)
+            .await
+            .unwrap();
+        let activate = format!("/models/{version}/activate");
+        let activated = self.post_raw(&activate, "application/json", b"").await;
+        assert_eq!(activated.status, 200, "{}", activated.text());
+        version
+    }
+
     /// Stops the server gracefully and waits for it.
     pub async fn stop(mut self) {
         self.shutdown.trigger();
@@ -709,6 +723,17 @@ pub fn small_route() -> Value {
 /// The sample directory's path.
 pub fn sample_dir() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/lmrrc/sample")
+}
+
+/// [`counts_model_json`] as a model row to store.
+pub fn counts_model() -> NewModel {
+    NewModel {
+        format_version: 1,
+        job_id: None,
+        metadata: "{}".into(),
+        metrics: "{}".into(),
+        artifact: counts_model_json(),
+    }
 }
 
 /// A real (counts-only, untrained weights) model artifact from the five sample routes.

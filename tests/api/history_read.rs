@@ -2,8 +2,7 @@
 //! `POST /route` request with its driven order), on both databases.
 
 use crate::backend_tests;
-use crate::helpers::{counts_model_json, sample_history, spawn_app, Backend, TestDb};
-use routelore::service::store::NewModel;
+use crate::helpers::{sample_history, spawn_app, Backend, TestDb};
 use serde_json::Value;
 use std::collections::BTreeSet;
 
@@ -209,17 +208,7 @@ async fn a_stored_route_comes_back_as_a_route_request(backend: Backend) {
         .collect();
     assert_eq!(actual, driven);
     // It is a request POST /route accepts as it is.
-    let model = NewModel {
-        format_version: 1,
-        job_id: None,
-        metadata: "{}".into(),
-        metrics: "{}".into(),
-        artifact: counts_model_json(),
-    };
-    let version = app.store.insert_model(&model, false).await.unwrap();
-    let activate = format!("/models/{version}/activate");
-    let activated = app.post_raw(&activate, "application/json", b"").await;
-    assert_eq!(activated.status, 200, "{}", activated.text());
+    app.activate_counts_model().await;
     let routed = app.post_json("/route", request).await;
     assert_eq!(routed.status, 200, "{}", routed.text());
     let routed = routed.assert_matches_spec();

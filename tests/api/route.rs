@@ -1,8 +1,7 @@
 use crate::backend_tests;
 use crate::helpers::{
-    small_route, spawn_app, spawn_with, test_config, Backend, TestDb, TestEngine,
+    counts_model, small_route, spawn_app, spawn_with, test_config, Backend, TestDb, TestEngine,
 };
-use routelore::service::store::NewModel;
 use serde_json::json;
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
@@ -16,16 +15,6 @@ backend_tests!(
     a_bounded_queue_waits_before_refusing,
     batch_keeps_order_and_fails_only_bad_entries
 );
-
-fn test_model() -> NewModel {
-    NewModel {
-        format_version: 1,
-        job_id: None,
-        metadata: "{}".into(),
-        metrics: "{}".into(),
-        artifact: crate::helpers::counts_model_json(),
-    }
-}
 
 async fn no_model_is_a_clear_503(backend: Backend) {
     let db = TestDb::new(backend).await;
@@ -56,7 +45,11 @@ async fn saturate(backend: Backend, waiting: usize) {
     let refused = 2 - waiting;
     let db = TestDb::new(backend).await;
     let setup = spawn_app(&db).await;
-    setup.store.insert_model(&test_model(), true).await.unwrap();
+    setup
+        .store
+        .insert_model(&counts_model(), true)
+        .await
+        .unwrap();
     setup.stop().await;
 
     let engine = Arc::new(TestEngine::default());
@@ -111,7 +104,11 @@ async fn saturate(backend: Backend, waiting: usize) {
 async fn batch_keeps_order_and_fails_only_bad_entries(backend: Backend) {
     let db = TestDb::new(backend).await;
     let app = spawn_app(&db).await;
-    let version = app.store.insert_model(&test_model(), false).await.unwrap();
+    let version = app
+        .store
+        .insert_model(&counts_model(), false)
+        .await
+        .unwrap();
     app.post_raw(
         &format!("/models/{version}/activate"),
         "application/json",
@@ -147,7 +144,11 @@ backend_tests!(shutdown_finishes_in_flight_requests);
 async fn shutdown_finishes_in_flight_requests(backend: Backend) {
     let db = TestDb::new(backend).await;
     let setup = spawn_app(&db).await;
-    setup.store.insert_model(&test_model(), true).await.unwrap();
+    setup
+        .store
+        .insert_model(&counts_model(), true)
+        .await
+        .unwrap();
     setup.stop().await;
 
     let engine = Arc::new(TestEngine::default());
@@ -183,7 +184,11 @@ backend_tests!(a_client_hanging_up_in_the_queue_gives_back_its_place);
 /// one, and a held [`TestEngine`].
 async fn one_slot_app(db: &TestDb) -> (crate::helpers::TestApp, Arc<TestEngine>) {
     let setup = spawn_app(db).await;
-    setup.store.insert_model(&test_model(), true).await.unwrap();
+    setup
+        .store
+        .insert_model(&counts_model(), true)
+        .await
+        .unwrap();
     setup.stop().await;
     let engine = Arc::new(TestEngine::default());
     engine.hold_routes.store(true, Ordering::SeqCst);
@@ -326,7 +331,11 @@ fn long_route() -> serde_json::Value {
 async fn a_hung_up_solve_is_cancelled_and_counted() {
     let db = TestDb::new(Backend::Sqlite).await;
     let setup = spawn_app(&db).await;
-    setup.store.insert_model(&test_model(), true).await.unwrap();
+    setup
+        .store
+        .insert_model(&counts_model(), true)
+        .await
+        .unwrap();
     setup.stop().await;
     let mut config = test_config(&db.url);
     config.limits.max_concurrent_solves = 1;

@@ -3,9 +3,8 @@
 //! `ignore` breaks, and the 422 for a window without a departure.
 
 use crate::backend_tests;
-use crate::helpers::{counts_model_json, spawn_with, test_config, Backend, TestApp, TestDb};
+use crate::helpers::{spawn_with, test_config, Backend, TestApp, TestDb};
 use routelore::service::default_engine;
-use routelore::service::store::NewModel;
 use serde_json::{json, Value};
 
 backend_tests!(
@@ -17,22 +16,7 @@ backend_tests!(
 async fn app_with_model(backend: Backend) -> (TestDb, TestApp) {
     let db = TestDb::new(backend).await;
     let app = spawn_with(test_config(&db.url), default_engine()).await;
-    let model = NewModel {
-        format_version: 1,
-        job_id: None,
-        metadata: "{}".into(),
-        metrics: "{}".into(),
-        artifact: counts_model_json(),
-    };
-    let version = app.store.insert_model(&model, false).await.unwrap();
-    let r = app
-        .post_raw(
-            &format!("/models/{version}/activate"),
-            "application/json",
-            b"",
-        )
-        .await;
-    assert_eq!(r.status, 200, "{}", r.text());
+    app.activate_counts_model().await;
     (db, app)
 }
 
