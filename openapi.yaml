@@ -989,7 +989,14 @@ components:
           properties:
             stage1: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
             stage2: {type: array, items: {type: number}, minItems: 7, maxItems: 7}
-            stage1_extra: {type: array, items: {type: number}, minItems: 3, maxItems: 3}
+            stage1_extra:
+              type: array
+              items: {type: number}
+              maxItems: 7
+              description: >-
+                Stage-1 weights beyond the paper's two, in this order: parent_p,
+                same_parent, neighbour_id, same_super, adjacent_super, reference_next,
+                reference_before (a shorter list leaves the later ones 0).
         seed: {type: integer, minimum: 0, maximum: 18446744073709551615, default: 0}
         shuffle: {type: boolean, default: true}
         averaged: {type: boolean, default: false}
@@ -1003,9 +1010,12 @@ components:
             millis: {type: [integer, "null"], minimum: 0, maximum: 60000}
         stage1_features:
           type: array
+          description: >-
+            Which of the seven stage-1 features beyond the paper are learned (the order of
+            `initial.stage1_extra`); an unlearned one keeps its initial weight.
           items: {type: boolean}
-          minItems: 3
-          maxItems: 3
+          minItems: 7
+          maxItems: 7
         validation:
           type: [object, "null"]
           description: >-

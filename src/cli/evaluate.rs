@@ -11,6 +11,7 @@ use routelore::domain::{HistoricalRoute, ZoneId};
 use routelore::learn::protocol::{
     stop_method, weight_row_name, zone_method, STAGE1_METHODS, WEIGHT_ROWS,
 };
+use routelore::learn::stage1::EXTRA_FEATURE_NAMES;
 use routelore::learn::{
     HeldOutRoute, LearnError, Model, RouteOptions, Router, SolveBudget, SplitSpec, StationModel,
     StopMethod, TrainingLabels, ZoneDirection, ZoneMethod,
@@ -29,9 +30,11 @@ const GIVEN: &str = "true_zone_order";
 pub struct EvaluateArgs {
     #[command(flatten)]
     data: DataArgs,
-    /// `chronological:F` or `random:F:SEED`.
+    /// `chronological:F`, `random:F:SEED`, or `leave-station-out[:F]` (each station held
+    /// out in turn: the others' pooled weights, its own counts and references from its
+    /// first F, default 0.8, scored on the rest).
     #[arg(long, default_value = "chronological:0.8")]
-    split: SplitSpec,
+    split: EvaluateSplit,
     #[command(flatten)]
     train: TrainFlags,
     /// TSP iterations per routing call on the test part (default: the router's, 1,000).
@@ -49,6 +52,10 @@ pub struct EvaluateArgs {
     /// Also write the means as JSON here.
     #[arg(long)]
     json: Option<PathBuf>,
+    /// Only the default method (`sop/sop`, trained on all labels) and the driven zone order
+    /// through it: a third of the training, for comparing training options.
+    #[arg(long)]
+    default_only: bool,
 }
 
 /// The default method's held-out scores (what `POST /route` returns with the model).
@@ -117,9 +124,66 @@ struct RouteResult {
     seconds: f64,
 }
 
+/// The protocols of `--split`: a train/test split of every station, or each station held
+/// out in turn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EvaluateSplit {
+    Split(SplitSpec),
+    LeaveStationOut { train_fraction: f64 },
+}
+
+impl std::str::FromStr for EvaluateSplit {
+    type Err = String;
+
+    fn from_str(text: &str) -> Result<Self, String> {
+        let Some(rest) = text.trim().strip_prefix("leave-station-out") else {
+            return text
+                .parse()
+                .map(EvaluateSplit::Split)
+                .map_err(|e: routelore::learn::split::SplitError| e.to_string());
+        };
+        let train_fraction = match rest.strip_prefix(':') {
+            None if rest.is_empty() => 0.8,
+            Some(f) => f
+                .parse::<f64>()
+                .ok()
+                .filter(|f| *f > 0.0 && *f < 1.0)
+                .ok_or_else(|| {
+                    format!("split `{text}`: the fraction must be a number in (0, 1)")
+                })?,
+            None => return Err(format!("split `{text}`: expected `leave-station-out[:F]`")),
+        };
+        Ok(EvaluateSplit::LeaveStationOut { train_fraction })
+    }
+}
+
+impl std::fmt::Display for EvaluateSplit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            EvaluateSplit::Split(spec) => spec.fmt(f),
+            EvaluateSplit::LeaveStationOut { train_fraction } => {
+                write!(f, "leave-station-out:{train_fraction}")
+            }
+        }
+    }
+}
+
 pub fn run(args: EvaluateArgs) -> Result<(), Box<dyn Error>> {
     let started = Instant::now();
-    let split = load_split(&args.data, Some(&args.split))?;
+    let spec = match args.split {
+        EvaluateSplit::Split(spec) => spec,
+        EvaluateSplit::LeaveStationOut { train_fraction } => {
+            let budget = solve_budget(args.iterations, args.budget_ms);
+            return super::leave_station_out::run(
+                &args.data,
+                &args.train,
+                train_fraction,
+                budget,
+                args.json.as_deref(),
+            );
+        }
+    };
+    let split = load_split(&args.data, Some(&spec))?;
     let held: Vec<HeldOutRoute> = split.test.iter().filter_map(HeldOutRoute::new).collect();
     eprintln!(
         "split {}: {} training route(s), {} test route(s), {} with travel times (scored); loaded in {:.1} s",
@@ -129,6 +193,9 @@ pub fn run(args: EvaluateArgs) -> Result<(), Box<dyn Error>> {
         held.len(),
         started.elapsed().as_secs_f64()
     );
+    if args.default_only {
+        return run_default_only(&args, &split.train, &held, started);
+    }
     let train_started = Instant::now();
     let models = train_models(&split.train, &args.train)?;
     let train_seconds = train_started.elapsed().as_secs_f64();
@@ -170,6 +237,100 @@ pub fn run(args: EvaluateArgs) -> Result<(), Box<dyn Error>> {
                 .collect::<Map<String, Value>>(),
         );
         doc["weights"] = weights_json(&models);
+        doc["train_seconds"] = json!(train_seconds);
+        doc["split"] = json!(args.split.to_string());
+        std::fs::write(path, serde_json::to_string_pretty(&doc)?)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// `--default-only`: the default method per station, the learned stage-1 weights by name.
+fn run_default_only(
+    args: &EvaluateArgs,
+    train: &[HistoricalRoute],
+    held: &[HeldOutRoute],
+    started: Instant,
+) -> Result<(), Box<dyn Error>> {
+    let train_started = Instant::now();
+    let options = args.train.options();
+    let bar = progress_bar(training_calls(train, &options), "training TSP calls");
+    let model = train_stations(train, args.train.params(), &options, &bar)?;
+    bar.finish_and_clear();
+    let train_seconds = train_started.elapsed().as_secs_f64();
+    let budget = solve_budget(args.iterations, args.budget_ms);
+    let solver = DefaultSolver::default();
+    let router = Router::new(&model, &solver);
+    let base = RouteOptions {
+        budget,
+        direction: args.direction,
+        ..RouteOptions::default()
+    };
+    let scored: Vec<(String, f64, f64, f64, f64)> = held
+        .par_iter()
+        .map(|h| {
+            let (stop, zone, seconds) = default_scores(&router, h, &base)?;
+            let given = RouteOptions {
+                zones: ZoneMethod::Given(h.driven_zones().to_vec()),
+                direction: ZoneDirection::AsPredicted,
+                ..base.clone()
+            };
+            let plan = router.route(&h.route.instance, &given, None)?;
+            let code = h.route.instance.station.code.clone();
+            Ok((code, stop, zone, h.stop_score(&plan.order), seconds))
+        })
+        .collect::<Result<_, LearnError>>()?;
+    let mut groups: BTreeMap<String, Vec<&(String, f64, f64, f64, f64)>> = BTreeMap::new();
+    for s in &scored {
+        groups.entry("all".into()).or_default().push(s);
+        groups.entry(s.0.clone()).or_default().push(s);
+    }
+    println!("| stations | routes | stop (default) | zone (default) | stop, true zone order | ms per route |");
+    println!("| --- | --- | --- | --- | --- | --- |");
+    let mut doc = Map::new();
+    for (name, rows) in &groups {
+        let n = rows.len().max(1) as f64;
+        let mean = |f: fn(&(String, f64, f64, f64, f64)) -> f64| {
+            rows.iter().map(|r| f(r)).sum::<f64>() / n
+        };
+        let (stop, zone, given, ms) = (
+            mean(|r| r.1),
+            mean(|r| r.2),
+            mean(|r| r.3),
+            1e3 * mean(|r| r.4),
+        );
+        println!(
+            "| {name} | {} | {stop:.4} | {zone:.4} | {given:.4} | {ms:.1} |",
+            rows.len()
+        );
+        doc.insert(
+            name.clone(),
+            json!({"routes": rows.len(), "stop": stop, "zone": zone, "true_zone_order": given, "ms_per_route": ms}),
+        );
+    }
+    println!(
+        "\nStage-1 weights (w_d, w_p, {}):",
+        EXTRA_FEATURE_NAMES.join(", ")
+    );
+    for (code, s) in &model.stations {
+        let w: Vec<String> = s
+            .weights
+            .stage1_all()
+            .iter()
+            .map(|v| format!("{v:.4}"))
+            .collect();
+        println!(
+            "- {code}: {} ({})",
+            w.join(", "),
+            validation_choice(s, true)
+        );
+    }
+    println!(
+        "\nTraining {train_seconds:.1} s; total {:.1} s.",
+        started.elapsed().as_secs_f64()
+    );
+    if let Some(path) = &args.json {
+        let mut doc = Value::Object(doc);
         doc["train_seconds"] = json!(train_seconds);
         doc["split"] = json!(args.split.to_string());
         std::fs::write(path, serde_json::to_string_pretty(&doc)?)

@@ -5,7 +5,8 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use routelore::data::{load_dataset, LoadOptions};
 use routelore::domain::{HistoricalRoute, Quality};
-use routelore::learn::stage1::EXTRA_FEATURES;
+use routelore::learn::reference::DEFAULT_REFERENCES;
+use routelore::learn::stage1::{EXTRA_FEATURES, EXTRA_FEATURE_NAMES};
 use routelore::learn::{
     assemble_model, planned_totals, routes_by_station, split_routes, train_station, Backoff,
     LabelWeights, LearnError, Model, ModelParams, RouteOptions, SolveBudget, Split, SplitSpec,
@@ -42,10 +43,18 @@ pub struct TrainFlags {
     /// chronologically last 20% of each station's training routes.
     #[arg(long)]
     pub no_validation: bool,
-    /// Learn only the paper's two stage-1 weights (no parent-level probability, same-parent
-    /// or neighbouring-inner-id features).
+    /// Learn only the paper's two stage-1 weights (none of the features beyond it).
     #[arg(long)]
     pub no_extra_features: bool,
+    /// Stage-1 features beyond the paper not to learn (their weights stay 0), comma
+    /// separated: parent_p, same_parent, neighbour_id, same_super, adjacent_super,
+    /// reference_next, reference_before.
+    #[arg(long, value_delimiter = ',', value_parser = parse_feature_name)]
+    pub without_features: Vec<usize>,
+    /// How many of the station's most similar driven routes (zone-set overlap) the
+    /// reference features average.
+    #[arg(long, default_value_t = DEFAULT_REFERENCES)]
+    pub reference_routes: usize,
     /// Weight of each label's routes in the zone counts, e.g. `High=1,Medium=1,Low=0`
     /// (0 excludes a label; unlisted labels keep 1).
     #[arg(long, value_parser = parse_label_weights)]
@@ -92,6 +101,7 @@ impl TrainFlags {
         if let Some(labels) = self.label_weights {
             params.zone_model.labels = labels;
         }
+        params.reference_routes = self.reference_routes;
         params
     }
 
@@ -124,8 +134,19 @@ impl TrainFlags {
         if self.no_extra_features {
             defaults.stage1_features = [false; EXTRA_FEATURES];
         }
+        for &k in &self.without_features {
+            defaults.stage1_features[k] = false;
+        }
         defaults
     }
+}
+
+/// A name of [`EXTRA_FEATURE_NAMES`], as its index.
+fn parse_feature_name(text: &str) -> Result<usize, String> {
+    EXTRA_FEATURE_NAMES
+        .iter()
+        .position(|name| *name == text.trim())
+        .ok_or_else(|| format!("unknown stage-1 feature `{text}` (one of {EXTRA_FEATURE_NAMES:?})"))
 }
 
 /// `--validation-alphas`: comma-separated pseudo-counts, possibly none.

@@ -4,6 +4,7 @@ pub mod evaluate;
 pub mod healthcheck;
 pub mod inspect;
 pub mod learning;
+pub mod leave_station_out;
 pub mod render;
 pub mod route;
 pub mod score;

@@ -1,35 +1,56 @@
 //! Stage 1's inputs for one route instance from a station's model: what routing and
-//! training both build (training with the route's own counts left out).
+//! training both build (training with the route's own counts and reference left out).
 
 use super::instance::InstanceZones;
 use super::model::StationModel;
+use super::reference::reference_features;
 use super::stage1::{zone_id_indicators, ZoneFeatures};
 use super::zone_model::{RouteTransitions, ZoneModelParams};
 use crate::domain::RouteInstance;
 
-/// Stage 1's inputs for an instance with the zone-model parameters `params`; `exclude`
-/// removes a route's own counts (leave-one-out). Without a station: distances only.
+/// What leave-one-out removes when a training route is the example: its own transition
+/// counts and its own zone order among the references.
+pub(crate) struct LeftOut<'a> {
+    pub(crate) transitions: RouteTransitions,
+    pub(crate) route_id: &'a str,
+}
+
+/// Stage 1's inputs for an instance with the zone-model parameters `params`, averaging
+/// the `references` most similar driven routes; `left_out` removes a route's own counts
+/// and reference (leave-one-out). Without a station: distances only.
 pub(crate) fn zone_features(
     params: &ZoneModelParams,
+    references: usize,
     instance: &RouteInstance,
     zones: &InstanceZones,
     station: Option<&StationModel>,
-    exclude: Option<&RouteTransitions>,
+    left_out: Option<&LeftOut>,
 ) -> ZoneFeatures {
     let m = zones.len();
     let Some(s) = station else {
         return ZoneFeatures::new(m, zones.distances(instance), vec![0.0; m * m]);
     };
+    let exclude = left_out.map(|l| &l.transitions);
     let log_p = s
         .zone_model
         .log_probabilities(zones.names(), params, exclude);
     let parent_p = s
         .zone_model
         .level_log_probabilities(zones.names(), 1, params, exclude);
-    let [same_parent, neighbour] = zone_id_indicators(zones.names());
+    let [same_parent, neighbour, same_super, adjacent_super] = zone_id_indicators(zones.names());
+    let reference = reference_features(
+        &s.references,
+        zones.names(),
+        references,
+        left_out.map(|l| l.route_id),
+    );
     ZoneFeatures::new(m, zones.distances(instance), log_p).with_extra([
         parent_p,
         same_parent,
         neighbour,
+        same_super,
+        adjacent_super,
+        reference.next,
+        reference.before,
     ])
 }

@@ -3,7 +3,7 @@
 //! counted for progress and checked for cancellation.
 
 use super::error::LearnError;
-use super::features::zone_features;
+use super::features::{zone_features, LeftOut};
 use super::instance::{InstanceZones, TravelTimes};
 use super::model::{driven_zone_cycle, ModelParams, StationModel};
 use super::options::{Stage1Setting, Stage2Setting, TrainOptions};
@@ -74,18 +74,22 @@ impl Trainer<'_> {
         params: &ZoneModelParams,
     ) -> ZoneExample<'r> {
         let zones = InstanceZones::new(&route.instance);
-        let exclude = leave_one_out.then(|| {
+        let left_out = leave_one_out.then(|| {
             let weight = params.labels.weight(route.label);
-            station
-                .zone_model
-                .transitions(&driven_zone_cycle(route), weight)
+            LeftOut {
+                transitions: station
+                    .zone_model
+                    .transitions(&driven_zone_cycle(route), weight),
+                route_id: &route.instance.route_id,
+            }
         });
         let features = zone_features(
             params,
+            self.params.reference_routes,
             &route.instance,
             &zones,
             Some(station),
-            exclude.as_ref(),
+            left_out.as_ref(),
         );
         let truth = zones.sequence(route.driven());
         ZoneExample {
@@ -127,7 +131,7 @@ impl Trainer<'_> {
         self.run_perceptron(
             &epochs,
             perceptron,
-            |r, w| Ok(((), examples[r].features.costs_all(w)?)),
+            |r, w| Ok(((), examples[r].features.costs_all(w)?, None)),
             |_, r, tour| {
                 let ex = examples[r];
                 (
@@ -190,7 +194,8 @@ impl Trainer<'_> {
                 let index =
                     ZoneOrderIndex::new(&zone_tours[r], ex.zones.node_zone(), ex.zones.len());
                 let costs = index.costs(&travel, w)?;
-                Ok(((travel, index), costs))
+                let start = index.zone_ordered_tour(&costs);
+                Ok(((travel, index), costs, Some(start)))
             },
             |(travel, index), r, tour| {
                 let truth = examples[r].route.driven();
@@ -201,13 +206,15 @@ impl Trainer<'_> {
     }
 
     /// The perceptron's epochs over one station's examples. `prepare` builds the costs of
-    /// example r for weights w (and a context), `features` returns Phi of the truth and of
-    /// the prediction and whether they differ.
+    /// example r for weights w (and a context, and a start tour for the solver when the
+    /// example has no previous prediction yet: stage 2 starts from the zone order, as
+    /// routing does), `features` returns Phi of the truth and of the prediction and
+    /// whether they differ.
     pub(super) fn run_perceptron<const N: usize, C>(
         &mut self,
         epochs: &Epochs<'_>,
         mut perceptron: Perceptron<N>,
-        prepare: impl Fn(usize, &[f64; N]) -> Result<(C, CostMatrix), TspError>,
+        prepare: impl Fn(usize, &[f64; N]) -> Result<(C, CostMatrix, Option<Vec<usize>>), TspError>,
         features: impl Fn(&C, usize, &[usize]) -> ([f64; N], [f64; N], bool),
     ) -> Result<[f64; N], LearnError> {
         let n = epochs.examples;
@@ -219,9 +226,12 @@ impl Trainer<'_> {
                 .into_iter()
                 .enumerate()
             {
-                let (context, costs) = prepare(r, &perceptron.current())?;
+                let (context, costs, start) = prepare(r, &perceptron.current())?;
                 let call_seed = derive_seed(epochs.seed, (epoch * n + step) as u64);
-                let tour = self.solve(&costs, call_seed, warm[r].as_deref())?;
+                let tour = match warm[r].as_deref().filter(|_| self.options.warm_start) {
+                    Some(previous) => self.solve_from(&costs, call_seed, Some(previous))?,
+                    None => self.solve_from(&costs, call_seed, start.as_deref())?,
+                };
                 let (phi_true, phi_pred, wrong) = features(&context, r, &tour);
                 perceptron.step(wrong, &phi_true, &phi_pred);
                 mistakes += usize::from(wrong);
@@ -241,21 +251,32 @@ impl Trainer<'_> {
         order
     }
 
+    /// One TSP call from the example's previous prediction (when `warm_start` is on).
     pub(super) fn solve(
         &self,
         costs: &CostMatrix,
         seed: u64,
         warm: Option<&[usize]>,
     ) -> Result<Vec<usize>, LearnError> {
+        self.solve_from(costs, seed, warm.filter(|_| self.options.warm_start))
+    }
+
+    /// One TSP call from a given start (not a previous prediction: `warm_start` does not
+    /// apply), the solver keeping the cheaper of it and its own construction.
+    pub(super) fn solve_from(
+        &self,
+        costs: &CostMatrix,
+        seed: u64,
+        start: Option<&[usize]>,
+    ) -> Result<Vec<usize>, LearnError> {
         self.check_cancel()?;
-        let warm = warm.filter(|_| self.options.warm_start);
         let tour = solve_tour(
             self.solver,
             costs,
             &self.options.budget,
             self.cancel,
             seed,
-            warm,
+            start,
         )?;
         self.check_cancel()?;
         Ok(tour)

@@ -5,6 +5,7 @@
 //! - [`instance`]: a route's zones interned to small integers, centroids, travel times;
 //! - [`stage1`], [`features`]: the zone order (distance, markov, markov+distance, sop) and
 //!   its features from a station's model;
+//! - [`reference`]: a station's driven zone orders and the features of the most similar;
 //! - [`stage2`]: the stop order with zone-order penalties and its features;
 //! - [`router`]: both stages for one route instance; [`timing`]: its service times and
 //!   time windows for stage 2 and the schedule;
@@ -28,6 +29,7 @@ pub mod options;
 pub mod perceptron;
 pub mod progress;
 pub mod protocol;
+pub mod reference;
 pub mod router;
 pub mod solve;
 pub mod split;

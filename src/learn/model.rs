@@ -3,7 +3,8 @@
 
 use super::instance::{InstanceZones, DEFAULT_SPEED_MPS};
 use super::options::{Stage1Setting, Stage2Setting, TrainOptions};
-use super::stage1::EXTRA_FEATURES;
+use super::reference::{ReferenceRoute, DEFAULT_REFERENCES};
+use super::stage1::{EXTRA_FEATURES, STAGE1_FEATURES};
 use super::weights::Weights;
 use super::zone_model::{LabelWeights, ZoneModel, ZoneModelParams};
 use crate::domain::{HistoricalRoute, ZoneId};
@@ -14,10 +15,15 @@ use thiserror::Error;
 
 /// The format this build writes. Bump it on any incompatible change.
 ///
+/// Version 3: a station keeps its driven zone orders (`references`), and stage 1 has
+/// seven weights beyond the paper's two (`stage1_extra`; four new: same and adjacent
+/// super-zone, the reference routes' next and before); a version-2 reader would reject the
+/// longer weight list. Version-2 files read with the new weights at 0, as they routed.
+///
 /// Version 2: a station's stage-1 setting may carry the pseudo-count its weights were
 /// learned with, which routing must use; a build that read version 1 only would ignore it
 /// and route with the wrong alpha, so it must refuse these files.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 /// The oldest format this build still reads. A version-1 file has no per-station alpha
 /// and routes exactly as it did.
@@ -41,6 +47,14 @@ pub struct ModelParams {
     pub zone_model: ZoneModelParams,
     /// Great-circle speed for routes without a travel matrix (m/s).
     pub speed_mps: f64,
+    /// How many of the station's most similar driven routes stage 1's reference features
+    /// average ([`super::reference`]).
+    #[serde(default = "default_reference_routes")]
+    pub reference_routes: usize,
+}
+
+fn default_reference_routes() -> usize {
+    DEFAULT_REFERENCES
 }
 
 impl Default for ModelParams {
@@ -48,6 +62,7 @@ impl Default for ModelParams {
         ModelParams {
             zone_model: ZoneModelParams::default(),
             speed_mps: DEFAULT_SPEED_MPS,
+            reference_routes: DEFAULT_REFERENCES,
         }
     }
 }
@@ -65,6 +80,10 @@ pub struct StationModel {
     /// The stage-2 setting chosen on validation, when training chose one.
     #[serde(default)]
     pub stage2_setting: Option<Stage2Setting>,
+    /// The zone orders of the station's driven routes with a nonzero label weight, by route
+    /// id: the reference routes of stage 1 (empty in models written before them).
+    #[serde(default)]
+    pub references: Vec<ReferenceRoute>,
 }
 
 impl StationModel {
@@ -72,15 +91,28 @@ impl StationModel {
     /// weights, no settings.
     pub fn from_routes(routes: &[&HistoricalRoute], labels: &LabelWeights) -> Self {
         let mut zone_model = ZoneModel::new();
+        let mut references = Vec::new();
         for route in routes {
-            zone_model.add_cycle(&driven_zone_cycle(route), labels.weight(route.label));
+            let cycle = driven_zone_cycle(route);
+            let weight = labels.weight(route.label);
+            zone_model.add_cycle(&cycle, weight);
+            if weight > 0.0 {
+                references.push(ReferenceRoute {
+                    route_id: route.instance.route_id.clone(),
+                    zones: cycle.into_iter().skip(1).collect(),
+                });
+            }
         }
+        // By id, so that the choice among equally similar routes does not depend on the
+        // order the routes came in (file, database, or another replica).
+        references.sort_by(|a, b| a.route_id.cmp(&b.route_id));
         StationModel {
             zone_model,
             weights: Weights::default(),
             routes: routes.len(),
             stage1_setting: None,
             stage2_setting: None,
+            references,
         }
     }
 
@@ -225,19 +257,56 @@ impl Model {
             stage2: [0.0; 7],
             stage1_extra: [0.0; EXTRA_FEATURES],
         };
+        let mut stage1 = [0.0; STAGE1_FEATURES];
         for s in self.stations.values() {
             let share = s.routes as f64 / total as f64;
-            for (m, w) in mean.stage1.iter_mut().zip(&s.weights.stage1) {
-                *m += share * w;
+            // Stage 1's argmin does not change with the weights' scale, and stations
+            // trained from a zero start end at different scales: mix directions (unit L1
+            // norm), not raw vectors, so that each station counts by its routes only.
+            let w = s.weights.stage1_all();
+            let norm: f64 = w.iter().map(|v| v.abs()).sum();
+            let scale = if norm > 0.0 { share / norm } else { 0.0 };
+            for (m, v) in stage1.iter_mut().zip(w) {
+                *m += scale * v;
             }
             for (m, w) in mean.stage2.iter_mut().zip(&s.weights.stage2) {
                 *m += share * w;
             }
-            for (m, w) in mean.stage1_extra.iter_mut().zip(&s.weights.stage1_extra) {
-                *m += share * w;
+        }
+        mean.set_stage1_all(stage1);
+        self.fallback = mean;
+    }
+
+    /// A station the model has not trained, from its own routes: their counts and
+    /// reference routes, with the weights pooled over the trained stations (the fallback,
+    /// their route-weighted mean) and the pseudo-count most of their routes were learned
+    /// with (the weights are calibrated to it). How a new station borrows what the others
+    /// learned; `evaluate --split leave-station-out` measures it.
+    pub fn pooled_station(&self, routes: &[&HistoricalRoute]) -> StationModel {
+        let mut station = StationModel::from_routes(routes, &self.params.zone_model.labels);
+        station.weights = self.fallback;
+        station.stage1_setting = self.pooled_stage1_setting();
+        station
+    }
+
+    /// The trained stations' stage-1 setting with the most routes behind its pseudo-count
+    /// (ties: the smaller pseudo-count, so the choice does not depend on station order).
+    fn pooled_stage1_setting(&self) -> Option<Stage1Setting> {
+        let mut routes_by_alpha: Vec<(f64, usize, Stage1Setting)> = Vec::new();
+        for s in self.stations.values() {
+            let Some(setting) = s.stage1_setting else {
+                continue;
+            };
+            let alpha = setting.alpha.unwrap_or(self.params.zone_model.alpha);
+            match routes_by_alpha.iter_mut().find(|(a, _, _)| *a == alpha) {
+                Some(entry) => entry.1 += s.routes,
+                None => routes_by_alpha.push((alpha, s.routes, setting)),
             }
         }
-        self.fallback = mean;
+        routes_by_alpha
+            .into_iter()
+            .max_by(|a, b| a.1.cmp(&b.1).then(b.0.total_cmp(&a.0)))
+            .map(|(_, _, setting)| setting)
     }
 
     pub fn to_writer(&self, writer: impl Write) -> Result<(), ModelError> {
@@ -284,6 +353,47 @@ mod tests {
             station.zone_model.count(0, "station:DTS1", "A-1.1A"),
             routes.len() as f64
         );
+    }
+
+    #[test]
+    fn a_pooled_station_has_its_own_counts_and_references_and_the_pooled_weights() {
+        let routes = history();
+        let mut model = Model::from_history(&routes[..2], ModelParams::default());
+        let mut other = model.stations["DTS1"].clone();
+        other.weights.stage1 = [3.0, 5.0];
+        other.routes = 6;
+        other.stage1_setting = Some(Stage1Setting {
+            rate: 0.01,
+            epochs: 3,
+            averaged: false,
+            alpha: Some(10.0),
+        });
+        let mut small = other.clone();
+        small.routes = 2;
+        small.stage1_setting = Some(Stage1Setting {
+            alpha: Some(0.1),
+            ..small.stage1_setting.unwrap()
+        });
+        small.weights.stage1 = [1.0, 1.0];
+        model.stations.insert("BIG".into(), other);
+        model.stations.insert("SMALL".into(), small);
+        model.stations.remove("DTS1");
+        model.update_fallback();
+        let own: Vec<&HistoricalRoute> = routes[2..].iter().collect();
+        let pooled = model.pooled_station(&own);
+        assert_eq!(pooled.routes, own.len());
+        assert_eq!(pooled.references.len(), own.len());
+        assert_eq!(pooled, {
+            let mut expected = StationModel::from_routes(&own, &LabelWeights::default());
+            expected.weights = model.fallback;
+            expected.stage1_setting = model.stations["BIG"].stage1_setting;
+            expected
+        });
+        // Route-weighted directions: 6/8 * (3, 5)/8 + 2/8 * (1, 1)/2.
+        let expected = [0.75 * 3.0 / 8.0 + 0.25 * 0.5, 0.75 * 5.0 / 8.0 + 0.25 * 0.5];
+        assert!((pooled.weights.stage1[0] - expected[0]).abs() < 1e-12);
+        assert!((pooled.weights.stage1[1] - expected[1]).abs() < 1e-12);
+        assert_eq!(pooled.stage1_setting.and_then(|s| s.alpha), Some(10.0));
     }
 
     #[test]

@@ -78,7 +78,9 @@ impl Default for Validation {
         Validation {
             fraction: 0.2,
             all_counts: false,
-            rates: vec![1e-4, 1e-3, 1e-2],
+            // Stage 1 starts from zero weights (`TrainOptions::initial`), so the rate only
+            // scales them and the argmin does not see the scale: one rate is enough.
+            rates: vec![1e-3],
             // More epochs of the averaged perceptron depend less on the shuffle: with {1, 3}
             // the same chosen setting gave DLA3 0.0276 or 0.0308 by seed; with {3, 10} the
             // default's mean over seeds 0-3 went from 0.0390 to 0.0377 (BENCHMARKS.md,
@@ -241,7 +243,15 @@ impl Default for TrainOptions {
             stage2_epochs: 1,
             stage1_rate: 1e-3,
             stage2_rate: 1e-3,
-            initial: Weights::default(),
+            initial: Weights {
+                // From zero the perceptron's stage-1 weights, and so its zone orders, do
+                // not depend on the rate (every update scales with it); from (1, 1) the
+                // rate decided how far the weights left that start, and validation's
+                // choice of it was noisy (1e-4 to 1e-2 between similar stations). Measured:
+                // 0.0351 from (1, 1) with the rate grid, 0.0342 from zero (BENCHMARKS.md).
+                stage1: [0.0, 0.0],
+                ..Weights::default()
+            },
             seed: 0,
             shuffle: true,
             averaged: false,

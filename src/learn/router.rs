@@ -323,7 +323,8 @@ impl<'a> Router<'a> {
             (ZoneMethod::Sop, Some(s)) => s.zone_params(&base),
             _ => base,
         };
-        let features = zone_features(&params, instance, zones, station, None);
+        let references = self.model.params.reference_routes;
+        let features = zone_features(&params, references, instance, zones, station, None);
         let costs = match weights {
             Some(w) => features.costs_all(&w)?,
             None => features.distance_costs()?,
@@ -394,7 +395,12 @@ impl Stage2<'_, '_> {
         let seed = derive_seed(self.options.seed, 2);
         let budget = &self.options.budget;
         let (solver, cancel) = (self.router.solver, self.cancel);
-        let order = solve_timed_tour(solver, &costs, self.windows, budget, cancel, seed, None)?;
+        // From the zone order itself: at the routing budget the solver's own construction
+        // left the driven zone order's stop score at 0.0133, this start at 0.0111
+        // (BENCHMARKS.md, "Closer to the driver").
+        let start = index.zone_ordered_tour(&costs);
+        let warm = Some(start.as_slice());
+        let order = solve_timed_tour(solver, &costs, self.windows, budget, cancel, seed, warm)?;
         Ok(Stage2Plan {
             counts: index.class_counts(&order),
             objective: costs.tour_cost(&order),

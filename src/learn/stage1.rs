@@ -41,12 +41,32 @@ impl ZoneMethod {
 /// [`EXTRA_FEATURES`] beyond it.
 pub const STAGE1_FEATURES: usize = 2 + EXTRA_FEATURES;
 
-/// Stage-1 features beyond the paper (the paper's future work), in weight order:
-/// `log p` of the transition between the zones' parents (`D-16.2C` -> `D-16.2`), a
-/// same-parent indicator, and a neighbouring-inner-id indicator (`D-16.2C` -> `D-16.2D`
-/// or `D-16.3C`). Arc features of the cost `c_ab = -sum_k w_k f_k(a, b)`, all with
-/// `w_k >= 0`: each says what drivers are expected to prefer.
-pub const EXTRA_FEATURES: usize = 3;
+/// Stage-1 features beyond the paper (the paper's future work), in weight order
+/// ([`EXTRA_FEATURE_NAMES`]):
+/// - `parent_p`: `log p` of the transition between the zones' parents (`D-16.2C` -> `D-16.2`);
+/// - `same_parent`: both zones have the same parent (`D-16.2C`, `D-16.2F`);
+/// - `neighbour_id`: inner ids one step apart (`D-16.2C` -> `D-16.2D` or `D-16.3C`);
+/// - `same_super`: the same super-zone (`D-16` of `D-16.2C`);
+/// - `adjacent_super`: super-zones of one region whose numbers differ by one (`D-16`, `D-17`);
+/// - `reference_next`, `reference_before`: the order of the station's most similar driven
+///   routes ([`super::reference`]).
+///
+/// Arc features of the cost `c_ab = -sum_k w_k f_k(a, b)`, all with `w_k >= 0`: each says
+/// what drivers are expected to prefer. `../shared/docs/ZONES.md` measures the zone-id ones:
+/// three zone steps in four stay inside the super-zone with an inner id one step away, and
+/// leaving a super-zone almost always goes to the next or previous number.
+pub const EXTRA_FEATURES: usize = 7;
+
+/// The names of the [`EXTRA_FEATURES`], in weight order.
+pub const EXTRA_FEATURE_NAMES: [&str; EXTRA_FEATURES] = [
+    "parent_p",
+    "same_parent",
+    "neighbour_id",
+    "same_super",
+    "adjacent_super",
+    "reference_next",
+    "reference_before",
+];
 
 /// The per-instance inputs of stage 1 over its m zones (station's zone node = 0).
 #[derive(Debug, Clone, PartialEq)]
@@ -142,17 +162,23 @@ impl ZoneFeatures {
     }
 }
 
-/// The same-parent and neighbouring-inner-id indicators of the zones (m x m each; the
-/// station's zone node has neither).
-pub fn zone_id_indicators(zones: &[ZoneId]) -> [Vec<f64>; 2] {
+/// The zone-id indicators of the zones, m x m each (the station's zone node has none):
+/// same parent, neighbouring inner id, same super-zone, adjacent super-zone.
+pub fn zone_id_indicators(zones: &[ZoneId]) -> [Vec<f64>; 4] {
     let m = zones.len();
     let parts: Vec<Option<ZoneIdParts>> = zones.iter().map(|z| ZoneIdParts::parse(z)).collect();
     let parents: Vec<Option<&str>> = zones
         .iter()
         .map(|z| zone_ancestors(z).first().copied())
         .collect();
+    let supers: Vec<Option<SuperZone>> = parts
+        .iter()
+        .map(|p| p.as_ref().and_then(|p| SuperZone::parse(p.prefix)))
+        .collect();
     let mut same = vec![0.0; m * m];
     let mut adjacent = vec![0.0; m * m];
+    let mut same_super = vec![0.0; m * m];
+    let mut adjacent_super = vec![0.0; m * m];
     for a in 0..m {
         for b in (0..m).filter(|&b| b != a) {
             if parents[a].is_some() && parents[a] == parents[b] {
@@ -162,10 +188,34 @@ pub fn zone_id_indicators(zones: &[ZoneId]) -> [Vec<f64>; 2] {
                 if x.neighbours(y) {
                     adjacent[a * m + b] = 1.0;
                 }
+                if x.prefix == y.prefix {
+                    same_super[a * m + b] = 1.0;
+                }
+            }
+            if let (Some(x), Some(y)) = (&supers[a], &supers[b]) {
+                if x.region == y.region && x.number.abs_diff(y.number) == 1 {
+                    adjacent_super[a * m + b] = 1.0;
+                }
             }
         }
     }
-    [same, adjacent]
+    [same, adjacent, same_super, adjacent_super]
+}
+
+/// A super-zone id `<region>-<number>`, e.g. `D-16` = (`D`, 16).
+struct SuperZone<'a> {
+    region: &'a str,
+    number: u32,
+}
+
+impl<'a> SuperZone<'a> {
+    fn parse(prefix: &'a str) -> Option<Self> {
+        let (region, number) = prefix.rsplit_once('-')?;
+        Some(SuperZone {
+            region,
+            number: number.parse().ok()?,
+        })
+    }
 }
 
 /// A zone id of the form `<prefix>.<number><letters>`, e.g. `D-16.2C` = (`D-16`, 2, `C`).
@@ -254,19 +304,26 @@ mod tests {
         let parent: Vec<f64> = (0..9).map(|k| -0.5 * k as f64).collect();
         let same = vec![0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0];
         let plain = ZoneFeatures::new(3, d.clone(), lp.clone());
-        let f = plain.clone().with_extra([parent, same, vec![0.0; 9]]);
+        let mut extra: [Vec<f64>; EXTRA_FEATURES] = std::array::from_fn(|_| vec![0.0; 9]);
+        extra[0] = parent;
+        extra[1] = same;
+        extra[6] = vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.0, 0.0, 0.0];
+        let f = plain.clone().with_extra(extra);
         let tour = [0, 1, 2];
         let phi = f.phi_all(&tour);
         assert_eq!(&phi[..2], &plain.phi(&tour)[..]);
         assert_eq!(phi[2], -0.5 * (1.0 + 5.0 + 6.0));
         assert_eq!(phi[3], 1.0);
         assert_eq!(phi[4], 0.0);
-        let w = [1.0, 2.0, 0.5, 3.0, 7.0];
+        assert_eq!(phi[8], 0.5);
+        let w = [1.0, 2.0, 0.5, 3.0, 7.0, 0.0, 0.0, 0.0, 4.0];
         let c = f.costs_all(&w).unwrap();
         let dot: f64 = w.iter().zip(&phi).map(|(w, p)| w * p).sum();
         assert!((c.tour_cost(&tour) + dot).abs() < 1e-9);
         // With zero extra weights the costs are the paper's.
-        let paper = f.costs_all(&[1.0, 2.0, 0.0, 0.0, 0.0]).unwrap();
+        let paper = f
+            .costs_all(&[1.0, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+            .unwrap();
         assert!((paper.cost(1, 2) - plain.costs([1.0, 2.0]).unwrap().cost(1, 2)).abs() < 1e-12);
     }
 
@@ -283,7 +340,7 @@ mod tests {
         .iter()
         .map(|z| z.to_string())
         .collect();
-        let [same, adjacent] = zone_id_indicators(&zones);
+        let [same, adjacent, same_super, adjacent_super] = zone_id_indicators(&zones);
         let m = zones.len();
         let at = |v: &[f64], a: usize, b: usize| v[a * m + b];
         assert_eq!(at(&same, 1, 2), 1.0);
@@ -298,5 +355,29 @@ mod tests {
         assert_eq!(at(&adjacent, 1, 5), 0.0);
         assert_eq!(at(&adjacent, 0, 1), 0.0);
         assert!((0..m).all(|a| at(&same, a, a) == 0.0 && at(&adjacent, a, a) == 0.0));
+        // D-16.2C / D-16.3C / D-16.2F share super-zone D-16; E-1 is another region.
+        assert_eq!(at(&same_super, 1, 3), 1.0);
+        assert_eq!(at(&same_super, 4, 1), 1.0);
+        assert_eq!(at(&same_super, 1, 5), 0.0);
+        assert_eq!(at(&same_super, 0, 1), 0.0);
+        assert!(adjacent_super.iter().all(|&v| v == 0.0));
+    }
+
+    #[test]
+    fn adjacent_super_zones_are_one_number_apart_in_one_region() {
+        let zones: Vec<ZoneId> = ["station:X", "D-16.2C", "D-17.1A", "D-18.1A", "E-17.1A"]
+            .iter()
+            .map(|z| z.to_string())
+            .collect();
+        let [_, _, same_super, adjacent_super] = zone_id_indicators(&zones);
+        let m = zones.len();
+        let at = |v: &[f64], a: usize, b: usize| v[a * m + b];
+        assert_eq!(at(&adjacent_super, 1, 2), 1.0);
+        assert_eq!(at(&adjacent_super, 2, 1), 1.0);
+        assert_eq!(at(&adjacent_super, 2, 3), 1.0);
+        assert_eq!(at(&adjacent_super, 1, 3), 0.0);
+        assert_eq!(at(&adjacent_super, 2, 4), 0.0);
+        assert_eq!(at(&adjacent_super, 0, 1), 0.0);
+        assert!(same_super.iter().all(|&v| v == 0.0));
     }
 }

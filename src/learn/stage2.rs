@@ -149,6 +149,35 @@ impl ZoneOrderIndex {
         })
     }
 
+    /// A start tour that follows the zone order: the station, then each zone's stops in
+    /// zone order, each zone walked by nearest neighbour under `costs` from where the last
+    /// one ended. Local search from the solver's own construction must first undo its
+    /// zone-order breaks, which cost several kicks each; from here it starts at a tour
+    /// with no penalty above `next` and the solver keeps whichever start is cheaper.
+    pub fn zone_ordered_tour(&self, costs: &CostMatrix) -> Vec<usize> {
+        let n = self.node_zone.len();
+        let mut by_position: Vec<Vec<usize>> = vec![Vec::new(); self.m as usize + 1];
+        for node in 1..n {
+            let p = self.position[self.node_zone[node]].max(1) as usize;
+            by_position[p].push(node);
+        }
+        let mut tour = Vec::with_capacity(n);
+        tour.push(0);
+        let mut last = 0;
+        for mut zone in by_position {
+            while !zone.is_empty() {
+                let (k, _) = zone
+                    .iter()
+                    .enumerate()
+                    .min_by(|a, b| costs.cost(last, *a.1).total_cmp(&costs.cost(last, *b.1)))
+                    .unwrap_or((0, &0));
+                last = zone.swap_remove(k);
+                tour.push(last);
+            }
+        }
+        tour
+    }
+
     /// `Phi(u, x)` = [sum of normalised travel time, #same, #next, #next2, #prev, #prev2, #far].
     pub fn phi(&self, travel: &TravelTimes, tour: &[usize]) -> [f64; 7] {
         let mut phi = [0.0; 7];
@@ -219,6 +248,18 @@ mod tests {
         // A zone missing from the order goes last.
         let ix = ZoneOrderIndex::new(&[0, 2], &[0, 1, 2], 3);
         assert_eq!(ix.class(2, 1), ArcClass::Next);
+    }
+
+    #[test]
+    fn the_zone_ordered_start_visits_every_node_once_in_zone_order() {
+        // Zone order 3, 1, 2 over nodes in zones [0, 1, 2, 3, 1, 3].
+        let ix = ZoneOrderIndex::new(&[0, 3, 1, 2], &[0, 1, 2, 3, 1, 3], 4);
+        // Costs: |i - j| so that nearest neighbour is predictable.
+        let costs = CostMatrix::from_fn(6, |i, j| (i as f64 - j as f64).abs()).unwrap();
+        let tour = ix.zone_ordered_tour(&costs);
+        assert_eq!(tour, vec![0, 3, 5, 4, 1, 2]);
+        let counts = ix.class_counts(&tour);
+        assert_eq!(counts.as_array(), [2, 4, 0, 0, 0, 0]);
     }
 
     #[test]

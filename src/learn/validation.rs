@@ -247,11 +247,9 @@ impl Trainer<'_> {
                 };
                 let travel = TravelTimes::new(instance, speed);
                 let index = ZoneOrderIndex::new(zone_tour, ex.zones.node_zone(), ex.zones.len());
-                let tour = self.solve(
-                    &index.costs(&travel, &w)?,
-                    derive_seed(seed, r as u64),
-                    None,
-                )?;
+                let costs = index.costs(&travel, &w)?;
+                let start = index.zone_ordered_tour(&costs);
+                let tour = self.solve_from(&costs, derive_seed(seed, r as u64), Some(&start))?;
                 self.tick(code, phase, 0, 0)?;
                 scores.push(route_score(ex.route.driven(), &tour, matrix));
             }

@@ -11,10 +11,11 @@ pub struct Weights {
     pub stage1: [f64; 2],
     /// `(w0, w_same, w_next, w_next2, w_prev, w_prev2, w_far)`.
     pub stage2: [f64; 7],
-    /// Stage-1 weights of the features beyond the paper, `(w_parent_p, w_same_parent,
-    /// w_neighbour_id)` ([`super::stage1::EXTRA_FEATURES`]); 0 (the paper's model) in
-    /// models written before they existed.
-    #[serde(default)]
+    /// Stage-1 weights of the features beyond the paper, in the order of
+    /// [`super::stage1::EXTRA_FEATURE_NAMES`]; 0 (the paper's model) in models written
+    /// before they existed, and a shorter list from an older model reads with the later
+    /// features at 0.
+    #[serde(default, deserialize_with = "padded_extra")]
     pub stage1_extra: [f64; EXTRA_FEATURES],
 }
 
@@ -32,6 +33,22 @@ impl Weights {
         self.stage1.copy_from_slice(&w[..2]);
         self.stage1_extra.copy_from_slice(&w[2..]);
     }
+}
+
+/// Reads at most [`EXTRA_FEATURES`] weights, the missing later ones 0.
+fn padded_extra<'de, D: serde::Deserializer<'de>>(
+    deserializer: D,
+) -> Result<[f64; EXTRA_FEATURES], D::Error> {
+    let given = Vec::<f64>::deserialize(deserializer)?;
+    if given.len() > EXTRA_FEATURES {
+        return Err(serde::de::Error::invalid_length(
+            given.len(),
+            &"at most the stage-1 features this build knows",
+        ));
+    }
+    let mut w = [0.0; EXTRA_FEATURES];
+    w[..given.len()].copy_from_slice(&given);
+    Ok(w)
 }
 
 impl Default for Weights {
@@ -54,9 +71,25 @@ mod tests {
         let json = r#"{"stage1":[0.9,0.1],"stage2":[2,1,2,4,2,4,6]}"#;
         let w: Weights = serde_json::from_str(json).unwrap();
         assert_eq!(w.stage1_extra, [0.0; EXTRA_FEATURES]);
-        assert_eq!(w.stage1_all(), [0.9, 0.1, 0.0, 0.0, 0.0]);
+        assert_eq!(w.stage1_all()[..2], [0.9, 0.1]);
+        assert!(w.stage1_all()[2..].iter().all(|&v| v == 0.0));
         let mut v = w;
-        v.set_stage1_all([1.0, 2.0, 3.0, 4.0, 5.0]);
-        assert_eq!((v.stage1, v.stage1_extra), ([1.0, 2.0], [3.0, 4.0, 5.0]));
+        let all: [f64; STAGE1_FEATURES] = std::array::from_fn(|k| k as f64 + 1.0);
+        v.set_stage1_all(all);
+        assert_eq!(v.stage1, [1.0, 2.0]);
+        assert_eq!(v.stage1_extra[..], all[2..]);
+    }
+
+    #[test]
+    fn an_older_models_three_extra_weights_read_with_the_later_ones_at_zero() {
+        let json = r#"{"stage1":[0.9,0.1],"stage2":[2,1,2,4,2,4,6],"stage1_extra":[0.1,0.2,0.3]}"#;
+        let w: Weights = serde_json::from_str(json).unwrap();
+        assert_eq!(w.stage1_extra[..3], [0.1, 0.2, 0.3]);
+        assert!(w.stage1_extra[3..].iter().all(|&v| v == 0.0));
+        let too_many = format!(
+            r#"{{"stage1":[1,1],"stage2":[2,1,2,4,2,4,6],"stage1_extra":{:?}}}"#,
+            vec![0.0; EXTRA_FEATURES + 1]
+        );
+        assert!(serde_json::from_str::<Weights>(&too_many).is_err());
     }
 }

@@ -53,7 +53,12 @@ fn training_is_deterministic_and_reports_every_call() {
     let w = a.stations["DTS1"].weights;
     assert!(w.stage1.iter().all(|&v| v >= 0.0));
     assert_eq!(w.stage2[0], options().initial.stage2[0]);
-    assert_eq!(a.fallback, w);
+    // The fallback mixes the stations' stage-1 directions (unit L1 norm).
+    assert_eq!(a.fallback.stage2, w.stage2);
+    let norm: f64 = w.stage1_all().iter().sum();
+    for (f, v) in a.fallback.stage1_all().iter().zip(w.stage1_all()) {
+        assert!((f - v / norm).abs() < 1e-12);
+    }
 }
 
 #[test]
@@ -80,7 +85,14 @@ fn the_perceptron_moves_towards_the_markov_weight_when_distance_misleads() {
     let ex_zones = InstanceZones::new(&routes[1].instance);
     let station = &m.stations["DTS1"];
     let params = station.zone_params(&m.params.zone_model);
-    let f = zone_features(&params, &routes[1].instance, &ex_zones, Some(station), None);
+    let f = zone_features(
+        &params,
+        m.params.reference_routes,
+        &routes[1].instance,
+        &ex_zones,
+        Some(station),
+        None,
+    );
     let tour = solve_tour(
         &BruteForce,
         &f.costs(w).unwrap(),
@@ -237,6 +249,7 @@ fn validation_chooses_the_pseudo_count_and_routing_uses_it() {
         routes: 0,
         stage1_setting: None,
         stage2_setting: None,
+        references: Vec::new(),
     };
     let base = ZoneModelParams::default();
     assert_eq!(station.zone_params(&base), base);
@@ -517,17 +530,17 @@ fn golden() -> Vec<(String, Weights)> {
         (
             "DSY1".to_owned(),
             Weights {
-                stage1: [0.9976662259185285, 0.9625912041505925],
+                stage1: [0.0012228580602018507, 0.0],
                 stage2: paper,
-                stage1_extra: [0.0, 0.013124999999999996, 0.0],
+                stage1_extra: [0.0, 0.01, 0.0, 0.0, 0.0, 0.0, 0.0],
             },
         ),
         (
             "DSY2".to_owned(),
             Weights {
-                stage1: [0.9861148591062676, 1.0],
+                stage1: [0.0018769728059572018, 0.0],
                 stage2: paper,
-                stage1_extra: [0.0, 0.0, 0.0],
+                stage1_extra: [0.0; EXTRA_FEATURES],
             },
         ),
     ]
