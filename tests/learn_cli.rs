@@ -49,6 +49,19 @@ fn synth(dir: &Path) {
     routelore(&args);
 }
 
+/// `routelore evaluate` with small budgets on a synthetic data set, the JSON written to
+/// `json`, plus `extra` flags; its standard output and the JSON document.
+fn evaluate(data: &Path, json: &Path, extra: &[&str]) -> (String, serde_json::Value) {
+    let mut args: Vec<&OsStr> = ["evaluate", "--train-iterations", "30", "--iterations", "30"]
+        .map(s)
+        .to_vec();
+    args.extend(extra.iter().map(|e| s(e)));
+    args.extend([s("--data"), data.as_os_str(), s("--json"), json.as_os_str()]);
+    let out = routelore(&args);
+    let doc = serde_json::from_slice(&std::fs::read(json).unwrap()).unwrap();
+    (String::from_utf8_lossy(&out.stdout).into_owned(), doc)
+}
+
 #[test]
 fn train_route_score_round_trip_gives_every_route_a_valid_proposal() {
     let tmp = tempfile::tempdir().unwrap();
@@ -116,22 +129,8 @@ fn evaluate_writes_every_method_and_the_default() {
     let data = tmp.path().join("data");
     synth(&data);
     let json = tmp.path().join("eval.json");
-    let out = routelore(&[
-        s("evaluate"),
-        s("--train-iterations"),
-        s("30"),
-        s("--iterations"),
-        s("30"),
-        s("--split"),
-        s("random:0.8:3"),
-        s("--data"),
-        data.as_os_str(),
-        s("--json"),
-        json.as_os_str(),
-    ]);
-    let tables = String::from_utf8_lossy(&out.stdout);
+    let (tables, doc) = evaluate(&data, &json, &["--split", "random:0.8:3"]);
     assert!(tables.contains("| High+Medium |"), "{tables}");
-    let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
     for method in ["distance", "markov", "markov_distance", "sop"] {
         assert!(doc["zone_score"][method].is_number(), "{doc}");
         for w in ["mild", "paper", "sop"] {
@@ -144,4 +143,46 @@ fn evaluate_writes_every_method_and_the_default() {
     let scored = doc["routes_scored"].as_u64().unwrap();
     assert!((8..=14).contains(&scored), "{scored}");
     assert_eq!(doc["per_station"].as_object().unwrap().len(), 2);
+}
+
+#[test]
+fn leave_station_out_scores_each_station_with_the_others_pooled_weights() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    synth(&data);
+    let json = tmp.path().join("lso.json");
+    let (tables, doc) = evaluate(&data, &json, &["--split", "leave-station-out"]);
+    assert!(tables.contains("### leave-station-out"), "{tables}");
+    let stations = doc.as_object().unwrap();
+    assert_eq!(stations.len(), 2, "{doc}");
+    for (code, row) in stations {
+        // The last 20% of 20 routes are scored, with the pooled weights and the own ones.
+        assert_eq!(row["routes"], 4, "{code}: {row}");
+        for key in ["pooled_stop", "own_stop", "pooled_zone", "own_zone"] {
+            let v = row[key].as_f64().unwrap();
+            assert!(v.is_finite() && v >= 0.0, "{code} {key}: {v}");
+        }
+    }
+    // A bad fraction is refused by the argument parser.
+    let refused = Command::new(env!("CARGO_BIN_EXE_routelore"))
+        .args(["evaluate", "--split", "leave-station-out:1.5", "--data"])
+        .arg(&data)
+        .output()
+        .unwrap();
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("leave-station-out"));
+}
+
+#[test]
+fn evaluate_default_only_reports_the_default_per_station() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    synth(&data);
+    let json = tmp.path().join("default.json");
+    let (_, doc) = evaluate(&data, &json, &["--default-only"]);
+    assert_eq!(doc["all"]["routes"], 8, "{doc}");
+    for key in ["stop", "zone", "true_zone_order"] {
+        assert!(doc["all"][key].as_f64().unwrap() >= 0.0, "{doc}");
+    }
+    assert_eq!(doc["split"], "chronological:0.8");
 }

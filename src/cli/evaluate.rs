@@ -3,18 +3,16 @@
 //! both stages with all labels), routes the test part with every method on all cores and
 //! scores it with the challenge score.
 
+use super::default_method::{default_scores, validation_choice, DefaultOnly};
 use super::learning::{
     load_split, progress_bar, solve_budget, train_stations, training_calls, DataArgs, TrainFlags,
 };
 use rayon::prelude::*;
 use routelore::domain::{HistoricalRoute, ZoneId};
-use routelore::learn::protocol::{
-    stop_method, weight_row_name, zone_method, STAGE1_METHODS, WEIGHT_ROWS,
-};
-use routelore::learn::stage1::EXTRA_FEATURE_NAMES;
+use routelore::learn::protocol::{stop_method, zone_method, STAGE1_METHODS, WEIGHT_ROWS};
 use routelore::learn::{
-    HeldOutRoute, LearnError, Model, RouteOptions, Router, SolveBudget, SplitSpec, StationModel,
-    StopMethod, TrainingLabels, ZoneDirection, ZoneMethod,
+    HeldOutRoute, LearnError, Model, RouteOptions, Router, SolveBudget, SplitSpec, StopMethod,
+    TrainingLabels, ZoneDirection, ZoneMethod,
 };
 use routelore::tsp::DefaultSolver;
 use serde_json::{json, Map, Value};
@@ -56,59 +54,6 @@ pub struct EvaluateArgs {
     /// through it: a third of the training, for comparing training options.
     #[arg(long)]
     default_only: bool,
-}
-
-/// The default method's held-out scores (what `POST /route` returns with the model).
-pub struct DefaultScore {
-    pub routes: usize,
-    pub stop_score: f64,
-    pub zone_score: f64,
-    pub seconds_per_route: f64,
-}
-
-/// Scores the router's default method on the test routes that have travel times.
-pub fn score_default(model: &Model, test: &[HistoricalRoute], budget: SolveBudget) -> DefaultScore {
-    let solver = DefaultSolver::default();
-    let router = Router::new(model, &solver);
-    let held: Vec<HeldOutRoute> = test.iter().filter_map(HeldOutRoute::new).collect();
-    let options = RouteOptions {
-        budget,
-        ..RouteOptions::default()
-    };
-    let scores: Vec<(f64, f64, f64)> = held
-        .par_iter()
-        .filter_map(|h| default_scores(&router, h, &options).ok())
-        .collect();
-    let n = scores.len().max(1) as f64;
-    DefaultScore {
-        routes: scores.len(),
-        stop_score: scores.iter().map(|s| s.0).sum::<f64>() / n,
-        zone_score: scores.iter().map(|s| s.1).sum::<f64>() / n,
-        seconds_per_route: scores.iter().map(|s| s.2).sum::<f64>() / n,
-    }
-}
-
-/// (stop score, zone score, seconds) of the default methods (with `base`'s budget, seed
-/// and direction) on one route.
-fn default_scores(
-    router: &Router<'_>,
-    held: &HeldOutRoute<'_>,
-    base: &RouteOptions,
-) -> Result<(f64, f64, f64), LearnError> {
-    let default = RouteOptions::default();
-    let options = RouteOptions {
-        zones: default.zones,
-        stops: default.stops,
-        ..base.clone()
-    };
-    let started = Instant::now();
-    let plan = router.route(&held.route.instance, &options, None)?;
-    let seconds = started.elapsed().as_secs_f64();
-    Ok((
-        held.stop_score(&plan.order),
-        held.zone_score(&plan.zone_order),
-        seconds,
-    ))
 }
 
 /// Every score of one test route.
@@ -194,7 +139,14 @@ pub fn run(args: EvaluateArgs) -> Result<(), Box<dyn Error>> {
         started.elapsed().as_secs_f64()
     );
     if args.default_only {
-        return run_default_only(&args, &split.train, &held, started);
+        let run = DefaultOnly {
+            train: &args.train,
+            split: args.split.to_string(),
+            budget: solve_budget(args.iterations, args.budget_ms),
+            direction: args.direction,
+            json: args.json.as_deref(),
+        };
+        return run.run(&split.train, &held, started);
     }
     let train_started = Instant::now();
     let models = train_models(&split.train, &args.train)?;
@@ -237,100 +189,6 @@ pub fn run(args: EvaluateArgs) -> Result<(), Box<dyn Error>> {
                 .collect::<Map<String, Value>>(),
         );
         doc["weights"] = weights_json(&models);
-        doc["train_seconds"] = json!(train_seconds);
-        doc["split"] = json!(args.split.to_string());
-        std::fs::write(path, serde_json::to_string_pretty(&doc)?)
-            .map_err(|e| format!("{}: {e}", path.display()))?;
-    }
-    Ok(())
-}
-
-/// `--default-only`: the default method per station, the learned stage-1 weights by name.
-fn run_default_only(
-    args: &EvaluateArgs,
-    train: &[HistoricalRoute],
-    held: &[HeldOutRoute],
-    started: Instant,
-) -> Result<(), Box<dyn Error>> {
-    let train_started = Instant::now();
-    let options = args.train.options();
-    let bar = progress_bar(training_calls(train, &options), "training TSP calls");
-    let model = train_stations(train, args.train.params(), &options, &bar)?;
-    bar.finish_and_clear();
-    let train_seconds = train_started.elapsed().as_secs_f64();
-    let budget = solve_budget(args.iterations, args.budget_ms);
-    let solver = DefaultSolver::default();
-    let router = Router::new(&model, &solver);
-    let base = RouteOptions {
-        budget,
-        direction: args.direction,
-        ..RouteOptions::default()
-    };
-    let scored: Vec<(String, f64, f64, f64, f64)> = held
-        .par_iter()
-        .map(|h| {
-            let (stop, zone, seconds) = default_scores(&router, h, &base)?;
-            let given = RouteOptions {
-                zones: ZoneMethod::Given(h.driven_zones().to_vec()),
-                direction: ZoneDirection::AsPredicted,
-                ..base.clone()
-            };
-            let plan = router.route(&h.route.instance, &given, None)?;
-            let code = h.route.instance.station.code.clone();
-            Ok((code, stop, zone, h.stop_score(&plan.order), seconds))
-        })
-        .collect::<Result<_, LearnError>>()?;
-    let mut groups: BTreeMap<String, Vec<&(String, f64, f64, f64, f64)>> = BTreeMap::new();
-    for s in &scored {
-        groups.entry("all".into()).or_default().push(s);
-        groups.entry(s.0.clone()).or_default().push(s);
-    }
-    println!("| stations | routes | stop (default) | zone (default) | stop, true zone order | ms per route |");
-    println!("| --- | --- | --- | --- | --- | --- |");
-    let mut doc = Map::new();
-    for (name, rows) in &groups {
-        let n = rows.len().max(1) as f64;
-        let mean = |f: fn(&(String, f64, f64, f64, f64)) -> f64| {
-            rows.iter().map(|r| f(r)).sum::<f64>() / n
-        };
-        let (stop, zone, given, ms) = (
-            mean(|r| r.1),
-            mean(|r| r.2),
-            mean(|r| r.3),
-            1e3 * mean(|r| r.4),
-        );
-        println!(
-            "| {name} | {} | {stop:.4} | {zone:.4} | {given:.4} | {ms:.1} |",
-            rows.len()
-        );
-        doc.insert(
-            name.clone(),
-            json!({"routes": rows.len(), "stop": stop, "zone": zone, "true_zone_order": given, "ms_per_route": ms}),
-        );
-    }
-    println!(
-        "\nStage-1 weights (w_d, w_p, {}):",
-        EXTRA_FEATURE_NAMES.join(", ")
-    );
-    for (code, s) in &model.stations {
-        let w: Vec<String> = s
-            .weights
-            .stage1_all()
-            .iter()
-            .map(|v| format!("{v:.4}"))
-            .collect();
-        println!(
-            "- {code}: {} ({})",
-            w.join(", "),
-            validation_choice(s, true)
-        );
-    }
-    println!(
-        "\nTraining {train_seconds:.1} s; total {:.1} s.",
-        started.elapsed().as_secs_f64()
-    );
-    if let Some(path) = &args.json {
-        let mut doc = Value::Object(doc);
         doc["train_seconds"] = json!(train_seconds);
         doc["split"] = json!(args.split.to_string());
         std::fs::write(path, serde_json::to_string_pretty(&doc)?)
@@ -541,26 +399,6 @@ fn print_weights(models: &[(TrainingLabels, Model)]) {
             );
         }
     }
-}
-
-/// What validation chose for a station, e.g. `stage 1 rate 0.001 x 3; stage 2 paper kept`.
-fn validation_choice(station: &StationModel, with_stage2: bool) -> String {
-    let Some(s1) = station.stage1_setting else {
-        return "(no validation)".into();
-    };
-    let mut text = format!("stage 1 rate {} x {}", s1.rate, s1.epochs);
-    if let Some(alpha) = s1.alpha {
-        text += &format!(", alpha {alpha}");
-    }
-    if let (true, Some(s2)) = (with_stage2, station.stage2_setting) {
-        let start = weight_row_name(&s2.start).unwrap_or("custom");
-        if s2.rate > 0.0 {
-            text += &format!("; stage 2 {start} + perceptron rate {}", s2.rate);
-        } else {
-            text += &format!("; stage 2 {start} kept");
-        }
-    }
-    text
 }
 
 fn summary_json(results: &[&RouteResult]) -> Value {

@@ -6,7 +6,7 @@
 //! same station trained on its own first F (the chronological protocol), so the two
 //! columns compare as a ratio.
 
-use super::evaluate::score_default;
+use super::default_method::score_default;
 use super::learning::{load_split, progress_bar, train_stations, training_calls, TrainFlags};
 use routelore::domain::HistoricalRoute;
 use routelore::learn::stage1::EXTRA_FEATURE_NAMES;

@@ -1,5 +1,6 @@
 //! The command-line layer over the core: argument parsing, files, progress bars.
 
+pub mod default_method;
 pub mod evaluate;
 pub mod healthcheck;
 pub mod inspect;

@@ -1,7 +1,7 @@
 //! `routelore train`: learn a model from driven routes (the training part of a split, or all
 //! of them), with the held-out metrics stored in the model file.
 
-use super::evaluate::score_default;
+use super::default_method::score_default;
 use super::learning::{
     load_split, progress_bar, train_stations, training_calls, DataArgs, TrainFlags,
 };

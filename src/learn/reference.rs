@@ -182,11 +182,11 @@ mod tests {
         // r1: Jaccard 1, r2: 2/3; shares 0.6 and 0.4.
         let f = reference_features(&refs, &zones, 5, None);
         let m = 3;
-        assert!((f.next[1 * m + 2] - 0.6).abs() < 1e-12);
+        assert!((f.next[m + 2] - 0.6).abs() < 1e-12);
         assert!((f.next[2 * m + 1] - 0.4).abs() < 1e-12);
-        assert!((f.before[1 * m + 2] - 0.6).abs() < 1e-12);
+        assert!((f.before[m + 2] - 0.6).abs() < 1e-12);
         let one = reference_features(&refs, &zones, 1, None);
-        assert_eq!(one.next[1 * m + 2], 1.0);
+        assert_eq!(one.next[m + 2], 1.0);
         assert_eq!(one.next[2 * m + 1], 0.0);
         let none = reference_features(&[], &zones, 5, None);
         assert!(none.next.iter().chain(&none.before).all(|&v| v == 0.0));

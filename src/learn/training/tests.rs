@@ -545,3 +545,30 @@ fn golden() -> Vec<(String, Weights)> {
         ),
     ]
 }
+
+#[test]
+fn pooled_weights_are_deterministic_for_a_seed_and_independent_of_station_order() {
+    let routes = two_stations();
+    let solver = crate::tsp::DefaultSolver::default();
+    let options = small_options();
+    let params = ModelParams::default();
+    let by_station = routes_by_station(&routes);
+    let train = |order: &mut dyn Iterator<Item = &Vec<&HistoricalRoute>>| {
+        let results: Vec<StationResult> = order
+            .map(|r| train_station(r, &params, &options, &solver, &NoProgress, None).unwrap())
+            .collect();
+        assemble_model(results, params, &options)
+    };
+    let forward = train(&mut by_station.values());
+    let backward = train(&mut by_station.values().rev());
+    let again = train(&mut by_station.values());
+    let json = |m: &Model| serde_json::to_string(&m.fallback).unwrap();
+    assert_eq!(json(&forward), json(&backward));
+    assert_eq!(json(&forward), json(&again));
+    // A new station borrows them: its own counts and references, the pooled weights.
+    let newcomer: Vec<&HistoricalRoute> = by_station.values().next().unwrap().clone();
+    let pooled = forward.pooled_station(&newcomer);
+    assert_eq!(pooled.weights, forward.fallback);
+    assert_eq!(pooled.references.len(), newcomer.len());
+    assert_eq!(pooled, backward.pooled_station(&newcomer));
+}

@@ -1,0 +1,221 @@
+//! The router's default method on held-out routes: its scores (for `train`, `evaluate` and
+//! `evaluate --split leave-station-out`) and `evaluate --default-only`, which trains only
+//! what the default needs and prints its scores per station beside stage 2 with the driven
+//! zone order.
+
+use super::learning::{progress_bar, train_stations, training_calls, TrainFlags};
+use rayon::prelude::*;
+use routelore::domain::HistoricalRoute;
+use routelore::learn::protocol::weight_row_name;
+use routelore::learn::stage1::EXTRA_FEATURE_NAMES;
+use routelore::learn::{
+    HeldOutRoute, LearnError, Model, RouteOptions, Router, SolveBudget, StationModel,
+    ZoneDirection, ZoneMethod,
+};
+use routelore::tsp::DefaultSolver;
+use serde_json::{json, Map, Value};
+use std::collections::BTreeMap;
+use std::error::Error;
+use std::path::Path;
+use std::time::Instant;
+
+/// The default method's held-out scores (what `POST /route` returns with the model).
+pub struct DefaultScore {
+    pub routes: usize,
+    pub stop_score: f64,
+    pub zone_score: f64,
+    pub seconds_per_route: f64,
+}
+
+/// Scores the router's default method on the test routes that have travel times.
+pub fn score_default(model: &Model, test: &[HistoricalRoute], budget: SolveBudget) -> DefaultScore {
+    let solver = DefaultSolver::default();
+    let router = Router::new(model, &solver);
+    let held: Vec<HeldOutRoute> = test.iter().filter_map(HeldOutRoute::new).collect();
+    let options = RouteOptions {
+        budget,
+        ..RouteOptions::default()
+    };
+    let scores: Vec<(f64, f64, f64)> = held
+        .par_iter()
+        .filter_map(|h| default_scores(&router, h, &options).ok())
+        .collect();
+    let n = scores.len().max(1) as f64;
+    DefaultScore {
+        routes: scores.len(),
+        stop_score: scores.iter().map(|s| s.0).sum::<f64>() / n,
+        zone_score: scores.iter().map(|s| s.1).sum::<f64>() / n,
+        seconds_per_route: scores.iter().map(|s| s.2).sum::<f64>() / n,
+    }
+}
+
+/// (stop score, zone score, seconds) of the default methods (with `base`'s budget, seed
+/// and direction) on one route.
+pub(super) fn default_scores(
+    router: &Router<'_>,
+    held: &HeldOutRoute<'_>,
+    base: &RouteOptions,
+) -> Result<(f64, f64, f64), LearnError> {
+    let default = RouteOptions::default();
+    let options = RouteOptions {
+        zones: default.zones,
+        stops: default.stops,
+        ..base.clone()
+    };
+    let started = Instant::now();
+    let plan = router.route(&held.route.instance, &options, None)?;
+    let seconds = started.elapsed().as_secs_f64();
+    Ok((
+        held.stop_score(&plan.order),
+        held.zone_score(&plan.zone_order),
+        seconds,
+    ))
+}
+
+/// `--default-only`: the default method per station, the learned stage-1 weights by name.
+/// `evaluate --default-only`: what it needs of the command's arguments.
+pub struct DefaultOnly<'a> {
+    pub train: &'a TrainFlags,
+    /// The split's name, for the JSON.
+    pub split: String,
+    pub budget: SolveBudget,
+    pub direction: ZoneDirection,
+    pub json: Option<&'a Path>,
+}
+
+/// One test route's scores under the default method.
+struct Row {
+    station: String,
+    stop: f64,
+    zone: f64,
+    /// Stop score of stage 2 with the driven zone order.
+    given: f64,
+    seconds: f64,
+}
+
+impl DefaultOnly<'_> {
+    pub fn run(
+        &self,
+        train: &[HistoricalRoute],
+        held: &[HeldOutRoute],
+        started: Instant,
+    ) -> Result<(), Box<dyn Error>> {
+        let train_started = Instant::now();
+        let options = self.train.options();
+        let bar = progress_bar(training_calls(train, &options), "training TSP calls");
+        let model = train_stations(train, self.train.params(), &options, &bar)?;
+        bar.finish_and_clear();
+        let train_seconds = train_started.elapsed().as_secs_f64();
+        let solver = DefaultSolver::default();
+        let router = Router::new(&model, &solver);
+        let base = RouteOptions {
+            budget: self.budget,
+            direction: self.direction,
+            ..RouteOptions::default()
+        };
+        let rows: Vec<Row> = held
+            .par_iter()
+            .map(|h| {
+                let (stop, zone, seconds) = default_scores(&router, h, &base)?;
+                let given = RouteOptions {
+                    zones: ZoneMethod::Given(h.driven_zones().to_vec()),
+                    direction: ZoneDirection::AsPredicted,
+                    ..base.clone()
+                };
+                let plan = router.route(&h.route.instance, &given, None)?;
+                Ok(Row {
+                    station: h.route.instance.station.code.clone(),
+                    stop,
+                    zone,
+                    given: h.stop_score(&plan.order),
+                    seconds,
+                })
+            })
+            .collect::<Result<_, LearnError>>()?;
+        self.report(&model, &rows, train_seconds, started)
+    }
+
+    fn report(
+        &self,
+        model: &Model,
+        rows: &[Row],
+        train_seconds: f64,
+        started: Instant,
+    ) -> Result<(), Box<dyn Error>> {
+        let mut groups: BTreeMap<String, Vec<&Row>> = BTreeMap::new();
+        for r in rows {
+            groups.entry("all".into()).or_default().push(r);
+            groups.entry(r.station.clone()).or_default().push(r);
+        }
+        println!("| stations | routes | stop (default) | zone (default) | stop, true zone order | ms per route |");
+        println!("| --- | --- | --- | --- | --- | --- |");
+        let mut doc = Map::new();
+        for (name, rows) in &groups {
+            let n = rows.len().max(1) as f64;
+            let mean = |f: fn(&Row) -> f64| rows.iter().map(|r| f(r)).sum::<f64>() / n;
+            let (stop, zone, given, ms) = (
+                mean(|r| r.stop),
+                mean(|r| r.zone),
+                mean(|r| r.given),
+                1e3 * mean(|r| r.seconds),
+            );
+            println!(
+                "| {name} | {} | {stop:.4} | {zone:.4} | {given:.4} | {ms:.1} |",
+                rows.len()
+            );
+            doc.insert(
+            name.clone(),
+            json!({"routes": rows.len(), "stop": stop, "zone": zone, "true_zone_order": given, "ms_per_route": ms}),
+        );
+        }
+        println!(
+            "\nStage-1 weights (w_d, w_p, {}):",
+            EXTRA_FEATURE_NAMES.join(", ")
+        );
+        for (code, s) in &model.stations {
+            let w: Vec<String> = s
+                .weights
+                .stage1_all()
+                .iter()
+                .map(|v| format!("{v:.4}"))
+                .collect();
+            println!(
+                "- {code}: {} ({})",
+                w.join(", "),
+                validation_choice(s, true)
+            );
+        }
+        println!(
+            "\nTraining {train_seconds:.1} s; total {:.1} s.",
+            started.elapsed().as_secs_f64()
+        );
+        if let Some(path) = self.json {
+            let mut doc = Value::Object(doc);
+            doc["train_seconds"] = json!(train_seconds);
+            doc["split"] = json!(self.split);
+            std::fs::write(path, serde_json::to_string_pretty(&doc)?)
+                .map_err(|e| format!("{}: {e}", path.display()))?;
+        }
+        Ok(())
+    }
+}
+
+/// What validation chose for a station, e.g. `stage 1 rate 0.001 x 3; stage 2 paper kept`.
+pub(super) fn validation_choice(station: &StationModel, with_stage2: bool) -> String {
+    let Some(s1) = station.stage1_setting else {
+        return "(no validation)".into();
+    };
+    let mut text = format!("stage 1 rate {} x {}", s1.rate, s1.epochs);
+    if let Some(alpha) = s1.alpha {
+        text += &format!(", alpha {alpha}");
+    }
+    if let (true, Some(s2)) = (with_stage2, station.stage2_setting) {
+        let start = weight_row_name(&s2.start).unwrap_or("custom");
+        if s2.rate > 0.0 {
+            text += &format!("; stage 2 {start} + perceptron rate {}", s2.rate);
+        } else {
+            text += &format!("; stage 2 {start} kept");
+        }
+    }
+    text
+}
