@@ -35,11 +35,7 @@ paths:
           description: Alive.
           content:
             application/json:
-              schema:
-                type: object
-                required: [status]
-                properties:
-                  status: {type: string, const: ok}
+              schema: {$ref: "#/components/schemas/Health"}
   /readyz:
     get:
       operationId: readyz
@@ -101,7 +97,7 @@ paths:
         - name: asset
           in: path
           required: true
-          schema: {type: string, enum: [app.js, app.css, leaflet.js, leaflet.css, leaflet-LICENSE.txt]}
+          schema: {$ref: "#/components/schemas/PageAsset"}
           description: Another name is 404.
       responses:
         "200":
@@ -150,47 +146,13 @@ paths:
         required: true
         content:
           application/json:
-            schema:
-              type: object
-              additionalProperties: false
-              required: [routes]
-              properties:
-                routes:
-                  type: array
-                  maxItems: 500
-                  description: At most `--max-batch-routes` (500) entries.
-                  items:
-                    description: >-
-                      A RouteRequest. Each entry is validated on its own: an entry that is
-                      not a valid RouteRequest (whatever its JSON type) gets an `error`
-                      result naming `routes[i]...`, and the other entries are still routed.
-                    anyOf:
-                      - {$ref: "#/components/schemas/RouteRequest"}
-                      - {}
+            schema: {$ref: "#/components/schemas/RoutesRequest"}
       responses:
         "200":
           description: One result per route, in request order.
           content:
             application/json:
-              schema:
-                type: object
-                required: [results]
-                properties:
-                  results:
-                    type: array
-                    items:
-                      description: In request order, one per entry; `error` for an entry that failed on its own.
-                      oneOf:
-                        - type: object
-                          required: [route]
-                          additionalProperties: false
-                          properties:
-                            route: {$ref: "#/components/schemas/RouteResponse"}
-                        - type: object
-                          required: [error]
-                          additionalProperties: false
-                          properties:
-                            error: {$ref: "#/components/schemas/Problem"}
+              schema: {$ref: "#/components/schemas/RoutesResponse"}
         "400": {$ref: "#/components/responses/MalformedJson"}
         "408": {$ref: "#/components/responses/RequestTimeout"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
@@ -331,15 +293,7 @@ paths:
           description: The models.
           content:
             application/json:
-              schema:
-                type: object
-                required: [active_version, serving_version, models]
-                properties:
-                  active_version: {type: [integer, "null"]}
-                  serving_version: {type: [integer, "null"]}
-                  models:
-                    type: array
-                    items: {$ref: "#/components/schemas/Model"}
+              schema: {$ref: "#/components/schemas/ModelList"}
         "500": {$ref: "#/components/responses/Internal"}
   /models/{version}:
     get:
@@ -400,12 +354,7 @@ paths:
               schema: {type: string}
           content:
             application/json:
-              schema:
-                type: object
-                required: [job_id, status]
-                properties:
-                  job_id: {type: string}
-                  status: {$ref: "#/components/schemas/JobStatus"}
+              schema: {$ref: "#/components/schemas/JobAccepted"}
         "400": {$ref: "#/components/responses/MalformedJson"}
         "408": {$ref: "#/components/responses/RequestTimeout"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
@@ -543,6 +492,7 @@ components:
   schemas:
     Problem:
       type: object
+      description: An RFC 9457 problem document, the body of every error.
       required: [type, title, status, detail]
       properties:
         type: {type: string, description: "`urn:routelore:problem:<kind>`"}
@@ -550,6 +500,11 @@ components:
         status: {type: integer}
         detail: {type: string}
         field: {type: string, description: "JSON path of the bad field, e.g. `stops[3].lat`."}
+    Health:
+      type: object
+      required: [status]
+      properties:
+        status: {type: string, const: ok}
     Readiness:
       type: object
       required: [ready, database, database_integrity, model_loaded, serving_version, active_version, model_error, model_notifications, draining, backend]
@@ -579,16 +534,23 @@ components:
             Why the active version could not be loaded (e.g. an artifact of a newer format):
             the replica keeps serving `serving_version`, stays ready, retries at every check,
             and `routelore_model_behind` is 1 until it loads.
-        model_notifications:
-          type: string
-          enum: [listening, reconnecting, "off", unsupported]
-          description: >-
-            Whether this replica hears of model changes (and new training tasks) at once:
-            `listening` (PostgreSQL), `reconnecting` (its listening connection is down; the
-            periodic check still runs), `off` (`--model-notifications false`, or serving a
-            `--model` file), `unsupported` (SQLite: one replica).
+        model_notifications: {$ref: "#/components/schemas/ModelNotifications"}
         draining: {type: boolean}
-        backend: {type: string, enum: [sqlite, postgres]}
+        backend: {$ref: "#/components/schemas/DatabaseBackend"}
+    ModelNotifications:
+      type: string
+      enum: [listening, reconnecting, "off", unsupported]
+      description: >-
+        Whether this replica hears of model changes (and new training tasks) at once:
+        `listening` (PostgreSQL), `reconnecting` (its listening connection is down; the
+        periodic check still runs), `off` (`--model-notifications false`, or serving a
+        `--model` file), `unsupported` (SQLite: one replica).
+    DatabaseBackend:
+      type: string
+      enum: [sqlite, postgres]
+    PageAsset:
+      type: string
+      enum: [app.js, app.css, leaflet.js, leaflet.css, leaflet-LICENSE.txt]
     RouteRequest:
       type: object
       additionalProperties: false
@@ -610,116 +572,188 @@ components:
             When the vehicle leaves the station (RFC 3339). Needed when any stop has a
             `time_window` (422 naming `departure_time` otherwise); the response's schedule
             then also gives each time as RFC 3339 (UTC).
-        station:
-          type: object
-          additionalProperties: false
-          required: [lat, lng]
-          description: >-
-            `code` selects the station's learned preferences; `id` is its node id in
-            `travel_times`. At least one is given, and each defaults to the other, so a
-            station without `id` needs a non-empty `code`.
-          anyOf:
-            - required: [id]
-              properties:
-                id: {type: string}
-            - required: [code]
-              properties:
-                code: {type: string, minLength: 1}
-          properties:
-            id: {type: [string, "null"], minLength: 1}
-            code: {type: [string, "null"]}
-            lat: {type: number, minimum: -90, maximum: 90}
-            lng: {type: number, minimum: -180, maximum: 180}
+        station: {$ref: "#/components/schemas/Station"}
         stops:
           type: array
           minItems: 1
           maxItems: 1000
           description: At most `--max-stops` (1000) stops, besides the station.
-          items:
-            type: object
-            additionalProperties: false
-            required: [id, lat, lng]
-            properties:
-              id: {type: string, minLength: 1}
-              lat: {type: number, minimum: -90, maximum: 90}
-              lng: {type: number, minimum: -180, maximum: 180}
-              zone_id:
-                type: [string, "null"]
-                description: "`null` or empty: the stop has no zone."
-              service_time_s:
-                type: [number, "null"]
-                minimum: 0
-                maximum: 1000000000
-                description: Seconds spent at the stop (0 when absent), at most 10^9.
-              time_window:
-                type: [object, "null"]
-                additionalProperties: false
-                required: [start, end]
-                description: >-
-                  When service may start. A stop reached before `start` waits until it; one
-                  reached after `end` is late (see `RouteResponse.schedule`).
-                properties:
-                  start: {type: string, format: date-time}
-                  end: {type: string, format: date-time, description: Not before `start`.}
+          items: {$ref: "#/components/schemas/Stop"}
         travel_times:
-          description: >-
-            Seconds (at most 10^9); a matrix in node order (station, then stops) or the
-            challenge's map of maps `{from_id: {to_id: seconds}}`. The diagonal (a node to
-            itself) is not checked, and reads as 0.
+          description: "`null` or absent: the great-circle distance over the model's speed."
           oneOf:
-            - type: array
-              items:
-                type: array
-                items: {type: number, minimum: 0, maximum: 1000000000}
-            - type: object
-              additionalProperties:
-                type: object
-                additionalProperties: {type: number, minimum: 0, maximum: 1000000000}
-            - type: "null"
+            - {$ref: "#/components/schemas/TravelTimes"}
+            - {type: "null"}
         options:
-          type: [object, "null"]
-          additionalProperties: false
+          oneOf:
+            - {$ref: "#/components/schemas/RouteOptions"}
+            - {type: "null"}
+    Station:
+      type: object
+      additionalProperties: false
+      required: [lat, lng]
+      description: >-
+        `code` selects the station's learned preferences; `id` is its node id in
+        `travel_times`. At least one is given, and each defaults to the other, so a
+        station without `id` needs a non-empty `code`.
+      # The rule above as JSON Schema: unless `id` is a string, `code` is a non-empty one.
+      # (An `if`, not an `anyOf` of two alternatives, so that generators see one object.)
+      if:
+        not:
+          required: [id]
           properties:
-            method:
-              type: [string, "null"]
-              enum: [sop, markov_distance, markov, distance, travel_time, null]
-              default: sop
-              description: >-
-                Stage 1 (zone order): `sop` the station's learned zone weights,
-                `markov_distance`, `markov` or `distance` the fixed variants. Stage 2 (stop
-                order) of all of these uses the paper's zone penalties (2,1,2,4,2,4,6), which
-                beat learned stage-2 weights on every measurement. `travel_time` is a plain
-                TSP on travel time, without zones.
-            iterations:
-              type: [integer, "null"]
-              minimum: 1
-              maximum: 1000000
-              default: 1000
-              description: >-
-                Solver iterations (ILS kicks) per TSP call (a route makes two). This budget
-                makes routing deterministic: the same request and seed give the same route.
-            time_budget_ms:
-              type: [integer, "null"]
-              minimum: 1
-              maximum: 18446744073709551615
-              description: >-
-                A safety cap in milliseconds per TSP call, defaulting to the server's default
-                (1000) and capped to its maximum (10000, with a warning). When the cap, not
-                `iterations`, stops the solver, the response warns that the route may differ
-                between runs.
-            seed: {type: [integer, "null"], minimum: 0, maximum: 18446744073709551615, default: 0}
-            time_windows:
-              type: [string, "null"]
-              enum: [soft, ignore, null]
-              default: soft
-              description: >-
-                `soft`: the stop order keeps the stops' time windows where it can. The
-                solver minimises lateness first, measured as the tour's time warp (how far
-                the vehicle would have to go back in time to reach every late stop by its
-                window's end; zero exactly when no stop is late), and then the method's own
-                objective (travel time plus zone penalties); stage 1 (the zone order) does
-                not look at windows. `ignore`: the order is the one without windows; the
-                schedule still reports lateness.
+            id: {type: string}
+      then:
+        required: [code]
+        properties:
+          code: {type: string, minLength: 1}
+      properties:
+        id: {type: [string, "null"], minLength: 1}
+        code: {type: [string, "null"]}
+        lat: {type: number, minimum: -90, maximum: 90}
+        lng: {type: number, minimum: -180, maximum: 180}
+    Stop:
+      type: object
+      additionalProperties: false
+      required: [id, lat, lng]
+      properties:
+        id: {type: string, minLength: 1}
+        lat: {type: number, minimum: -90, maximum: 90}
+        lng: {type: number, minimum: -180, maximum: 180}
+        zone_id:
+          type: [string, "null"]
+          description: "`null` or empty: the stop has no zone."
+        service_time_s:
+          type: [number, "null"]
+          minimum: 0
+          maximum: 1000000000
+          description: Seconds spent at the stop (0 when absent), at most 10^9.
+        time_window:
+          oneOf:
+            - {$ref: "#/components/schemas/TimeWindow"}
+            - {type: "null"}
+    TimeWindow:
+      type: object
+      additionalProperties: false
+      required: [start, end]
+      description: >-
+        When service may start. A stop reached before `start` waits until it; one
+        reached after `end` is late (see `RouteResponse.schedule`).
+      properties:
+        start: {type: string, format: date-time}
+        end: {type: string, format: date-time, description: Not before `start`.}
+    TravelTimes:
+      description: >-
+        Seconds (at most 10^9); a matrix in node order (station, then stops) or the
+        challenge's map of maps `{from_id: {to_id: seconds}}`. The diagonal (a node to
+        itself) is not checked, and reads as 0.
+      oneOf:
+        - {$ref: "#/components/schemas/TravelTimeMatrix"}
+        - {$ref: "#/components/schemas/TravelTimeMap"}
+    TravelTimeMatrix:
+      type: array
+      description: Row i, column j is the time from node i to node j (station first, then the stops in order).
+      items:
+        type: array
+        items: {type: number, minimum: 0, maximum: 1000000000}
+    TravelTimeMap:
+      type: object
+      description: "`{from_id: {to_id: seconds}}`"
+      additionalProperties: {$ref: "#/components/schemas/TravelTimeRow"}
+    TravelTimeRow:
+      type: object
+      description: "`{to_id: seconds}`"
+      additionalProperties: {type: number, minimum: 0, maximum: 1000000000}
+    RouteOptions:
+      type: object
+      additionalProperties: false
+      properties:
+        method:
+          default: sop
+          oneOf:
+            - {$ref: "#/components/schemas/RouteMethod"}
+            - {type: "null"}
+        iterations:
+          type: [integer, "null"]
+          minimum: 1
+          maximum: 1000000
+          default: 1000
+          description: >-
+            Solver iterations (ILS kicks) per TSP call (a route makes two). This budget
+            makes routing deterministic: the same request and seed give the same route.
+        time_budget_ms:
+          type: [integer, "null"]
+          minimum: 1
+          maximum: 18446744073709551615
+          description: >-
+            A safety cap in milliseconds per TSP call, defaulting to the server's default
+            (1000) and capped to its maximum (10000, with a warning). When the cap, not
+            `iterations`, stops the solver, the response warns that the route may differ
+            between runs.
+        seed: {type: [integer, "null"], minimum: 0, maximum: 18446744073709551615, default: 0}
+        time_windows:
+          default: soft
+          oneOf:
+            - {$ref: "#/components/schemas/TimeWindowPolicy"}
+            - {type: "null"}
+    RouteMethod:
+      type: string
+      enum: [sop, markov_distance, markov, distance, travel_time]
+      description: >-
+        Stage 1 (zone order): `sop` the station's learned zone weights,
+        `markov_distance`, `markov` or `distance` the fixed variants. Stage 2 (stop
+        order) of all of these uses the paper's zone penalties (2,1,2,4,2,4,6), which
+        beat learned stage-2 weights on every measurement. `travel_time` is a plain
+        TSP on travel time, without zones.
+    TimeWindowPolicy:
+      type: string
+      enum: [soft, ignore]
+      description: >-
+        `soft`: the stop order keeps the stops' time windows where it can. The
+        solver minimises lateness first, measured as the tour's time warp (how far
+        the vehicle would have to go back in time to reach every late stop by its
+        window's end; zero exactly when no stop is late), and then the method's own
+        objective (travel time plus zone penalties); stage 1 (the zone order) does
+        not look at windows. `ignore`: the order is the one without windows; the
+        schedule still reports lateness.
+    RoutesRequest:
+      type: object
+      additionalProperties: false
+      required: [routes]
+      properties:
+        routes:
+          type: array
+          maxItems: 500
+          description: >-
+            At most `--max-batch-routes` (500) entries. Each entry is validated on its own:
+            an entry that is not a valid RouteRequest (whatever its JSON type) gets an
+            `error` result naming `routes[i]...`, and the other entries are still routed.
+          items: {$ref: "#/components/schemas/RouteRequest"}
+    RoutesResponse:
+      type: object
+      required: [results]
+      properties:
+        results:
+          type: array
+          description: In request order, one per entry.
+          items: {$ref: "#/components/schemas/BatchResult"}
+    BatchResult:
+      description: One entry's result; `error` for an entry that failed on its own.
+      oneOf:
+        - {$ref: "#/components/schemas/BatchRoute"}
+        - {$ref: "#/components/schemas/BatchError"}
+    BatchRoute:
+      type: object
+      required: [route]
+      additionalProperties: false
+      properties:
+        route: {$ref: "#/components/schemas/RouteResponse"}
+    BatchError:
+      type: object
+      required: [error]
+      additionalProperties: false
+      properties:
+        error: {$ref: "#/components/schemas/Problem"}
     ScheduleEntry:
       type: object
       required: [id, arrival_s, wait_s, departure_s, late_s]
@@ -757,16 +791,7 @@ components:
           type: array
           items: {type: string}
         total_travel_time_s: {type: number}
-        transitions:
-          type: object
-          required: [same, next, next2, prev, prev2, far]
-          properties:
-            same: {type: integer}
-            next: {type: integer}
-            next2: {type: integer}
-            prev: {type: integer}
-            prev2: {type: integer}
-            far: {type: integer}
+        transitions: {$ref: "#/components/schemas/ZoneTransitions"}
         method: {type: string}
         model_version: {type: [integer, "null"]}
         solve_ms: {type: number}
@@ -777,16 +802,50 @@ components:
             warning per late stop (the first 10 in route order, then one with the count
             of the rest).
           items: {type: string}
+    ZoneTransitions:
+      type: object
+      required: [same, next, next2, prev, prev2, far]
+      properties:
+        same: {type: integer}
+        next: {type: integer}
+        next2: {type: integer}
+        prev: {type: integer}
+        prev2: {type: integer}
+        far: {type: integer}
     HistoryRequest:
       type: object
       additionalProperties: false
       required: [route_data, actual_sequences]
       description: The challenge's own file contents (route_data.json, actual_sequences.json, travel_times.json, package_data.json) for a set of routes.
       properties:
-        route_data: {type: object}
-        actual_sequences: {type: object}
-        travel_times: {type: [object, "null"]}
-        package_data: {type: [object, "null"]}
+        route_data: {$ref: "#/components/schemas/HistoryRouteData"}
+        actual_sequences: {$ref: "#/components/schemas/HistoryActualSequences"}
+        travel_times:
+          oneOf:
+            - {$ref: "#/components/schemas/HistoryTravelTimes"}
+            - {type: "null"}
+        package_data:
+          oneOf:
+            - {$ref: "#/components/schemas/HistoryPackageData"}
+            - {type: "null"}
+    # The challenge's files as they are: the server reads them as the challenge's readers do
+    # and rejects a route it cannot read (HistoryResponse.rejected), not the whole upload.
+    HistoryRouteData:
+      type: object
+      additionalProperties: true
+      description: 'route_data.json, `{route_id: {station_code, date_YYYY_MM_DD, departure_time_utc, route_score, stops}}`.'
+    HistoryActualSequences:
+      type: object
+      additionalProperties: true
+      description: 'actual_sequences.json, `{route_id: {"actual": {stop_id: position}}}`.'
+    HistoryTravelTimes:
+      type: object
+      additionalProperties: true
+      description: 'travel_times.json, `{route_id: {from_stop: {to_stop: seconds}}}`.'
+    HistoryPackageData:
+      type: object
+      additionalProperties: true
+      description: 'package_data.json, `{route_id: {stop_id: {package_id: {...}}}}`.'
     ScoreRequest:
       type: object
       additionalProperties: false
@@ -799,41 +858,61 @@ components:
         stops (every row names the same stops, the actual ones among them); otherwise 422
         names the route.
       properties:
-        actual_sequences:
-          type: object
-          description: '{route_id: {"actual": {stop_id: position}}}'
-          additionalProperties:
-            type: object
-            properties:
-              actual:
-                type: object
-                additionalProperties: {type: integer, minimum: 0}
-        proposed_sequences:
-          type: object
-          description: >-
-            {route_id: {"proposed": {stop_id: position}}}. A proposal that is not a
-            permutation of the route's stops is not an error: its route is `valid: false`.
-          additionalProperties:
-            type: object
-            properties:
-              proposed:
-                type: object
-                additionalProperties: {type: [number, "null"]}
-        travel_times:
-          type: object
-          description: >-
-            {route_id: {from_stop: {to_stop: seconds}}}. `null` seconds (unknown) are only
-            allowed in routes that are not scored (not in `actual_sequences`).
-          additionalProperties:
-            type: [object, "null"]
-            description: "`null`: the route has no travel times (so it is skipped)."
-            additionalProperties:
-              type: object
-              additionalProperties: {type: [number, "null"]}
+        actual_sequences: {$ref: "#/components/schemas/ActualSequences"}
+        proposed_sequences: {$ref: "#/components/schemas/ProposedSequences"}
+        travel_times: {$ref: "#/components/schemas/ScoreTravelTimes"}
         invalid_sequence_scores:
-          type: [object, "null"]
-          description: '{route_id: score}: what an invalid proposal of the route scores.'
-          additionalProperties: {type: [number, "null"]}
+          oneOf:
+            - {$ref: "#/components/schemas/InvalidSequenceScores"}
+            - {type: "null"}
+    ActualSequences:
+      type: object
+      description: '{route_id: {"actual": {stop_id: position}}}'
+      additionalProperties: {$ref: "#/components/schemas/ActualSequence"}
+    ActualSequence:
+      type: object
+      properties:
+        actual: {$ref: "#/components/schemas/ActualPositions"}
+    ActualPositions:
+      type: object
+      description: "`{stop_id: position}`, the positions exactly 0..n-1."
+      additionalProperties: {type: integer, minimum: 0}
+    ProposedSequences:
+      type: object
+      description: >-
+        {route_id: {"proposed": {stop_id: position}}}. A proposal that is not a
+        permutation of the route's stops is not an error: its route is `valid: false`.
+      additionalProperties: {$ref: "#/components/schemas/ProposedSequence"}
+    ProposedSequence:
+      type: object
+      properties:
+        proposed: {$ref: "#/components/schemas/ProposedPositions"}
+    ProposedPositions:
+      type: object
+      description: "`{stop_id: position}`"
+      additionalProperties: {type: [number, "null"]}
+    ScoreTravelTimes:
+      type: object
+      description: >-
+        {route_id: {from_stop: {to_stop: seconds}}}. `null` seconds (unknown) are only
+        allowed in routes that are not scored (not in `actual_sequences`).
+      additionalProperties:
+        description: "`null`: the route has no travel times (so it is skipped)."
+        oneOf:
+          - {$ref: "#/components/schemas/RouteTravelTimes"}
+          - {type: "null"}
+    RouteTravelTimes:
+      type: object
+      description: 'One route''s `{from_stop: {to_stop: seconds}}`.'
+      additionalProperties: {$ref: "#/components/schemas/ScoreTravelTimeRow"}
+    ScoreTravelTimeRow:
+      type: object
+      description: "`{to_stop: seconds}`; `null` seconds only in a route that is not scored."
+      additionalProperties: {type: [number, "null"]}
+    InvalidSequenceScores:
+      type: object
+      description: '{route_id: score}: what an invalid proposal of the route scores.'
+      additionalProperties: {type: [number, "null"]}
     ScoreResponse:
       type: object
       required: [mean, routes]
@@ -841,15 +920,18 @@ components:
         mean:
           type: [number, "null"]
           description: Unweighted mean over the routes that have a score.
-        routes:
-          type: object
-          additionalProperties:
-            type: object
-            required: [score, valid, reason]
-            properties:
-              score: {type: [number, "null"]}
-              valid: {type: boolean}
-              reason: {type: [string, "null"]}
+        routes: {$ref: "#/components/schemas/RouteScores"}
+    RouteScores:
+      type: object
+      description: "`{route_id: RouteScore}`"
+      additionalProperties: {$ref: "#/components/schemas/RouteScore"}
+    RouteScore:
+      type: object
+      required: [score, valid, reason]
+      properties:
+        score: {type: [number, "null"]}
+        valid: {type: boolean}
+        reason: {type: [string, "null"]}
     HistoryResponse:
       type: object
       required: [stored, unchanged, rejected]
@@ -860,12 +942,13 @@ components:
           type: array
           description: >-
             Routes not stored, because training would not read them (the challenge readers' checks, e.g. a driven order that is not a permutation of the stops, a stop without finite coordinates, an unknown route_score) or because a value is impossible: a `date_YYYY_MM_DD` that is not a day of the calendar (`2018-02-30`), a `departure_time_utc` that is not an `hh:mm:ss` time of day (`25:99:00`), or a travel-time map that POST /route would refuse (a missing or NaN entry, a negative time, stops other than the route's). The reason names the field.
-          items:
-            type: object
-            required: [route_id, reason]
-            properties:
-              route_id: {type: string}
-              reason: {type: string}
+          items: {$ref: "#/components/schemas/RejectedRoute"}
+    RejectedRoute:
+      type: object
+      required: [route_id, reason]
+      properties:
+        route_id: {type: string}
+        reason: {type: string}
     HistoryStats:
       type: object
       required: [total_routes, stations]
@@ -873,18 +956,23 @@ components:
         total_routes: {type: integer}
         stations:
           type: array
-          items:
-            type: object
-            required: [station_code, routes, with_travel_times, high, medium, low, first_date, last_date]
-            properties:
-              station_code: {type: string}
-              routes: {type: integer}
-              with_travel_times: {type: integer}
-              high: {type: integer}
-              medium: {type: integer}
-              low: {type: integer}
-              first_date: {type: [string, "null"]}
-              last_date: {type: [string, "null"]}
+          items: {$ref: "#/components/schemas/StationHistoryStats"}
+    StationHistoryStats:
+      type: object
+      required: [station_code, routes, with_travel_times, high, medium, low, first_date, last_date]
+      properties:
+        station_code: {type: string}
+        routes: {type: integer}
+        with_travel_times: {type: integer}
+        high: {type: integer}
+        medium: {type: integer}
+        low: {type: integer}
+        first_date: {type: [string, "null"]}
+        last_date: {type: [string, "null"]}
+    RouteLabel:
+      type: string
+      enum: [High, Medium, Low]
+      description: The route's `route_score` in the challenge's data.
     HistorySummary:
       type: object
       required: [route_id, station_code, date, label, stop_count, has_travel_times]
@@ -892,7 +980,10 @@ components:
         route_id: {type: string}
         station_code: {type: string}
         date: {type: [string, "null"], format: date}
-        label: {type: [string, "null"], enum: [High, Medium, Low, null]}
+        label:
+          oneOf:
+            - {$ref: "#/components/schemas/RouteLabel"}
+            - {type: "null"}
         stop_count: {type: integer, description: The route's nodes, the station included.}
         has_travel_times: {type: boolean}
     HistoryPage:
@@ -913,7 +1004,10 @@ components:
         station_code: {type: string}
         date: {type: [string, "null"], format: date}
         departure_time: {type: [string, "null"], description: "`hh:mm:ss` UTC, as stored."}
-        label: {type: [string, "null"], enum: [High, Medium, Low, null]}
+        label:
+          oneOf:
+            - {$ref: "#/components/schemas/RouteLabel"}
+            - {type: "null"}
         stop_count: {type: integer}
         has_travel_times: {type: boolean}
         request: {$ref: "#/components/schemas/RouteRequest"}
@@ -921,8 +1015,19 @@ components:
           type: array
           description: The node ids in driven order, the station first.
           items: {type: string}
+    ModelList:
+      type: object
+      required: [active_version, serving_version, models]
+      properties:
+        active_version: {type: [integer, "null"]}
+        serving_version: {type: [integer, "null"]}
+        models:
+          type: array
+          description: Newest first.
+          items: {$ref: "#/components/schemas/Model"}
     Model:
       type: object
+      description: A stored model's summary (its metadata and metrics, not its artifact).
       required: [version, created_at, format_version, job_id, active, serving, metadata, metrics]
       properties:
         version: {type: integer}
@@ -931,8 +1036,24 @@ components:
         job_id: {type: [string, "null"]}
         active: {type: boolean, description: The database's active model.}
         serving: {type: boolean, description: The model this process routes with.}
-        metadata: {type: [object, "null"]}
-        metrics: {type: [object, "null"]}
+        metadata:
+          oneOf:
+            - {$ref: "#/components/schemas/ModelMetadata"}
+            - {type: "null"}
+        metrics:
+          oneOf:
+            - {$ref: "#/components/schemas/TrainingMetrics"}
+            - {type: "null"}
+    ModelMetadata:
+      type: object
+      additionalProperties: true
+      description: What the model was trained on and with (free-form; written by the trainer).
+    TrainingMetrics:
+      type: object
+      additionalProperties: true
+      description: >-
+        How a training went (free-form): for a model trained by a job, `training_routes`,
+        `holdout_routes`, `holdout_score`, `active_model_holdout_score`, `activated`.
     TrainRequest:
       type: object
       additionalProperties: false
@@ -945,7 +1066,10 @@ components:
           description: Station codes to train on; all stored stations when absent.
         from_date: {type: [string, "null"], format: date}
         to_date: {type: [string, "null"], format: date}
-        params: {$ref: "#/components/schemas/TrainParams"}
+        params:
+          oneOf:
+            - {$ref: "#/components/schemas/TrainParams"}
+            - {type: "null"}
         holdout_fraction:
           type: [number, "null"]
           minimum: 0
@@ -958,9 +1082,10 @@ components:
             with F = 1 - holdout_fraction. Every station keeps at least one training route.
             A station's holdout, like its model, depends on its own routes only.
         activate:
-          type: [string, "null"]
-          enum: [if_better, always, never, null]
           default: if_better
+          oneOf:
+            - {$ref: "#/components/schemas/ActivatePolicy"}
+            - {type: "null"}
         seed:
           type: [integer, "null"]
           minimum: 0
@@ -970,8 +1095,16 @@ components:
             stream, derived from this seed and the station's code (64-bit FNV-1a of the code,
             through SplitMix64), so the same routes, parameters and seed give the same
             station model as `routelore train --seed`, whichever other stations are trained.
+    ActivatePolicy:
+      type: string
+      enum: [if_better, always, never]
+      description: >-
+        Whether the job's model becomes the active one: `if_better` when there is no
+        active model or the new model's holdout score is lower (better) than the active
+        one's (a scored model also replaces an active one without a holdout score);
+        `always`; `never`.
     TrainParams:
-      type: [object, "null"]
+      type: object
       additionalProperties: false
       description: >-
         The learning core's training options (`routelore train` has the same); a field left
@@ -982,60 +1115,67 @@ components:
         stage2_epochs: {type: integer, minimum: 0, maximum: 100, default: 1}
         stage1_rate: {type: number, minimum: 0, default: 0.001}
         stage2_rate: {type: number, minimum: 0, default: 0.001}
-        initial:
-          type: object
-          description: Starting weights of both stages.
-          required: [stage1, stage2]
-          properties:
-            stage1: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
-            stage2: {type: array, items: {type: number}, minItems: 7, maxItems: 7}
-            stage1_extra: {type: array, items: {type: number}, minItems: 3, maxItems: 3}
+        initial: {$ref: "#/components/schemas/InitialWeights"}
         seed: {type: integer, minimum: 0, maximum: 18446744073709551615, default: 0}
         shuffle: {type: boolean, default: true}
         averaged: {type: boolean, default: false}
         leave_one_out: {type: boolean, default: true}
         warm_start: {type: boolean, default: true}
-        budget:
-          type: object
-          description: Each TSP call's budget (default 500 iterations, no time limit).
-          properties:
-            iterations: {type: [integer, "null"], minimum: 0, maximum: 100000}
-            millis: {type: [integer, "null"], minimum: 0, maximum: 60000}
+        budget: {$ref: "#/components/schemas/TspBudget"}
         stage1_features:
           type: array
           items: {type: boolean}
           minItems: 3
           maxItems: 3
         validation:
-          type: [object, "null"]
+          description: "`null`: no validation."
+          oneOf:
+            - {$ref: "#/components/schemas/ValidationSettings"}
+            - {type: "null"}
+    InitialWeights:
+      type: object
+      description: Starting weights of both stages.
+      required: [stage1, stage2]
+      properties:
+        stage1: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+        stage2: {type: array, items: {type: number}, minItems: 7, maxItems: 7}
+        stage1_extra: {type: array, items: {type: number}, minItems: 3, maxItems: 3}
+    TspBudget:
+      type: object
+      description: Each TSP call's budget (default 500 iterations, no time limit).
+      properties:
+        iterations: {type: [integer, "null"], minimum: 0, maximum: 100000}
+        millis: {type: [integer, "null"], minimum: 0, maximum: 60000}
+    ValidationSettings:
+      type: object
+      description: >-
+        Both stages' settings chosen per station on the chronologically last part of its
+        training routes; `null` for none. Stage 1 tries every alpha x rate x epochs x averaged;
+        stage 2 every starting row x rate (rate 0 keeps the row), and keeps the first
+        row unless another setting is significantly better on validation.
+      properties:
+        fraction: {type: number, minimum: 0, maximum: 1}
+        all_counts: {type: boolean}
+        rates: {type: array, items: {type: number, minimum: 0}, maxItems: 8}
+        epochs:
+          type: array
+          description: Stage 1's candidate epoch counts (default [3, 10]).
+          items: {type: integer, minimum: 0, maximum: 100}
+          maxItems: 4
+        averaged: {type: array, items: {type: boolean}, maxItems: 2}
+        stage2_starts:
+          type: array
+          maxItems: 8
+          items: {type: array, items: {type: number}, minItems: 7, maxItems: 7}
+        stage2_rates: {type: array, items: {type: number, minimum: 0}, maxItems: 8}
+        alphas:
+          type: array
           description: >-
-            Both stages' settings chosen per station on the chronologically last part of its
-            training routes; `null` for none. Stage 1 tries every alpha x rate x epochs x averaged;
-            stage 2 every starting row x rate (rate 0 keeps the row), and keeps the first
-            row unless another setting is significantly better on validation.
-          properties:
-            fraction: {type: number, minimum: 0, maximum: 1}
-            all_counts: {type: boolean}
-            rates: {type: array, items: {type: number, minimum: 0}, maxItems: 8}
-            epochs:
-              type: array
-              description: Stage 1's candidate epoch counts (default [3, 10]).
-              items: {type: integer, minimum: 0, maximum: 100}
-              maxItems: 4
-            averaged: {type: array, items: {type: boolean}, maxItems: 2}
-            stage2_starts:
-              type: array
-              maxItems: 8
-              items: {type: array, items: {type: number}, minItems: 7, maxItems: 7}
-            stage2_rates: {type: array, items: {type: number, minimum: 0}, maxItems: 8}
-            alphas:
-              type: array
-              description: >-
-                Stage 1's candidate transition pseudo-counts, each tried with every rate x
-                epochs x averaged (default [0.1, 1, 10]); the chosen one is stored with the
-                station and used when routing. Empty: the model parameters' alpha only.
-              items: {type: number, minimum: 0, maximum: 1000000}
-              maxItems: 4
+            Stage 1's candidate transition pseudo-counts, each tried with every rate x
+            epochs x averaged (default [0.1, 1, 10]); the chosen one is stored with the
+            station and used when routing. Empty: the model parameters' alpha only.
+          items: {type: number, minimum: 0, maximum: 1000000}
+          maxItems: 4
     JobStatus:
       type: string
       enum: [queued, running, succeeded, failed, cancelled]
@@ -1045,31 +1185,7 @@ components:
       properties:
         job_id: {type: string}
         status: {$ref: "#/components/schemas/JobStatus"}
-        progress:
-          type: object
-          description: >-
-            The job's totals over its stations. A job is first planned (its history read,
-            one task per station), then its stations train as tasks on any replica's
-            training threads, each scoring its own holdout. Live on the replica running a
-            part, otherwise as it last wrote it (every new phase at once, within a phase at
-            most a second old). Phases in order: queued, loading history, reading routes,
-            training (several stations at once, or none started yet), `training <station>:
-            <stage>` while one station trains, evaluating holdout (every station trained),
-            done. `done` of `total` sums training's TSP calls over the stations, then
-            (evaluating holdout) the holdout routes scored per model; phases that count
-            nothing keep the last count. `done` never exceeds `total`; it decreases only
-            when a station's task starts over (its replica died); `total` may grow during
-            training.
-          required: [phase, epoch, done, total, eta_s]
-          properties:
-            phase: {type: string}
-            epoch: {type: [integer, "null"]}
-            done: {type: integer, minimum: 0}
-            total: {type: integer, minimum: 0}
-            eta_s:
-              type: [number, "null"]
-              minimum: 0
-              description: Seconds until `done` reaches `total` at the rate observed so far; null until at least 3% of the count and 3 s have been observed.
+        progress: {$ref: "#/components/schemas/JobProgress"}
         stations:
           type: array
           description: >-
@@ -1077,21 +1193,11 @@ components:
             task is claimed by one replica with a lease, like a job; a replica killed
             mid-task loses that task's progress only, and another replica runs it again
             once the lease runs out. Cancelling the job stops every task.
-          items:
-            type: object
-            additionalProperties: false
-            required: [code, status, phase, done, total, attempts, replica]
-            properties:
-              code: {type: string}
-              status: {$ref: "#/components/schemas/JobStatus"}
-              phase: {type: string, description: "`queued`, `loading history`, `training <station>: <stage>`, `evaluating holdout`, `done`."}
-              done: {type: integer, minimum: 0, description: Training's TSP calls made.}
-              total: {type: integer, minimum: 0, description: Training's TSP calls planned.}
-              attempts: {type: integer, minimum: 0}
-              replica:
-                type: [string, "null"]
-                description: The id (`--replica-id`) of the replica running the task, or that ran it last.
-        metrics: {type: [object, "null"]}
+          items: {$ref: "#/components/schemas/StationTask"}
+        metrics:
+          oneOf:
+            - {$ref: "#/components/schemas/TrainingMetrics"}
+            - {type: "null"}
         model_version: {type: [integer, "null"]}
         error: {type: [string, "null"]}
         cancel_requested: {type: boolean}
@@ -1112,3 +1218,48 @@ components:
         created_at: {type: string, format: date-time}
         started_at: {type: [string, "null"], format: date-time}
         finished_at: {type: [string, "null"], format: date-time}
+    JobProgress:
+      type: object
+      description: >-
+        The job's totals over its stations. A job is first planned (its history read,
+        one task per station), then its stations train as tasks on any replica's
+        training threads, each scoring its own holdout. Live on the replica running a
+        part, otherwise as it last wrote it (every new phase at once, within a phase at
+        most a second old). Phases in order: queued, loading history, reading routes,
+        training (several stations at once, or none started yet), `training <station>:
+        <stage>` while one station trains, evaluating holdout (every station trained),
+        done. `done` of `total` sums training's TSP calls over the stations, then
+        (evaluating holdout) the holdout routes scored per model; phases that count
+        nothing keep the last count. `done` never exceeds `total`; it decreases only
+        when a station's task starts over (its replica died); `total` may grow during
+        training.
+      required: [phase, epoch, done, total, eta_s]
+      properties:
+        phase: {type: string}
+        epoch: {type: [integer, "null"]}
+        done: {type: integer, minimum: 0}
+        total: {type: integer, minimum: 0}
+        eta_s:
+          type: [number, "null"]
+          minimum: 0
+          description: Seconds until `done` reaches `total` at the rate observed so far; null until at least 3% of the count and 3 s have been observed.
+    StationTask:
+      type: object
+      additionalProperties: false
+      required: [code, status, phase, done, total, attempts, replica]
+      properties:
+        code: {type: string}
+        status: {$ref: "#/components/schemas/JobStatus"}
+        phase: {type: string, description: "`queued`, `loading history`, `training <station>: <stage>`, `evaluating holdout`, `done`."}
+        done: {type: integer, minimum: 0, description: Training's TSP calls made.}
+        total: {type: integer, minimum: 0, description: Training's TSP calls planned.}
+        attempts: {type: integer, minimum: 0}
+        replica:
+          type: [string, "null"]
+          description: The id (`--replica-id`) of the replica running the task, or that ran it last.
+    JobAccepted:
+      type: object
+      required: [job_id, status]
+      properties:
+        job_id: {type: string}
+        status: {$ref: "#/components/schemas/JobStatus"}

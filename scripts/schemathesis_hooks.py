@@ -8,12 +8,18 @@ POST /route, time windows that do not end before they start and come with a
 `departure_time`, a scorable reference side on
 POST /score, `from_date` not after `to_date` and one body per Idempotency-Key on POST /train,
 and `from_date` not after `to_date` in GET /history's query.
-Negative cases are left alone, and no check is switched off.
+Negative cases are left alone, and no check is switched off. Two kinds of failure are judged
+by the spec's own words instead (`filter_failure`): POST /routes validates each entry on its
+own, so a batch whose only invalid parts are entries is answered 200 with an `error` result
+for each of them, not rejected; and the only route ids a POST /history answer carries are
+those of the routes it `rejected`, so the link schemathesis infers from them to
+GET /history/{route_id} leads to a route that was never stored (404 is right there).
 """
 
 import re
 import uuid
 
+import jsonschema_rs
 import schemathesis
 
 _TIMESTAMP = re.compile(
@@ -185,3 +191,60 @@ def _history_query(case):
 _QUERY_REPAIRS = {
     ("GET", "/history"): _history_query,
 }
+
+
+@schemathesis.hook
+def filter_failure(context, failure, case, response):
+    """Keeps every failure but the two the module's docstring names."""
+    if _rejected_route_not_found(failure):
+        return False
+    return not _entries_answered_one_by_one(failure, case, response)
+
+
+def _rejected_route_not_found(failure):
+    """"Created resource not found" for GET /history/{route_id} after POST /history: the
+    POST's answer names only the routes it did not store (`rejected[].route_id`)."""
+    return (
+        getattr(failure, "created_with", None) == "POST /history"
+        and getattr(failure, "not_available_with", None) == "GET /history/{route_id}"
+    )
+
+
+def _entries_answered_one_by_one(failure, case, response):
+    """"Schema-violating request accepted" on a POST /routes batch whose top level is valid
+    and whose every entry that is not a RouteRequest got an `error` result, as
+    RoutesRequest's description promises. An entry breaking the schema that was routed, or a
+    broken top level accepted, is still a failure."""
+    if "negative_data_rejection" not in getattr(failure, "checks", ()):
+        return False
+    if (case.operation.method.upper(), case.operation.path) != ("POST", "/routes"):
+        return False
+    body = case.body
+    if not isinstance(body, dict) or set(body) != {"routes"}:
+        return False
+    entries = body["routes"]
+    if not isinstance(entries, list) or len(entries) > 500 or response.status_code != 200:
+        return False
+    try:
+        results = response.json()["results"]
+    except (ValueError, KeyError, TypeError):
+        return False
+    if not isinstance(results, list) or len(results) != len(entries):
+        return False
+    validator = _route_request_validator(case.operation.schema.raw_schema)
+    invalid = [i for i, entry in enumerate(entries) if not validator.is_valid(entry)]
+    answered = all(isinstance(results[i], dict) and "error" in results[i] for i in invalid)
+    return bool(invalid) and answered
+
+
+_VALIDATORS = {}
+
+
+def _route_request_validator(spec):
+    """RouteRequest of the loaded spec as a JSON Schema 2020-12 validator, formats checked."""
+    key = id(spec)
+    if key not in _VALIDATORS:
+        schema = {"$ref": "#/components/schemas/RouteRequest", "components": spec["components"]}
+        # jsonschema_rs comes with schemathesis (it validates responses with it).
+        _VALIDATORS[key] = jsonschema_rs.Draft202012Validator(schema, validate_formats=True)
+    return _VALIDATORS[key]

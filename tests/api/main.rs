@@ -21,6 +21,7 @@ mod replicas;
 mod route;
 mod score;
 mod spec;
+mod spec_shape;
 mod tasks;
 mod train;
 mod training_path;
