@@ -12,18 +12,12 @@ started=$(date +%s)
 bash scripts/browser-deps.sh
 
 work=$(mktemp -d)
-server=""
 cleanup() {
-    if [[ -n $server ]]; then kill "$server" 2>/dev/null; wait "$server" 2>/dev/null || true; fi
+    stop_server
     rm -rf "$work"
 }
 trap cleanup EXIT
-port=$(free_port)
-base=http://127.0.0.1:$port
-RUST_LOG=warn "$bin" serve --demo --bind "127.0.0.1:$port" --database-url "sqlite://$work/page.db" \
-    >"$work/server.log" 2>&1 &
-server=$!
-wait_healthy "$base" "$server" "$work/server.log"
+start_server "$bin" "$work" --demo
 # --demo trains before the server is ready: wait for its model.
 for _ in $(seq 300); do
     curl -fsS "$base/readyz" >/dev/null 2>&1 && break

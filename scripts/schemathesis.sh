@@ -17,20 +17,14 @@ if [[ ! -x $venv/bin/schemathesis ]]; then
 fi
 
 work=$(mktemp -d)
-server=""
 cleanup() {
-    if [[ -n $server ]]; then kill "$server" 2>/dev/null; wait "$server" 2>/dev/null || true; fi
+    stop_server
     rm -rf "$work"
 }
 trap cleanup EXIT
-port=$(free_port)
-base=http://127.0.0.1:$port
 # Short solves keep generated requests cheap; the stop and batch limits stay the defaults
 # that openapi.yaml's maxItems state.
-RUST_LOG=warn "$bin" serve --bind "127.0.0.1:$port" --database-url "sqlite://$work/st.db" \
-    --default-time-budget-ms 20 --max-time-budget-ms 100 >"$work/server.log" 2>&1 &
-server=$!
-wait_healthy "$base" "$server" "$work/server.log"
+start_server "$bin" "$work" --default-time-budget-ms 20 --max-time-budget-ms 100
 echo "== a small model from examples/history-request.json"
 small_model "$base"
 curl -fsS "$base/readyz" >/dev/null || { echo "server not ready after training" >&2; exit 1; }

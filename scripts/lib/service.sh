@@ -46,3 +46,25 @@ small_model() {
     wait_job "$1" "$job"
     curl -fsS "$1/train/$job" | jq -c '{status, model_version}'
 }
+
+# start_server BIN WORK [SERVE_FLAGS...]: `BIN serve` on a free loopback port with a fresh
+# SQLite database in WORK, its log in WORK/server.log; sets `base` (its URL) and `server`
+# (its pid) and waits for /healthz. The caller's EXIT trap calls stop_server.
+start_server() {
+    local bin=$1 work=$2 port
+    shift 2
+    port=$(free_port)
+    base=http://127.0.0.1:$port
+    RUST_LOG=warn "$bin" serve --bind "127.0.0.1:$port" --database-url "sqlite://$work/server.db" \
+        "$@" >"$work/server.log" 2>&1 &
+    server=$!
+    wait_healthy "$base" "$server" "$work/server.log"
+}
+
+# stop_server: ends the server start_server started (if it did), pass or fail.
+stop_server() {
+    if [[ -n ${server:-} ]]; then
+        kill "$server" 2>/dev/null
+        wait "$server" 2>/dev/null || true
+    fi
+}
