@@ -170,6 +170,8 @@ class Smoke:
         check(stored.stored + stored.unchanged == len(history["route_data"]), "every route stored")
         first = c(list_history, 200, HistoryPage, limit=2, station="DSY1")
         check(len(first.routes) == 2 and isinstance(first.next_cursor, str), "a first page")
+        second = c(list_history, 200, HistoryPage, limit=2, station="DSY1", cursor=first.next_cursor)
+        check(second.routes[0].route_id > first.routes[-1].route_id, "the next page follows")
         stats = c(history_stats, 200, HistoryStats)
         check(stats.total_routes == len(history["route_data"]), "stats count the routes")
         stored_route = c(get_history_route, 200, HistoryRoute, route_id=first.routes[0].route_id)
