@@ -126,6 +126,8 @@ async fn metrics_and_spec_are_served(backend: Backend) {
     );
     let spec = app.get("/openapi.yaml").await;
     assert_eq!(spec.status, 200);
+    // The media type the spec declares for it (RFC 9512), which generators read as text.
+    assert_eq!(spec.header("content-type"), Some("application/yaml"));
     assert_eq!(spec.text(), include_str!("../../openapi.yaml"));
     app.stop().await;
 }
