@@ -85,6 +85,10 @@ pub struct TrainFlags {
     /// `--alpha` only).
     #[arg(long, default_value = "0.1,1,10", value_parser = parse_alphas)]
     pub validation_alphas: AlphaList,
+    /// The stage-1 epoch counts validation tries (comma-separated; default the core's,
+    /// 3 and 10).
+    #[arg(long, value_delimiter = ',')]
+    pub validation_epochs: Option<Vec<usize>>,
     /// TSP iterations (local-search kicks) per training call.
     #[arg(long, default_value_t = TRAIN_ITERATIONS)]
     pub train_iterations: u64,
@@ -127,6 +131,9 @@ impl TrainFlags {
         let mut defaults = TrainOptions::default();
         if let Some(validation) = &mut defaults.validation {
             validation.alphas = self.validation_alphas.0.clone();
+            if let Some(epochs) = &self.validation_epochs {
+                validation.epochs = epochs.clone();
+            }
         }
         if self.no_validation {
             defaults.validation = None;
