@@ -425,4 +425,26 @@ mod tests {
             ModelError::MissingVersion
         ));
     }
+
+    #[test]
+    fn a_version_2_file_reads_without_references_and_with_the_new_weights_at_zero() {
+        let model = Model::from_history(&history(), ModelParams::default());
+        assert!(!model.stations["DTS1"].references.is_empty());
+        let mut value = serde_json::to_value(&model).unwrap();
+        // What session 5 wrote: no references, three extra weights, no reference count.
+        value["format_version"] = serde_json::json!(2);
+        value["params"]
+            .as_object_mut()
+            .unwrap()
+            .remove("reference_routes");
+        let station = &mut value["stations"]["DTS1"];
+        station.as_object_mut().unwrap().remove("references");
+        station["weights"]["stage1_extra"] = serde_json::json!([0.1, 0.2, 0.3]);
+        let old = Model::from_reader(value.to_string().as_bytes()).unwrap();
+        let s = &old.stations["DTS1"];
+        assert!(s.references.is_empty());
+        assert_eq!(s.weights.stage1_extra[..3], [0.1, 0.2, 0.3]);
+        assert!(s.weights.stage1_extra[3..].iter().all(|&w| w == 0.0));
+        assert_eq!(old.params.reference_routes, DEFAULT_REFERENCES);
+    }
 }
