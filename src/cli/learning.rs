@@ -26,6 +26,11 @@ pub struct DataArgs {
     /// Only these station codes (comma-separated).
     #[arg(long, value_delimiter = ',')]
     pub stations: Option<Vec<String>>,
+    /// Also read package_data.json (plain or .gz) from `--data`: stops' service times and
+    /// time windows, which routing keeps (`soft`, the router's default) where a route has
+    /// them; training does not use them.
+    #[arg(long)]
+    pub package_data: bool,
 }
 
 /// Every training option (defaults: `TrainOptions::default()`).
@@ -225,7 +230,7 @@ pub fn load_split(data: &DataArgs, spec: Option<&SplitSpec>) -> Result<Split, Bo
         &LoadOptions {
             stations: data.stations.clone(),
             travel_times: true,
-            package_data: false,
+            package_data: data.package_data,
         },
     )?;
     if !dataset.issues.is_empty() {
