@@ -228,10 +228,8 @@ impl Trainer<'_> {
             {
                 let (context, costs, start) = prepare(r, &perceptron.current())?;
                 let call_seed = derive_seed(epochs.seed, (epoch * n + step) as u64);
-                let tour = match warm[r].as_deref().filter(|_| self.options.warm_start) {
-                    Some(previous) => self.solve_from(&costs, call_seed, Some(previous))?,
-                    None => self.solve_from(&costs, call_seed, start.as_deref())?,
-                };
+                let previous = warm[r].as_deref().filter(|_| self.options.warm_start);
+                let tour = self.solve_from(&costs, call_seed, previous.or(start.as_deref()))?;
                 let (phi_true, phi_pred, wrong) = features(&context, r, &tour);
                 perceptron.step(wrong, &phi_true, &phi_pred);
                 mistakes += usize::from(wrong);
