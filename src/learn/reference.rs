@@ -3,11 +3,14 @@
 //! route shares with the earlier route of its station whose zone set overlaps most, about
 //! 80% are visited in the same order (`../shared/docs/ZONES.md`). The challenge winner
 //! (Cook, Held, Helsgaun) turned that route into hard precedences; here its order becomes
-//! two stage-1 arc features that the perceptron weighs like the others.
+//! two stage-1 arc features that the perceptron weighs like the others. Measured on the
+//! shared stations (BENCHMARKS.md, "Closer to the driver"): learned, they take the default
+//! from 0.0353 to 0.0343; trusted as near-hard precedences, they lose (0.0379-0.0394),
+//! since the station's transition counts already hold most of what one route says.
 
 use crate::domain::ZoneId;
 use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 /// How many of the most similar routes the reference features average (by default).
 pub const DEFAULT_REFERENCES: usize = 5;
@@ -31,15 +34,16 @@ pub struct ReferenceFeatures {
 }
 
 /// The `k` references whose zone sets overlap most with `zones` (Jaccard index, ties to
-/// the earlier one in `references`), with their index; `exclude` leaves one route out
-/// (the example itself in training). Only references that share a zone are chosen.
+/// the earlier one in `references`: the station model keeps them by route id), each with
+/// its index; `exclude` leaves one route out (the example itself in training). Only
+/// references that share a zone are chosen.
 pub fn most_similar<'r>(
     references: &'r [ReferenceRoute],
     zones: &[ZoneId],
     k: usize,
     exclude: Option<&str>,
 ) -> Vec<(f64, &'r ReferenceRoute)> {
-    let own: std::collections::HashSet<&str> = zones
+    let own: HashSet<&str> = zones
         .iter()
         .map(String::as_str)
         .filter(|z| !is_station_zone(z))
