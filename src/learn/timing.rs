@@ -207,9 +207,14 @@ mod schedule_properties {
                 .collect();
             let expected = recompute(&r, &plan.order);
             prop_assert_eq!(reported.len(), expected.len());
+            // The recomputation adds in absolute Unix seconds (about 1.5e9, where one f64
+            // step is 2.4e-7 s), so each stop's sum rounds by up to that much and the
+            // rounding accumulates along the route: 1e-6 s was too tight (a 24-stop route
+            // differed by 9.5e-7 s); a tenth of a millisecond still catches any rule error.
+            let close = |x: f64, y: f64| (x - y).abs() < 1e-4;
             for (a, b) in reported.iter().zip(&expected) {
-                prop_assert!((a.0 - b.0).abs() < 1e-6 && (a.1 - b.1).abs() < 1e-6
-                    && (a.2 - b.2).abs() < 1e-6 && (a.3 - b.3).abs() < 1e-6, "{:?} vs {:?}", a, b);
+                prop_assert!(close(a.0, b.0) && close(a.1, b.1) && close(a.2, b.2) && close(a.3, b.3),
+                    "{:?} vs {:?}", a, b);
             }
             let late = expected[..expected.len() - 1].iter().filter(|e| e.3 > 0.0).count();
             prop_assert_eq!(plan.schedule.late_stops, late);
