@@ -168,9 +168,7 @@ pub fn parse_instance(text: &str) -> Result<TsplibInstance, TsplibError> {
             _ => return Err(unsupported(*line, "TYPE", value)),
         },
     };
-    let dimension = file
-        .dimension()?
-        .ok_or(TsplibError::MissingField { field: "DIMENSION" })?;
+    let dimension = file.required_dimension()?;
     let edge_weight_type = edge_weight_type(header)?;
     if kind == ProblemKind::Atsp
         && edge_weight_type != EdgeWeightType::Explicit(EdgeWeightFormat::FullMatrix)
@@ -188,13 +186,7 @@ pub fn parse_instance(text: &str) -> Result<TsplibInstance, TsplibError> {
     };
     let costs = match edge_weight_type {
         EdgeWeightType::Explicit(format) => {
-            let lines = file
-                .section(EDGE_WEIGHT_SECTION)
-                .ok_or(TsplibError::MissingSection {
-                    section: EDGE_WEIGHT_SECTION,
-                    edge_weight_type: "EXPLICIT",
-                })?;
-            explicit_matrix(lines, dimension, format)?
+            explicit_matrix(file.edge_weight_lines()?, dimension, format)?
         }
         EdgeWeightType::Euc2d => {
             geometric(coords.as_deref(), "EUC_2D", |a, b| nint(euclidean(a, b)))?
@@ -623,6 +615,21 @@ impl<'a> RawFile<'a> {
             .get("NAME")
             .map(|(_, v)| v.clone())
             .unwrap_or_default()
+    }
+
+    /// DIMENSION, which an instance file must give.
+    fn required_dimension(&self) -> Result<usize, TsplibError> {
+        self.dimension()?
+            .ok_or(TsplibError::MissingField { field: "DIMENSION" })
+    }
+
+    /// The EDGE_WEIGHT_SECTION's lines, which an EXPLICIT instance must have.
+    fn edge_weight_lines(&self) -> Result<&[(usize, &'a str)], TsplibError> {
+        self.section(EDGE_WEIGHT_SECTION)
+            .ok_or(TsplibError::MissingSection {
+                section: EDGE_WEIGHT_SECTION,
+                edge_weight_type: "EXPLICIT",
+            })
     }
 
     fn dimension(&self) -> Result<Option<usize>, TsplibError> {

@@ -9,7 +9,7 @@
 
 use super::{
     explicit_matrix, first_word, node_index, number, read_text, unsupported, EdgeWeightFormat,
-    RawFile, TsplibError, EDGE_WEIGHT_SECTION,
+    RawFile, TsplibError,
 };
 use crate::tsp::{CostMatrix, TimeWindows};
 use std::path::Path;
@@ -40,21 +40,13 @@ pub fn parse_tsptw(text: &str) -> Result<TsptwInstance, TsplibError> {
         }
         Some(_) => {}
     }
-    let n = file
-        .dimension()?
-        .ok_or(TsplibError::MissingField { field: "DIMENSION" })?;
+    let n = file.required_dimension()?;
     if let Some((line, value)) = header.get("EDGE_WEIGHT_FORMAT") {
         if first_word(value) != "FULL_MATRIX" {
             return Err(unsupported(*line, "EDGE_WEIGHT_FORMAT", value));
         }
     }
-    let lines = file
-        .section(EDGE_WEIGHT_SECTION)
-        .ok_or(TsplibError::MissingSection {
-            section: EDGE_WEIGHT_SECTION,
-            edge_weight_type: "EXPLICIT",
-        })?;
-    let costs = explicit_matrix(lines, n, EdgeWeightFormat::FullMatrix)?;
+    let costs = explicit_matrix(file.edge_weight_lines()?, n, EdgeWeightFormat::FullMatrix)?;
     let windows = per_node(&file, TIME_WINDOW_SECTION, n, 2)?;
     let service = match file.section(SERVICE_TIME_SECTION) {
         Some(_) => per_node(&file, SERVICE_TIME_SECTION, n, 1)?,
