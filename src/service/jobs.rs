@@ -323,6 +323,33 @@ fn is_shutting_down(context: &Context) -> bool {
     context.shutting_down.load(Ordering::SeqCst)
 }
 
+/// Registers claimed work (a job to plan or a station's task) under `key`: its live flags,
+/// stopped at once when a shutdown has begun, and the watch that renews its lease; the
+/// running gauge counts it. The caller aborts the watch and decrements the gauge when
+/// the work ends, and removes the live entry when its end is stored.
+fn start_work(
+    context: &Context,
+    key: &str,
+    cancel_requested: bool,
+    lease: Lease,
+) -> (Arc<LiveWork>, tokio::task::JoinHandle<()>) {
+    let live = Arc::new(LiveWork::new(cancel_requested));
+    lock(&context.live).insert(key.to_owned(), live.clone());
+    // Checked after the insert: a shutdown that began meanwhile either sees this work in
+    // the map or is seen here, and the work goes straight back to the queue.
+    if is_shutting_down(context) {
+        live.stop.store(true, Ordering::SeqCst);
+    }
+    let watch = context.runtime.spawn(watch(
+        context.store.clone(),
+        lease,
+        live.clone(),
+        context.leases.clone(),
+    ));
+    metrics::gauge!(super::telemetry::TRAINING_JOBS_RUNNING).increment(1.0);
+    (live, watch)
+}
+
 /// Recovers the work of replicas that are gone, then claims the first queued task of the
 /// oldest job, else the oldest queued job to plan, that no other replica (or thread)
 /// claims first. `None` when there is none, when shutting down, or when the store cannot

@@ -4,7 +4,7 @@
 //! ends the job as the single-thread jobs did: cancelled, back in the queue, or nothing.
 
 use super::publish::{JobPlan, PLAN_VERSION};
-use super::{lock, watch, Context, Lease, LiveWork, Throttle};
+use super::{lock, Context, Lease, LiveWork, Throttle};
 use crate::service::dto::ProgressDto;
 use crate::service::engine::{EngineError, PhaseProgress};
 use crate::service::job_spec::TrainJobSpec;
@@ -13,7 +13,7 @@ use crate::service::store::{JobClaim, JobEnd, JobStatus, NewTask, StoreError, IN
 use crate::service::telemetry::{TRAINING_JOBS_FINISHED, TRAINING_JOBS_RUNNING};
 use crate::service::training::plan_stations;
 use std::sync::atomic::Ordering;
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 
 const LOADING: &str = "loading history";
 const READING: &str = "reading routes";
@@ -32,20 +32,8 @@ pub(super) fn run(context: &Context, claim: &JobClaim) -> Result<(), StoreError>
     let Some(row) = rt.block_on(store.get_job(id))? else {
         return Ok(());
     };
-    let live = Arc::new(LiveWork::new(row.cancel_requested));
-    lock(&context.live).insert(id.to_owned(), live.clone());
-    // Checked after the insert: a shutdown that began meanwhile either sees this job in
-    // the map or is seen here, and the job goes straight back to the queue.
-    if super::is_shutting_down(context) {
-        live.stop.store(true, Ordering::SeqCst);
-    }
-    let watch = rt.spawn(watch(
-        store.clone(),
-        Lease::Job(claim.clone()),
-        live.clone(),
-        context.leases.clone(),
-    ));
-    metrics::gauge!(TRAINING_JOBS_RUNNING).increment(1.0);
+    let (live, watch) =
+        super::start_work(context, id, row.cancel_requested, Lease::Job(claim.clone()));
     tracing::info!(job_id = %id, attempt = claim.attempt, "training job started: planning its stations");
     let reporter = Reporter::new(context, claim, &live);
     let outcome = plan(context, &row.request, &reporter);

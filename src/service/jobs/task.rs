@@ -7,7 +7,7 @@
 //! stored results, and the task itself is claimed again once its lease runs out.
 
 use super::publish::{publication, JobPlan, TaskResult};
-use super::{lock, task_key, watch, Context, Lease, LiveWork, Throttle};
+use super::{lock, task_key, Context, Lease, LiveWork, Throttle};
 use crate::domain::HistoricalRoute;
 use crate::learn::{assemble_model, ModelParams};
 use crate::service::engine::{EngineError, Model, PhaseProgress};
@@ -24,7 +24,7 @@ use crate::service::telemetry::{
 use crate::service::time::now_ms;
 use crate::service::training::{train_station_part, StationPart};
 use std::sync::atomic::Ordering;
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 use std::time::Instant;
 
 const LOADING: &str = "loading history";
@@ -37,18 +37,12 @@ pub(super) fn run(context: &Context, claim: &TaskClaim) -> Result<(), StoreError
         return Ok(());
     };
     let key = task_key(&claim.job_id, &claim.station);
-    let live = Arc::new(LiveWork::new(job.cancel_requested));
-    lock(&context.live).insert(key.clone(), live.clone());
-    if super::is_shutting_down(context) {
-        live.stop.store(true, Ordering::SeqCst);
-    }
-    let watch = rt.spawn(watch(
-        store.clone(),
+    let (live, watch) = super::start_work(
+        context,
+        &key,
+        job.cancel_requested,
         Lease::Task(claim.clone()),
-        live.clone(),
-        context.leases.clone(),
-    ));
-    metrics::gauge!(TRAINING_JOBS_RUNNING).increment(1.0);
+    );
     tracing::info!(job_id = %claim.job_id, station = %claim.station, attempt = claim.attempt, "training task started");
     let reporter = Reporter::new(context, claim, &live);
     let outcome = train(context, &job, claim, &reporter);
