@@ -12,10 +12,13 @@ backend_tests!(a_job_on_one_replica_is_shown_and_cancelled_on_another);
 async fn a_job_on_one_replica_is_shown_and_cancelled_on_another(backend: Backend) {
     let db = TestDb::new(backend).await;
     let a = ServerProcess::start(&db.url);
-    // B never sweeps for queued jobs (it is woken only for jobs posted to it), so the job
-    // posted to A runs on A, as this test needs.
+    // B never sweeps for queued work and does not listen for A's notifications (on
+    // PostgreSQL a notice of new tasks would wake B's thread, which could then claim the
+    // station's task before A's: a CI run saw that), so the job posted to A runs on A, as
+    // this test needs.
     let mut config = test_config(&db.url);
     config.job_leases.sweep_every = Duration::from_secs(3_600);
+    config.model_sync.notifications = false;
     let b = spawn_with(config, Arc::new(TestEngine::default())).await;
     let path = a.post_long_job().await;
 
