@@ -798,7 +798,9 @@ components:
         warnings:
           type: array
           description: >-
-            Anything the caller should know: capped budgets, zones never seen, and one
+            Anything the caller should know: capped budgets, a station the model has
+            not seen (its zones are then ordered from distances and zone ids with the
+            weights pooled over the model's stations), zones never seen, and one
             warning per late stop (the first 10 in route order, then one with the count
             of the rest).
           items: {type: string}

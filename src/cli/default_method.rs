@@ -85,6 +85,7 @@ pub struct DefaultOnly<'a> {
 
 /// One test route's scores under the default method.
 struct Row {
+    route_id: String,
     station: String,
     stop: f64,
     zone: f64,
@@ -124,6 +125,7 @@ impl DefaultOnly<'_> {
                 };
                 let plan = router.route(&h.route.instance, &given, None)?;
                 Ok(Row {
+                    route_id: h.route.instance.route_id.clone(),
                     station: h.route.instance.station.code.clone(),
                     stop,
                     zone,
@@ -193,6 +195,11 @@ impl DefaultOnly<'_> {
             let mut doc = Value::Object(doc);
             doc["train_seconds"] = json!(train_seconds);
             doc["split"] = json!(self.split);
+            // Per route, so that two runs can be compared route by route.
+            doc["per_route"] = rows
+                .iter()
+                .map(|r| json!({"route_id": r.route_id, "station": r.station, "stop": r.stop, "zone": r.zone, "true_zone_order": r.given}))
+                .collect();
             std::fs::write(path, serde_json::to_string_pretty(&doc)?)
                 .map_err(|e| format!("{}: {e}", path.display()))?;
         }

@@ -5,7 +5,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use routelore::data::{load_dataset, LoadOptions};
 use routelore::domain::{HistoricalRoute, Quality};
-use routelore::learn::reference::DEFAULT_REFERENCES;
+use routelore::learn::reference::{ReferenceWeighting, DEFAULT_REFERENCES};
 use routelore::learn::stage1::{EXTRA_FEATURES, EXTRA_FEATURE_NAMES};
 use routelore::learn::{
     assemble_model, planned_totals, routes_by_station, split_routes, train_station, Backoff,
@@ -60,6 +60,11 @@ pub struct TrainFlags {
     /// reference features average.
     #[arg(long, default_value_t = DEFAULT_REFERENCES)]
     pub reference_routes: usize,
+    /// How the reference features mix those routes: `confidence` (each by its share of
+    /// their overlap, times the largest overlap, so routes without a close past route get
+    /// weak reference features) or `share` (the share alone, as models before it).
+    #[arg(long, default_value = "confidence")]
+    pub reference_weighting: ReferenceWeighting,
     /// Weight of each label's routes in the zone counts, e.g. `High=1,Medium=1,Low=0`
     /// (0 excludes a label; unlisted labels keep 1).
     #[arg(long, value_parser = parse_label_weights)]
@@ -111,6 +116,7 @@ impl TrainFlags {
             params.zone_model.labels = labels;
         }
         params.reference_routes = self.reference_routes;
+        params.reference_weighting = self.reference_weighting;
         params
     }
 

@@ -4,13 +4,21 @@
 //! its routes (chronological, default 0.8) and routes its last routes with the weights
 //! pooled over the others ([`Model::pooled_station`]). Beside it, in the same run, the
 //! same station trained on its own first F (the chronological protocol), so the two
-//! columns compare as a ratio.
+//! columns compare as a ratio. Two more columns route the same test routes as a station
+//! with no history at all: with the pooled weights on the features that need none
+//! (distances, zone ids; what the router does for a station its model has not seen), and
+//! by zone distance alone (what it did before).
 
 use super::default_method::score_default;
 use super::learning::{load_split, progress_bar, train_stations, training_calls, TrainFlags};
+use rayon::prelude::*;
 use routelore::domain::HistoricalRoute;
 use routelore::learn::stage1::EXTRA_FEATURE_NAMES;
-use routelore::learn::{routes_by_station, split_routes, HeldOutRoute, SolveBudget, SplitSpec};
+use routelore::learn::{
+    routes_by_station, split_routes, HeldOutRoute, Model, RouteOptions, Router, SolveBudget,
+    SplitSpec, ZoneMethod,
+};
+use routelore::tsp::DefaultSolver;
 use serde_json::{json, Map, Value};
 use std::error::Error;
 use std::path::Path;
@@ -22,6 +30,9 @@ struct Row {
     routes: usize,
     pooled: (f64, f64),
     own: (f64, f64),
+    /// No history: pooled weights on distances and zone ids, then zone distance alone.
+    unseen: (f64, f64),
+    by_distance: (f64, f64),
 }
 
 pub fn run(
@@ -64,6 +75,8 @@ pub fn run(
         let mut pooled = train_stations(&others, params, &options, &bar)?;
         let own = train_stations(&split.train, params, &options, &bar)?;
         bar.finish_and_clear();
+        let unseen = score_default(&pooled, &split.test, budget);
+        let by_distance = score_distance(&pooled, &split.test, budget);
         let history: Vec<&HistoricalRoute> = split.train.iter().collect();
         let station = pooled.pooled_station(&history);
         pooled.stations.insert(code.clone(), station);
@@ -87,6 +100,8 @@ pub fn run(
             routes: p.routes,
             pooled: (p.stop_score, p.zone_score),
             own: (o.stop_score, o.zone_score),
+            unseen: (unseen.stop_score, unseen.zone_score),
+            by_distance,
         });
     }
     print_rows(&rows, fraction);
@@ -101,7 +116,9 @@ pub fn run(
                     (
                         r.code.clone(),
                         json!({"routes": r.routes, "pooled_stop": r.pooled.0, "pooled_zone": r.pooled.1,
-                               "own_stop": r.own.0, "own_zone": r.own.1}),
+                               "own_stop": r.own.0, "own_zone": r.own.1,
+                               "no_history_stop": r.unseen.0, "no_history_zone": r.unseen.1,
+                               "by_distance_stop": r.by_distance.0, "by_distance_zone": r.by_distance.1}),
                     )
                 })
                 .collect::<Map<String, Value>>(),
@@ -114,23 +131,65 @@ pub fn run(
 
 fn print_rows(rows: &[Row], fraction: f64) {
     println!("\n### leave-station-out (held-out station: counts and references from its first {fraction}, scored on the rest)\n");
-    println!("| held-out station | test routes | stop, pooled weights | stop, own weights | zone, pooled | zone, own |");
-    println!("| --- | --- | --- | --- | --- | --- |");
+    println!("| held-out station | test routes | stop, pooled weights | stop, own weights | zone, pooled | zone, own | stop, no history: pooled | stop, no history: by distance | zone, no history: pooled / by distance |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
     let n: usize = rows.iter().map(|r| r.routes).sum();
     let weighted = |f: fn(&Row) -> f64| {
         rows.iter().map(|r| f(r) * r.routes as f64).sum::<f64>() / n.max(1) as f64
     };
     for r in rows {
         println!(
-            "| {} | {} | {:.4} | {:.4} | {:.4} | {:.4} |",
-            r.code, r.routes, r.pooled.0, r.own.0, r.pooled.1, r.own.1
+            "| {} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} / {:.4} |",
+            r.code,
+            r.routes,
+            r.pooled.0,
+            r.own.0,
+            r.pooled.1,
+            r.own.1,
+            r.unseen.0,
+            r.by_distance.0,
+            r.unseen.1,
+            r.by_distance.1
         );
     }
     println!(
-        "| all | {n} | {:.4} | {:.4} | {:.4} | {:.4} |",
+        "| all | {n} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} / {:.4} |",
         weighted(|r| r.pooled.0),
         weighted(|r| r.own.0),
         weighted(|r| r.pooled.1),
-        weighted(|r| r.own.1)
+        weighted(|r| r.own.1),
+        weighted(|r| r.unseen.0),
+        weighted(|r| r.by_distance.0),
+        weighted(|r| r.unseen.1),
+        weighted(|r| r.by_distance.1)
     );
+}
+
+/// (stop, zone) score means of `test` routed as a station with no history by zone distance
+/// (stage 1 `distance`, stage 2 the model's fallback weights): the router's answer for an
+/// unseen station before it borrowed the pooled weights.
+fn score_distance(model: &Model, test: &[HistoricalRoute], budget: SolveBudget) -> (f64, f64) {
+    let solver = DefaultSolver::default();
+    let router = Router::new(model, &solver);
+    let options = RouteOptions {
+        budget,
+        zones: ZoneMethod::Distance,
+        ..RouteOptions::default()
+    };
+    let scores: Vec<(f64, f64)> = test
+        .par_iter()
+        .filter_map(|route| {
+            let held = HeldOutRoute::new(route)?;
+            let plan = router.route(&route.instance, &options, None).ok()?;
+            Some((
+                held.stop_score(&plan.order),
+                held.zone_score(&plan.zone_order),
+            ))
+        })
+        .collect();
+    let n = scores.len().max(1) as f64;
+    (
+        scores.iter().map(|s| s.0).sum::<f64>() / n,
+        scores.iter().map(|s| s.1).sum::<f64>() / n,
+    )
 }

@@ -3,7 +3,7 @@
 
 use super::instance::InstanceZones;
 use super::model::StationModel;
-use super::reference::reference_features;
+use super::reference::{reference_features, ReferenceParams};
 use super::stage1::{zone_id_indicators, ZoneFeatures};
 use super::zone_model::{RouteTransitions, ZoneModelParams};
 use crate::domain::RouteInstance;
@@ -15,20 +15,33 @@ pub(crate) struct LeftOut<'a> {
     pub(crate) route_id: &'a str,
 }
 
-/// Stage 1's inputs for an instance with the zone-model parameters `params`, averaging
-/// the `references` most similar driven routes; `left_out` removes a route's own counts
-/// and reference (leave-one-out). Without a station: distances only.
+/// Stage 1's inputs for an instance with the zone-model parameters `params`, mixing the
+/// most similar driven routes as `references` says; `left_out` removes a route's own counts
+/// and reference (leave-one-out). Without a station, the features that need no history:
+/// distances and the zone-id indicators (`log p` and the other history features are 0:
+/// with no counts `p` is uniform, a constant per row that no tour can change).
 pub(crate) fn zone_features(
     params: &ZoneModelParams,
-    references: usize,
+    references: ReferenceParams,
     instance: &RouteInstance,
     zones: &InstanceZones,
     station: Option<&StationModel>,
     left_out: Option<&LeftOut>,
 ) -> ZoneFeatures {
     let m = zones.len();
+    let [same_parent, neighbour, same_super, adjacent_super] = zone_id_indicators(zones.names());
+    let none = || vec![0.0; m * m];
+    let distances = zones.distances(instance);
     let Some(s) = station else {
-        return ZoneFeatures::new(m, zones.distances(instance), vec![0.0; m * m]);
+        return ZoneFeatures::new(m, distances, none()).with_extra([
+            none(),
+            same_parent,
+            neighbour,
+            same_super,
+            adjacent_super,
+            none(),
+            none(),
+        ]);
     };
     let exclude = left_out.map(|l| &l.transitions);
     let log_p = s
@@ -37,14 +50,13 @@ pub(crate) fn zone_features(
     let parent_p = s
         .zone_model
         .level_log_probabilities(zones.names(), 1, params, exclude);
-    let [same_parent, neighbour, same_super, adjacent_super] = zone_id_indicators(zones.names());
     let reference = reference_features(
         &s.references,
         zones.names(),
         references,
         left_out.map(|l| l.route_id),
     );
-    ZoneFeatures::new(m, zones.distances(instance), log_p).with_extra([
+    ZoneFeatures::new(m, distances, log_p).with_extra([
         parent_p,
         same_parent,
         neighbour,

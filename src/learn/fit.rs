@@ -85,7 +85,7 @@ impl Trainer<'_> {
         });
         let features = zone_features(
             params,
-            self.params.reference_routes,
+            self.params.references(),
             &route.instance,
             &zones,
             Some(station),

@@ -3,7 +3,7 @@
 
 use super::instance::{InstanceZones, DEFAULT_SPEED_MPS};
 use super::options::{Stage1Setting, Stage2Setting, TrainOptions};
-use super::reference::{ReferenceRoute, DEFAULT_REFERENCES};
+use super::reference::{ReferenceParams, ReferenceRoute, ReferenceWeighting, DEFAULT_REFERENCES};
 use super::stage1::{EXTRA_FEATURES, STAGE1_FEATURES};
 use super::weights::Weights;
 use super::zone_model::{LabelWeights, ZoneModel, ZoneModelParams};
@@ -51,10 +51,28 @@ pub struct ModelParams {
     /// average ([`super::reference`]).
     #[serde(default = "default_reference_routes")]
     pub reference_routes: usize,
+    /// How the reference features mix their routes. A model file without it was written
+    /// before `confidence` and learned its weights with `share`, which it keeps.
+    #[serde(default = "share_weighting")]
+    pub reference_weighting: ReferenceWeighting,
 }
 
 fn default_reference_routes() -> usize {
     DEFAULT_REFERENCES
+}
+
+fn share_weighting() -> ReferenceWeighting {
+    ReferenceWeighting::Share
+}
+
+impl ModelParams {
+    /// The reference features' parameters.
+    pub fn references(&self) -> ReferenceParams {
+        ReferenceParams {
+            count: self.reference_routes,
+            weighting: self.reference_weighting,
+        }
+    }
 }
 
 impl Default for ModelParams {
@@ -63,6 +81,7 @@ impl Default for ModelParams {
             zone_model: ZoneModelParams::default(),
             speed_mps: DEFAULT_SPEED_MPS,
             reference_routes: DEFAULT_REFERENCES,
+            reference_weighting: ReferenceWeighting::Confidence,
         }
     }
 }
@@ -277,6 +296,18 @@ impl Model {
         self.fallback = mean;
     }
 
+    /// The stage-1 weights for a station with no history at all: the pooled directions
+    /// (the fallback) of a trained model, used on the features that need no history
+    /// (distances, zone-id indicators). `None` for a model that trained no station (counts
+    /// only, or empty): there stage 1 orders an unseen station's zones by distance.
+    /// Measured with `evaluate --split leave-station-out` (BENCHMARKS.md, "A station with
+    /// no history"): 0.0451 against 0.0597 by distance.
+    pub fn pooled_stage1(&self) -> Option<[f64; STAGE1_FEATURES]> {
+        let w = self.fallback.stage1_all();
+        let trained = self.train_options.is_some() && !self.stations.is_empty();
+        (trained && w.iter().any(|&v| v > 0.0)).then_some(w)
+    }
+
     /// A station the model has not trained, from its own routes: their counts and
     /// reference routes, with the weights pooled over the trained stations (the fallback,
     /// their route-weighted mean) and the pseudo-count most of their routes were learned
@@ -437,6 +468,10 @@ mod tests {
             .as_object_mut()
             .unwrap()
             .remove("reference_routes");
+        value["params"]
+            .as_object_mut()
+            .unwrap()
+            .remove("reference_weighting");
         let station = &mut value["stations"]["DTS1"];
         station.as_object_mut().unwrap().remove("references");
         station["weights"]["stage1_extra"] = serde_json::json!([0.1, 0.2, 0.3]);
@@ -446,5 +481,26 @@ mod tests {
         assert_eq!(s.weights.stage1_extra[..3], [0.1, 0.2, 0.3]);
         assert!(s.weights.stage1_extra[3..].iter().all(|&w| w == 0.0));
         assert_eq!(old.params.reference_routes, DEFAULT_REFERENCES);
+        assert_eq!(old.params.reference_weighting, ReferenceWeighting::Share);
+    }
+
+    #[test]
+    fn a_file_without_a_reference_weighting_keeps_the_one_its_weights_were_learned_with() {
+        let model = Model::from_history(&history(), ModelParams::default());
+        assert_eq!(
+            model.params.reference_weighting,
+            ReferenceWeighting::Confidence
+        );
+        let mut value = serde_json::to_value(&model).unwrap();
+        assert_eq!(value["params"]["reference_weighting"], "confidence");
+        let again = Model::from_reader(value.to_string().as_bytes()).unwrap();
+        assert_eq!(again.params, model.params);
+        // What session 6 wrote (format 3): the field did not exist; `share` was the rule.
+        value["params"]
+            .as_object_mut()
+            .unwrap()
+            .remove("reference_weighting");
+        let old = Model::from_reader(value.to_string().as_bytes()).unwrap();
+        assert_eq!(old.params.reference_weighting, ReferenceWeighting::Share);
     }
 }

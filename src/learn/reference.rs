@@ -15,6 +15,44 @@ use std::collections::{HashMap, HashSet};
 /// How many of the most similar routes the reference features average (by default).
 pub const DEFAULT_REFERENCES: usize = 5;
 
+/// How the chosen references' orders are mixed into the two features.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReferenceWeighting {
+    /// Each reference by its share of the chosen references' total overlap: the features
+    /// are as strong for a route whose best past route shares a tenth of its zones as for
+    /// one that shares them all (the models written before `confidence`).
+    Share,
+    /// The share times the largest overlap (Jaccard index) among the chosen: a route whose
+    /// past routes are alike gets strong reference features, one with no close past route
+    /// weak ones, so the single learned weight means "trust the references as far as they
+    /// resemble this route". Measured on the shared stations (BENCHMARKS.md, "Reference
+    /// confidence"): better than `share` on all four protocols, by 0.0002-0.0005.
+    Confidence,
+}
+
+impl std::str::FromStr for ReferenceWeighting {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "share" => Ok(ReferenceWeighting::Share),
+            "confidence" => Ok(ReferenceWeighting::Confidence),
+            other => Err(format!(
+                "unknown reference weighting `{other}` (share, confidence)"
+            )),
+        }
+    }
+}
+
+/// Which references the features use and how they are mixed (a model's parameters).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReferenceParams {
+    /// How many of the most similar routes.
+    pub count: usize,
+    pub weighting: ReferenceWeighting,
+}
+
 /// One driven route's zone order (first visits, the station's zone node left out).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReferenceRoute {
@@ -23,7 +61,8 @@ pub struct ReferenceRoute {
 }
 
 /// The reference features of one instance (m x m each, local zone ids, station = 0),
-/// each a similarity-weighted mean over the chosen references:
+/// each a similarity-weighted mean over the chosen references (scaled by the largest
+/// similarity with [`ReferenceWeighting::Confidence`]):
 /// - `next[a][b]`: b directly follows a in the reference's zone order restricted to the
 ///   instance's zones (the station first and last, so its arcs count too);
 /// - `before[a][b]`: a comes before b in the reference (both zones, the station excluded).
@@ -71,17 +110,22 @@ pub fn most_similar<'r>(
 pub fn reference_features(
     references: &[ReferenceRoute],
     zones: &[ZoneId],
-    k: usize,
+    params: ReferenceParams,
     exclude: Option<&str>,
 ) -> ReferenceFeatures {
     let m = zones.len();
     let mut next = vec![0.0; m * m];
     let mut before = vec![0.0; m * m];
-    let chosen = most_similar(references, zones, k, exclude);
+    let chosen = most_similar(references, zones, params.count, exclude);
     let total: f64 = chosen.iter().map(|(s, _)| s).sum();
     if total <= 0.0 {
         return ReferenceFeatures { next, before };
     }
+    // `most_similar` sorts by overlap: the first is the largest.
+    let scale = match params.weighting {
+        ReferenceWeighting::Share => 1.0,
+        ReferenceWeighting::Confidence => chosen.first().map_or(0.0, |(s, _)| *s),
+    };
     let local: HashMap<&str, usize> = zones
         .iter()
         .enumerate()
@@ -89,7 +133,7 @@ pub fn reference_features(
         .map(|(i, z)| (z.as_str(), i))
         .collect();
     for (similarity, reference) in chosen {
-        let share = similarity / total;
+        let share = scale * similarity / total;
         let mut order: Vec<usize> = Vec::with_capacity(reference.zones.len());
         for z in &reference.zones {
             if let Some(&i) = local.get(z.as_str()) {
@@ -123,6 +167,13 @@ mod tests {
 
     fn ids(z: &[&str]) -> Vec<ZoneId> {
         z.iter().map(|s| s.to_string()).collect()
+    }
+
+    fn share(count: usize) -> ReferenceParams {
+        ReferenceParams {
+            count,
+            weighting: ReferenceWeighting::Share,
+        }
     }
 
     fn reference(id: &str, z: &[&str]) -> ReferenceRoute {
@@ -160,7 +211,7 @@ mod tests {
         // One reference visits B, (Q, not in the instance), A, C.
         let refs = vec![reference("r", &["B-1.1B", "Q-1.1A", "A-1.1A", "C-1.1C"])];
         let zones = ids(&["station:X", "A-1.1A", "B-1.1B", "C-1.1C"]);
-        let f = reference_features(&refs, &zones, 5, None);
+        let f = reference_features(&refs, &zones, share(5), None);
         let m = 4;
         let at = |v: &[f64], a: usize, b: usize| v[a * m + b];
         // Projected order: station, B(2), A(1), C(3), station.
@@ -184,15 +235,57 @@ mod tests {
         ];
         let zones = ids(&["station:X", "A-1.1A", "B-1.1B"]);
         // r1: Jaccard 1, r2: 2/3; shares 0.6 and 0.4.
-        let f = reference_features(&refs, &zones, 5, None);
+        let f = reference_features(&refs, &zones, share(5), None);
         let m = 3;
         assert!((f.next[m + 2] - 0.6).abs() < 1e-12);
         assert!((f.next[2 * m + 1] - 0.4).abs() < 1e-12);
         assert!((f.before[m + 2] - 0.6).abs() < 1e-12);
-        let one = reference_features(&refs, &zones, 1, None);
+        let one = reference_features(&refs, &zones, share(1), None);
         assert_eq!(one.next[m + 2], 1.0);
         assert_eq!(one.next[2 * m + 1], 0.0);
-        let none = reference_features(&[], &zones, 5, None);
+        let none = reference_features(&[], &zones, share(5), None);
         assert!(none.next.iter().chain(&none.before).all(|&v| v == 0.0));
+    }
+
+    #[test]
+    fn confidence_scales_the_features_by_the_largest_overlap() {
+        let refs = vec![
+            reference("r1", &["A-1.1A", "B-1.1B", "D-1.1D", "E-1.1E"]),
+            reference(
+                "r2",
+                &["B-1.1B", "A-1.1A", "C-1.1C", "D-1.1D", "E-1.1E", "F-1.1F"],
+            ),
+        ];
+        let zones = ids(&["station:X", "A-1.1A", "B-1.1B"]);
+        let confidence = |count| ReferenceParams {
+            count,
+            weighting: ReferenceWeighting::Confidence,
+        };
+        // r1: 2 shared of 4 (0.5), r2: 2 of 6 (1/3); shares 0.6 and 0.4, times 0.5.
+        let f = reference_features(&refs, &zones, confidence(5), None);
+        let m = 3;
+        assert!((f.next[m + 2] - 0.3).abs() < 1e-12);
+        assert!((f.next[2 * m + 1] - 0.2).abs() < 1e-12);
+        assert!((f.before[m + 2] - 0.3).abs() < 1e-12);
+        // The station arcs too: r1 leaves to A, r2 to B.
+        assert!((f.next[1] - 0.3).abs() < 1e-12);
+        assert!((f.next[2] - 0.2).abs() < 1e-12);
+        // A route whose references cover it exactly keeps `share`'s values.
+        let same = reference_features(
+            &refs[..1],
+            &ids(&["station:X", "A-1.1A", "B-1.1B", "D-1.1D", "E-1.1E"]),
+            confidence(5),
+            None,
+        );
+        let plain = reference_features(
+            &refs[..1],
+            &ids(&["station:X", "A-1.1A", "B-1.1B", "D-1.1D", "E-1.1E"]),
+            share(5),
+            None,
+        );
+        assert_eq!(same, plain);
+        assert_eq!("confidence".parse(), Ok(ReferenceWeighting::Confidence));
+        assert_eq!("share".parse(), Ok(ReferenceWeighting::Share));
+        assert!("mean".parse::<ReferenceWeighting>().is_err());
     }
 }

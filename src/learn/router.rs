@@ -105,8 +105,9 @@ pub enum RouteWarning {
     ZonelessStops { stops: Vec<String> },
     /// No stop has a zone: all are in one zone, stage 1 is trivial.
     NoZones,
-    /// The model has no history for this station: stage 1 used distance, stage 2 the
-    /// fallback weights.
+    /// The model has no history for this station: stage 1 used the weights pooled over the
+    /// model's stations on the features that need no history (distances, zone ids), or
+    /// distance alone when the model trained no station; stage 2 the fallback weights.
     UnseenStation { station: String },
     /// Zones no training route of the station visited (their transitions are estimated
     /// from the pseudo-count, or the hierarchy with backoff).
@@ -140,7 +141,7 @@ impl std::fmt::Display for RouteWarning {
             RouteWarning::NoZones => write!(f, "no stop has a zone; zone order not used"),
             RouteWarning::UnseenStation { station } => write!(
                 f,
-                "station `{station}` is not in the model: zone order by distance, fallback weights"
+                "station `{station}` is not in the model: zone order from distances and zone ids with the pooled weights, fallback weights"
             ),
             RouteWarning::UnseenZones { zones } => write!(
                 f,
@@ -293,11 +294,15 @@ impl<'a> Router<'a> {
         }
         let weights = match (&options.zones, station) {
             (ZoneMethod::Distance, _) => None,
-            (_, None) => {
+            (method, None) => {
                 warnings.push(RouteWarning::UnseenStation {
                     station: instance.station.code.clone(),
                 });
-                None
+                // Only the learned method borrows: the fixed-weight ones need counts.
+                match method {
+                    ZoneMethod::Sop => self.model.pooled_stage1(),
+                    _ => None,
+                }
             }
             (method, Some(s)) => {
                 let unseen = s.zone_model.unseen_zones(zones.names());
@@ -323,7 +328,7 @@ impl<'a> Router<'a> {
             (ZoneMethod::Sop, Some(s)) => s.zone_params(&base),
             _ => base,
         };
-        let references = self.model.params.reference_routes;
+        let references = self.model.params.references();
         let features = zone_features(&params, references, instance, zones, station, None);
         let costs = match weights {
             Some(w) => features.costs_all(&w)?,
@@ -474,6 +479,7 @@ fn given_zone_tour(
 mod tests {
     use super::*;
     use crate::learn::model::{driven_zone_cycle, ModelParams};
+    use crate::learn::stage1::STAGE1_FEATURES;
     use crate::learn::stage2::PAPER_PENALTIES;
     use crate::learn::testutil::{history, route, BruteForce, DRIVEN_ZONES, ZONES};
 
@@ -602,6 +608,86 @@ mod tests {
                 if missing.len() == 3 && unknown == &["Z-9"]
         ));
         assert_eq!(p.zone_order[1], "A-1.2B");
+    }
+
+    /// A station no model has seen and four zones on the corners of a 1 km square east of
+    /// it, super-zones `A-1` and `B-1` alternating round the square (two stops each): the
+    /// shortest zone tour goes round it, A, B, A, B.
+    fn unseen_station_route() -> RouteInstance {
+        let (lat, lng) = (47.0, -122.0);
+        let (km_lat, km_lng) = (0.008983, 0.013170);
+        let station = crate::domain::Station::new("S", "DNEW", lat + 0.5 * km_lat, lng).unwrap();
+        let zones = [
+            ("A-1.1A", 1.0, 0.0),
+            ("B-1.1A", 2.0, 0.0),
+            ("A-1.2A", 2.0, 1.0),
+            ("B-1.2A", 1.0, 1.0),
+        ];
+        let stops = zones
+            .iter()
+            .enumerate()
+            .flat_map(|(k, &(zone, x, y))| {
+                (0..2).map(move |j| {
+                    let at = (lat + y * km_lat, lng + (x + 0.02 * j as f64) * km_lng);
+                    crate::domain::Stop::new(format!("s{k}{j}"), at.0, at.1, Some(zone.into()))
+                        .unwrap()
+                })
+            })
+            .collect();
+        RouteInstance::new("new", station, stops, None).unwrap()
+    }
+
+    #[test]
+    fn an_unseen_station_borrows_the_pooled_weights_on_the_zone_id_features() {
+        let instance = unseen_station_route();
+        let sop = RouteOptions::default();
+        let route = |model: &Model| {
+            Router::new(model, &BruteForce)
+                .route(&instance, &sop, None)
+                .unwrap()
+        };
+        let names = |p: &RoutePlan| p.zone_order[1..].to_vec();
+        // A counts-only model trained no weights: by distance, along the line.
+        let counts = Model::from_history(&history(), ModelParams::default());
+        assert_eq!(counts.pooled_stage1(), None);
+        let by_distance = route(&counts);
+        let supers = |p: &RoutePlan| -> Vec<String> {
+            names(p).iter().map(|z| z[..3].to_string()).collect()
+        };
+        let alternating = supers(&by_distance);
+        assert!(
+            alternating.windows(2).all(|w| w[0] != w[1]),
+            "{alternating:?}"
+        );
+        assert_eq!(
+            by_distance.warnings,
+            [RouteWarning::UnseenStation {
+                station: "DNEW".into()
+            }]
+        );
+        // A trained model whose stations learned to keep super-zones together: the new
+        // station's zone order does too, with no history of its own.
+        let mut trained = counts.clone();
+        trained.train_options = Some(crate::learn::TrainOptions::default());
+        let mut w = [0.0; STAGE1_FEATURES];
+        w[0] = 1.0;
+        w[2 + 3] = 10.0; // same_super
+        trained.fallback.set_stage1_all(w);
+        assert_eq!(trained.pooled_stage1(), Some(w));
+        let pooled = route(&trained);
+        let together = supers(&pooled);
+        assert_eq!(together[0], together[1], "{together:?}");
+        assert_eq!(together[2], together[3], "{together:?}");
+        assert_eq!(pooled.warnings, by_distance.warnings);
+        // The fixed-weight methods need counts: still by distance.
+        let markov = RouteOptions {
+            zones: ZoneMethod::Markov,
+            ..RouteOptions::default()
+        };
+        let p = Router::new(&trained, &BruteForce)
+            .route(&instance, &markov, None)
+            .unwrap();
+        assert_eq!(names(&p), names(&by_distance));
     }
 
     #[test]

@@ -87,7 +87,7 @@ fn the_perceptron_moves_towards_the_markov_weight_when_distance_misleads() {
     let params = station.zone_params(&m.params.zone_model);
     let f = zone_features(
         &params,
-        m.params.reference_routes,
+        m.params.references(),
         &routes[1].instance,
         &ex_zones,
         Some(station),
