@@ -3,7 +3,10 @@
 
 use super::instance::{InstanceZones, DEFAULT_SPEED_MPS};
 use super::options::{Stage1Setting, Stage2Setting, TrainOptions};
-use super::reference::{ReferenceParams, ReferenceRoute, ReferenceWeighting, DEFAULT_REFERENCES};
+use super::reference::{
+    ReferenceParams, ReferenceRoute, ReferenceWeighting, DEFAULT_REFERENCES, MAX_REFERENCES,
+};
+use super::split::chronological_key;
 use super::stage1::{EXTRA_FEATURES, STAGE1_FEATURES};
 use super::weights::Weights;
 use super::zone_model::{LabelWeights, ZoneModel, ZoneModelParams};
@@ -110,18 +113,25 @@ impl StationModel {
     /// weights, no settings.
     pub fn from_routes(routes: &[&HistoricalRoute], labels: &LabelWeights) -> Self {
         let mut zone_model = ZoneModel::new();
-        let mut references = Vec::new();
+        let mut dated = Vec::new();
         for route in routes {
             let cycle = driven_zone_cycle(route);
             let weight = labels.weight(route.label);
             zone_model.add_cycle(&cycle, weight);
             if weight > 0.0 {
-                references.push(ReferenceRoute {
-                    route_id: route.instance.route_id.clone(),
-                    zones: cycle.into_iter().skip(1).collect(),
-                });
+                dated.push((chronological_key(route), cycle));
             }
         }
+        // The latest MAX_REFERENCES (the key ends with the route id: no ties).
+        dated.sort_by(|a, b| b.0.cmp(&a.0));
+        dated.truncate(MAX_REFERENCES);
+        let mut references: Vec<ReferenceRoute> = dated
+            .into_iter()
+            .map(|((_, _, id), cycle)| ReferenceRoute {
+                route_id: id.to_owned(),
+                zones: cycle.into_iter().skip(1).collect(),
+            })
+            .collect();
         // By id, so that the choice among equally similar routes does not depend on the
         // order the routes came in (file, database, or another replica).
         references.sort_by(|a, b| a.route_id.cmp(&b.route_id));
@@ -366,7 +376,7 @@ impl Model {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learn::testutil::history;
+    use crate::learn::testutil::{history, route};
 
     #[test]
     fn counts_the_driven_zone_cycles_and_summarises_the_data() {
@@ -384,6 +394,37 @@ mod tests {
             station.zone_model.count(0, "station:DTS1", "A-1.1A"),
             routes.len() as f64
         );
+    }
+
+    #[test]
+    fn a_station_keeps_its_latest_routes_as_references_and_counts_them_all() {
+        let extra = 5;
+        // Route ids run against time: r0000 is the latest, so the cap cannot be by id.
+        let routes: Vec<HistoricalRoute> = (0..MAX_REFERENCES + extra)
+            .map(|k| {
+                let mut r = route(1);
+                r.instance.route_id = format!("r{k:04}");
+                r.instance.date = Some(format!("day{:05}", MAX_REFERENCES + extra - k));
+                r
+            })
+            .collect();
+        let refs: Vec<&HistoricalRoute> = routes.iter().collect();
+        let station = StationModel::from_routes(&refs, &LabelWeights::default());
+        assert_eq!(station.routes, MAX_REFERENCES + extra);
+        assert_eq!(station.zone_model.routes(), MAX_REFERENCES + extra);
+        assert_eq!(station.references.len(), MAX_REFERENCES);
+        let ids: Vec<&str> = station
+            .references
+            .iter()
+            .map(|r| r.route_id.as_str())
+            .collect();
+        assert_eq!(ids.first(), Some(&"r0000"));
+        assert_eq!(ids.last(), Some(&"r0999"));
+        assert!(ids.windows(2).all(|w| w[0] < w[1]));
+        // The input order does not matter.
+        let reversed: Vec<&HistoricalRoute> = routes.iter().rev().collect();
+        let again = StationModel::from_routes(&reversed, &LabelWeights::default());
+        assert_eq!(again.references, station.references);
     }
 
     #[test]

@@ -15,6 +15,14 @@ use std::collections::{HashMap, HashSet};
 /// How many of the most similar routes the reference features average (by default).
 pub const DEFAULT_REFERENCES: usize = 5;
 
+/// The most driven zone orders a station keeps as references: its latest. The counts keep
+/// all of a station's history; the references are searched route by route (each a
+/// zone-set overlap) and stored in the model, so without a cap a busy station's model and
+/// its routing time would grow with every day of history. A thousand is several weeks of a
+/// large station and four times the shared stations' largest history (255 routes), where
+/// the cap changes nothing.
+pub const MAX_REFERENCES: usize = 1000;
+
 /// How the chosen references' orders are mixed into the two features.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
