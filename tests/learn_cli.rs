@@ -158,7 +158,17 @@ fn leave_station_out_scores_each_station_with_the_others_pooled_weights() {
     for (code, row) in stations {
         // The last 20% of 20 routes are scored, with the pooled weights and the own ones.
         assert_eq!(row["routes"], 4, "{code}: {row}");
-        for key in ["pooled_stop", "own_stop", "pooled_zone", "own_zone"] {
+        // Beside them, the station with no history: pooled weights, and by distance.
+        for key in [
+            "pooled_stop",
+            "own_stop",
+            "pooled_zone",
+            "own_zone",
+            "no_history_stop",
+            "no_history_zone",
+            "by_distance_stop",
+            "by_distance_zone",
+        ] {
             let v = row[key].as_f64().unwrap();
             assert!(v.is_finite() && v >= 0.0, "{code} {key}: {v}");
         }
@@ -185,4 +195,19 @@ fn evaluate_default_only_reports_the_default_per_station() {
         assert!(doc["all"][key].as_f64().unwrap() >= 0.0, "{doc}");
     }
     assert_eq!(doc["split"], "chronological:0.8");
+    // Every scored route is listed, and the per-route scores average to the table's.
+    let rows = doc["per_route"].as_array().unwrap();
+    assert_eq!(rows.len(), 8, "{doc}");
+    let mean = rows
+        .iter()
+        .map(|r| r["stop"].as_f64().unwrap())
+        .sum::<f64>()
+        / 8.0;
+    assert!(
+        (mean - doc["all"]["stop"].as_f64().unwrap()).abs() < 1e-9,
+        "{doc}"
+    );
+    assert!(rows
+        .iter()
+        .all(|r| r["route_id"].is_string() && r["station"].is_string()));
 }
