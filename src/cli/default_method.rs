@@ -19,8 +19,9 @@ use std::error::Error;
 use std::path::Path;
 use std::time::Instant;
 
-/// The default method's held-out scores (what `POST /route` returns with the model).
-pub struct DefaultScore {
+/// One method's mean scores on held-out routes (for the default method, what `POST /route`
+/// returns with the model).
+pub struct HeldOutScore {
     pub routes: usize,
     pub stop_score: f64,
     pub zone_score: f64,
@@ -28,20 +29,29 @@ pub struct DefaultScore {
 }
 
 /// Scores the router's default method on the test routes that have travel times.
-pub fn score_default(model: &Model, test: &[HistoricalRoute], budget: SolveBudget) -> DefaultScore {
-    let solver = DefaultSolver::default();
-    let router = Router::new(model, &solver);
-    let held: Vec<HeldOutRoute> = test.iter().filter_map(HeldOutRoute::new).collect();
+pub fn score_default(model: &Model, test: &[HistoricalRoute], budget: SolveBudget) -> HeldOutScore {
     let options = RouteOptions {
         budget,
         ..RouteOptions::default()
     };
+    score_method(model, test, &options)
+}
+
+/// Scores the method of `options` on the test routes that have travel times.
+pub fn score_method(
+    model: &Model,
+    test: &[HistoricalRoute],
+    options: &RouteOptions,
+) -> HeldOutScore {
+    let solver = DefaultSolver::default();
+    let router = Router::new(model, &solver);
+    let held: Vec<HeldOutRoute> = test.iter().filter_map(HeldOutRoute::new).collect();
     let scores: Vec<(f64, f64, f64)> = held
         .par_iter()
-        .filter_map(|h| default_scores(&router, h, &options).ok())
+        .filter_map(|h| route_scores(&router, h, options).ok())
         .collect();
     let n = scores.len().max(1) as f64;
-    DefaultScore {
+    HeldOutScore {
         routes: scores.len(),
         stop_score: scores.iter().map(|s| s.0).sum::<f64>() / n,
         zone_score: scores.iter().map(|s| s.1).sum::<f64>() / n,
@@ -62,8 +72,17 @@ pub(super) fn default_scores(
         stops: default.stops,
         ..base.clone()
     };
+    route_scores(router, held, &options)
+}
+
+/// (stop score, zone score, seconds) of the method of `options` on one route.
+fn route_scores(
+    router: &Router<'_>,
+    held: &HeldOutRoute<'_>,
+    options: &RouteOptions,
+) -> Result<(f64, f64, f64), LearnError> {
     let started = Instant::now();
-    let plan = router.route(&held.route.instance, &options, None)?;
+    let plan = router.route(&held.route.instance, options, None)?;
     let seconds = started.elapsed().as_secs_f64();
     Ok((
         held.stop_score(&plan.order),

@@ -9,16 +9,13 @@
 //! (distances, zone ids; what the router does for a station its model has not seen), and
 //! by zone distance alone (what it did before).
 
-use super::default_method::score_default;
+use super::default_method::{score_default, score_method};
 use super::learning::{load_split, progress_bar, train_stations, training_calls, TrainFlags};
-use rayon::prelude::*;
 use routelore::domain::HistoricalRoute;
 use routelore::learn::stage1::EXTRA_FEATURE_NAMES;
 use routelore::learn::{
-    routes_by_station, split_routes, HeldOutRoute, Model, RouteOptions, Router, SolveBudget,
-    SplitSpec, ZoneMethod,
+    routes_by_station, split_routes, HeldOutRoute, RouteOptions, SolveBudget, SplitSpec, ZoneMethod,
 };
-use routelore::tsp::DefaultSolver;
 use serde_json::{json, Map, Value};
 use std::error::Error;
 use std::path::Path;
@@ -76,7 +73,14 @@ pub fn run(
         let own = train_stations(&split.train, params, &options, &bar)?;
         bar.finish_and_clear();
         let unseen = score_default(&pooled, &split.test, budget);
-        let by_distance = score_distance(&pooled, &split.test, budget);
+        // The router's answer for an unseen station before it borrowed the pooled weights:
+        // stage 1 by zone distance, stage 2 the fallback weights.
+        let distance = RouteOptions {
+            budget,
+            zones: ZoneMethod::Distance,
+            ..RouteOptions::default()
+        };
+        let by_distance = score_method(&pooled, &split.test, &distance);
         let history: Vec<&HistoricalRoute> = split.train.iter().collect();
         let station = pooled.pooled_station(&history);
         pooled.stations.insert(code.clone(), station);
@@ -101,7 +105,7 @@ pub fn run(
             pooled: (p.stop_score, p.zone_score),
             own: (o.stop_score, o.zone_score),
             unseen: (unseen.stop_score, unseen.zone_score),
-            by_distance,
+            by_distance: (by_distance.stop_score, by_distance.zone_score),
         });
     }
     print_rows(&rows, fraction);
@@ -163,33 +167,4 @@ fn print_rows(rows: &[Row], fraction: f64) {
         weighted(|r| r.unseen.1),
         weighted(|r| r.by_distance.1)
     );
-}
-
-/// (stop, zone) score means of `test` routed as a station with no history by zone distance
-/// (stage 1 `distance`, stage 2 the model's fallback weights): the router's answer for an
-/// unseen station before it borrowed the pooled weights.
-fn score_distance(model: &Model, test: &[HistoricalRoute], budget: SolveBudget) -> (f64, f64) {
-    let solver = DefaultSolver::default();
-    let router = Router::new(model, &solver);
-    let options = RouteOptions {
-        budget,
-        zones: ZoneMethod::Distance,
-        ..RouteOptions::default()
-    };
-    let scores: Vec<(f64, f64)> = test
-        .par_iter()
-        .filter_map(|route| {
-            let held = HeldOutRoute::new(route)?;
-            let plan = router.route(&route.instance, &options, None).ok()?;
-            Some((
-                held.stop_score(&plan.order),
-                held.zone_score(&plan.zone_order),
-            ))
-        })
-        .collect();
-    let n = scores.len().max(1) as f64;
-    (
-        scores.iter().map(|s| s.0).sum::<f64>() / n,
-        scores.iter().map(|s| s.1).sum::<f64>() / n,
-    )
 }

@@ -641,16 +641,16 @@ mod tests {
     fn an_unseen_station_borrows_the_pooled_weights_on_the_zone_id_features() {
         let instance = unseen_station_route();
         let sop = RouteOptions::default();
-        let route = |model: &Model| {
+        let route = |model: &Model, options: &RouteOptions| {
             Router::new(model, &BruteForce)
-                .route(&instance, &sop, None)
+                .route(&instance, options, None)
                 .unwrap()
         };
         let names = |p: &RoutePlan| p.zone_order[1..].to_vec();
-        // A counts-only model trained no weights: by distance, along the line.
+        // A counts-only model trained no weights: by distance, round the square.
         let counts = Model::from_history(&history(), ModelParams::default());
         assert_eq!(counts.pooled_stage1(), None);
-        let by_distance = route(&counts);
+        let by_distance = route(&counts, &sop);
         let supers = |p: &RoutePlan| -> Vec<String> {
             names(p).iter().map(|z| z[..3].to_string()).collect()
         };
@@ -674,7 +674,7 @@ mod tests {
         w[2 + 3] = 10.0; // same_super
         trained.fallback.set_stage1_all(w);
         assert_eq!(trained.pooled_stage1(), Some(w));
-        let pooled = route(&trained);
+        let pooled = route(&trained, &sop);
         let together = supers(&pooled);
         assert_eq!(together[0], together[1], "{together:?}");
         assert_eq!(together[2], together[3], "{together:?}");
@@ -684,10 +684,7 @@ mod tests {
             zones: ZoneMethod::Markov,
             ..RouteOptions::default()
         };
-        let p = Router::new(&trained, &BruteForce)
-            .route(&instance, &markov, None)
-            .unwrap();
-        assert_eq!(names(&p), names(&by_distance));
+        assert_eq!(names(&route(&trained, &markov)), names(&by_distance));
     }
 
     #[test]
