@@ -94,6 +94,15 @@ impl LiveWork {
 /// Keyed by job id (planning) or [`task_key`].
 type LiveMap = Arc<Mutex<HashMap<String, Arc<LiveWork>>>>;
 
+/// A job's in-memory progress on this replica, as [`JobRunner::live_snapshot`] took it.
+#[derive(Debug, Clone, Default)]
+pub struct LiveSnapshot {
+    /// Its planning's, when this replica plans it.
+    pub progress: Option<ProgressDto>,
+    /// Its tasks running here, by station code.
+    pub tasks: HashMap<String, TaskProgress>,
+}
+
 fn task_key(job_id: &str, station: &str) -> String {
     format!("{job_id}/{station}")
 }
@@ -230,18 +239,23 @@ impl JobRunner {
         &self.replica
     }
 
-    /// The in-memory progress of a job this replica is planning.
-    pub fn live_progress(&self, id: &str) -> Option<ProgressDto> {
-        let live = lock(&self.live).get(id).cloned()?;
-        let progress = lock(&live.progress).clone();
-        Some(progress)
-    }
-
-    /// The in-memory progress of a station's task running here.
-    pub fn live_task(&self, job_id: &str, station: &str) -> Option<TaskProgress> {
-        let live = lock(&self.live).get(&task_key(job_id, station)).cloned()?;
-        let progress = lock(&live.task).clone();
-        Some(progress)
+    /// What this replica holds in memory of a job: its planning's progress and its tasks'
+    /// running here. Taken *before* the job's rows are read: a task that ends in between
+    /// has its final progress in its row by then (the live entry goes only after the end
+    /// is stored), while a snapshot taken after the read could miss both and leave the
+    /// row's older, throttled progress to be shown.
+    pub fn live_snapshot(&self, id: &str) -> LiveSnapshot {
+        let prefix = format!("{id}/");
+        let live = lock(&self.live);
+        let progress = live.get(id).map(|work| lock(&work.progress).clone());
+        let tasks = live
+            .iter()
+            .filter_map(|(key, work)| {
+                let station = key.strip_prefix(&prefix)?;
+                Some((station.to_owned(), lock(&work.task).clone()))
+            })
+            .collect();
+        LiveSnapshot { progress, tasks }
     }
 
     /// Tells a job's planning and tasks running here to stop; false when none runs here.

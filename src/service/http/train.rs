@@ -4,6 +4,7 @@ use crate::service::dto::{JobAccepted, JobResponse, ProgressDto, TrainRequest};
 use crate::service::error::ApiError;
 use crate::service::extract::ApiJson;
 use crate::service::job_spec::TrainJobSpec;
+use crate::service::jobs::LiveSnapshot;
 use crate::service::state::AppState;
 use crate::service::store::{CreateJob, JobRow, JobStatus, TaskRow};
 use crate::service::task_progress::{job_progress, TaskView};
@@ -86,9 +87,10 @@ pub async fn show(
     State(state): State<AppState>,
     Path(id): Path<String>,
 ) -> Result<Json<JobResponse>, ApiError> {
+    let live = state.jobs.live_snapshot(&id);
     let job = state.store.get_job(&id).await?.ok_or_else(|| no_job(&id))?;
     let tasks = tasks_of(&state, &job).await?;
-    Ok(Json(response(&state, job, &tasks)))
+    Ok(Json(response(live, job, &tasks)))
 }
 
 /// A planned job's tasks (none before it is planned).
@@ -117,40 +119,40 @@ pub async fn cancel(
         .await?
         .ok_or_else(|| no_job(&id))?;
     state.jobs.cancel(&id);
+    let live = state.jobs.live_snapshot(&id);
     let status = if job.status == JobStatus::Running {
         StatusCode::ACCEPTED
     } else {
         StatusCode::OK
     };
     let tasks = tasks_of(&state, &job).await?;
-    Ok((status, Json(response(&state, job, &tasks))).into_response())
+    Ok((status, Json(response(live, job, &tasks))).into_response())
 }
 
 fn no_job(id: &str) -> ApiError {
     ApiError::NotFound(format!("training job `{id}` does not exist"))
 }
 
-fn response(state: &AppState, job: JobRow, tasks: &[TaskRow]) -> JobResponse {
-    // Live when this replica runs the work; otherwise what the replica running it (or the
-    // one that ran it) last wrote.
+/// The job as its rows say, with `live` (taken before the rows were read) for the work
+/// this replica runs: live while it runs; otherwise what the replica running it (or the
+/// one that ran it) last wrote.
+fn response(mut live: LiveSnapshot, job: JobRow, tasks: &[TaskRow]) -> JobResponse {
     let running = job.status == JobStatus::Running;
     let views: Vec<TaskView<'_>> = tasks
         .iter()
         .map(|t| {
-            let live = running
-                .then(|| state.jobs.live_task(&t.job_id, &t.station_code))
-                .flatten()
-                .filter(|_| t.status == JobStatus::Running);
-            TaskView::new(t, live)
+            let progress = live
+                .tasks
+                .remove(&t.station_code)
+                .filter(|_| running && t.status == JobStatus::Running);
+            TaskView::new(t, progress)
         })
         .collect();
     let stored: Option<ProgressDto> = serde_json::from_str(&job.progress).ok();
     let mut progress = if job.plan.is_some() && job.status != JobStatus::Succeeded {
         job_progress(&views, job.status, now_ms())
     } else {
-        state
-            .jobs
-            .live_progress(&job.id)
+        live.progress
             .filter(|_| running)
             .or(stored)
             .unwrap_or(ProgressDto {

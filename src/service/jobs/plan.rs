@@ -38,19 +38,21 @@ pub(super) fn run(context: &Context, claim: &JobClaim) -> Result<(), StoreError>
     let reporter = Reporter::new(context, claim, &live);
     let outcome = plan(context, &row.request, &reporter);
     watch.abort();
-    lock(&context.live).remove(id);
     metrics::gauge!(TRAINING_JOBS_RUNNING).decrement(1.0);
+    // As for a task: the live entry stays until the end is stored.
     let status = match outcome {
         Ok(Planned::Tasks) => {
             // This thread takes a task next; the others may take the rest.
             context.waker.wake_all();
-            None
+            Ok(None)
         }
-        Ok(Planned::Lost) => None,
-        _ if live.is_lost() => None,
-        Ok(Planned::Stopped) => stopped(context, &reporter)?,
-        Err(reason) => failed(context, &reporter, reason)?,
+        Ok(Planned::Lost) => Ok(None),
+        _ if live.is_lost() => Ok(None),
+        Ok(Planned::Stopped) => stopped(context, &reporter),
+        Err(reason) => failed(context, &reporter, reason),
     };
+    lock(&context.live).remove(id);
+    let status = status?;
     if let Some(status) = status {
         metrics::counter!(TRAINING_JOBS_FINISHED, "status" => status.as_str()).increment(1);
     }
