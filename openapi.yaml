@@ -1127,11 +1127,11 @@ components:
         stage1_features:
           type: array
           description: >-
-            Which of the seven stage-1 features beyond the paper are learned (the order of
+            Which of the eight stage-1 features beyond the paper are learned (the order of
             `initial.stage1_extra`); an unlearned one keeps its initial weight.
           items: {type: boolean}
-          minItems: 7
-          maxItems: 7
+          minItems: 8
+          maxItems: 8
         validation:
           description: "`null`: no validation."
           oneOf:
@@ -1147,11 +1147,11 @@ components:
         stage1_extra:
           type: array
           items: {type: number}
-          maxItems: 7
+          maxItems: 8
           description: >-
             Stage-1 weights beyond the paper's two, in this order: parent_p, same_parent,
-            neighbour_id, same_super, adjacent_super, reference_next, reference_before (a
-            shorter list leaves the later ones 0). Default: all 0, and stage 1's two 0 too
+            neighbour_id, same_super, adjacent_super, reference_next, reference_before,
+            block_step (a shorter list leaves the later ones 0). Default: all 0, and stage 1's two 0 too
             (the perceptron starts from zero, so its zone orders do not depend on the rate).
     TspBudget:
       type: object

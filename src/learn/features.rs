@@ -29,7 +29,8 @@ pub(crate) fn zone_features(
     left_out: Option<&LeftOut>,
 ) -> ZoneFeatures {
     let m = zones.len();
-    let [same_parent, neighbour, same_super, adjacent_super] = zone_id_indicators(zones.names());
+    let [same_parent, neighbour, same_super, adjacent_super, block_step] =
+        zone_id_indicators(zones.names());
     let none = || vec![0.0; m * m];
     let distances = zones.distances(instance);
     let Some(s) = station else {
@@ -41,6 +42,7 @@ pub(crate) fn zone_features(
             adjacent_super,
             none(),
             none(),
+            block_step,
         ]);
     };
     let exclude = left_out.map(|l| &l.transitions);
@@ -64,5 +66,6 @@ pub(crate) fn zone_features(
         adjacent_super,
         reference.next,
         reference.before,
+        block_step,
     ])
 }

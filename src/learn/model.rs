@@ -18,6 +18,10 @@ use thiserror::Error;
 
 /// The format this build writes. Bump it on any incompatible change.
 ///
+/// Version 4: stage 1 has eight weights beyond the paper's two (`block_step`, the same
+/// letter in the next numbered block, is new); a version-3 reader would reject the longer
+/// list. Version-3 files read with `block_step` at 0, and so route as they did.
+///
 /// Version 3: a station keeps its driven zone orders (`references`), and stage 1 has
 /// seven weights beyond the paper's two (`stage1_extra`; four new: same and adjacent
 /// super-zone, the reference routes' next and before); a version-2 reader would reject the
@@ -26,7 +30,7 @@ use thiserror::Error;
 /// Version 2: a station's stage-1 setting may carry the pseudo-count its weights were
 /// learned with, which routing must use; a build that read version 1 only would ignore it
 /// and route with the wrong alpha, so it must refuse these files.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 
 /// The oldest format this build still reads. A version-1 file has no per-station alpha
 /// and routes exactly as it did.
@@ -523,6 +527,20 @@ mod tests {
         assert!(s.weights.stage1_extra[3..].iter().all(|&w| w == 0.0));
         assert_eq!(old.params.reference_routes, DEFAULT_REFERENCES);
         assert_eq!(old.params.reference_weighting, ReferenceWeighting::Share);
+    }
+
+    #[test]
+    fn a_version_3_file_reads_with_the_block_step_weight_at_zero() {
+        let model = Model::from_history(&history(), ModelParams::default());
+        let mut value = serde_json::to_value(&model).unwrap();
+        value["format_version"] = serde_json::json!(3);
+        let seven = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7];
+        value["stations"]["DTS1"]["weights"]["stage1_extra"] = serde_json::json!(seven);
+        let old = Model::from_reader(value.to_string().as_bytes()).unwrap();
+        let w = &old.stations["DTS1"].weights.stage1_extra;
+        assert_eq!(w[..7], seven);
+        assert_eq!(w[7], 0.0);
+        assert_eq!(crate::learn::stage1::EXTRA_FEATURE_NAMES[7], "block_step");
     }
 
     #[test]

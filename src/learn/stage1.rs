@@ -49,13 +49,19 @@ pub const STAGE1_FEATURES: usize = 2 + EXTRA_FEATURES;
 /// - `same_super`: the same super-zone (`D-16` of `D-16.2C`);
 /// - `adjacent_super`: super-zones of one region whose numbers differ by one (`D-16`, `D-17`);
 /// - `reference_next`, `reference_before`: the order of the station's most similar driven
-///   routes ([`super::reference`]).
+///   routes ([`super::reference`]);
+/// - `block_step`: the same letter in the next or previous numbered block (`D-16.2C` ->
+///   `D-16.3C`), one of the two kinds of `neighbour_id` step. Drivers follow this axis of
+///   the inner-id grid: on each of the six stations in `../shared/data/lmrrc/`, such an
+///   arc of a route is driven 34-46% of the time, the letter step (`D-16.2C` ->
+///   `D-16.2D`) 15-23% (`scripts/zone_steps.py`), and `neighbour_id` alone rewards both
+///   alike.
 ///
 /// Arc features of the cost `c_ab = -sum_k w_k f_k(a, b)`, all with `w_k >= 0`: each says
 /// what drivers are expected to prefer. `../shared/docs/ZONES.md` measures the zone-id ones:
 /// three zone steps in four stay inside the super-zone with an inner id one step away, and
 /// leaving a super-zone almost always goes to the next or previous number.
-pub const EXTRA_FEATURES: usize = 7;
+pub const EXTRA_FEATURES: usize = 8;
 
 /// The names of the [`EXTRA_FEATURES`], in weight order.
 pub const EXTRA_FEATURE_NAMES: [&str; EXTRA_FEATURES] = [
@@ -66,6 +72,7 @@ pub const EXTRA_FEATURE_NAMES: [&str; EXTRA_FEATURES] = [
     "adjacent_super",
     "reference_next",
     "reference_before",
+    "block_step",
 ];
 
 /// The per-instance inputs of stage 1 over its m zones (station's zone node = 0).
@@ -163,8 +170,9 @@ impl ZoneFeatures {
 }
 
 /// The zone-id indicators of the zones, m x m each (the station's zone node has none):
-/// same parent, neighbouring inner id, same super-zone, adjacent super-zone.
-pub fn zone_id_indicators(zones: &[ZoneId]) -> [Vec<f64>; 4] {
+/// same parent, neighbouring inner id, same super-zone, adjacent super-zone, and the
+/// neighbouring inner ids that are a block step (same letter).
+pub fn zone_id_indicators(zones: &[ZoneId]) -> [Vec<f64>; 5] {
     let m = zones.len();
     let parts: Vec<Option<ZoneIdParts>> = zones.iter().map(|z| ZoneIdParts::parse(z)).collect();
     let parents: Vec<Option<&str>> = zones
@@ -179,6 +187,7 @@ pub fn zone_id_indicators(zones: &[ZoneId]) -> [Vec<f64>; 4] {
     let mut adjacent = vec![0.0; m * m];
     let mut same_super = vec![0.0; m * m];
     let mut adjacent_super = vec![0.0; m * m];
+    let mut block_step = vec![0.0; m * m];
     for a in 0..m {
         for b in (0..m).filter(|&b| b != a) {
             if parents[a].is_some() && parents[a] == parents[b] {
@@ -187,6 +196,9 @@ pub fn zone_id_indicators(zones: &[ZoneId]) -> [Vec<f64>; 4] {
             if let (Some(x), Some(y)) = (&parts[a], &parts[b]) {
                 if x.neighbours(y) {
                     adjacent[a * m + b] = 1.0;
+                    if x.same_letter(y) {
+                        block_step[a * m + b] = 1.0;
+                    }
                 }
                 if x.prefix == y.prefix {
                     same_super[a * m + b] = 1.0;
@@ -199,7 +211,7 @@ pub fn zone_id_indicators(zones: &[ZoneId]) -> [Vec<f64>; 4] {
             }
         }
     }
-    [same, adjacent, same_super, adjacent_super]
+    [same, adjacent, same_super, adjacent_super, block_step]
 }
 
 /// A super-zone id `<region>-<number>`, e.g. `D-16` = (`D`, 16).
@@ -247,10 +259,18 @@ impl<'a> ZoneIdParts<'a> {
         if self.prefix != other.prefix {
             return false;
         }
-        let letter = |p: &Self| p.letters.as_bytes()[0].to_ascii_uppercase() as i64;
-        let dl = (letter(self) - letter(other)).abs();
+        let dl = (self.letter() - other.letter()).abs();
         let dn = (self.number as i64 - other.number as i64).abs();
         (dn == 0 && dl == 1) || (dn == 1 && dl == 0)
+    }
+
+    /// The same letter (`D-16.2C`, `D-16.3C`): with [`Self::neighbours`], a block step.
+    fn same_letter(&self, other: &Self) -> bool {
+        self.letter() == other.letter()
+    }
+
+    fn letter(&self) -> i64 {
+        i64::from(self.letters.as_bytes()[0].to_ascii_uppercase())
     }
 }
 
@@ -308,6 +328,7 @@ mod tests {
         extra[0] = parent;
         extra[1] = same;
         extra[6] = vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.0, 0.0, 0.0];
+        extra[7] = vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.25, 0.0, 0.0];
         let f = plain.clone().with_extra(extra);
         let tour = [0, 1, 2];
         let phi = f.phi_all(&tour);
@@ -316,13 +337,14 @@ mod tests {
         assert_eq!(phi[3], 1.0);
         assert_eq!(phi[4], 0.0);
         assert_eq!(phi[8], 0.5);
-        let w = [1.0, 2.0, 0.5, 3.0, 7.0, 0.0, 0.0, 0.0, 4.0];
+        assert_eq!(phi[9], 0.25);
+        let w = [1.0, 2.0, 0.5, 3.0, 7.0, 0.0, 0.0, 0.0, 4.0, 8.0];
         let c = f.costs_all(&w).unwrap();
         let dot: f64 = w.iter().zip(&phi).map(|(w, p)| w * p).sum();
         assert!((c.tour_cost(&tour) + dot).abs() < 1e-9);
         // With zero extra weights the costs are the paper's.
         let paper = f
-            .costs_all(&[1.0, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+            .costs_all(&[1.0, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
             .unwrap();
         assert!((paper.cost(1, 2) - plain.costs([1.0, 2.0]).unwrap().cost(1, 2)).abs() < 1e-12);
     }
@@ -340,7 +362,7 @@ mod tests {
         .iter()
         .map(|z| z.to_string())
         .collect();
-        let [same, adjacent, same_super, adjacent_super] = zone_id_indicators(&zones);
+        let [same, adjacent, same_super, adjacent_super, block] = zone_id_indicators(&zones);
         let m = zones.len();
         let at = |v: &[f64], a: usize, b: usize| v[a * m + b];
         assert_eq!(at(&same, 1, 2), 1.0);
@@ -361,6 +383,12 @@ mod tests {
         assert_eq!(at(&same_super, 1, 5), 0.0);
         assert_eq!(at(&same_super, 0, 1), 0.0);
         assert!(adjacent_super.iter().all(|&v| v == 0.0));
+        // Of the neighbours, only D-16.2C ~ D-16.3C is a block step (same letter), both ways.
+        assert_eq!(at(&block, 1, 3), 1.0);
+        assert_eq!(at(&block, 3, 1), 1.0);
+        let blocks = block.iter().filter(|&&v| v == 1.0).count();
+        assert_eq!(blocks, 2);
+        assert!((0..m * m).all(|k| block[k] <= adjacent[k]));
     }
 
     #[test]
@@ -369,7 +397,7 @@ mod tests {
             .iter()
             .map(|z| z.to_string())
             .collect();
-        let [_, _, same_super, adjacent_super] = zone_id_indicators(&zones);
+        let [_, _, same_super, adjacent_super, _] = zone_id_indicators(&zones);
         let m = zones.len();
         let at = |v: &[f64], a: usize, b: usize| v[a * m + b];
         assert_eq!(at(&adjacent_super, 1, 2), 1.0);

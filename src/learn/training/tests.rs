@@ -532,7 +532,7 @@ fn golden() -> Vec<(String, Weights)> {
             Weights {
                 stage1: [0.0012228580602018507, 0.0],
                 stage2: paper,
-                stage1_extra: [0.0, 0.01, 0.0, 0.0, 0.0, 0.0, 0.0],
+                stage1_extra: [0.0, 0.01, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
             },
         ),
         (
