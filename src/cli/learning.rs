@@ -53,7 +53,7 @@ pub struct TrainFlags {
     pub no_extra_features: bool,
     /// Stage-1 features beyond the paper not to learn (their weights stay 0), comma
     /// separated: parent_p, same_parent, neighbour_id, same_super, adjacent_super,
-    /// reference_next, reference_before.
+    /// reference_next, reference_before, block_step.
     #[arg(long, value_delimiter = ',', value_parser = parse_feature_name)]
     pub without_features: Vec<usize>,
     /// How many of the station's most similar driven routes (zone-set overlap) the
