@@ -17,8 +17,7 @@ import json
 import math
 import sys
 
-sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from zone_context import centroids, split, zone_order  # noqa: E402
+from zone_context import centroids, split, zone_order
 
 
 def plane(origin):

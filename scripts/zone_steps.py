@@ -13,18 +13,11 @@ import json
 import re
 import sys
 
+from zone_context import zone_order
+
 ZONE = re.compile(r"^(.+)\.(\d+)([A-Za-z])$")
 KINDS = ["block step", "letter step", "diagonal", "same letter, block 2+",
          "same block, letter 2+", "other, same super-zone"]
-
-
-def zone_order(stops, actual):
-    seq = []
-    for s in sorted(actual, key=actual.get):
-        zone = stops[s].get("zone_id")
-        if stops[s]["type"] != "Station" and zone is not None and zone not in seq:
-            seq.append(zone)
-    return seq
 
 
 def kind(a, b):
