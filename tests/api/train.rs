@@ -77,9 +77,12 @@ async fn train_poll_cancel_and_succeed(backend: Backend) {
     assert_eq!(done["metrics"]["holdout_routes"], 2);
     assert_eq!(done["metrics"]["training_routes"], 3);
     assert_eq!(done["metrics"]["activated"], true);
-    let models = app.get("/models").await.json();
+    // The replica that ran the job serves the model right after the job's end is stored,
+    // so a poll can see `succeeded` a moment before `/models` shows it served.
+    let models = app
+        .poll("/models", |m| m["serving_version"] == version)
+        .await;
     assert_eq!(models["active_version"], version);
-    assert_eq!(models["serving_version"], version);
     assert_eq!(app.get("/readyz").await.status, 200);
     app.delete(&format!("/train/{id}"))
         .await
