@@ -201,8 +201,10 @@ impl TrainOptions {
         n * stage1.epochs + stage2_calls
     }
 
-    /// The TSP calls validation makes for a station of `fit` and `held` routes.
-    pub(super) fn validation_calls(&self, fit: usize, held: usize) -> usize {
+    /// The TSP calls validation makes for a station of `fit` and `held` routes, `scored` of
+    /// the held ones with travel times (stage 2 is chosen on those only; with none, not at
+    /// all).
+    pub(super) fn validation_calls(&self, fit: usize, held: usize, scored: usize) -> usize {
         let Some(v) = &self.validation else {
             return 0;
         };
@@ -210,11 +212,14 @@ impl TrainOptions {
             return 0;
         }
         let stage1: usize = v.settings().iter().map(|s| s.epochs * fit + held).sum();
+        if scored == 0 {
+            return stage1;
+        }
         let epochs = self.stage2_epochs;
         let stage2: usize = v
             .stage2_settings()
             .iter()
-            .map(|s| if s.trains(epochs) { epochs * fit } else { 0 } + held)
+            .map(|s| if s.trains(epochs) { epochs * fit } else { 0 } + scored)
             .sum();
         stage1 + fit + held + stage2
     }
@@ -223,15 +228,15 @@ impl TrainOptions {
     /// has chosen (its first progress report's `total`; the total is re-announced as
     /// validation chooses settings, and never falls below `done`).
     pub fn planned_calls(&self, routes: &[&HistoricalRoute]) -> usize {
-        let (fit, held) = match &self.validation {
+        let (fit, held, scored) = match &self.validation {
             Some(v) => {
                 let (fit, held) = chronological_cut(routes, v.fraction);
                 let scored = held.iter().filter(|r| r.instance.travel().is_some());
-                (fit.len(), scored.count())
+                (fit.len(), held.len(), scored.count())
             }
-            None => (0, 0),
+            None => (0, 0, 0),
         };
-        self.validation_calls(fit, held)
+        self.validation_calls(fit, held, scored)
             + self.final_calls(routes.len(), &self.stage1_default(), &self.stage2_default())
     }
 }

@@ -1,7 +1,8 @@
 //! Validation: each station's training routes are cut again in time, and the stage-1
 //! setting (alpha x rate x epochs x averaged) with the best zone score on the later part is
 //! chosen, then stage 2's weights by the stop score, a challenger only when significantly
-//! better than the paper's row.
+//! better than the paper's row. Held routes without travel times count for stage 1 (their
+//! zone score uses estimated times) and not for stage 2 (a stop score needs real ones).
 
 use super::error::LearnError;
 use super::fit::{Trainer, ZoneExample};
@@ -13,7 +14,7 @@ use super::split::chronological_cut;
 use super::stage1::STAGE1_FEATURES;
 use super::stage2::ZoneOrderIndex;
 use super::zone_model::ZoneModelParams;
-use crate::domain::{HistoricalRoute, ZoneId};
+use crate::domain::{HistoricalRoute, TravelMatrix, ZoneId};
 use crate::rng::derive_seed;
 use crate::score::{route_score, ZoneTimes};
 
@@ -36,15 +37,29 @@ fn paired_gain(base: &[f64], candidate: &[f64]) -> (f64, f64) {
     (mean, (variance / n).sqrt())
 }
 
-/// The zone score's inputs of a route with travel times.
-fn zone_times(route: &HistoricalRoute) -> Option<ZoneTimes> {
-    let travel = route.instance.travel()?;
+/// The zone score's inputs of a route: its travel times, or for a route without them (a
+/// driven zone order only) the great-circle estimate routing uses ([`TravelTimes`] at
+/// `speed_mps`). The zone score needs travel times only to weigh how far apart zones are, so
+/// a station whose history has no matrices still chooses its stage-1 setting instead of
+/// falling back to the options' untuned one.
+fn zone_times(route: &HistoricalRoute, speed_mps: f64) -> Option<ZoneTimes> {
     let zones = InstanceZones::new(&route.instance);
     let names: Vec<ZoneId> = zones
         .node_zone()
         .iter()
         .map(|&z| zones.names()[z].clone())
         .collect();
+    let estimated;
+    let travel = match route.instance.travel() {
+        Some(matrix) => matrix,
+        None => {
+            let t = TravelTimes::new(&route.instance, speed_mps);
+            let n = t.n();
+            let flat = (0..n * n).map(|k| t.get(k / n, k % n)).collect();
+            estimated = TravelMatrix::from_flat(n, flat).ok()?;
+            &estimated
+        }
+    };
     Some(ZoneTimes::new(&names, travel))
 }
 
@@ -72,6 +87,16 @@ struct ValidationPart<'r> {
     fit: Vec<ZoneExample<'r>>,
     held: Vec<ZoneExample<'r>>,
     held_zone_times: Vec<ZoneTimes>,
+}
+
+impl ValidationPart<'_> {
+    /// The held routes with travel times: those stage 2's stop scores can use.
+    fn scored(&self) -> usize {
+        self.held
+            .iter()
+            .filter(|ex| ex.route.instance.travel().is_some())
+            .count()
+    }
 }
 
 /// What validation chose for one station (`None`: nothing to validate on).
@@ -109,16 +134,23 @@ impl Trainer<'_> {
             };
             parts.push((alpha, part));
         }
-        let (fit, held) = parts
+        let (fit, held, scored) = parts
             .first()
-            .map_or((0, 0), |(_, p)| (p.fit.len(), p.held.len()));
-        let remaining = self.options.validation_calls(fit, held);
+            .map_or((0, 0, 0), |(_, p)| (p.fit.len(), p.held.len(), p.scored()));
+        let remaining = self.options.validation_calls(fit, held, scored);
         let o = self.options;
         let planned_final =
             self.options
                 .final_calls(routes.len(), &o.stage1_default(), &o.stage2_default());
         self.replan(remaining + planned_final);
         let (setting1, w1) = self.choose_stage1(code, &parts, validation, seed)?;
+        if scored == 0 {
+            // Stop scores need real travel times: stage 2 keeps the options' setting.
+            return Ok(Chosen {
+                stage1: Some(setting1),
+                stage2: None,
+            });
+        }
         let fallback;
         let part = match parts.iter().find(|(alpha, _)| *alpha == setting1.alpha) {
             Some((_, part)) => part,
@@ -156,7 +188,7 @@ impl Trainer<'_> {
     }
 
     /// The validation cut's examples with the zone parameters `params`; `None` when either
-    /// part would be empty or no validation route has travel times.
+    /// part would be empty.
     fn validation_part<'r>(
         &self,
         cut: &ValidationCut<'_, 'r>,
@@ -173,7 +205,7 @@ impl Trainer<'_> {
             .held
             .iter()
             .filter_map(|r| {
-                let times = zone_times(r)?;
+                let times = zone_times(r, self.params.speed_mps)?;
                 let example = self.zone_example(cut.counts, r, validation.all_counts, params);
                 Some((example, times))
             })
@@ -243,7 +275,7 @@ impl Trainer<'_> {
             for (r, (ex, zone_tour)) in part.held.iter().zip(&held_tours).enumerate() {
                 let instance = &ex.route.instance;
                 let Some(matrix) = instance.travel() else {
-                    continue; // held examples all have travel times
+                    continue; // its zone score used estimated times; a stop score cannot
                 };
                 let travel = TravelTimes::new(instance, speed);
                 let index = ZoneOrderIndex::new(zone_tour, ex.zones.node_zone(), ex.zones.len());

@@ -12,8 +12,11 @@ use crate::learn::zone_model::{ZoneModel, ZoneModelParams};
 use std::cell::RefCell;
 use std::sync::atomic::AtomicBool;
 
+/// The options' own setting, no validation: what these tests look at is the perceptron's
+/// run with it (validation, which would choose another, has its own tests below).
 fn options() -> TrainOptions {
     TrainOptions {
+        validation: None,
         stage1_epochs: 2,
         stage2_epochs: 2,
         stage1_rate: 0.05,
@@ -118,6 +121,7 @@ fn with_travel_times(mut route: HistoricalRoute) -> HistoricalRoute {
 
 fn distance_start() -> TrainOptions {
     TrainOptions {
+        validation: None,
         initial: Weights {
             stage1: [1.0, 0.0],
             ..Weights::default()
@@ -196,7 +200,9 @@ fn validation_chooses_the_rate_that_predicts_the_later_routes() {
         assert!(m.stations["DTS1"].weights.stage1[1] > 0.0);
     }
     let opts = opts(false);
-    // Without travel times there is nothing to validate on: the options' setting.
+    // Without travel times stage 1 still validates (the zone score on great-circle
+    // estimates) and chooses as it did with them; stage 2, which needs real travel times
+    // for a stop score, keeps the options' setting.
     let m = train_model(
         &history(),
         ModelParams::default(),
@@ -206,7 +212,9 @@ fn validation_chooses_the_rate_that_predicts_the_later_routes() {
         None,
     )
     .unwrap();
-    assert_eq!(m.stations["DTS1"].stage1_setting, None);
+    let station = &m.stations["DTS1"];
+    assert_eq!(station.stage1_setting.map(|s| s.rate), Some(0.5));
+    assert_eq!(station.stage2_setting, None);
 }
 
 #[test]
