@@ -3,7 +3,7 @@
 
 use super::instance::InstanceZones;
 use super::model::StationModel;
-use super::reference::{reference_features, ReferenceParams};
+use super::reference::{reference_features, ReferenceFeatures, ReferenceParams};
 use super::stage1::{zone_id_indicators, ZoneFeatures};
 use super::zone_model::{RouteTransitions, ZoneModelParams};
 use crate::domain::RouteInstance;
@@ -33,31 +33,31 @@ pub(crate) fn zone_features(
         zone_id_indicators(zones.names());
     let none = || vec![0.0; m * m];
     let distances = zones.distances(instance);
-    let Some(s) = station else {
-        return ZoneFeatures::new(m, distances, none()).with_extra([
-            none(),
-            same_parent,
-            neighbour,
-            same_super,
-            adjacent_super,
-            none(),
-            none(),
-            block_step,
-        ]);
+    let (log_p, parent_p, reference) = match station {
+        None => {
+            let reference = ReferenceFeatures {
+                next: none(),
+                before: none(),
+            };
+            (none(), none(), reference)
+        }
+        Some(s) => {
+            let exclude = left_out.map(|l| &l.transitions);
+            let log_p = s
+                .zone_model
+                .log_probabilities(zones.names(), params, exclude);
+            let parent_p = s
+                .zone_model
+                .level_log_probabilities(zones.names(), 1, params, exclude);
+            let reference = reference_features(
+                &s.references,
+                zones.names(),
+                references,
+                left_out.map(|l| l.route_id),
+            );
+            (log_p, parent_p, reference)
+        }
     };
-    let exclude = left_out.map(|l| &l.transitions);
-    let log_p = s
-        .zone_model
-        .log_probabilities(zones.names(), params, exclude);
-    let parent_p = s
-        .zone_model
-        .level_log_probabilities(zones.names(), 1, params, exclude);
-    let reference = reference_features(
-        &s.references,
-        zones.names(),
-        references,
-        left_out.map(|l| l.route_id),
-    );
     ZoneFeatures::new(m, distances, log_p).with_extra([
         parent_p,
         same_parent,
