@@ -107,6 +107,11 @@ fn task_key(job_id: &str, station: &str) -> String {
     format!("{job_id}/{station}")
 }
 
+/// The station of a [`task_key`] of job `job_id`; `None` for any other key.
+fn task_station<'k>(key: &'k str, job_id: &str) -> Option<&'k str> {
+    key.strip_prefix(job_id)?.strip_prefix('/')
+}
+
 /// The training threads: how many, and how they share jobs with other replicas.
 #[derive(Debug, Clone)]
 pub struct Workers {
@@ -245,13 +250,12 @@ impl JobRunner {
     /// is stored), while a snapshot taken after the read could miss both and leave the
     /// row's older, throttled progress to be shown.
     pub fn live_snapshot(&self, id: &str) -> LiveSnapshot {
-        let prefix = format!("{id}/");
         let live = lock(&self.live);
         let progress = live.get(id).map(|work| lock(&work.progress).clone());
         let tasks = live
             .iter()
             .filter_map(|(key, work)| {
-                let station = key.strip_prefix(&prefix)?;
+                let station = task_station(key, id)?;
                 Some((station.to_owned(), lock(&work.task).clone()))
             })
             .collect();
@@ -260,11 +264,10 @@ impl JobRunner {
 
     /// Tells a job's planning and tasks running here to stop; false when none runs here.
     pub fn cancel(&self, id: &str) -> bool {
-        let prefix = format!("{id}/");
         let live = lock(&self.live);
         let mut found = false;
         for (key, work) in live.iter() {
-            if key == id || key.starts_with(&prefix) {
+            if key == id || task_station(key, id).is_some() {
                 work.cancel();
                 found = true;
             }
@@ -525,5 +528,19 @@ impl Throttle {
             *last = Some((Instant::now(), phase.to_owned()));
         }
         due
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn task_station_reads_back_a_task_key_of_that_job_only() {
+        let key = task_key("ab12", "DLA3");
+        assert_eq!(task_station(&key, "ab12"), Some("DLA3"));
+        // Another job whose id starts the same, and the job's own planning key.
+        assert_eq!(task_station(&key, "ab1"), None);
+        assert_eq!(task_station("ab12", "ab12"), None);
     }
 }
