@@ -1055,7 +1055,9 @@ components:
       additionalProperties: true
       description: >-
         How a training went (free-form): for a model trained by a job, `training_routes`,
-        `holdout_routes`, `holdout_score`, `active_model_holdout_score`, `activated`.
+        `holdout_routes`, `holdout_score`, `active_model_holdout_score`, `activated`, and
+        `kept_stations` (the stations carried over unchanged from the model that was active
+        when the job ended: see `TrainRequest.keep_other_stations`).
     TrainRequest:
       type: object
       additionalProperties: false
@@ -1066,6 +1068,17 @@ components:
           minItems: 1
           items: {type: string}
           description: Station codes to train on; all stored stations when absent.
+        keep_other_stations:
+          type: [boolean, "null"]
+          default: true
+          description: >-
+            Whether the job's model also holds, unchanged, the stations of the model that is
+            active when the job ends and that this job did not train: training some stations
+            then leaves the others as they were (their counts, references and weights) instead
+            of dropping them to the unseen-station fallback. The holdout scores (and so
+            `if_better`) cover the trained stations only; the pooled fallback weights are
+            recomputed over all the model's stations. `false`: the model holds exactly the
+            stations trained. A job fails, saying so, when the active model cannot be read.
         from_date: {type: [string, "null"], format: date}
         to_date: {type: [string, "null"], format: date}
         params:

@@ -334,6 +334,24 @@ impl Model {
         station
     }
 
+    /// Adds, unchanged, the stations of `other` this model does not hold, and recomputes
+    /// the fallback over all of them; returns their codes. How a training of some stations
+    /// keeps the rest of the model it replaces: a station's model depends only on its own
+    /// routes, so a kept station routes as it did (with this model's `params`).
+    pub fn keep_stations_of(&mut self, other: &Model) -> Vec<String> {
+        let mut kept = Vec::new();
+        for (code, station) in &other.stations {
+            if !self.stations.contains_key(code) {
+                self.stations.insert(code.clone(), station.clone());
+                kept.push(code.clone());
+            }
+        }
+        if !kept.is_empty() {
+            self.update_fallback();
+        }
+        kept
+    }
+
     /// The trained stations' stage-1 setting with the most routes behind its pseudo-count
     /// (ties: the smaller pseudo-count, so the choice does not depend on station order).
     fn pooled_stage1_setting(&self) -> Option<Stage1Setting> {
@@ -470,6 +488,38 @@ mod tests {
         assert!((pooled.weights.stage1[0] - expected[0]).abs() < 1e-12);
         assert!((pooled.weights.stage1[1] - expected[1]).abs() < 1e-12);
         assert_eq!(pooled.stage1_setting.and_then(|s| s.alpha), Some(10.0));
+    }
+
+    #[test]
+    fn keeping_another_models_stations_adds_only_the_missing_ones_and_repools() {
+        let routes = history();
+        let mut old = Model::from_history(&routes, ModelParams::default());
+        let mut a = old.stations["DTS1"].clone();
+        a.weights.stage1 = [1.0, 0.0];
+        let mut b = a.clone();
+        b.weights.stage1 = [0.0, 1.0];
+        old.stations.insert("A".into(), a.clone());
+        old.stations.insert("B".into(), b.clone());
+        let mut new = Model::from_history(&routes, ModelParams::default());
+        let mut retrained = b.clone();
+        retrained.weights.stage1 = [2.0, 2.0];
+        new.stations.insert("B".into(), retrained.clone());
+        new.update_fallback();
+        let before = new.fallback;
+        assert_eq!(new.keep_stations_of(&old), ["A"]);
+        assert_eq!(new.stations["A"], a);
+        assert_eq!(
+            new.stations["B"], retrained,
+            "a trained station is never replaced"
+        );
+        assert_ne!(
+            new.fallback, before,
+            "the fallback is pooled over the kept station too"
+        );
+        let mut again = new.clone();
+        again.update_fallback();
+        assert_eq!(again.fallback, new.fallback);
+        assert!(new.keep_stations_of(&old).is_empty());
     }
 
     #[test]

@@ -113,6 +113,7 @@ pub async fn prepare(
     let spec = TrainJobSpec {
         format_version: JOB_SPEC_VERSION,
         stations: None,
+        keep_other_stations: true,
         from_date: None,
         to_date: None,
         options: TrainOptions {

@@ -575,6 +575,8 @@ pub struct TrainRequest {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stations: Option<Vec<String>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub keep_other_stations: Option<bool>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub from_date: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub to_date: Option<String>,

@@ -22,6 +22,10 @@ pub struct TrainJobSpec {
     pub format_version: u32,
     /// Station codes; `None`: every stored station.
     pub stations: Option<Vec<String>>,
+    /// Whether the job's model keeps the active model's stations it did not train
+    /// (unchanged). Added within version 1: a stored spec without it reads as `true`.
+    #[serde(default = "keep_by_default")]
+    pub keep_other_stations: bool,
     pub from_date: Option<String>,
     pub to_date: Option<String>,
     /// The core's training options; `seed` is the request's `seed` (else `params.seed`).
@@ -74,6 +78,7 @@ impl TryFrom<TrainRequest> for TrainJobSpec {
         Ok(TrainJobSpec {
             format_version: JOB_SPEC_VERSION,
             stations: request.stations,
+            keep_other_stations: request.keep_other_stations.unwrap_or(true),
             from_date: request.from_date,
             to_date: request.to_date,
             options,
@@ -113,6 +118,7 @@ impl TrainJobSpec {
     pub fn to_request(&self) -> TrainRequest {
         TrainRequest {
             stations: self.stations.clone(),
+            keep_other_stations: Some(self.keep_other_stations),
             from_date: self.from_date.clone(),
             to_date: self.to_date.clone(),
             params: serde_json::to_value(&self.options).ok(),
@@ -130,6 +136,10 @@ impl TrainJobSpec {
             to_date: self.to_date.clone(),
         }
     }
+}
+
+fn keep_by_default() -> bool {
+    true
 }
 
 /// `params` are the learning core's training options: known names, right types, within
@@ -213,6 +223,16 @@ mod tests {
         assert_eq!(ok.activate, Activation::Never);
         assert_eq!(ok.holdout_fraction, DEFAULT_HOLDOUT);
         assert_eq!(ok.options, TrainOptions::default());
+        assert!(ok.keep_other_stations);
+        assert!(
+            !spec(br#"{"keep_other_stations":false}"#)
+                .unwrap()
+                .keep_other_stations
+        );
+        assert_eq!(
+            field(br#"{"keep_other_stations":"yes"}"#).as_deref(),
+            Some("keep_other_stations")
+        );
     }
 
     #[test]
@@ -225,6 +245,17 @@ mod tests {
         // What an older build stored: the request body itself.
         let old = TrainJobSpec::from_stored(r#"{"seed":5,"activate":"always"}"#).unwrap();
         assert_eq!((old.options.seed, old.activate), (5, Activation::Always));
+        // A version-1 spec stored before `keep_other_stations` existed keeps them.
+        let mut stored: Value = serde_json::from_str(&s.to_json()).unwrap();
+        stored
+            .as_object_mut()
+            .unwrap()
+            .remove("keep_other_stations");
+        assert!(
+            TrainJobSpec::from_stored(&stored.to_string())
+                .unwrap()
+                .keep_other_stations
+        );
         assert!(TrainJobSpec::from_stored(r#"{"format_version":99}"#)
             .unwrap_err()
             .contains("format_version 99"));

@@ -708,6 +708,12 @@ pub fn sample_history() -> Value {
     })
 }
 
+/// The first route id (in key order) of a `POST /history` body.
+pub fn first_route_id(history: &Value) -> String {
+    let routes = history["route_data"].as_object().expect("route_data");
+    routes.keys().next().expect("a route").clone()
+}
+
 /// A small valid `POST /route` body.
 pub fn small_route() -> Value {
     serde_json::json!({

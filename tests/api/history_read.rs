@@ -2,7 +2,7 @@
 //! `POST /route` request with its driven order), on both databases.
 
 use crate::backend_tests;
-use crate::helpers::{sample_history, spawn_app, Backend, TestDb};
+use crate::helpers::{first_route_id, sample_history, spawn_app, Backend, TestDb};
 use serde_json::Value;
 use std::collections::BTreeSet;
 
@@ -143,13 +143,7 @@ async fn a_stored_route_comes_back_as_a_route_request(backend: Backend) {
     let app = spawn_app(&db).await;
     let body = sample_history();
     assert_eq!(app.post_json("/history", &body).await.status, 200);
-    let route_id = body["route_data"]
-        .as_object()
-        .unwrap()
-        .keys()
-        .next()
-        .unwrap()
-        .clone();
+    let route_id = first_route_id(&body);
     let r = app.get(&format!("/history/{route_id}")).await;
     assert_eq!(r.status, 200, "{}", r.text());
     let route = r.assert_matches_spec();

@@ -2,7 +2,9 @@
 //! activate, route real LMRRC routes with the new version.
 
 use crate::backend_tests;
-use crate::helpers::{sample_dir, sample_history, spawn_with, test_config, Backend, TestDb};
+use crate::helpers::{
+    first_route_id, sample_dir, sample_history, spawn_with, test_config, Backend, TestDb,
+};
 use routelore::service::default_engine;
 use routelore::service::engine::historical_routes;
 use routelore::service::store::HistoryFilter;
@@ -84,13 +86,7 @@ async fn history_train_activate_route_cycle(backend: Backend) {
     assert!(model["metadata"]["weights"]["DBO1"].is_object(), "{model}");
     assert_eq!(app.get("/readyz").await.status, 200);
 
-    let route_id = history["route_data"]
-        .as_object()
-        .unwrap()
-        .keys()
-        .next()
-        .unwrap()
-        .clone();
+    let route_id = first_route_id(&history);
     let (body, n) = route_request(&history, &route_id);
     let r = app.post_json("/route", &body).await;
     assert_eq!(r.status, 200, "{}", r.text());

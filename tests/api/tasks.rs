@@ -251,7 +251,9 @@ async fn the_last_two_tasks_ending_at_once_publish_once(backend: Backend) {
     );
     let lease = Duration::from_secs(60);
     let built = AtomicUsize::new(0);
-    let publish = |job: &routelore::service::store::JobRow, _: &[_], _: bool| {
+    let publish = |job: &routelore::service::store::JobRow,
+                   _: &[_],
+                   _: Option<routelore::service::store::ActiveArtifact<'_>>| {
         built.fetch_add(1, Ordering::SeqCst);
         Ok(Publication {
             model: NewModel {

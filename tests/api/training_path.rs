@@ -2,16 +2,20 @@
 //! the same station models, and a station's model depends on its own routes only.
 
 use crate::backend_tests;
-use crate::helpers::{spawn_with, test_config, Backend, TestApp, TestDb};
+use crate::helpers::{
+    counts_model, first_route_id, spawn_with, test_config, Backend, TestApp, TestDb,
+};
 use routelore::data::synth::{write_dataset, SynthConfig};
 use routelore::service::default_engine;
+use routelore::service::store::NewModel;
 use serde_json::{json, Value};
 use std::path::Path;
 use std::process::Command;
 
 backend_tests!(
     cli_and_service_train_the_same_stations,
-    another_stations_history_changes_nothing_for_this_one
+    another_stations_history_changes_nothing_for_this_one,
+    training_some_stations_keeps_the_others
 );
 
 /// Two synthetic stations, DSY1 and DSY2, small enough to train in seconds.
@@ -27,6 +31,17 @@ fn dataset(dir: &Path) {
         ..SynthConfig::default()
     };
     write_dataset(&config, dir).unwrap();
+}
+
+/// The data set in a temporary directory and a server on a fresh database (keep the
+/// directory and the database alive while the server runs).
+async fn started(backend: Backend) -> (tempfile::TempDir, std::path::PathBuf, TestDb, TestApp) {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    dataset(&data);
+    let db = TestDb::new(backend).await;
+    let app = spawn_with(test_config(&db.url), default_engine()).await;
+    (tmp, data, db, app)
 }
 
 /// The data set's routes of `stations` as a `POST /history` body.
@@ -61,6 +76,11 @@ fn history(dir: &Path, stations: &[&str]) -> Value {
 
 /// Runs a training job to success and returns its model artifact.
 async fn train(app: &TestApp, body: Value) -> Value {
+    train_job(app, body).await.1
+}
+
+/// Runs a training job to success and returns the job and its model artifact.
+async fn train_job(app: &TestApp, body: Value) -> (Value, Value) {
     let r = app.post_json("/train", &body).await;
     assert_eq!(r.status, 202, "{}", r.text());
     let id = r.json()["job_id"].as_str().unwrap().to_owned();
@@ -72,7 +92,7 @@ async fn train(app: &TestApp, body: Value) -> Value {
     assert_eq!(done["status"], "succeeded", "{done}");
     let version = done["model_version"].as_i64().unwrap();
     let artifact = app.store.model_artifact(version).await.unwrap().unwrap();
-    serde_json::from_str(&artifact).unwrap()
+    (done, serde_json::from_str(&artifact).unwrap())
 }
 
 const ITERATIONS: u64 = 30;
@@ -131,11 +151,7 @@ async fn cli_and_service_train_the_same_stations(backend: Backend) {
 }
 
 async fn another_stations_history_changes_nothing_for_this_one(backend: Backend) {
-    let tmp = tempfile::tempdir().unwrap();
-    let data = tmp.path().join("data");
-    dataset(&data);
-    let db = TestDb::new(backend).await;
-    let app = spawn_with(test_config(&db.url), default_engine()).await;
+    let (_tmp, data, _db, app) = started(backend).await;
     // DSY1 sorts first: the old positional seeding and the split over all stations'
     // routes both changed DSY2's model when DSY1's history came in; test the other way
     // round too by storing DSY2 first.
@@ -162,4 +178,76 @@ async fn another_stations_history_changes_nothing_for_this_one(backend: Backend)
     let bytes = |model: &Value| serde_json::to_string(&model["stations"]["DSY2"]).unwrap();
     assert!(both["stations"]["DSY1"].is_object());
     assert_eq!(bytes(&alone), bytes(&both));
+}
+
+async fn training_some_stations_keeps_the_others(backend: Backend) {
+    let (_tmp, data, _db, app) = started(backend).await;
+    let r = app
+        .post_json("/history", &history(&data, &["DSY1", "DSY2"]))
+        .await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let job = |extra: Value| {
+        let mut body = json!({
+            "seed": SEED,
+            "params": {"budget": {"iterations": ITERATIONS}},
+            "activate": "always",
+        });
+        for (k, v) in extra.as_object().unwrap() {
+            body[k] = v.clone();
+        }
+        body
+    };
+    let (_, both) = train_job(&app, job(json!({}))).await;
+    // Retraining DSY1 alone (another seed) keeps DSY2 exactly as the active model had it.
+    let (done, one) = train_job(&app, job(json!({"stations": ["DSY1"], "seed": SEED + 1}))).await;
+    assert_eq!(done["metrics"]["kept_stations"], json!(["DSY2"]), "{done}");
+    assert_eq!(done["request"]["keep_other_stations"], true, "{done}");
+    assert_eq!(one["stations"]["DSY2"], both["stations"]["DSY2"]);
+    assert_ne!(one["stations"]["DSY1"], both["stations"]["DSY1"]);
+    // The served model routes DSY2 as a station it knows.
+    app.poll("/models", |m| m["serving_version"] == done["model_version"])
+        .await;
+    let route_id = first_route_id(&history(&data, &["DSY2"]));
+    let stored = app.get(&format!("/history/{route_id}")).await.json();
+    let r = app.post_json("/route", &stored["request"]).await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let warnings = r.json()["warnings"].to_string();
+    assert!(!warnings.contains("not in the model"), "{warnings}");
+    // Without keeping, the model holds exactly the stations trained.
+    let (done, alone) = train_job(
+        &app,
+        job(json!({"stations": ["DSY1"], "keep_other_stations": false})),
+    )
+    .await;
+    assert_eq!(done["metrics"]["kept_stations"], json!([]), "{done}");
+    let codes: Vec<&String> = alone["stations"].as_object().unwrap().keys().collect();
+    assert_eq!(codes, ["DSY1"]);
+    // An active model that cannot be read: keeping its stations fails the job, saying
+    // why, and not keeping them replaces it.
+    let broken = NewModel {
+        artifact: "not a model".into(),
+        ..counts_model()
+    };
+    let version = app.store.insert_model(&broken, true).await.unwrap();
+    let r = app
+        .post_json("/train", &job(json!({"stations": ["DSY1"]})))
+        .await;
+    let id = r.json()["job_id"].as_str().unwrap().to_owned();
+    let failed = app
+        .poll(&format!("/train/{id}"), |j| {
+            j["status"] == "failed" || j["status"] == "succeeded"
+        })
+        .await;
+    let error = failed["error"].as_str().unwrap_or_default();
+    assert!(
+        error.contains(&format!("active model (version {version}) is unreadable")),
+        "{failed}"
+    );
+    let (done, _) = train_job(
+        &app,
+        job(json!({"stations": ["DSY1"], "keep_other_stations": false})),
+    )
+    .await;
+    assert_eq!(done["metrics"]["kept_stations"], json!([]), "{done}");
+    app.stop().await;
 }

@@ -6,7 +6,7 @@ use crate::learn::{assemble_model, ModelParams, StationResult};
 use crate::service::dto::Activation;
 use crate::service::engine::Model;
 use crate::service::job_spec::TrainJobSpec;
-use crate::service::store::{JobRow, JobStatus, NewModel, Publication, TaskRow};
+use crate::service::store::{ActiveArtifact, JobRow, JobStatus, NewModel, Publication, TaskRow};
 use crate::service::task_progress::{job_progress, TaskView};
 use crate::service::time::now_ms;
 use crate::service::training::describe_model;
@@ -89,11 +89,12 @@ fn combined(results: &[TaskResult], score: fn(&TaskResult) -> Option<f64>) -> Op
 }
 
 /// The publication of a job whose tasks all succeeded, and the model itself (to serve it
-/// at once when activated).
+/// at once when activated). With `keep_other_stations`, the model also holds the `active`
+/// model's stations the job did not train.
 pub fn publication(
     job: &JobRow,
     tasks: &[TaskRow],
-    has_active: bool,
+    active: Option<ActiveArtifact<'_>>,
 ) -> Result<(Publication, Model), String> {
     let spec = TrainJobSpec::from_stored(&job.request)?;
     let plan = JobPlan::from_stored(job.plan.as_deref())?;
@@ -110,14 +111,27 @@ pub fn publication(
     }
     let new_score = combined(&results, |r| r.new_score);
     let current_score = combined(&results, |r| r.current_score);
-    let activate = activation(spec.activate, has_active, (new_score, current_score));
+    let activate = activation(spec.activate, active.is_some(), (new_score, current_score));
     let training_routes: usize = results.iter().map(|r| r.training_routes).sum();
     let holdout_routes: usize = results.iter().map(|r| r.holdout_routes).sum();
-    let model = assemble_model(
+    let mut model = assemble_model(
         results.into_iter().map(|r| r.station),
         plan.params(),
         &spec.options,
     );
+    let kept = match active.filter(|_| spec.keep_other_stations) {
+        Some(active) => {
+            let old = Model::from_reader(active.artifact.as_bytes()).map_err(|e| {
+                format!(
+                    "the active model (version {}) is unreadable, so its other stations cannot \
+                     be kept ({e}); train with keep_other_stations false to replace it",
+                    active.version
+                )
+            })?;
+            model.keep_stations_of(&old)
+        }
+        None => Vec::new(),
+    };
     let (artifact, metadata) = describe_model(&model, &spec.options).map_err(|e| e.to_string())?;
     let metrics = serde_json::json!({
         "training_routes": training_routes,
@@ -125,6 +139,7 @@ pub fn publication(
         "holdout_score": new_score,
         "active_model_holdout_score": current_score,
         "activated": activate,
+        "kept_stations": kept,
         "training": {"routes_used": training_routes, "routes_unreadable": plan.routes_unreadable},
     })
     .to_string();

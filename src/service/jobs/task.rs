@@ -15,7 +15,8 @@ use crate::service::job_spec::TrainJobSpec;
 use crate::service::progress::{Count, Meter, Report};
 use crate::service::served::ServedModel;
 use crate::service::store::{
-    JobEnded, JobRow, JobStatus, Publication, StoreError, TaskClaim, TaskEnd, TaskEnded, TaskRow,
+    ActiveArtifact, JobEnded, JobRow, JobStatus, Publication, StoreError, TaskClaim, TaskEnd,
+    TaskEnded, TaskRow,
 };
 use crate::service::task_progress::{TaskProgress, TaskStage};
 use crate::service::telemetry::{
@@ -101,8 +102,8 @@ fn end_task(
     end: &TaskEnd,
 ) -> Result<(), StoreError> {
     let built: Mutex<Option<Model>> = Mutex::default();
-    let publish = |job: &JobRow, tasks: &[TaskRow], has_active: bool| {
-        let (publication, model): (Publication, Model) = publication(job, tasks, has_active)?;
+    let publish = |job: &JobRow, tasks: &[TaskRow], active: Option<ActiveArtifact<'_>>| {
+        let (publication, model): (Publication, Model) = publication(job, tasks, active)?;
         *lock(&built) = Some(model);
         Ok(publication)
     };

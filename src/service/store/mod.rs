@@ -109,11 +109,15 @@ macro_rules! settle_job {
                     .collect::<Result<Vec<_>, _>>()?;
                 let mut settle = tasks::settlement(&rows);
                 if let (Some(tasks::Settle::Publish), Some(publish)) = (&settle, publish) {
-                    let (active,): (i64,) =
-                        sqlx::query_as("SELECT COUNT(*) FROM models WHERE active")
-                            .fetch_one(&mut **$tx)
+                    let active: Option<(i64, String)> =
+                        sqlx::query_as("SELECT version, artifact FROM models WHERE active")
+                            .fetch_optional(&mut **$tx)
                             .await?;
-                    settle = Some(match publish(&job, &rows, active > 0) {
+                    let active = active.as_ref().map(|(version, artifact)| ActiveArtifact {
+                        version: *version,
+                        artifact,
+                    });
+                    settle = Some(match publish(&job, &rows, active) {
                         Ok(publication) => tasks::Settle::Published(publication),
                         Err(reason) => tasks::Settle::Fail(reason),
                     });

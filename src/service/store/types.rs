@@ -409,8 +409,15 @@ pub struct Publication {
 
 /// Builds a job's [`Publication`] from the job, its tasks (all succeeded) and whether the
 /// database has an active model; an error fails the job with that reason.
-pub type Publish<'a> =
-    &'a (dyn Fn(&JobRow, &[TaskRow], bool) -> Result<Publication, String> + Sync);
+pub type Publish<'a> = &'a (dyn Fn(&JobRow, &[TaskRow], Option<ActiveArtifact<'_>>) -> Result<Publication, String>
+         + Sync);
+
+/// The model that is active when a job publishes, as stored.
+#[derive(Debug, Clone, Copy)]
+pub struct ActiveArtifact<'a> {
+    pub version: i64,
+    pub artifact: &'a str,
+}
 
 /// A job that ended with one of its tasks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
