@@ -211,3 +211,44 @@ fn evaluate_default_only_reports_the_default_per_station() {
         .iter()
         .all(|r| r["route_id"].is_string() && r["station"].is_string()));
 }
+
+#[test]
+fn evaluate_scores_routes_without_travel_times_on_the_estimate_apart() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    synth(&data);
+    // DSY2's routes lose their travel times.
+    let path = data.join("travel_times.json");
+    let mut times: serde_json::Map<String, serde_json::Value> =
+        serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    let routes: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(data.join("route_data.json")).unwrap()).unwrap();
+    times.retain(|id, _| routes[id]["station_code"] == "DSY1");
+    std::fs::write(&path, serde_json::to_vec(&times).unwrap()).unwrap();
+    let json = tmp.path().join("default.json");
+    let (_, without) = evaluate(&data, &json, &["--default-only"]);
+    assert_eq!(without["all"]["routes"], 4, "{without}");
+    assert!(without["all, estimated times"].is_null(), "{without}");
+    let (tables, with) = evaluate(
+        &data,
+        &json,
+        &["--default-only", "--estimate-missing-times"],
+    );
+    // The real-time figures are unchanged; the estimated ones are reported apart.
+    for key in ["routes", "stop", "zone", "true_zone_order"] {
+        assert_eq!(with["all"][key], without["all"][key], "{key}: {with}");
+    }
+    assert_eq!(with["DSY2 (estimated times)"]["routes"], 4, "{with}");
+    assert_eq!(with["all, estimated times"]["routes"], 4, "{with}");
+    assert!(
+        tables.contains("| DSY2 (estimated times) | 4 |"),
+        "{tables}"
+    );
+    let estimated = with["per_route"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| r["estimated_times"] == true)
+        .count();
+    assert_eq!(estimated, 4, "{with}");
+}

@@ -111,6 +111,8 @@ struct Row {
     /// Stop score of stage 2 with the driven zone order.
     given: f64,
     seconds: f64,
+    /// Scored on estimated travel times ([`HeldOutRoute::or_estimated`]).
+    estimated: bool,
 }
 
 impl DefaultOnly<'_> {
@@ -150,6 +152,7 @@ impl DefaultOnly<'_> {
                     zone,
                     given: h.stop_score(&plan.order),
                     seconds,
+                    estimated: h.estimated(),
                 })
             })
             .collect::<Result<_, LearnError>>()?;
@@ -165,8 +168,15 @@ impl DefaultOnly<'_> {
     ) -> Result<(), Box<dyn Error>> {
         let mut groups: BTreeMap<String, Vec<&Row>> = BTreeMap::new();
         for r in rows {
-            groups.entry("all".into()).or_default().push(r);
-            groups.entry(r.station.clone()).or_default().push(r);
+            let (all, station) = match r.estimated {
+                false => ("all".to_owned(), r.station.clone()),
+                true => (
+                    "all, estimated times".to_owned(),
+                    format!("{} (estimated times)", r.station),
+                ),
+            };
+            groups.entry(all).or_default().push(r);
+            groups.entry(station).or_default().push(r);
         }
         println!("| stations | routes | stop (default) | zone (default) | stop, true zone order | ms per route |");
         println!("| --- | --- | --- | --- | --- | --- |");
@@ -217,7 +227,7 @@ impl DefaultOnly<'_> {
             // Per route, so that two runs can be compared route by route.
             doc["per_route"] = rows
                 .iter()
-                .map(|r| json!({"route_id": r.route_id, "station": r.station, "stop": r.stop, "zone": r.zone, "true_zone_order": r.given}))
+                .map(|r| json!({"route_id": r.route_id, "station": r.station, "stop": r.stop, "zone": r.zone, "true_zone_order": r.given, "estimated_times": r.estimated}))
                 .collect();
             std::fs::write(path, serde_json::to_string_pretty(&doc)?)
                 .map_err(|e| format!("{}: {e}", path.display()))?;

@@ -54,6 +54,13 @@ pub struct EvaluateArgs {
     /// through it: a third of the training, for comparing training options.
     #[arg(long)]
     default_only: bool,
+    /// With `--default-only`: also score the test routes that have no travel times, on
+    /// great-circle times at the model's speed (the estimate routing plans them with). Their
+    /// stations are reported apart, marked `(estimated times)`, and left out of `all`: such
+    /// scores compare methods on stations whose data holds drivers' orders alone, and are
+    /// not comparable with scores on real travel times.
+    #[arg(long, requires = "default_only")]
+    estimate_missing_times: bool,
 }
 
 /// Every score of one test route.
@@ -129,13 +136,22 @@ pub fn run(args: EvaluateArgs) -> Result<(), Box<dyn Error>> {
         }
     };
     let split = load_split(&args.data, Some(&spec))?;
-    let held: Vec<HeldOutRoute> = split.test.iter().filter_map(HeldOutRoute::new).collect();
+    let speed_mps = args.train.params().speed_mps;
+    let held: Vec<HeldOutRoute> = split
+        .test
+        .iter()
+        .filter_map(|r| match args.estimate_missing_times {
+            true => HeldOutRoute::or_estimated(r, speed_mps),
+            false => HeldOutRoute::new(r),
+        })
+        .collect();
+    let estimated = held.iter().filter(|h| h.estimated()).count();
     eprintln!(
-        "split {}: {} training route(s), {} test route(s), {} with travel times (scored); loaded in {:.1} s",
+        "split {}: {} training route(s), {} test route(s), {} with travel times and {estimated} on estimated times (scored); loaded in {:.1} s",
         args.split,
         split.train.len(),
         split.test.len(),
-        held.len(),
+        held.len() - estimated,
         started.elapsed().as_secs_f64()
     );
     if args.default_only {

@@ -2,7 +2,7 @@
 //! (local ids, the station's zone node first), zone centroids and travel times. Built once
 //! per route, so no inner loop hashes a zone string.
 
-use crate::domain::{assign_zones, haversine_m, LatLng, RouteInstance, ZoneId};
+use crate::domain::{assign_zones, haversine_m, LatLng, RouteInstance, TravelMatrix, ZoneId};
 use std::collections::HashMap;
 
 /// Zone distances below this (metres or seconds) count as this, so that `1/d` stays finite.
@@ -201,6 +201,11 @@ impl TravelTimes {
 
     pub fn n(&self) -> usize {
         self.n
+    }
+
+    /// These times as a travel matrix (`None` only for an empty instance).
+    pub fn to_matrix(&self) -> Option<TravelMatrix> {
+        TravelMatrix::from_flat(self.n, self.seconds.clone()).ok()
     }
 
     /// Seconds from node i to node j.

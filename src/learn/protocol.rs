@@ -2,13 +2,14 @@
 //! the stage-2 weight rows and training-label sets of the paper's tables, and the
 //! challenge score of one held-out route.
 
-use super::instance::InstanceZones;
+use super::instance::{InstanceZones, TravelTimes};
 use super::model::driven_zone_cycle;
 use super::router::StopMethod;
 use super::stage1::ZoneMethod;
 use super::stage2::{PAPER_PENALTIES, PAPER_PENALTIES_MILD};
 use crate::domain::{HistoricalRoute, Quality, TravelMatrix, ZoneId};
 use crate::score::{route_score, ZoneTimes};
+use std::borrow::Cow;
 use std::fmt;
 use std::str::FromStr;
 use thiserror::Error;
@@ -142,10 +143,11 @@ impl TrainingLabels {
     }
 }
 
-/// Scores proposals for one held-out route (which must have a travel matrix).
+/// Scores proposals for one held-out route: on its travel matrix, or (built with
+/// [`HeldOutRoute::or_estimated`]) on the great-circle estimate routing uses.
 pub struct HeldOutRoute<'r> {
     pub route: &'r HistoricalRoute,
-    matrix: &'r TravelMatrix,
+    matrix: Cow<'r, TravelMatrix>,
     zone_times: ZoneTimes,
     driven_zones: Vec<ZoneId>,
 }
@@ -153,24 +155,49 @@ pub struct HeldOutRoute<'r> {
 impl<'r> HeldOutRoute<'r> {
     /// `None` when the route has no travel matrix (it cannot be scored).
     pub fn new(route: &'r HistoricalRoute) -> Option<Self> {
-        let matrix = route.instance.travel()?;
+        Some(Self::with_matrix(
+            route,
+            Cow::Borrowed(route.instance.travel()?),
+        ))
+    }
+
+    /// A route without a travel matrix scored on great-circle times at `speed_mps` (the
+    /// estimate the router plans such a route with), else as [`HeldOutRoute::new`]. Only
+    /// for comparing methods on stations whose data has no matrices (drivers' orders alone):
+    /// such scores are not comparable with scores on real travel times.
+    pub fn or_estimated(route: &'r HistoricalRoute, speed_mps: f64) -> Option<Self> {
+        match route.instance.travel() {
+            Some(matrix) => Some(Self::with_matrix(route, Cow::Borrowed(matrix))),
+            None => {
+                let estimate = TravelTimes::new(&route.instance, speed_mps).to_matrix()?;
+                Some(Self::with_matrix(route, Cow::Owned(estimate)))
+            }
+        }
+    }
+
+    /// Whether the scores are on estimated times ([`HeldOutRoute::or_estimated`]).
+    pub fn estimated(&self) -> bool {
+        matches!(self.matrix, Cow::Owned(_))
+    }
+
+    fn with_matrix(route: &'r HistoricalRoute, matrix: Cow<'r, TravelMatrix>) -> Self {
         let zones = InstanceZones::new(&route.instance);
         let node_zones: Vec<ZoneId> = zones
             .node_zone()
             .iter()
             .map(|&z| zones.names()[z].clone())
             .collect();
-        Some(HeldOutRoute {
+        HeldOutRoute {
             route,
+            zone_times: ZoneTimes::new(&node_zones, &matrix),
             matrix,
-            zone_times: ZoneTimes::new(&node_zones, matrix),
             driven_zones: driven_zone_cycle(route),
-        })
+        }
     }
 
     /// The stop score of a proposed node order (station first).
     pub fn stop_score(&self, order: &[usize]) -> f64 {
-        route_score(self.route.driven(), order, self.matrix)
+        route_score(self.route.driven(), order, &self.matrix)
     }
 
     /// The zone score of a stage-1 zone order (station's zone node first); an order that is
@@ -234,6 +261,35 @@ mod tests {
             (admitted(High), admitted(HighMedium), admitted(All)),
             (1, 2, 4)
         );
+    }
+
+    #[test]
+    fn a_route_without_travel_times_scores_on_the_estimate_only_when_asked() {
+        let routes = crate::learn::testutil::history();
+        let route = &routes[0];
+        assert!(route.instance.travel().is_none());
+        assert!(HeldOutRoute::new(route).is_none());
+        let held = HeldOutRoute::or_estimated(route, 8.0).unwrap();
+        assert!(held.estimated());
+        assert_eq!(held.stop_score(route.driven()), 0.0);
+        assert_eq!(held.zone_score(held.driven_zones()), 0.0);
+        let mut swapped = route.driven().to_vec();
+        let last = swapped.len() - 1;
+        swapped.swap(1, last);
+        assert!(held.stop_score(&swapped) > 0.0);
+        // A route with a matrix scores on it, whichever constructor.
+        let config = SynthConfig {
+            stations: 1,
+            routes_per_station: 1,
+            ..SynthConfig::default()
+        };
+        let routes = Synth::new(config).unwrap().historical_routes().unwrap();
+        let real = HeldOutRoute::new(&routes[0]).unwrap();
+        let either = HeldOutRoute::or_estimated(&routes[0], 8.0).unwrap();
+        assert!(!either.estimated() && !real.estimated());
+        let mut order = routes[0].driven().to_vec();
+        order[1..].reverse();
+        assert_eq!(either.stop_score(&order), real.stop_score(&order));
     }
 
     #[test]

@@ -14,7 +14,7 @@ use super::split::chronological_cut;
 use super::stage1::STAGE1_FEATURES;
 use super::stage2::ZoneOrderIndex;
 use super::zone_model::ZoneModelParams;
-use crate::domain::{HistoricalRoute, TravelMatrix, ZoneId};
+use crate::domain::{HistoricalRoute, ZoneId};
 use crate::rng::derive_seed;
 use crate::score::{route_score, ZoneTimes};
 
@@ -53,10 +53,7 @@ fn zone_times(route: &HistoricalRoute, speed_mps: f64) -> Option<ZoneTimes> {
     let travel = match route.instance.travel() {
         Some(matrix) => matrix,
         None => {
-            let t = TravelTimes::new(&route.instance, speed_mps);
-            let n = t.n();
-            let flat = (0..n * n).map(|k| t.get(k / n, k % n)).collect();
-            estimated = TravelMatrix::from_flat(n, flat).ok()?;
+            estimated = TravelTimes::new(&route.instance, speed_mps).to_matrix()?;
             &estimated
         }
     };
