@@ -251,4 +251,19 @@ fn evaluate_scores_routes_without_travel_times_on_the_estimate_apart() {
         .filter(|r| r["estimated_times"] == true)
         .count();
     assert_eq!(estimated, 4, "{with}");
+    // Leave-station-out skips a station without travel times unless asked.
+    let (_, skipped) = evaluate(&data, &json, &["--split", "leave-station-out"]);
+    assert!(skipped["DSY2"].is_null(), "{skipped}");
+    let (tables, lso) = evaluate(
+        &data,
+        &json,
+        &["--split", "leave-station-out", "--estimate-missing-times"],
+    );
+    assert_eq!(lso["DSY2"]["estimated_times"], true, "{lso}");
+    assert_eq!(lso["DSY1"]["estimated_times"], false, "{lso}");
+    assert_eq!(
+        lso["DSY1"], skipped["DSY1"],
+        "the real-time station is unchanged"
+    );
+    assert!(tables.contains("| all, estimated times | 4 |"), "{tables}");
 }

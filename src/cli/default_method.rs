@@ -28,24 +28,19 @@ pub struct HeldOutScore {
     pub seconds_per_route: f64,
 }
 
-/// Scores the router's default method on the test routes that have travel times.
-pub fn score_default(model: &Model, test: &[HistoricalRoute], budget: SolveBudget) -> HeldOutScore {
+/// Scores the router's default method on held-out routes.
+pub fn score_default(model: &Model, held: &[HeldOutRoute], budget: SolveBudget) -> HeldOutScore {
     let options = RouteOptions {
         budget,
         ..RouteOptions::default()
     };
-    score_method(model, test, &options)
+    score_method(model, held, &options)
 }
 
-/// Scores the method of `options` on the test routes that have travel times.
-pub fn score_method(
-    model: &Model,
-    test: &[HistoricalRoute],
-    options: &RouteOptions,
-) -> HeldOutScore {
+/// Scores the method of `options` on held-out routes.
+pub fn score_method(model: &Model, held: &[HeldOutRoute], options: &RouteOptions) -> HeldOutScore {
     let solver = DefaultSolver::default();
     let router = Router::new(model, &solver);
-    let held: Vec<HeldOutRoute> = test.iter().filter_map(HeldOutRoute::new).collect();
     let scores: Vec<(f64, f64, f64)> = held
         .par_iter()
         .filter_map(|h| route_scores(&router, h, options).ok())

@@ -54,12 +54,12 @@ pub struct EvaluateArgs {
     /// through it: a third of the training, for comparing training options.
     #[arg(long)]
     default_only: bool,
-    /// With `--default-only`: also score the test routes that have no travel times, on
-    /// great-circle times at the model's speed (the estimate routing plans them with). Their
-    /// stations are reported apart, marked `(estimated times)`, and left out of `all`: such
-    /// scores compare methods on stations whose data holds drivers' orders alone, and are
-    /// not comparable with scores on real travel times.
-    #[arg(long, requires = "default_only")]
+    /// With `--default-only` or `--split leave-station-out`: also score the test routes that
+    /// have no travel times, on great-circle times at the model's speed (the estimate routing
+    /// plans them with). Their stations are reported apart, marked `(estimated times)`, and
+    /// left out of `all`: such scores compare methods on stations whose data holds drivers'
+    /// orders alone, and are not comparable with scores on real travel times.
+    #[arg(long)]
     estimate_missing_times: bool,
 }
 
@@ -131,10 +131,14 @@ pub fn run(args: EvaluateArgs) -> Result<(), Box<dyn Error>> {
                 &args.train,
                 train_fraction,
                 budget,
+                args.estimate_missing_times,
                 args.json.as_deref(),
             );
         }
     };
+    if args.estimate_missing_times && !args.default_only {
+        return Err("--estimate-missing-times needs --default-only or --split leave-station-out (the full tables mix no estimated routes)".into());
+    }
     let split = load_split(&args.data, Some(&spec))?;
     let speed_mps = args.train.params().speed_mps;
     let held: Vec<HeldOutRoute> = split

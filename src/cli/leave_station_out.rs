@@ -24,6 +24,8 @@ use std::time::Instant;
 /// One held-out station's result.
 struct Row {
     code: String,
+    /// Scored on estimated travel times (`--estimate-missing-times`).
+    estimated: bool,
     routes: usize,
     pooled: (f64, f64),
     own: (f64, f64),
@@ -37,6 +39,7 @@ pub fn run(
     train: &TrainFlags,
     fraction: f64,
     budget: SolveBudget,
+    estimate_missing_times: bool,
     json_path: Option<&Path>,
 ) -> Result<(), Box<dyn Error>> {
     let started = Instant::now();
@@ -62,17 +65,30 @@ pub fn run(
                 train_fraction: fraction,
             },
         );
-        let scored = split.test.iter().filter_map(HeldOutRoute::new).count();
-        if scored == 0 {
-            eprintln!("{code}: no test route with travel times; skipped");
+        let speed_mps = params.speed_mps;
+        let held: Vec<HeldOutRoute> = split
+            .test
+            .iter()
+            .filter_map(|r| match estimate_missing_times {
+                true => HeldOutRoute::or_estimated(r, speed_mps),
+                false => HeldOutRoute::new(r),
+            })
+            .collect();
+        if held.is_empty() {
+            eprintln!(
+                "{code}: no test route with travel times; skipped (see --estimate-missing-times)"
+            );
             continue;
         }
+        // A station's test routes all have travel times or none do in the shared data; a
+        // station with both kinds is reported as estimated.
+        let estimated = held.iter().any(HeldOutRoute::estimated);
         let calls = training_calls(&others, &options) + training_calls(&split.train, &options);
         let bar = progress_bar(calls, &format!("{code}: training TSP calls"));
         let mut pooled = train_stations(&others, params, &options, &bar)?;
         let own = train_stations(&split.train, params, &options, &bar)?;
         bar.finish_and_clear();
-        let unseen = score_default(&pooled, &split.test, budget);
+        let unseen = score_default(&pooled, &held, budget);
         // The router's answer for an unseen station before it borrowed the pooled weights:
         // stage 1 by zone distance, stage 2 the fallback weights.
         let distance = RouteOptions {
@@ -80,12 +96,12 @@ pub fn run(
             zones: ZoneMethod::Distance,
             ..RouteOptions::default()
         };
-        let by_distance = score_method(&pooled, &split.test, &distance);
+        let by_distance = score_method(&pooled, &held, &distance);
         let history: Vec<&HistoricalRoute> = split.train.iter().collect();
         let station = pooled.pooled_station(&history);
         pooled.stations.insert(code.clone(), station);
-        let p = score_default(&pooled, &split.test, budget);
-        let o = score_default(&own, &split.test, budget);
+        let p = score_default(&pooled, &held, budget);
+        let o = score_default(&own, &held, budget);
         eprintln!(
             "{code}: pooled {:.4} / own {:.4} stop score ({} routes)",
             p.stop_score, o.stop_score, p.routes
@@ -101,6 +117,7 @@ pub fn run(
         );
         rows.push(Row {
             code: code.clone(),
+            estimated,
             routes: p.routes,
             pooled: (p.stop_score, p.zone_score),
             own: (o.stop_score, o.zone_score),
@@ -119,7 +136,7 @@ pub fn run(
                 .map(|r| {
                     (
                         r.code.clone(),
-                        json!({"routes": r.routes, "pooled_stop": r.pooled.0, "pooled_zone": r.pooled.1,
+                        json!({"routes": r.routes, "estimated_times": r.estimated, "pooled_stop": r.pooled.0, "pooled_zone": r.pooled.1,
                                "own_stop": r.own.0, "own_zone": r.own.1,
                                "no_history_stop": r.unseen.0, "no_history_zone": r.unseen.1,
                                "by_distance_stop": r.by_distance.0, "by_distance_zone": r.by_distance.1}),
@@ -137,14 +154,15 @@ fn print_rows(rows: &[Row], fraction: f64) {
     println!("\n### leave-station-out (held-out station: counts and references from its first {fraction}, scored on the rest)\n");
     println!("| held-out station | test routes | stop, pooled weights | stop, own weights | zone, pooled | zone, own | stop, no history: pooled | stop, no history: by distance | zone, no history: pooled / by distance |");
     println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
-    let n: usize = rows.iter().map(|r| r.routes).sum();
-    let weighted = |f: fn(&Row) -> f64| {
-        rows.iter().map(|r| f(r) * r.routes as f64).sum::<f64>() / n.max(1) as f64
-    };
     for r in rows {
         println!(
-            "| {} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} / {:.4} |",
+            "| {}{} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} / {:.4} |",
             r.code,
+            if r.estimated {
+                " (estimated times)"
+            } else {
+                ""
+            },
             r.routes,
             r.pooled.0,
             r.own.0,
@@ -156,8 +174,22 @@ fn print_rows(rows: &[Row], fraction: f64) {
             r.by_distance.1
         );
     }
+    for (name, estimated) in [("all", false), ("all, estimated times", true)] {
+        let group: Vec<&Row> = rows.iter().filter(|r| r.estimated == estimated).collect();
+        if !group.is_empty() {
+            print_total(name, &group);
+        }
+    }
+}
+
+/// The route-weighted means of a group of rows, as one table row.
+fn print_total(name: &str, rows: &[&Row]) {
+    let n: usize = rows.iter().map(|r| r.routes).sum();
+    let weighted = |f: fn(&Row) -> f64| {
+        rows.iter().map(|r| f(r) * r.routes as f64).sum::<f64>() / n.max(1) as f64
+    };
     println!(
-        "| all | {n} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} / {:.4} |",
+        "| {name} | {n} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} / {:.4} |",
         weighted(|r| r.pooled.0),
         weighted(|r| r.own.0),
         weighted(|r| r.pooled.1),

@@ -5,7 +5,7 @@ use super::default_method::score_default;
 use super::learning::{
     load_split, progress_bar, train_stations, training_calls, DataArgs, TrainFlags,
 };
-use routelore::learn::SplitSpec;
+use routelore::learn::{HeldOutRoute, SplitSpec};
 use std::error::Error;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -51,7 +51,8 @@ pub fn run(args: TrainArgs) -> Result<(), Box<dyn Error>> {
     }
     if !split.test.is_empty() {
         let budget = super::learning::solve_budget(args.iterations, args.budget_ms);
-        let held = score_default(&model, &split.test, budget);
+        let test: Vec<HeldOutRoute> = split.test.iter().filter_map(HeldOutRoute::new).collect();
+        let held = score_default(&model, &test, budget);
         eprintln!(
             "held out: {} route(s) scored, stop score {:.4}, zone score {:.4}, {:.3} s per route",
             held.routes, held.stop_score, held.zone_score, held.seconds_per_route
