@@ -142,10 +142,18 @@ impl Trainer<'_> {
         self.replan(remaining + planned_final);
         let (setting1, w1) = self.choose_stage1(code, &parts, validation, seed)?;
         if scored == 0 {
-            // Stop scores need real travel times: stage 2 keeps the options' setting.
+            // Stop scores need real travel times, so stage 2 cannot be chosen here. Its
+            // perceptron would run unmeasured: keep the grid's first setting that does not
+            // train (the default grid's is the paper's row as it is, what validation kept on
+            // every shared station it could measure; BENCHMARKS.md, "Stage 2 without travel
+            // times"). A grid with no such setting: the options' own.
+            let kept = validation
+                .stage2_settings()
+                .into_iter()
+                .find(|s| !s.trains(self.options.stage2_epochs));
             return Ok(Chosen {
                 stage1: Some(setting1),
-                stage2: None,
+                stage2: kept,
             });
         }
         let fallback;

@@ -3,7 +3,7 @@
 use super::*;
 use crate::learn::features::zone_features;
 use crate::learn::instance::InstanceZones;
-use crate::learn::options::{Stage1Setting, Validation};
+use crate::learn::options::{Stage1Setting, Stage2Setting, Validation};
 use crate::learn::progress::{NoProgress, Phase, StationProgress};
 use crate::learn::solve::{solve_tour, SolveBudget};
 use crate::learn::stage1::EXTRA_FEATURES;
@@ -202,19 +202,37 @@ fn validation_chooses_the_rate_that_predicts_the_later_routes() {
     let opts = opts(false);
     // Without travel times stage 1 still validates (the zone score on great-circle
     // estimates) and chooses as it did with them; stage 2, which needs real travel times
-    // for a stop score, keeps the options' setting.
-    let m = train_model(
-        &history(),
-        ModelParams::default(),
-        &opts,
-        &BruteForce,
-        &NoProgress,
-        None,
-    )
-    .unwrap();
+    // for a stop score, keeps the grid's first start untrained.
+    let train = |opts: &TrainOptions| {
+        train_model(
+            &history(),
+            ModelParams::default(),
+            opts,
+            &BruteForce,
+            &NoProgress,
+            None,
+        )
+        .unwrap()
+    };
+    let m = train(&opts);
     let station = &m.stations["DTS1"];
     assert_eq!(station.stage1_setting.map(|s| s.rate), Some(0.5));
-    assert_eq!(station.stage2_setting, None);
+    let grid = opts.validation.as_ref().unwrap();
+    let kept = Stage2Setting {
+        start: grid.stage2_starts[0],
+        rate: 0.0,
+    };
+    assert_eq!(station.stage2_setting, Some(kept));
+    assert_eq!(station.weights.stage2, grid.stage2_starts[0]);
+    // A grid whose every stage-2 setting trains: the options' own, as before.
+    let mut training_only = TrainOptions {
+        stage2_epochs: 1,
+        ..opts.clone()
+    };
+    if let Some(v) = training_only.validation.as_mut() {
+        v.stage2_rates = vec![1e-3];
+    }
+    assert_eq!(train(&training_only).stations["DTS1"].stage2_setting, None);
 }
 
 #[test]
