@@ -28,6 +28,17 @@ pub struct HeldOutScore {
     pub seconds_per_route: f64,
 }
 
+/// The test routes that can be scored: those with travel times and, with `estimate_speed`
+/// (`--estimate-missing-times`, the model's speed), the others on the routing estimate.
+pub fn held_out(test: &[HistoricalRoute], estimate_speed: Option<f64>) -> Vec<HeldOutRoute<'_>> {
+    test.iter()
+        .filter_map(|r| match estimate_speed {
+            Some(speed_mps) => HeldOutRoute::or_estimated(r, speed_mps),
+            None => HeldOutRoute::new(r),
+        })
+        .collect()
+}
+
 /// Scores the router's default method on held-out routes.
 pub fn score_default(model: &Model, held: &[HeldOutRoute], budget: SolveBudget) -> HeldOutScore {
     let options = RouteOptions {

@@ -3,7 +3,7 @@
 //! both stages with all labels), routes the test part with every method on all cores and
 //! scores it with the challenge score.
 
-use super::default_method::{default_scores, validation_choice, DefaultOnly};
+use super::default_method::{default_scores, held_out, validation_choice, DefaultOnly};
 use super::learning::{
     load_split, progress_bar, solve_budget, train_stations, training_calls, DataArgs, TrainFlags,
 };
@@ -140,15 +140,10 @@ pub fn run(args: EvaluateArgs) -> Result<(), Box<dyn Error>> {
         return Err("--estimate-missing-times needs --default-only or --split leave-station-out (the full tables mix no estimated routes)".into());
     }
     let split = load_split(&args.data, Some(&spec))?;
-    let speed_mps = args.train.params().speed_mps;
-    let held: Vec<HeldOutRoute> = split
-        .test
-        .iter()
-        .filter_map(|r| match args.estimate_missing_times {
-            true => HeldOutRoute::or_estimated(r, speed_mps),
-            false => HeldOutRoute::new(r),
-        })
-        .collect();
+    let estimate_speed = args
+        .estimate_missing_times
+        .then(|| args.train.params().speed_mps);
+    let held = held_out(&split.test, estimate_speed);
     let estimated = held.iter().filter(|h| h.estimated()).count();
     eprintln!(
         "split {}: {} training route(s), {} test route(s), {} with travel times and {estimated} on estimated times (scored); loaded in {:.1} s",

@@ -9,7 +9,7 @@
 //! (distances, zone ids; what the router does for a station its model has not seen), and
 //! by zone distance alone (what it did before).
 
-use super::default_method::{score_default, score_method};
+use super::default_method::{held_out, score_default, score_method};
 use super::learning::{load_split, progress_bar, train_stations, training_calls, TrainFlags};
 use routelore::domain::HistoricalRoute;
 use routelore::learn::stage1::EXTRA_FEATURE_NAMES;
@@ -65,15 +65,10 @@ pub fn run(
                 train_fraction: fraction,
             },
         );
-        let speed_mps = params.speed_mps;
-        let held: Vec<HeldOutRoute> = split
-            .test
-            .iter()
-            .filter_map(|r| match estimate_missing_times {
-                true => HeldOutRoute::or_estimated(r, speed_mps),
-                false => HeldOutRoute::new(r),
-            })
-            .collect();
+        let held = held_out(
+            &split.test,
+            estimate_missing_times.then_some(params.speed_mps),
+        );
         if held.is_empty() {
             eprintln!(
                 "{code}: no test route with travel times; skipped (see --estimate-missing-times)"

@@ -1,11 +1,11 @@
 //! `routelore train`: learn a model from driven routes (the training part of a split, or all
 //! of them), with the held-out metrics stored in the model file.
 
-use super::default_method::score_default;
+use super::default_method::{held_out, score_default};
 use super::learning::{
     load_split, progress_bar, train_stations, training_calls, DataArgs, TrainFlags,
 };
-use routelore::learn::{HeldOutRoute, SplitSpec};
+use routelore::learn::SplitSpec;
 use std::error::Error;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -51,8 +51,7 @@ pub fn run(args: TrainArgs) -> Result<(), Box<dyn Error>> {
     }
     if !split.test.is_empty() {
         let budget = super::learning::solve_budget(args.iterations, args.budget_ms);
-        let test: Vec<HeldOutRoute> = split.test.iter().filter_map(HeldOutRoute::new).collect();
-        let held = score_default(&model, &test, budget);
+        let held = score_default(&model, &held_out(&split.test, None), budget);
         eprintln!(
             "held out: {} route(s) scored, stop score {:.4}, zone score {:.4}, {:.3} s per route",
             held.routes, held.stop_score, held.zone_score, held.seconds_per_route

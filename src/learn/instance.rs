@@ -3,6 +3,7 @@
 //! per route, so no inner loop hashes a zone string.
 
 use crate::domain::{assign_zones, haversine_m, LatLng, RouteInstance, TravelMatrix, ZoneId};
+use std::borrow::Cow;
 use std::collections::HashMap;
 
 /// Zone distances below this (metres or seconds) count as this, so that `1/d` stays finite.
@@ -203,9 +204,22 @@ impl TravelTimes {
         self.n
     }
 
-    /// These times as a travel matrix (`None` only for an empty instance).
-    pub fn to_matrix(&self) -> Option<TravelMatrix> {
-        TravelMatrix::from_flat(self.n, self.seconds.clone()).ok()
+    /// The instance's travel matrix, or for an instance without one the great-circle
+    /// estimate at `speed_mps` that routing plans it with (`None` only for an empty
+    /// instance).
+    pub fn matrix_or_estimate(
+        instance: &RouteInstance,
+        speed_mps: f64,
+    ) -> Option<Cow<'_, TravelMatrix>> {
+        match instance.travel() {
+            Some(matrix) => Some(Cow::Borrowed(matrix)),
+            None => {
+                let estimate = TravelTimes::new(instance, speed_mps);
+                TravelMatrix::from_flat(estimate.n, estimate.seconds)
+                    .ok()
+                    .map(Cow::Owned)
+            }
+        }
     }
 
     /// Seconds from node i to node j.

@@ -143,6 +143,18 @@ impl TrainingLabels {
     }
 }
 
+/// The zone score's inputs of a route on `matrix` (its nodes' zones, stops without one
+/// assigned as routing assigns them).
+pub(crate) fn route_zone_times(route: &HistoricalRoute, matrix: &TravelMatrix) -> ZoneTimes {
+    let zones = InstanceZones::new(&route.instance);
+    let node_zones: Vec<ZoneId> = zones
+        .node_zone()
+        .iter()
+        .map(|&z| zones.names()[z].clone())
+        .collect();
+    ZoneTimes::new(&node_zones, matrix)
+}
+
 /// Scores proposals for one held-out route: on its travel matrix, or (built with
 /// [`HeldOutRoute::or_estimated`]) on the great-circle estimate routing uses.
 pub struct HeldOutRoute<'r> {
@@ -166,13 +178,8 @@ impl<'r> HeldOutRoute<'r> {
     /// for comparing methods on stations whose data has no matrices (drivers' orders alone):
     /// such scores are not comparable with scores on real travel times.
     pub fn or_estimated(route: &'r HistoricalRoute, speed_mps: f64) -> Option<Self> {
-        match route.instance.travel() {
-            Some(matrix) => Some(Self::with_matrix(route, Cow::Borrowed(matrix))),
-            None => {
-                let estimate = TravelTimes::new(&route.instance, speed_mps).to_matrix()?;
-                Some(Self::with_matrix(route, Cow::Owned(estimate)))
-            }
-        }
+        let matrix = TravelTimes::matrix_or_estimate(&route.instance, speed_mps)?;
+        Some(Self::with_matrix(route, matrix))
     }
 
     /// Whether the scores are on estimated times ([`HeldOutRoute::or_estimated`]).
@@ -181,15 +188,9 @@ impl<'r> HeldOutRoute<'r> {
     }
 
     fn with_matrix(route: &'r HistoricalRoute, matrix: Cow<'r, TravelMatrix>) -> Self {
-        let zones = InstanceZones::new(&route.instance);
-        let node_zones: Vec<ZoneId> = zones
-            .node_zone()
-            .iter()
-            .map(|&z| zones.names()[z].clone())
-            .collect();
         HeldOutRoute {
             route,
-            zone_times: ZoneTimes::new(&node_zones, &matrix),
+            zone_times: route_zone_times(route, &matrix),
             matrix,
             driven_zones: driven_zone_cycle(route),
         }

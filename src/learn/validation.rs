@@ -6,15 +6,16 @@
 
 use super::error::LearnError;
 use super::fit::{Trainer, ZoneExample};
-use super::instance::{InstanceZones, TravelTimes};
+use super::instance::TravelTimes;
 use super::model::StationModel;
 use super::options::{Stage1Setting, Stage2Setting, Validation};
 use super::progress::Phase;
+use super::protocol::route_zone_times;
 use super::split::chronological_cut;
 use super::stage1::STAGE1_FEATURES;
 use super::stage2::ZoneOrderIndex;
 use super::zone_model::ZoneModelParams;
-use crate::domain::{HistoricalRoute, ZoneId};
+use crate::domain::HistoricalRoute;
 use crate::rng::derive_seed;
 use crate::score::{route_score, ZoneTimes};
 
@@ -43,21 +44,8 @@ fn paired_gain(base: &[f64], candidate: &[f64]) -> (f64, f64) {
 /// a station whose history has no matrices still chooses its stage-1 setting instead of
 /// falling back to the options' untuned one.
 fn zone_times(route: &HistoricalRoute, speed_mps: f64) -> Option<ZoneTimes> {
-    let zones = InstanceZones::new(&route.instance);
-    let names: Vec<ZoneId> = zones
-        .node_zone()
-        .iter()
-        .map(|&z| zones.names()[z].clone())
-        .collect();
-    let estimated;
-    let travel = match route.instance.travel() {
-        Some(matrix) => matrix,
-        None => {
-            estimated = TravelTimes::new(&route.instance, speed_mps).to_matrix()?;
-            &estimated
-        }
-    };
-    Some(ZoneTimes::new(&names, travel))
+    let travel = TravelTimes::matrix_or_estimate(&route.instance, speed_mps)?;
+    Some(route_zone_times(route, &travel))
 }
 
 /// A station's validation cut: its fitting and held-out routes and the counts p comes from.
