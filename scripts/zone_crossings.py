@@ -3,7 +3,8 @@
 zones of two super-zones of one region whose numbers differ by one (`D-16.2C` -> `D-17.2C`),
 by how the inner ids relate (the same inner id, the same block, the same letter, neither),
 how many such arcs the routes' zone sets offer (both directions) and what share of them the
-driven zone orders (first visits) use. Standard library only.
+driven zone orders (first visits) use; and the share of routes whose zone order leaves a
+super-zone and comes back to it later. Standard library only.
 
   python3 scripts/zone_crossings.py ROUTE_DATA ACTUAL_SEQUENCES STATION...
 """
@@ -31,15 +32,21 @@ def kind(a, b):
 def main():
     routes = json.load(open(sys.argv[1]))
     actual = json.load(open(sys.argv[2]))
-    print("| station | " + " | ".join(f"{k}: driven / offered" for k in KINDS) + " |")
-    print("| --- " * (len(KINDS) + 1) + "|")
+    print("| station | " + " | ".join(f"{k}: driven / offered" for k in KINDS)
+          + " | routes re-entering a super-zone |")
+    print("| --- " * (len(KINDS) + 2) + "|")
     for station in sys.argv[3:]:
         offered, driven = collections.Counter(), collections.Counter()
+        n_routes = reentered = 0
         for r in routes:
             if routes[r]["station_code"] != station:
                 continue
             order = zone_order(routes[r]["stops"], actual[r]["actual"])
             steps = set(zip(order, order[1:]))
+            supers = [z.split(".")[0] for z in order]
+            runs = [s for i, s in enumerate(supers) if i == 0 or supers[i - 1] != s]
+            n_routes += 1
+            reentered += len(runs) > len(set(supers))
             for a in order:
                 for b in order:
                     k = a != b and kind(a, b)
@@ -47,7 +54,7 @@ def main():
                         offered[k] += 1
                         driven[k] += (a, b) in steps
         cells = [f"{driven[k]} / {offered[k]} = {driven[k] / max(offered[k], 1):.3f}" for k in KINDS]
-        print(f"| {station} | " + " | ".join(cells) + " |")
+        print(f"| {station} | " + " | ".join(cells) + f" | {reentered / max(n_routes, 1):.2f} |")
 
 
 if __name__ == "__main__":
