@@ -10,7 +10,7 @@ use routelore::learn::stage1::{EXTRA_FEATURES, EXTRA_FEATURE_NAMES};
 use routelore::learn::{
     assemble_model, planned_totals, routes_by_station, split_routes, train_station, Backoff,
     LabelWeights, LearnError, Model, ModelParams, RouteOptions, SolveBudget, Split, SplitSpec,
-    StationProgress, StationResult, TrainOptions, TRAIN_ITERATIONS,
+    StationProgress, StationResult, StraightLineShare, TrainOptions, TRAIN_ITERATIONS,
 };
 use routelore::tsp::DefaultSolver;
 use std::error::Error;
@@ -65,6 +65,12 @@ pub struct TrainFlags {
     /// weak reference features) or `share` (the share alone, as models before it).
     #[arg(long, default_value = "confidence")]
     pub reference_weighting: ReferenceWeighting,
+    /// The straight line's share in stage 2's travel term, in [0, 1]: each stop pair costs
+    /// (1 - s) times its driving time over the route's mean plus s times its great-circle
+    /// distance over the mean (drivers walk between nearby stops). 0 plans on driving
+    /// times alone, as models before format 5.
+    #[arg(long, default_value = "0.5")]
+    pub straight_line_share: StraightLineShare,
     /// Weight of each label's routes in the zone counts, e.g. `High=1,Medium=1,Low=0`
     /// (0 excludes a label; unlisted labels keep 1).
     #[arg(long, value_parser = parse_label_weights)]
@@ -117,6 +123,7 @@ impl TrainFlags {
         }
         params.reference_routes = self.reference_routes;
         params.reference_weighting = self.reference_weighting;
+        params.straight_line_share = self.straight_line_share;
         params
     }
 

@@ -12,6 +12,7 @@ use super::progress::{Phase, Progress, StationProgress};
 use super::solve::solve_tour;
 use super::stage1::{ZoneFeatures, STAGE1_FEATURES};
 use super::stage2::ZoneOrderIndex;
+use super::stop_travel::StopTravel;
 use super::zone_model::ZoneModelParams;
 use crate::domain::HistoricalRoute;
 use crate::rng::{derive_seed, seeded};
@@ -184,13 +185,14 @@ impl Trainer<'_> {
             seed,
             averaged: o.averaged,
         };
-        let speed = self.params.speed_mps;
+        let (speed, share) = (self.params.speed_mps, self.params.straight_line_share);
         self.run_perceptron(
             &epochs,
             perceptron,
             |r, w| {
                 let ex = &examples[r];
-                let travel = TravelTimes::new(&ex.route.instance, speed);
+                let instance = &ex.route.instance;
+                let travel = StopTravel::new(instance, &TravelTimes::new(instance, speed), share);
                 let index =
                     ZoneOrderIndex::new(&zone_tours[r], ex.zones.node_zone(), ex.zones.len());
                 let costs = index.costs(&travel, w)?;

@@ -6,7 +6,8 @@
 //! - [`stage1`], [`features`]: the zone order (distance, markov, markov+distance, sop) and
 //!   its features from a station's model;
 //! - [`reference`]: a station's driven zone orders and the features of the most similar;
-//! - [`stage2`]: the stop order with zone-order penalties and its features;
+//! - [`stage2`]: the stop order with zone-order penalties and its features; [`stop_travel`]:
+//!   its travel term, driving time mixed with the straight line;
 //! - [`router`]: both stages for one route instance; [`timing`]: its service times and
 //!   time windows for stage 2 and the schedule;
 //! - [`weights`], [`model`]: the learned weights and the versioned JSON model artifact;
@@ -35,6 +36,7 @@ pub mod solve;
 pub mod split;
 pub mod stage1;
 pub mod stage2;
+pub mod stop_travel;
 pub mod timing;
 pub mod training;
 mod validation;
@@ -57,6 +59,7 @@ pub use solve::SolveBudget;
 pub use split::{chronological_cut, split_routes, Split, SplitSpec};
 pub use stage1::ZoneMethod;
 pub use stage2::{ArcClass, ClassCounts};
+pub use stop_travel::{StopTravel, StraightLineShare};
 pub use timing::{RouteTiming, WindowMode};
 pub use training::{assemble_model, planned_totals, train_model, train_station, StationResult};
 pub use validation::CHALLENGER_Z;

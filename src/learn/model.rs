@@ -8,6 +8,7 @@ use super::reference::{
 };
 use super::split::chronological_key;
 use super::stage1::{EXTRA_FEATURES, STAGE1_FEATURES};
+use super::stop_travel::StraightLineShare;
 use super::weights::Weights;
 use super::zone_model::{LabelWeights, ZoneModel, ZoneModelParams};
 use crate::domain::{HistoricalRoute, ZoneId};
@@ -17,6 +18,11 @@ use std::io::{Read, Write};
 use thiserror::Error;
 
 /// The format this build writes. Bump it on any incompatible change.
+///
+/// Version 5: stage 2's travel term mixes in the straight line (`params.straight_line_share`,
+/// [`super::stop_travel`]); a version-4 reader would ignore it and plan the stops on
+/// driving times alone, with weights validated on the mix. Version-4 files read with the
+/// share at 0, and so route as they did.
 ///
 /// Version 4: stage 1 has eight weights beyond the paper's two (`block_step`, the same
 /// letter in the next numbered block, is new); a version-3 reader would reject the longer
@@ -30,7 +36,7 @@ use thiserror::Error;
 /// Version 2: a station's stage-1 setting may carry the pseudo-count its weights were
 /// learned with, which routing must use; a build that read version 1 only would ignore it
 /// and route with the wrong alpha, so it must refuse these files.
-pub const FORMAT_VERSION: u32 = 4;
+pub const FORMAT_VERSION: u32 = 5;
 
 /// The oldest format this build still reads. A version-1 file has no per-station alpha
 /// and routes exactly as it did.
@@ -62,6 +68,10 @@ pub struct ModelParams {
     /// before `confidence` and learned its weights with `share`, which it keeps.
     #[serde(default = "share_weighting")]
     pub reference_weighting: ReferenceWeighting,
+    /// The straight line's share in stage 2's travel term ([`super::stop_travel`]). A model
+    /// file without it (before format 5) learned its stage-2 weights on driving times alone.
+    #[serde(default = "driving_only")]
+    pub straight_line_share: StraightLineShare,
 }
 
 fn default_reference_routes() -> usize {
@@ -70,6 +80,10 @@ fn default_reference_routes() -> usize {
 
 fn share_weighting() -> ReferenceWeighting {
     ReferenceWeighting::Share
+}
+
+fn driving_only() -> StraightLineShare {
+    StraightLineShare::NONE
 }
 
 impl ModelParams {
@@ -89,6 +103,7 @@ impl Default for ModelParams {
             speed_mps: DEFAULT_SPEED_MPS,
             reference_routes: DEFAULT_REFERENCES,
             reference_weighting: ReferenceWeighting::Confidence,
+            straight_line_share: StraightLineShare::DEFAULT,
         }
     }
 }
@@ -591,6 +606,25 @@ mod tests {
         assert_eq!(w[..7], seven);
         assert_eq!(w[7], 0.0);
         assert_eq!(crate::learn::stage1::EXTRA_FEATURE_NAMES[7], "block_step");
+    }
+
+    #[test]
+    fn a_version_4_file_reads_with_stage_2_on_driving_times_alone() {
+        let model = Model::from_history(&history(), ModelParams::default());
+        let mut value = serde_json::to_value(&model).unwrap();
+        assert_eq!(value["params"]["straight_line_share"], 0.5);
+        assert_eq!(value["format_version"], 5);
+        value["format_version"] = serde_json::json!(4);
+        value["params"]
+            .as_object_mut()
+            .unwrap()
+            .remove("straight_line_share");
+        let old = Model::from_reader(value.to_string().as_bytes()).unwrap();
+        assert_eq!(old.params.straight_line_share, StraightLineShare::NONE);
+        // A share outside [0, 1] is refused when the file is read, not when it routes.
+        value["params"]["straight_line_share"] = serde_json::json!(1.5);
+        let err = Model::from_reader(value.to_string().as_bytes()).unwrap_err();
+        assert!(err.to_string().contains("[0, 1]"), "{err}");
     }
 
     #[test]

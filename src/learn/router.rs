@@ -8,6 +8,7 @@ use super::model::{Model, StationModel};
 use super::solve::{solve_timed_tour, solve_tour, SolveBudget};
 use super::stage1::ZoneMethod;
 use super::stage2::{travel_costs, ClassCounts, ZoneOrderIndex};
+use super::stop_travel::StopTravel;
 use super::timing::{RouteTiming, WindowMode};
 use super::weights::Weights;
 use crate::domain::{RouteInstance, ZoneId};
@@ -236,9 +237,11 @@ impl<'a> Router<'a> {
                     StopMethod::Penalties(w) => *w,
                     _ => station.map_or(self.model.fallback, |s| s.weights).stage2,
                 };
+                let share = self.model.params.straight_line_share;
                 let stage2 = Stage2 {
                     router: self,
                     travel: &travel,
+                    stop_travel: &StopTravel::new(instance, &travel, share),
                     zones: &zones,
                     weights: &w,
                     windows,
@@ -350,6 +353,8 @@ impl<'a> Router<'a> {
 struct Stage2<'r, 'a> {
     router: &'r Router<'a>,
     travel: &'r TravelTimes,
+    /// The travel term stage 2 plans with (`travel` stays in driving seconds).
+    stop_travel: &'r StopTravel,
     zones: &'r InstanceZones,
     weights: &'r [f64; 7],
     windows: Option<&'r crate::tsp::TimeWindows>,
@@ -395,7 +400,7 @@ impl Stage2<'_, '_> {
 
     fn solve(&self, zone_tour: Vec<usize>) -> Result<Stage2Plan, LearnError> {
         let index = ZoneOrderIndex::new(&zone_tour, self.zones.node_zone(), self.zones.len());
-        let costs = index.costs(self.travel, self.weights)?;
+        let costs = index.costs(self.stop_travel, self.weights)?;
         // Both directions use the same seed: the comparison is between tours, not seeds.
         let seed = derive_seed(self.options.seed, 2);
         let budget = &self.options.budget;
@@ -570,6 +575,40 @@ mod tests {
         assert!(tt.travel_time_s <= p.travel_time_s + 1e-9);
         let travel = TravelTimes::new(&route(2).instance, model.params.speed_mps);
         assert!((tt.travel_time_s - travel.tour_seconds(&tt.order)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn stage_2_mixes_in_the_straight_line_but_reports_driving_seconds() {
+        let model = Model::from_history(&history(), ModelParams::default());
+        assert!(model.params.straight_line_share.get() > 0.0);
+        // The same route with a driving matrix: great-circle seconds, and every arc into
+        // stop 1 a long way round.
+        let r = route(2).instance;
+        let nodes = r.nodes();
+        let rows = (0..nodes.len())
+            .map(|i| {
+                (0..nodes.len())
+                    .map(|j| {
+                        let s = crate::domain::haversine_m(nodes[i].location, nodes[j].location);
+                        if i != j && j == 1 {
+                            s / 8.0 + 600.0
+                        } else {
+                            s / 8.0
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let matrix = crate::domain::TravelMatrix::from_rows(rows).unwrap();
+        let with =
+            RouteInstance::new("m", r.station.clone(), r.stops().to_vec(), Some(matrix)).unwrap();
+        let options = RouteOptions::default();
+        let p = Router::new(&model, &BruteForce)
+            .route(&with, &options, None)
+            .unwrap();
+        let travel = TravelTimes::new(&with, model.params.speed_mps);
+        assert!((p.travel_time_s - travel.tour_seconds(&p.order)).abs() < 1e-9);
+        assert!(p.travel_time_s > 600.0);
     }
 
     #[test]

@@ -4,6 +4,7 @@
 //! instance's mean travel time. The station has `O = 0` leaving and `O = m + 1` entering.
 
 use super::instance::{closed_arcs, TravelTimes};
+use super::stop_travel::StopTravel;
 use crate::tsp::{CostMatrix, TspError};
 use serde::{Deserialize, Serialize};
 
@@ -142,10 +143,10 @@ impl ZoneOrderIndex {
         counts
     }
 
-    /// `c_ij = w0 t_ij + w[class(i, j)]`.
-    pub fn costs(&self, travel: &TravelTimes, w: &[f64; 7]) -> Result<CostMatrix, TspError> {
+    /// `c_ij = w0 t_ij + w[class(i, j)]`, with `t_ij` stage 2's travel term.
+    pub fn costs(&self, travel: &StopTravel, w: &[f64; 7]) -> Result<CostMatrix, TspError> {
         CostMatrix::from_fn(travel.n(), |i, j| {
-            w[0] * travel.normalised(i, j) + w[1 + self.class(i, j).index()]
+            w[0] * travel.get(i, j) + w[1 + self.class(i, j).index()]
         })
     }
 
@@ -178,11 +179,11 @@ impl ZoneOrderIndex {
         tour
     }
 
-    /// `Phi(u, x)` = [sum of normalised travel time, #same, #next, #next2, #prev, #prev2, #far].
-    pub fn phi(&self, travel: &TravelTimes, tour: &[usize]) -> [f64; 7] {
+    /// `Phi(u, x)` = [sum of the travel term, #same, #next, #next2, #prev, #prev2, #far].
+    pub fn phi(&self, travel: &StopTravel, tour: &[usize]) -> [f64; 7] {
         let mut phi = [0.0; 7];
         for (i, j) in closed_arcs(tour) {
-            phi[0] += travel.normalised(i, j);
+            phi[0] += travel.get(i, j);
             phi[1 + self.class(i, j).index()] += 1.0;
         }
         phi
@@ -276,7 +277,8 @@ mod tests {
             })
             .collect();
         let r = crate::domain::RouteInstance::new("r", station, stops, None).unwrap();
-        let travel = TravelTimes::new(&r, 8.0);
+        let times = TravelTimes::new(&r, 8.0);
+        let travel = StopTravel::new(&r, &times, crate::learn::StraightLineShare::DEFAULT);
         let phi = ix.phi(&travel, &tour);
         assert_eq!(&phi[1..], &[0.0, 5.0, 1.0, 1.0, 0.0, 0.0]);
         let w = [2.0, 1.0, 2.0, 4.0, 2.0, 4.0, 6.0];

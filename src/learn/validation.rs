@@ -14,6 +14,7 @@ use super::protocol::route_zone_times;
 use super::split::chronological_cut;
 use super::stage1::STAGE1_FEATURES;
 use super::stage2::ZoneOrderIndex;
+use super::stop_travel::StopTravel;
 use super::zone_model::ZoneModelParams;
 use crate::domain::HistoricalRoute;
 use crate::rng::derive_seed;
@@ -255,7 +256,7 @@ impl Trainer<'_> {
         let phase = Phase::Validation;
         let fit_tours = self.predict_zone_orders(code, phase, &part.fit, stage1, seed)?;
         let held_tours = self.predict_zone_orders(code, phase, &part.held, stage1, seed)?;
-        let speed = self.params.speed_mps;
+        let (speed, share) = (self.params.speed_mps, self.params.straight_line_share);
         let mut incumbent: Option<(Vec<f64>, Stage2Setting)> = None;
         let mut best: Option<(f64, Stage2Setting)> = None;
         for setting in validation.stage2_settings() {
@@ -270,7 +271,7 @@ impl Trainer<'_> {
                 let Some(matrix) = instance.travel() else {
                     continue; // its zone score used estimated times; a stop score cannot
                 };
-                let travel = TravelTimes::new(instance, speed);
+                let travel = StopTravel::new(instance, &TravelTimes::new(instance, speed), share);
                 let index = ZoneOrderIndex::new(zone_tour, ex.zones.node_zone(), ex.zones.len());
                 let costs = index.costs(&travel, &w)?;
                 let start = index.zone_ordered_tour(&costs);
