@@ -1,7 +1,9 @@
 //! Stage 2: the stop order. Every arc i -> j gets a class from the zone order of stage 1
 //! (`k = O_j - O_i`: same, next, next2, prev, prev2, far) and the cost
-//! `c_ij = w0 t_ij + w1 [same] + ... + w6 [far]`, with `t_ij` the travel time over the
-//! instance's mean travel time. The station has `O = 0` leaving and `O = m + 1` entering.
+//! `c_ij = w0 t_ij + w1 [same] + ... + w6 [far]`, with `t_ij` the travel term of
+//! [`super::stop_travel`]: the travel time over the instance's mean (METHOD.md), mixed with
+//! the great-circle distance over its mean. The station has `O = 0` leaving and `O = m + 1`
+//! entering.
 
 use super::instance::{closed_arcs, TravelTimes};
 use super::stop_travel::StopTravel;
