@@ -1,11 +1,11 @@
 //! Stage 2's travel term: a stop pair's driving time over the route's mean, mixed with
 //! their great-circle distance over its mean.
 //!
-//! Why the straight line: drivers park and walk between nearby stops, and a driving-time
-//! matrix (one-way streets, turns, the way round a block) does not see a walk. Planned on
-//! driving times alone, stage 2 given the driven zone order scored 0.0111 on the shared
-//! stations; with an even mix 0.0104, and the default 0.0334 -> 0.0316 (BENCHMARKS.md,
-//! "Stage 2 on foot"). The reported travel time and the schedule stay in driving seconds:
+//! Why the straight line: planned on driving times alone, stage 2 given the driven zone
+//! order scored 0.0111 on the shared stations; with an even mix 0.0104, and the default
+//! 0.0334 -> 0.0316, every station better (BENCHMARKS.md, "Stage 2 on foot"). The cause is
+//! not measured; one reading is that drivers park and walk between nearby stops, which a
+//! driving-time matrix (one-way streets, turns, the way round a block) does not see. The reported travel time and the schedule stay in driving seconds:
 //! only the order stage 2 chooses changes.
 
 use super::instance::TravelTimes;
