@@ -3,7 +3,7 @@
 //! the job's own lease. A planning thread that stops (cancel, shutdown, a lost lease)
 //! ends the job as the single-thread jobs did: cancelled, back in the queue, or nothing.
 
-use super::publish::{JobPlan, PLAN_VERSION};
+use super::publish::JobPlan;
 use super::{lock, Context, Lease, LiveWork, Throttle};
 use crate::service::dto::ProgressDto;
 use crate::service::engine::{EngineError, PhaseProgress};
@@ -79,11 +79,7 @@ fn plan(context: &Context, stored: &str, reporter: &Reporter<'_>) -> Result<Plan
     if stop.load(Ordering::SeqCst) {
         return Ok(Planned::Stopped);
     }
-    let plan = JobPlan {
-        format_version: PLAN_VERSION,
-        speed_m_per_s: context.speed_m_per_s,
-        routes_unreadable: planned.rejected,
-    };
+    let plan = JobPlan::new(context.speed_m_per_s, planned.rejected);
     let tasks: Vec<NewTask> = planned
         .stations
         .iter()

@@ -2,7 +2,7 @@
 //! the holdout scores the tasks computed, activated by the job's policy. Runs inside the
 //! transaction that ends the job's last task ([`crate::service::store::Store::end_task`]).
 
-use crate::learn::{assemble_model, ModelParams, StationResult};
+use crate::learn::{assemble_model, ModelParams, StationResult, StraightLineShare};
 use crate::service::dto::Activation;
 use crate::service::engine::Model;
 use crate::service::job_spec::TrainJobSpec;
@@ -12,8 +12,14 @@ use crate::service::time::now_ms;
 use crate::service::training::describe_model;
 use serde::{Deserialize, Serialize};
 
-/// The stored plan's format.
-pub const PLAN_VERSION: u32 = 1;
+/// The stored plan's format. Version 2 fixes stage 2's straight-line share: a build that
+/// read version 1 only would train its stations with its own default, so it must refuse
+/// these plans (its task fails, saying so) rather than mix two shares in one model.
+pub const PLAN_VERSION: u32 = 2;
+
+/// The oldest plan format this build still runs. A version-1 plan was made by a build
+/// whose stage 2 planned on driving times alone, and its remaining tasks keep that.
+pub const OLDEST_PLAN_VERSION: u32 = 1;
 
 /// What planning fixed for all of a job's tasks, whichever replica runs them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -22,14 +28,33 @@ pub struct JobPlan {
     /// The model parameters' speed (m/s), the planning replica's `--speed-m-per-s`: every
     /// station trains with the same parameters.
     pub speed_m_per_s: f64,
+    /// Stage 2's straight-line share, the planning build's default (absent from version-1
+    /// plans: 0, what those builds trained with).
+    #[serde(default = "driving_only")]
+    pub straight_line_share: StraightLineShare,
     /// Stored routes the readers could not read.
     pub routes_unreadable: usize,
 }
 
+fn driving_only() -> StraightLineShare {
+    StraightLineShare::NONE
+}
+
 impl JobPlan {
+    /// A plan of this build's format with its defaults.
+    pub fn new(speed_m_per_s: f64, routes_unreadable: usize) -> Self {
+        JobPlan {
+            format_version: PLAN_VERSION,
+            speed_m_per_s,
+            straight_line_share: ModelParams::default().straight_line_share,
+            routes_unreadable,
+        }
+    }
+
     pub fn params(&self) -> ModelParams {
         ModelParams {
             speed_mps: self.speed_m_per_s,
+            straight_line_share: self.straight_line_share,
             ..ModelParams::default()
         }
     }
@@ -38,9 +63,9 @@ impl JobPlan {
         let text = text.ok_or("the job has no plan")?;
         let plan: JobPlan =
             serde_json::from_str(text).map_err(|e| format!("stored plan is unreadable: {e}"))?;
-        if plan.format_version != PLAN_VERSION {
+        if !(OLDEST_PLAN_VERSION..=PLAN_VERSION).contains(&plan.format_version) {
             return Err(format!(
-                "stored plan has format_version {}; this build reads {PLAN_VERSION}",
+                "stored plan has format_version {}; this build reads {OLDEST_PLAN_VERSION} to {PLAN_VERSION}",
                 plan.format_version
             ));
         }
@@ -158,4 +183,30 @@ pub fn publication(
         progress: serde_json::to_string(&progress).unwrap_or_default(),
     };
     Ok((publication, model))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_plan_fixes_the_share_and_a_version_1_plan_keeps_driving_times() {
+        let plan = JobPlan::new(8.0, 2);
+        assert_eq!(
+            plan.params().straight_line_share,
+            StraightLineShare::DEFAULT
+        );
+        let stored = serde_json::to_string(&plan).unwrap();
+        assert_eq!(JobPlan::from_stored(Some(&stored)).unwrap(), plan);
+        let v1 = r#"{"format_version":1,"speed_m_per_s":8.0,"routes_unreadable":0}"#;
+        let old = JobPlan::from_stored(Some(v1)).unwrap();
+        assert_eq!(old.params().straight_line_share, StraightLineShare::NONE);
+        assert_eq!(old.params().speed_mps, 8.0);
+        let v3 = r#"{"format_version":3,"speed_m_per_s":8.0,"routes_unreadable":0}"#;
+        let err = JobPlan::from_stored(Some(v3)).unwrap_err();
+        assert!(err.contains("format_version 3"), "{err}");
+        let bad = r#"{"format_version":2,"speed_m_per_s":8.0,"straight_line_share":2.0,"routes_unreadable":0}"#;
+        assert!(JobPlan::from_stored(Some(bad)).is_err());
+        assert!(JobPlan::from_stored(None).is_err());
+    }
 }
