@@ -1049,7 +1049,11 @@ components:
     ModelMetadata:
       type: object
       additionalProperties: true
-      description: What the model was trained on and with (free-form; written by the trainer).
+      description: >-
+        What the model was trained on and with (free-form; written by the trainer): for a
+        model trained by the service, `training` (routes, dates, labels), `weights` (per
+        station), `options` (the training options) and `params` (the model parameters that
+        routing uses again, among them `straight_line_share`).
     TrainingMetrics:
       type: object
       additionalProperties: true
@@ -1110,6 +1114,18 @@ components:
             stream, derived from this seed and the station's code (64-bit FNV-1a of the code,
             through SplitMix64), so the same routes, parameters and seed give the same
             station model as `routelore train --seed`, whichever other stations are trained.
+        straight_line_share:
+          type: [number, "null"]
+          minimum: 0
+          maximum: 1
+          default: 0.5
+          description: >-
+            The straight line's share in stage 2's travel term (`routelore train
+            --straight-line-share`): each stop pair costs (1 - s) times its driving time over
+            the route's mean plus s times its great-circle distance over the mean. 0 plans
+            the stops on driving times alone (the paper's stage 2). The model keeps it
+            (`metadata.params.straight_line_share`) and routes with it; it is fixed when the
+            job is planned, so all of a job's stations train with one share.
     ActivatePolicy:
       type: string
       enum: [if_better, always, never]

@@ -8,7 +8,7 @@ use super::http::history::split_routes;
 use super::job_spec::{TrainJobSpec, JOB_SPEC_VERSION};
 use super::store::{NewModel, Store};
 use crate::data::synth::{RouteJson, Synth, SynthConfig, SynthError};
-use crate::learn::{ModelParams, SolveBudget, TrainOptions};
+use crate::learn::{ModelParams, SolveBudget, StraightLineShare, TrainOptions};
 use serde_json::{json, Value};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -126,9 +126,11 @@ pub async fn prepare(
         },
         holdout_fraction: 0.0,
         activate: super::dto::Activation::Always,
+        straight_line_share: StraightLineShare::default(),
     };
     let params = ModelParams {
         speed_mps: speed_m_per_s,
+        straight_line_share: spec.straight_line_share,
         ..ModelParams::default()
     };
     let engine = engine.clone();

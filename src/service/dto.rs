@@ -596,6 +596,8 @@ pub struct TrainRequest {
         deserialize_with = "whole_u64"
     )]
     pub seed: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub straight_line_share: Option<f64>,
 }
 
 /// Default share of the selected history kept out of training to compare models.

@@ -8,7 +8,7 @@ use super::dto::{Activation, TrainRequest, DEFAULT_HOLDOUT};
 use super::error::ApiError;
 use super::store::HistoryFilter;
 use crate::domain::time::parse_date;
-use crate::learn::{LearnError, TrainOptions};
+use crate::learn::{LearnError, StraightLineShare, TrainOptions};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -34,6 +34,9 @@ pub struct TrainJobSpec {
     /// new model (and the active one) on.
     pub holdout_fraction: f64,
     pub activate: Activation,
+    /// Stage 2's straight-line share for the model (a spec stored without it: the default).
+    #[serde(default)]
+    pub straight_line_share: StraightLineShare,
 }
 
 impl TryFrom<TrainRequest> for TrainJobSpec {
@@ -68,6 +71,11 @@ impl TryFrom<TrainRequest> for TrainJobSpec {
                 "name at least one station, or leave it out",
             ));
         }
+        let straight_line_share = match request.straight_line_share {
+            Some(share) => StraightLineShare::try_from(share)
+                .map_err(|_| ApiError::invalid("straight_line_share", "must be in [0, 1]"))?,
+            None => StraightLineShare::default(),
+        };
         let mut options = match &request.params {
             Some(params) => parse_params(params)?,
             None => TrainOptions::default(),
@@ -84,6 +92,7 @@ impl TryFrom<TrainRequest> for TrainJobSpec {
             options,
             holdout_fraction,
             activate: request.activate.unwrap_or_default(),
+            straight_line_share,
         })
     }
 }
@@ -125,6 +134,7 @@ impl TrainJobSpec {
             holdout_fraction: Some(self.holdout_fraction),
             activate: Some(self.activate),
             seed: Some(self.options.seed),
+            straight_line_share: Some(self.straight_line_share.get()),
         }
     }
 

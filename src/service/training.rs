@@ -121,6 +121,7 @@ pub fn describe_model(
         "training": serde_json::to_value(&model.training).unwrap_or_default(),
         "weights": weights,
         "options": serde_json::to_value(options).unwrap_or_default(),
+        "params": serde_json::to_value(model.params).unwrap_or_default(),
     });
     Ok((artifact_json, metadata))
 }

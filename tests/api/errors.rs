@@ -145,6 +145,11 @@ async fn bad_path_and_train_values(backend: Backend) {
     app.post_json("/train", &json!({"holdout_fraction": 2}))
         .await
         .assert_problem(422, Some("holdout_fraction"));
+    for share in [json!(1.5), json!(-0.1), json!("half")] {
+        app.post_json("/train", &json!({"straight_line_share": share}))
+            .await
+            .assert_problem(422, Some("straight_line_share"));
+    }
     // Bounds of the learning core: a job that would run for ever is refused at once.
     app.post_json("/train", &json!({"params": {"stage1_epochs": 1_000_000}}))
         .await

@@ -77,6 +77,11 @@ async fn train_poll_cancel_and_succeed(backend: Backend) {
     assert_eq!(done["metrics"]["holdout_routes"], 2);
     assert_eq!(done["metrics"]["training_routes"], 3);
     assert_eq!(done["metrics"]["activated"], true);
+    // The request as the job ran it names the default share, and so does the model.
+    assert_eq!(done["request"]["straight_line_share"], 0.5);
+    let model = app.get(&format!("/models/{version}")).await;
+    let model = model.assert_matches_spec();
+    assert_eq!(model["metadata"]["params"]["straight_line_share"], 0.5);
     // The replica that ran the job serves the model right after the job's end is stored,
     // so a poll can see `succeeded` a moment before `/models` shows it served.
     let models = app
@@ -88,13 +93,25 @@ async fn train_poll_cancel_and_succeed(backend: Backend) {
         .await
         .assert_problem(409, None);
 
-    // `never` stores without activating.
-    let r = app.post_json("/train", &json!({"activate": "never"})).await;
+    // `never` stores without activating; a share of 0 is the paper's stage 2, kept by
+    // the model.
+    let r = app
+        .post_json(
+            "/train",
+            &json!({"activate": "never", "straight_line_share": 0}),
+        )
+        .await;
     let id = r.json()["job_id"].as_str().unwrap().to_owned();
     let done = app
         .poll(&format!("/train/{id}"), |j| j["status"] == "succeeded")
         .await;
     assert_ne!(done["model_version"], version);
+    assert_eq!(done["request"]["straight_line_share"], 0.0);
+    let stored = app
+        .get(&format!("/models/{}", done["model_version"]))
+        .await
+        .json();
+    assert_eq!(stored["metadata"]["params"]["straight_line_share"], 0.0);
     assert_eq!(app.get("/models").await.json()["active_version"], version);
 
     // No matching history: the job fails and says why.

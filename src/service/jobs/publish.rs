@@ -41,12 +41,16 @@ fn driving_only() -> StraightLineShare {
 }
 
 impl JobPlan {
-    /// A plan of this build's format with its defaults.
-    pub fn new(speed_m_per_s: f64, routes_unreadable: usize) -> Self {
+    /// A plan of this build's format.
+    pub fn new(
+        speed_m_per_s: f64,
+        straight_line_share: StraightLineShare,
+        routes_unreadable: usize,
+    ) -> Self {
         JobPlan {
             format_version: PLAN_VERSION,
             speed_m_per_s,
-            straight_line_share: ModelParams::default().straight_line_share,
+            straight_line_share,
             routes_unreadable,
         }
     }
@@ -191,7 +195,7 @@ mod tests {
 
     #[test]
     fn a_plan_fixes_the_share_and_a_version_1_plan_keeps_driving_times() {
-        let plan = JobPlan::new(8.0, 2);
+        let plan = JobPlan::new(8.0, StraightLineShare::DEFAULT, 2);
         assert_eq!(
             plan.params().straight_line_share,
             StraightLineShare::DEFAULT
