@@ -70,7 +70,7 @@ pub struct ModelParams {
     pub reference_weighting: ReferenceWeighting,
     /// The straight line's share in stage 2's travel term ([`super::stop_travel`]). A model
     /// file without it (before format 5) learned its stage-2 weights on driving times alone.
-    #[serde(default = "driving_only")]
+    #[serde(default = "StraightLineShare::written_before_the_share")]
     pub straight_line_share: StraightLineShare,
 }
 
@@ -80,10 +80,6 @@ fn default_reference_routes() -> usize {
 
 fn share_weighting() -> ReferenceWeighting {
     ReferenceWeighting::Share
-}
-
-fn driving_only() -> StraightLineShare {
-    StraightLineShare::NONE
 }
 
 impl ModelParams {

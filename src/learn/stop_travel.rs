@@ -35,6 +35,12 @@ impl StraightLineShare {
     pub fn get(self) -> f64 {
         self.0
     }
+
+    /// [`Self::NONE`], as a function: the serde default of the documents (model files, job
+    /// plans) written before the share existed, whose stage 2 planned on driving times.
+    pub fn written_before_the_share() -> Self {
+        Self::NONE
+    }
 }
 
 impl Default for StraightLineShare {

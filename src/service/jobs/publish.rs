@@ -28,16 +28,12 @@ pub struct JobPlan {
     /// The model parameters' speed (m/s), the planning replica's `--speed-m-per-s`: every
     /// station trains with the same parameters.
     pub speed_m_per_s: f64,
-    /// Stage 2's straight-line share, the planning build's default (absent from version-1
-    /// plans: 0, what those builds trained with).
-    #[serde(default = "driving_only")]
+    /// Stage 2's straight-line share, the job's (`TrainJobSpec::straight_line_share`);
+    /// absent from version-1 plans: 0, what the builds that wrote them trained with.
+    #[serde(default = "StraightLineShare::written_before_the_share")]
     pub straight_line_share: StraightLineShare,
     /// Stored routes the readers could not read.
     pub routes_unreadable: usize,
-}
-
-fn driving_only() -> StraightLineShare {
-    StraightLineShare::NONE
 }
 
 impl JobPlan {
@@ -55,6 +51,7 @@ impl JobPlan {
         }
     }
 
+    /// The model parameters every task of the job trains with.
     pub fn params(&self) -> ModelParams {
         ModelParams {
             speed_mps: self.speed_m_per_s,
