@@ -1126,6 +1126,68 @@ components:
             the stops on driving times alone (the paper's stage 2). The model keeps it
             (`metadata.params.straight_line_share`) and routes with it; it is fixed when the
             job is planned, so all of a job's stations train with one share.
+        alpha:
+          type: [number, "null"]
+          minimum: 0
+          maximum: 1000000
+          default: 0.1
+          description: >-
+            The transition pseudo-count where validation does not choose one (`routelore
+            train --alpha`): with `params.validation: null`, or an empty
+            `params.validation.alphas`. Validation otherwise chooses it per station among
+            `params.validation.alphas` and stores the choice with the station. The model
+            keeps it as `metadata.params.zone_model.alpha`.
+        backoff:
+          default: hierarchy
+          description: >-
+            How unseen zone transitions are estimated (`--backoff`): `hierarchy` backs off
+            through the zone-id ancestors (`A-12.3B`, `A-12.3`, `A-12`, `A`), `none` is
+            the paper's pseudo-count alone. `metadata.params.zone_model.backoff`.
+          oneOf:
+            - {$ref: "#/components/schemas/Backoff"}
+            - {type: "null"}
+        label_weights:
+          description: >-
+            Each label's weight in the zone transition counts (`--label-weights`): a route
+            labelled `High`, `Medium` or `Low` (`route_score`), or unlabelled, counts this
+            many times; 0 leaves that label's routes out of the counts (they still train the
+            weights). A label left out weighs 1. `metadata.params.zone_model.labels`.
+          oneOf:
+            - {$ref: "#/components/schemas/LabelWeights"}
+            - {type: "null"}
+        reference_routes:
+          type: [integer, "null"]
+          minimum: 0
+          maximum: 1000
+          default: 5
+          description: >-
+            How many of the station's most similar driven routes (zone-set overlap) stage
+            1's reference features average (`--reference-routes`); 0 turns the reference
+            features off. `metadata.params.reference_routes`.
+        reference_weighting:
+          default: confidence
+          description: >-
+            How the reference features mix those routes (`--reference-weighting`):
+            `confidence`, each by its share of their overlap times the largest overlap (a
+            route with no close past route gets weak reference features), or `share`, the
+            share alone. `metadata.params.reference_weighting`.
+          oneOf:
+            - {$ref: "#/components/schemas/ReferenceWeighting"}
+            - {type: "null"}
+    Backoff:
+      type: string
+      enum: [hierarchy, none]
+    ReferenceWeighting:
+      type: string
+      enum: [confidence, share]
+    LabelWeights:
+      type: object
+      additionalProperties: false
+      properties:
+        high: {type: number, minimum: 0, maximum: 1000000, default: 1}
+        medium: {type: number, minimum: 0, maximum: 1000000, default: 1}
+        low: {type: number, minimum: 0, maximum: 1000000, default: 1}
+        unlabeled: {type: number, minimum: 0, maximum: 1000000, default: 1}
     ActivatePolicy:
       type: string
       enum: [if_better, always, never]

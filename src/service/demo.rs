@@ -5,11 +5,11 @@
 use super::dto::{HistoryRequest, RawRoutes};
 use super::engine::RouteEngine;
 use super::http::history::split_routes;
-use super::job_spec::{TrainJobSpec, JOB_SPEC_VERSION};
+use super::job_spec::{JobModelParams, TrainJobSpec, JOB_SPEC_VERSION};
 use super::jobs::publish::JobPlan;
 use super::store::{NewModel, Store};
 use crate::data::synth::{RouteJson, Synth, SynthConfig, SynthError};
-use crate::learn::{SolveBudget, StraightLineShare, TrainOptions};
+use crate::learn::{SolveBudget, TrainOptions};
 use serde_json::{json, Value};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -127,10 +127,10 @@ pub async fn prepare(
         },
         holdout_fraction: 0.0,
         activate: super::dto::Activation::Always,
-        straight_line_share: StraightLineShare::default(),
+        model: JobModelParams::default(),
     };
     // The parameters a job's plan would fix (one mapping from a job to its parameters).
-    let params = JobPlan::new(speed_m_per_s, spec.straight_line_share, 0).params();
+    let params = JobPlan::new(speed_m_per_s, &spec.model, 0).params();
     let engine = engine.clone();
     let trained = tokio::task::spawn_blocking(move || {
         let cancel = Arc::new(AtomicBool::new(false));

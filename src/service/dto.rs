@@ -4,11 +4,12 @@
 use super::config::Limits;
 use super::engine::{Method, RouteSettings, Transitions};
 use super::error::ApiError;
-use super::extract::{whole_numbers, whole_u64};
+use super::extract::{named, whole_numbers, whole_u64};
 use crate::domain::error::Place;
 use crate::domain::time::{date_and_time_of_day, format_rfc3339, parse_rfc3339};
 use crate::domain::{DomainError, RouteInstance, Station, Stop, TravelMatrix};
-use crate::learn::WindowMode;
+use crate::learn::reference::ReferenceWeighting;
+use crate::learn::{Backoff, WindowMode};
 use crate::tsp::Visit;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
@@ -588,7 +589,11 @@ pub struct TrainRequest {
     pub params: Option<Value>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub holdout_fraction: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "named"
+    )]
     pub activate: Option<Activation>,
     #[serde(
         default,
@@ -598,6 +603,44 @@ pub struct TrainRequest {
     pub seed: Option<u64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub straight_line_share: Option<f64>,
+    /// `--alpha`: the pseudo-count where validation does not choose one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub alpha: Option<f64>,
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "named"
+    )]
+    pub backoff: Option<Backoff>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label_weights: Option<LabelWeightsRequest>,
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "whole_u64"
+    )]
+    pub reference_routes: Option<u64>,
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "named"
+    )]
+    pub reference_weighting: Option<ReferenceWeighting>,
+}
+
+/// `TrainRequest.label_weights`: each label's weight in the zone counts; a label left out
+/// weighs 1 (the core's default).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LabelWeightsRequest {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub high: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub medium: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub low: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unlabeled: Option<f64>,
 }
 
 /// Default share of the selected history kept out of training to compare models.

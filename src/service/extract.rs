@@ -232,6 +232,16 @@ fn as_whole_u64(number: &Number) -> Option<u64> {
 
 /// An optional JSON value whose whole numbers written with a fraction part (`2.0`) become
 /// integers, for values read later as typed options (`TrainRequest::params`).
+/// An optional enum written by name (`"activate": "always"`), read through its JSON value:
+/// serde_json reports a value of the wrong kind for an enum (`"activate": 5`) as a syntax
+/// error, a 400 for a well-formed body; read this way it is the field's 422.
+pub fn named<'de, D: Deserializer<'de>, T: DeserializeOwned>(de: D) -> Result<Option<T>, D::Error> {
+    match Option::<Value>::deserialize(de)? {
+        None => Ok(None),
+        Some(value) => T::deserialize(value).map(Some).map_err(D::Error::custom),
+    }
+}
+
 pub fn whole_numbers<'de, D: Deserializer<'de>>(de: D) -> Result<Option<Value>, D::Error> {
     Ok(Option::<Value>::deserialize(de)?.map(integral))
 }
@@ -373,6 +383,41 @@ mod tests {
             field_of(r#"{"stops":[["A",1]]}"#),
             (422, Some("stops[0]".into()))
         );
+    }
+
+    #[derive(Debug, Deserialize)]
+    #[serde(rename_all = "snake_case")]
+    enum Mode {
+        Fast,
+    }
+
+    #[derive(Debug, Deserialize)]
+    #[allow(dead_code)]
+    struct WithMode {
+        #[serde(default, deserialize_with = "named")]
+        mode: Option<Mode>,
+    }
+
+    #[test]
+    fn a_value_of_the_wrong_kind_for_a_name_is_the_fields_fault() {
+        let mode = |json: &str| parse_json::<WithMode>(json.as_bytes()).map(|w| w.mode);
+        assert!(matches!(mode(r#"{"mode":"fast"}"#), Ok(Some(Mode::Fast))));
+        assert!(matches!(mode(r#"{"mode":null}"#), Ok(None)));
+        assert!(matches!(mode(r#"{}"#), Ok(None)));
+        for json in [
+            r#"{"mode":5}"#,
+            r#"{"mode":true}"#,
+            r#"{"mode":[1]}"#,
+            r#"{"mode":"slow"}"#,
+        ] {
+            let p = mode(json).unwrap_err().problem();
+            assert_eq!(
+                (p.status, p.field.as_deref()),
+                (422, Some("mode")),
+                "{json}"
+            );
+        }
+        assert_eq!(mode(r#"{"mode":}"#).unwrap_err().problem().status, 400);
     }
 
     #[test]

@@ -4,11 +4,12 @@
 //! The spec is what the job row stores (versioned); the job runner reads it back and hands
 //! the options to the core as they are, without checking them again.
 
-use super::dto::{Activation, TrainRequest, DEFAULT_HOLDOUT};
+use super::dto::{Activation, LabelWeightsRequest, TrainRequest, DEFAULT_HOLDOUT};
 use super::error::ApiError;
 use super::store::HistoryFilter;
 use crate::domain::time::parse_date;
-use crate::learn::{LearnError, StraightLineShare, TrainOptions};
+use crate::learn::reference::{ReferenceWeighting, DEFAULT_REFERENCES, MAX_REFERENCES};
+use crate::learn::{LearnError, ModelParams, StraightLineShare, TrainOptions, ZoneModelParams};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -34,9 +35,120 @@ pub struct TrainJobSpec {
     /// new model (and the active one) on.
     pub holdout_fraction: f64,
     pub activate: Activation,
-    /// Stage 2's straight-line share for the model (a spec stored without it: the default).
+    /// The model parameters the job trains with, all but the speed (the planning
+    /// replica's). Flattened: a version-1 spec stored before any of them reads them as the
+    /// defaults, which are what the builds that stored it trained with.
+    #[serde(flatten)]
+    pub model: JobModelParams,
+}
+
+/// The model parameters a job chooses ([`ModelParams`] but the speed): `routelore train`'s
+/// `--straight-line-share`, `--alpha`, `--backoff`, `--label-weights`,
+/// `--reference-routes` and `--reference-weighting`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct JobModelParams {
+    /// Stage 2's straight-line share.
     #[serde(default)]
     pub straight_line_share: StraightLineShare,
+    /// The zone counts' pseudo-count, label weights and backoff.
+    #[serde(default)]
+    pub zone_model: ZoneModelParams,
+    #[serde(default = "default_reference_routes")]
+    pub reference_routes: usize,
+    #[serde(default = "default_reference_weighting")]
+    pub reference_weighting: ReferenceWeighting,
+}
+
+impl Default for JobModelParams {
+    fn default() -> Self {
+        let params = ModelParams::default();
+        JobModelParams {
+            straight_line_share: params.straight_line_share,
+            zone_model: params.zone_model,
+            reference_routes: params.reference_routes,
+            reference_weighting: params.reference_weighting,
+        }
+    }
+}
+
+impl JobModelParams {
+    /// The model parameters at a speed.
+    pub fn at_speed(&self, speed_mps: f64) -> ModelParams {
+        ModelParams {
+            zone_model: self.zone_model,
+            speed_mps,
+            reference_routes: self.reference_routes,
+            reference_weighting: self.reference_weighting,
+            straight_line_share: self.straight_line_share,
+        }
+    }
+
+    /// The request's model parameters, each checked, a missing one the default; errors
+    /// name the field.
+    fn from_request(request: &TrainRequest) -> Result<Self, ApiError> {
+        let mut params = JobModelParams::default();
+        if let Some(share) = request.straight_line_share {
+            params.straight_line_share = StraightLineShare::try_from(share)
+                .map_err(|_| ApiError::invalid("straight_line_share", "must be in [0, 1]"))?;
+        }
+        if let Some(alpha) = request.alpha {
+            params.zone_model.alpha = bounded("alpha", alpha)?;
+        }
+        if let Some(backoff) = request.backoff {
+            params.zone_model.backoff = backoff;
+        }
+        if let Some(given) = request.label_weights {
+            let labels = &mut params.zone_model.labels;
+            for (name, value, slot) in [
+                ("high", given.high, &mut labels.high),
+                ("medium", given.medium, &mut labels.medium),
+                ("low", given.low, &mut labels.low),
+                ("unlabeled", given.unlabeled, &mut labels.unlabeled),
+            ] {
+                if let Some(value) = value {
+                    *slot = bounded(&format!("label_weights.{name}"), value)?;
+                }
+            }
+        }
+        if let Some(count) = request.reference_routes {
+            params.reference_routes = usize::try_from(count)
+                .ok()
+                .filter(|&c| c <= MAX_REFERENCES)
+                .ok_or_else(|| {
+                    ApiError::invalid(
+                        "reference_routes",
+                        format!("must be at most {MAX_REFERENCES} (a station keeps its latest {MAX_REFERENCES} routes as references)"),
+                    )
+                })?;
+        }
+        if let Some(weighting) = request.reference_weighting {
+            params.reference_weighting = weighting;
+        }
+        Ok(params)
+    }
+}
+
+/// The largest pseudo-count or label weight a request may give: beyond it the counts are
+/// all prior (or all one label), and a larger number only risks overflow.
+const MAX_COUNT_WEIGHT: f64 = 1_000_000.0;
+
+fn bounded(field: &str, value: f64) -> Result<f64, ApiError> {
+    if value.is_finite() && (0.0..=MAX_COUNT_WEIGHT).contains(&value) {
+        Ok(value)
+    } else {
+        Err(ApiError::invalid(
+            field,
+            format!("must be a number in [0, {MAX_COUNT_WEIGHT}]"),
+        ))
+    }
+}
+
+fn default_reference_routes() -> usize {
+    DEFAULT_REFERENCES
+}
+
+fn default_reference_weighting() -> ReferenceWeighting {
+    JobModelParams::default().reference_weighting
 }
 
 impl TryFrom<TrainRequest> for TrainJobSpec {
@@ -71,11 +183,7 @@ impl TryFrom<TrainRequest> for TrainJobSpec {
                 "name at least one station, or leave it out",
             ));
         }
-        let straight_line_share = match request.straight_line_share {
-            Some(share) => StraightLineShare::try_from(share)
-                .map_err(|_| ApiError::invalid("straight_line_share", "must be in [0, 1]"))?,
-            None => StraightLineShare::default(),
-        };
+        let model = JobModelParams::from_request(&request)?;
         let mut options = match &request.params {
             Some(params) => parse_params(params)?,
             None => TrainOptions::default(),
@@ -92,7 +200,7 @@ impl TryFrom<TrainRequest> for TrainJobSpec {
             options,
             holdout_fraction,
             activate: request.activate.unwrap_or_default(),
-            straight_line_share,
+            model,
         })
     }
 }
@@ -125,6 +233,7 @@ impl TrainJobSpec {
     /// The request as the job runs it, every parameter resolved: `GET /train/{id}`'s
     /// `request`.
     pub fn to_request(&self) -> TrainRequest {
+        let labels = self.model.zone_model.labels;
         TrainRequest {
             stations: self.stations.clone(),
             keep_other_stations: Some(self.keep_other_stations),
@@ -134,7 +243,17 @@ impl TrainJobSpec {
             holdout_fraction: Some(self.holdout_fraction),
             activate: Some(self.activate),
             seed: Some(self.options.seed),
-            straight_line_share: Some(self.straight_line_share.get()),
+            straight_line_share: Some(self.model.straight_line_share.get()),
+            alpha: Some(self.model.zone_model.alpha),
+            backoff: Some(self.model.zone_model.backoff),
+            label_weights: Some(LabelWeightsRequest {
+                high: Some(labels.high),
+                medium: Some(labels.medium),
+                low: Some(labels.low),
+                unlabeled: Some(labels.unlabeled),
+            }),
+            reference_routes: u64::try_from(self.model.reference_routes).ok(),
+            reference_weighting: Some(self.model.reference_weighting),
         }
     }
 
@@ -242,6 +361,76 @@ mod tests {
         assert_eq!(
             field(br#"{"keep_other_stations":"yes"}"#).as_deref(),
             Some("keep_other_stations")
+        );
+    }
+
+    #[test]
+    fn the_model_parameters_are_checked_and_kept() {
+        for (body, name) in [
+            (&br#"{"alpha":-1}"#[..], "alpha"),
+            (br#"{"alpha":2000000}"#, "alpha"),
+            (br#"{"alpha":"small"}"#, "alpha"),
+            (br#"{"backoff":"parents"}"#, "backoff"),
+            (br#"{"label_weights":{"low":-0.5}}"#, "label_weights.low"),
+            (br#"{"label_weights":{"poor":0}}"#, "label_weights"),
+            (br#"{"label_weights":[1,1,0]}"#, "label_weights"),
+            (br#"{"reference_routes":1001}"#, "reference_routes"),
+            (br#"{"reference_routes":2.5}"#, "reference_routes"),
+            (br#"{"reference_routes":-1}"#, "reference_routes"),
+            (
+                br#"{"reference_weighting":"overlap"}"#,
+                "reference_weighting",
+            ),
+            (br#"{"straight_line_share":1.5}"#, "straight_line_share"),
+        ] {
+            let got = field(body);
+            assert!(
+                got.as_deref().is_some_and(|f| f.starts_with(name)),
+                "{}: {got:?}",
+                String::from_utf8_lossy(body)
+            );
+        }
+        let defaults = spec(b"{}").unwrap();
+        assert_eq!(defaults.model, JobModelParams::default());
+        assert_eq!(
+            defaults.model.at_speed(8.0),
+            ModelParams {
+                speed_mps: 8.0,
+                ..ModelParams::default()
+            }
+        );
+        let s = spec(
+            br#"{"alpha":0,"backoff":"none","label_weights":{"medium":0.5,"low":0},
+                "reference_routes":3.0,"reference_weighting":"share","straight_line_share":0.25}"#,
+        )
+        .unwrap();
+        let labels = s.model.zone_model.labels;
+        assert_eq!(s.model.zone_model.alpha, 0.0);
+        assert_eq!(s.model.zone_model.backoff, crate::learn::Backoff::None);
+        assert_eq!(
+            (labels.high, labels.medium, labels.low, labels.unlabeled),
+            (1.0, 0.5, 0.0, 1.0)
+        );
+        assert_eq!(s.model.reference_routes, 3);
+        assert_eq!(s.model.reference_weighting, ReferenceWeighting::Share);
+        assert_eq!(s.model.straight_line_share.get(), 0.25);
+        assert_eq!(TrainJobSpec::from_stored(&s.to_json()).unwrap(), s);
+        assert_eq!(TrainJobSpec::try_from(s.to_request()).unwrap(), s);
+        // A version-1 spec stored before these parameters trains with the defaults.
+        let mut stored: Value = serde_json::from_str(&s.to_json()).unwrap();
+        for key in [
+            "zone_model",
+            "reference_routes",
+            "reference_weighting",
+            "straight_line_share",
+        ] {
+            stored.as_object_mut().unwrap().remove(key);
+        }
+        assert_eq!(
+            TrainJobSpec::from_stored(&stored.to_string())
+                .unwrap()
+                .model,
+            JobModelParams::default()
         );
     }
 

@@ -145,6 +145,18 @@ async fn bad_path_and_train_values(backend: Backend) {
     app.post_json("/train", &json!({"holdout_fraction": 2}))
         .await
         .assert_problem(422, Some("holdout_fraction"));
+    for (body, field) in [
+        (json!({"alpha": -1}), "alpha"),
+        (json!({"backoff": "parents"}), "backoff"),
+        (json!({"label_weights": {"low": -1}}), "label_weights.low"),
+        (json!({"reference_routes": 1001}), "reference_routes"),
+        (json!({"reference_weighting": 1}), "reference_weighting"),
+        (json!({"activate": 5}), "activate"),
+    ] {
+        app.post_json("/train", &body)
+            .await
+            .assert_problem(422, Some(field));
+    }
     for share in [json!(1.5), json!(-0.1), json!("half")] {
         app.post_json("/train", &json!({"straight_line_share": share}))
             .await

@@ -14,6 +14,7 @@ use std::process::Command;
 
 backend_tests!(
     cli_and_service_train_the_same_stations,
+    cli_and_service_agree_on_model_parameters,
     another_stations_history_changes_nothing_for_this_one,
     training_some_stations_keeps_the_others
 );
@@ -99,6 +100,54 @@ const ITERATIONS: u64 = 30;
 const SEED: u64 = 4;
 
 async fn cli_and_service_train_the_same_stations(backend: Backend) {
+    same_model(backend, &[], json!({})).await;
+}
+
+/// Every model parameter `routelore train` takes, away from its default, given to both.
+async fn cli_and_service_agree_on_model_parameters(backend: Backend) {
+    let served = same_model(
+        backend,
+        &[
+            "--alpha",
+            "2",
+            "--validation-alphas",
+            "",
+            "--backoff",
+            "none",
+            "--label-weights",
+            "Medium=0.5,Low=0",
+            "--reference-routes",
+            "2",
+            "--reference-weighting",
+            "share",
+            "--straight-line-share",
+            "0.25",
+        ],
+        json!({
+            "alpha": 2,
+            "backoff": "none",
+            "label_weights": {"medium": 0.5, "low": 0},
+            "reference_routes": 2,
+            "reference_weighting": "share",
+            "straight_line_share": 0.25,
+            "params": {"validation": {"alphas": []}},
+        }),
+    )
+    .await;
+    let params = &served["params"];
+    assert_eq!(params["zone_model"]["alpha"], 2.0);
+    assert_eq!(params["zone_model"]["backoff"], "none");
+    assert_eq!(params["zone_model"]["labels"]["medium"], 0.5);
+    assert_eq!(params["zone_model"]["labels"]["low"], 0.0);
+    assert_eq!(params["reference_routes"], 2);
+    assert_eq!(params["reference_weighting"], "share");
+    assert_eq!(params["straight_line_share"], 0.25);
+}
+
+/// `routelore train` with `cli_extra` and a `POST /train` job with `body_extra` over the
+/// same routes: the same parameters, options and station models, exactly. Returns the
+/// service's model artifact.
+async fn same_model(backend: Backend, cli_extra: &[&str], body_extra: Value) -> Value {
     let tmp = tempfile::tempdir().unwrap();
     let data = tmp.path().join("data");
     dataset(&data);
@@ -110,6 +159,7 @@ async fn cli_and_service_train_the_same_stations(backend: Backend) {
         .args(["--seed", &SEED.to_string()])
         .args(["--train-iterations", &ITERATIONS.to_string(), "--out"])
         .arg(&out)
+        .args(cli_extra)
         .output()
         .unwrap();
     assert!(
@@ -125,17 +175,24 @@ async fn cli_and_service_train_the_same_stations(backend: Backend) {
         .post_json("/history", &history(&data, &["DSY1", "DSY2"]))
         .await;
     assert_eq!(r.status, 200, "{}", r.text());
-    let served = train(
-        &app,
-        json!({
-            "stations": ["DSY1", "DSY2"],
-            "holdout_fraction": 0.2,
-            "seed": SEED,
-            "params": {"budget": {"iterations": ITERATIONS}},
-            "activate": "always",
-        }),
-    )
-    .await;
+    let mut body = json!({
+        "stations": ["DSY1", "DSY2"],
+        "holdout_fraction": 0.2,
+        "seed": SEED,
+        "params": {"budget": {"iterations": ITERATIONS}},
+        "activate": "always",
+    });
+    for (key, value) in body_extra.as_object().unwrap() {
+        match (key.as_str(), value) {
+            ("params", Value::Object(more)) => {
+                for (k, v) in more {
+                    body["params"][k] = v.clone();
+                }
+            }
+            _ => body[key] = value.clone(),
+        }
+    }
+    let (done, served) = train_job(&app, body).await;
     app.stop().await;
 
     assert_eq!(served["params"], cli["params"]);
@@ -148,6 +205,22 @@ async fn cli_and_service_train_the_same_stations(backend: Backend) {
     }
     assert_eq!(served["training"], cli["training"]);
     assert_eq!(served["fallback"], cli["fallback"]);
+    // The job's resolved request names every model parameter as the model keeps it.
+    let request = &done["request"];
+    let params = &served["params"];
+    assert_eq!(request["alpha"], params["zone_model"]["alpha"]);
+    assert_eq!(request["backoff"], params["zone_model"]["backoff"]);
+    assert_eq!(request["label_weights"], params["zone_model"]["labels"]);
+    assert_eq!(request["reference_routes"], params["reference_routes"]);
+    assert_eq!(
+        request["reference_weighting"],
+        params["reference_weighting"]
+    );
+    assert_eq!(
+        request["straight_line_share"],
+        params["straight_line_share"]
+    );
+    served
 }
 
 async fn another_stations_history_changes_nothing_for_this_one(backend: Backend) {

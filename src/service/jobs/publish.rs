@@ -5,20 +5,23 @@
 use crate::learn::{assemble_model, ModelParams, StationResult, StraightLineShare};
 use crate::service::dto::Activation;
 use crate::service::engine::Model;
-use crate::service::job_spec::TrainJobSpec;
+use crate::service::job_spec::{JobModelParams, TrainJobSpec};
 use crate::service::store::{ActiveArtifact, JobRow, JobStatus, NewModel, Publication, TaskRow};
 use crate::service::task_progress::{job_progress, TaskView};
 use crate::service::time::now_ms;
 use crate::service::training::describe_model;
 use serde::{Deserialize, Serialize};
 
-/// The stored plan's format. Version 2 fixes stage 2's straight-line share: a build that
-/// read version 1 only would train its stations with its own default, so it must refuse
-/// these plans (its task fails, saying so) rather than mix two shares in one model.
-pub const PLAN_VERSION: u32 = 2;
+/// The stored plan's format. Version 2 fixes stage 2's straight-line share; version 3
+/// the rest of the job's model parameters (alpha, backoff, label weights, references). A
+/// build that reads older versions only would train its stations with its own defaults,
+/// so it must refuse these plans (its task fails, saying so) rather than mix two settings
+/// in one model.
+pub const PLAN_VERSION: u32 = 3;
 
 /// The oldest plan format this build still runs. A version-1 plan was made by a build
-/// whose stage 2 planned on driving times alone, and its remaining tasks keep that.
+/// whose stage 2 planned on driving times alone, and its remaining tasks keep that; plans
+/// before version 3 trained with the defaults of the other parameters.
 pub const OLDEST_PLAN_VERSION: u32 = 1;
 
 /// What planning fixed for all of a job's tasks, whichever replica runs them.
@@ -28,47 +31,47 @@ pub struct JobPlan {
     /// The model parameters' speed (m/s), the planning replica's `--speed-m-per-s`: every
     /// station trains with the same parameters.
     pub speed_m_per_s: f64,
-    /// Stage 2's straight-line share, the job's (`TrainJobSpec::straight_line_share`);
-    /// absent from version-1 plans: 0, what the builds that wrote them trained with.
-    #[serde(default = "StraightLineShare::written_before_the_share")]
-    pub straight_line_share: StraightLineShare,
+    /// The job's model parameters (`TrainJobSpec::model`), flattened. A version-2 plan
+    /// holds the share only and trains with the others' defaults; a version-1 plan holds
+    /// none and trains on driving times alone (share 0), as the builds that wrote it did.
+    #[serde(flatten)]
+    pub model: JobModelParams,
     /// Stored routes the readers could not read.
     pub routes_unreadable: usize,
 }
 
 impl JobPlan {
-    /// A plan of this build's format.
-    pub fn new(
-        speed_m_per_s: f64,
-        straight_line_share: StraightLineShare,
-        routes_unreadable: usize,
-    ) -> Self {
+    /// A plan of this build's format: the job's model parameters at the planning
+    /// replica's speed.
+    pub fn new(speed_m_per_s: f64, model: &JobModelParams, routes_unreadable: usize) -> Self {
         JobPlan {
             format_version: PLAN_VERSION,
             speed_m_per_s,
-            straight_line_share,
+            model: *model,
             routes_unreadable,
         }
     }
 
     /// The model parameters every task of the job trains with.
     pub fn params(&self) -> ModelParams {
-        ModelParams {
-            speed_mps: self.speed_m_per_s,
-            straight_line_share: self.straight_line_share,
-            ..ModelParams::default()
-        }
+        self.model.at_speed(self.speed_m_per_s)
     }
 
     pub fn from_stored(text: Option<&str>) -> Result<JobPlan, String> {
         let text = text.ok_or("the job has no plan")?;
-        let plan: JobPlan =
+        let value: serde_json::Value =
             serde_json::from_str(text).map_err(|e| format!("stored plan is unreadable: {e}"))?;
+        let before_the_share = value.get("straight_line_share").is_none();
+        let mut plan: JobPlan =
+            serde_json::from_value(value).map_err(|e| format!("stored plan is unreadable: {e}"))?;
         if !(OLDEST_PLAN_VERSION..=PLAN_VERSION).contains(&plan.format_version) {
             return Err(format!(
                 "stored plan has format_version {}; this build reads {OLDEST_PLAN_VERSION} to {PLAN_VERSION}",
                 plan.format_version
             ));
+        }
+        if before_the_share {
+            plan.model.straight_line_share = StraightLineShare::written_before_the_share();
         }
         Ok(plan)
     }
@@ -189,23 +192,37 @@ pub fn publication(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::learn::reference::ReferenceWeighting;
+    use crate::learn::Backoff;
 
     #[test]
-    fn a_plan_fixes_the_share_and_a_version_1_plan_keeps_driving_times() {
-        let plan = JobPlan::new(8.0, StraightLineShare::DEFAULT, 2);
-        assert_eq!(
-            plan.params().straight_line_share,
-            StraightLineShare::DEFAULT
-        );
+    fn a_plan_fixes_the_parameters_and_older_plans_keep_theirs() {
+        let mut model = JobModelParams::default();
+        model.zone_model.alpha = 2.5;
+        model.zone_model.backoff = Backoff::None;
+        model.zone_model.labels.low = 0.0;
+        model.reference_routes = 3;
+        model.reference_weighting = ReferenceWeighting::Share;
+        let plan = JobPlan::new(8.0, &model, 2);
+        assert_eq!(plan.params(), model.at_speed(8.0));
         let stored = serde_json::to_string(&plan).unwrap();
         assert_eq!(JobPlan::from_stored(Some(&stored)).unwrap(), plan);
         let v1 = r#"{"format_version":1,"speed_m_per_s":8.0,"routes_unreadable":0}"#;
         let old = JobPlan::from_stored(Some(v1)).unwrap();
         assert_eq!(old.params().straight_line_share, StraightLineShare::NONE);
         assert_eq!(old.params().speed_mps, 8.0);
-        let v3 = r#"{"format_version":3,"speed_m_per_s":8.0,"routes_unreadable":0}"#;
-        let err = JobPlan::from_stored(Some(v3)).unwrap_err();
-        assert!(err.contains("format_version 3"), "{err}");
+        let v2 = r#"{"format_version":2,"speed_m_per_s":8.0,"straight_line_share":0.5,"routes_unreadable":0}"#;
+        let old = JobPlan::from_stored(Some(v2)).unwrap();
+        assert_eq!(
+            old.params(),
+            ModelParams {
+                speed_mps: 8.0,
+                ..ModelParams::default()
+            }
+        );
+        let v4 = r#"{"format_version":4,"speed_m_per_s":8.0,"routes_unreadable":0}"#;
+        let err = JobPlan::from_stored(Some(v4)).unwrap_err();
+        assert!(err.contains("format_version 4"), "{err}");
         let bad = r#"{"format_version":2,"speed_m_per_s":8.0,"straight_line_share":2.0,"routes_unreadable":0}"#;
         assert!(JobPlan::from_stored(Some(bad)).is_err());
         assert!(JobPlan::from_stored(None).is_err());
