@@ -1183,11 +1183,12 @@ components:
     LabelWeights:
       type: object
       additionalProperties: false
+      description: A label left out, or `null`, weighs 1.
       properties:
-        high: {type: number, minimum: 0, maximum: 1000000, default: 1}
-        medium: {type: number, minimum: 0, maximum: 1000000, default: 1}
-        low: {type: number, minimum: 0, maximum: 1000000, default: 1}
-        unlabeled: {type: number, minimum: 0, maximum: 1000000, default: 1}
+        high: {type: [number, "null"], minimum: 0, maximum: 1000000, default: 1}
+        medium: {type: [number, "null"], minimum: 0, maximum: 1000000, default: 1}
+        low: {type: [number, "null"], minimum: 0, maximum: 1000000, default: 1}
+        unlabeled: {type: [number, "null"], minimum: 0, maximum: 1000000, default: 1}
     ActivatePolicy:
       type: string
       enum: [if_better, always, never]
