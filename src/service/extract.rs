@@ -230,8 +230,6 @@ fn as_whole_u64(number: &Number) -> Option<u64> {
     })
 }
 
-/// An optional JSON value whose whole numbers written with a fraction part (`2.0`) become
-/// integers, for values read later as typed options (`TrainRequest::params`).
 /// An optional enum written by name (`"activate": "always"`), read through its JSON value:
 /// serde_json reports a value of the wrong kind for an enum (`"activate": 5`) as a syntax
 /// error, a 400 for a well-formed body; read this way it is the field's 422.
@@ -242,6 +240,8 @@ pub fn named<'de, D: Deserializer<'de>, T: DeserializeOwned>(de: D) -> Result<Op
     }
 }
 
+/// An optional JSON value whose whole numbers written with a fraction part (`2.0`) become
+/// integers, for values read later as typed options (`TrainRequest::params`).
 pub fn whole_numbers<'de, D: Deserializer<'de>>(de: D) -> Result<Option<Value>, D::Error> {
     Ok(Option::<Value>::deserialize(de)?.map(integral))
 }

@@ -8,7 +8,7 @@ use super::dto::{Activation, LabelWeightsRequest, TrainRequest, DEFAULT_HOLDOUT}
 use super::error::ApiError;
 use super::store::HistoryFilter;
 use crate::domain::time::parse_date;
-use crate::learn::reference::{ReferenceWeighting, DEFAULT_REFERENCES, MAX_REFERENCES};
+use crate::learn::reference::{ReferenceWeighting, MAX_REFERENCES};
 use crate::learn::{LearnError, ModelParams, StraightLineShare, TrainOptions, ZoneModelParams};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -45,17 +45,15 @@ pub struct TrainJobSpec {
 /// The model parameters a job chooses ([`ModelParams`] but the speed): `routelore train`'s
 /// `--straight-line-share`, `--alpha`, `--backoff`, `--label-weights`,
 /// `--reference-routes` and `--reference-weighting`.
+/// A field missing from a stored spec or plan reads as its [`Default`], the core's.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct JobModelParams {
     /// Stage 2's straight-line share.
-    #[serde(default)]
     pub straight_line_share: StraightLineShare,
     /// The zone counts' pseudo-count, label weights and backoff.
-    #[serde(default)]
     pub zone_model: ZoneModelParams,
-    #[serde(default = "default_reference_routes")]
     pub reference_routes: usize,
-    #[serde(default = "default_reference_weighting")]
     pub reference_weighting: ReferenceWeighting,
 }
 
@@ -141,14 +139,6 @@ fn bounded(field: &str, value: f64) -> Result<f64, ApiError> {
             format!("must be a number in [0, {MAX_COUNT_WEIGHT}]"),
         ))
     }
-}
-
-fn default_reference_routes() -> usize {
-    DEFAULT_REFERENCES
-}
-
-fn default_reference_weighting() -> ReferenceWeighting {
-    JobModelParams::default().reference_weighting
 }
 
 impl TryFrom<TrainRequest> for TrainJobSpec {
