@@ -213,6 +213,64 @@ fn evaluate_default_only_reports_the_default_per_station() {
 }
 
 #[test]
+fn evaluate_default_only_writes_the_plans_it_scored() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    synth(&data);
+    let (json, plans) = (
+        tmp.path().join("default.json"),
+        tmp.path().join("plans.json"),
+    );
+    let plans_flag = plans.to_str().unwrap();
+    let (_, doc) = evaluate(&data, &json, &["--default-only", "--plans", plans_flag]);
+    // `routelore score` reads the plans and gives each test route the score evaluate did.
+    let out = routelore(&[
+        s("score"),
+        s("--json"),
+        s("--actual"),
+        data.join("actual_sequences.json").as_os_str(),
+        s("--proposed"),
+        plans.as_os_str(),
+        s("--travel-times"),
+        data.join("travel_times.json").as_os_str(),
+    ]);
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = doc["per_route"].as_array().unwrap();
+    assert_eq!(rows.len(), 8, "{doc}");
+    for row in rows {
+        let route = &report["routes"][row["route_id"].as_str().unwrap()];
+        assert_eq!(route["valid"], true, "{report}");
+        let (ours, theirs) = (route["score"].as_f64(), row["stop"].as_f64());
+        assert!((ours.unwrap() - theirs.unwrap()).abs() < 1e-12, "{report}");
+    }
+    // Only the routes evaluate scored have a plan.
+    let written: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&plans).unwrap()).unwrap();
+    assert_eq!(written.as_object().unwrap().len(), 8);
+
+    // Without --default-only (or with leave-station-out) there is no single plan per route.
+    for extra in [
+        &[][..],
+        &["--default-only", "--split", "leave-station-out"][..],
+    ] {
+        let mut args = vec![
+            s("evaluate"),
+            s("--data"),
+            data.as_os_str(),
+            s("--plans"),
+            plans.as_os_str(),
+        ];
+        args.extend(extra.iter().map(|e| s(e)));
+        let out = Command::new(env!("CARGO_BIN_EXE_routelore"))
+            .args(&args)
+            .output()
+            .unwrap();
+        assert!(!out.status.success());
+        assert!(String::from_utf8_lossy(&out.stderr).contains("--plans needs --default-only"));
+    }
+}
+
+#[test]
 fn evaluate_scores_routes_without_travel_times_on_the_estimate_apart() {
     let tmp = tempfile::tempdir().unwrap();
     let data = tmp.path().join("data");

@@ -5,6 +5,7 @@
 
 use super::learning::{progress_bar, train_stations, training_calls, TrainFlags};
 use rayon::prelude::*;
+use routelore::data::{write_proposed_sequences_file, Sequences};
 use routelore::domain::HistoricalRoute;
 use routelore::learn::protocol::weight_row_name;
 use routelore::learn::stage1::EXTRA_FEATURE_NAMES;
@@ -52,26 +53,35 @@ pub fn score_default(model: &Model, held: &[HeldOutRoute], budget: SolveBudget) 
 pub fn score_method(model: &Model, held: &[HeldOutRoute], options: &RouteOptions) -> HeldOutScore {
     let solver = DefaultSolver::default();
     let router = Router::new(model, &solver);
-    let scores: Vec<(f64, f64, f64)> = held
+    let scores: Vec<Scored> = held
         .par_iter()
         .filter_map(|h| route_scores(&router, h, options).ok())
         .collect();
     let n = scores.len().max(1) as f64;
     HeldOutScore {
         routes: scores.len(),
-        stop_score: scores.iter().map(|s| s.0).sum::<f64>() / n,
-        zone_score: scores.iter().map(|s| s.1).sum::<f64>() / n,
-        seconds_per_route: scores.iter().map(|s| s.2).sum::<f64>() / n,
+        stop_score: scores.iter().map(|s| s.stop).sum::<f64>() / n,
+        zone_score: scores.iter().map(|s| s.zone).sum::<f64>() / n,
+        seconds_per_route: scores.iter().map(|s| s.seconds).sum::<f64>() / n,
     }
 }
 
-/// (stop score, zone score, seconds) of the default methods (with `base`'s budget, seed
-/// and direction) on one route.
+/// One route's scores under one method, beside the plan they score.
+pub(super) struct Scored {
+    pub stop: f64,
+    pub zone: f64,
+    /// Routing time.
+    pub seconds: f64,
+    /// The plan's node order (station first).
+    pub order: Vec<usize>,
+}
+
+/// The default method's scores (with `base`'s budget, seed and direction) on one route.
 pub(super) fn default_scores(
     router: &Router<'_>,
     held: &HeldOutRoute<'_>,
     base: &RouteOptions,
-) -> Result<(f64, f64, f64), LearnError> {
+) -> Result<Scored, LearnError> {
     let default = RouteOptions::default();
     let options = RouteOptions {
         zones: default.zones,
@@ -81,20 +91,21 @@ pub(super) fn default_scores(
     route_scores(router, held, &options)
 }
 
-/// (stop score, zone score, seconds) of the method of `options` on one route.
+/// The scores of the method of `options` on one route.
 fn route_scores(
     router: &Router<'_>,
     held: &HeldOutRoute<'_>,
     options: &RouteOptions,
-) -> Result<(f64, f64, f64), LearnError> {
+) -> Result<Scored, LearnError> {
     let started = Instant::now();
     let plan = router.route(&held.route.instance, options, None)?;
     let seconds = started.elapsed().as_secs_f64();
-    Ok((
-        held.stop_score(&plan.order),
-        held.zone_score(&plan.zone_order),
+    Ok(Scored {
+        stop: held.stop_score(&plan.order),
+        zone: held.zone_score(&plan.zone_order),
         seconds,
-    ))
+        order: plan.order,
+    })
 }
 
 /// `--default-only`: the default method per station, the learned stage-1 weights by name.
@@ -106,6 +117,8 @@ pub struct DefaultOnly<'a> {
     pub budget: SolveBudget,
     pub direction: ZoneDirection,
     pub json: Option<&'a Path>,
+    /// `--plans`: where to write the default's plans (`proposed_sequences.json`).
+    pub plans: Option<&'a Path>,
 }
 
 /// One test route's scores under the default method.
@@ -119,6 +132,8 @@ struct Row {
     seconds: f64,
     /// Scored on estimated travel times ([`HeldOutRoute::or_estimated`]).
     estimated: bool,
+    /// The default's plan: node ids in order, the station's first.
+    plan: Vec<String>,
 }
 
 impl DefaultOnly<'_> {
@@ -144,7 +159,7 @@ impl DefaultOnly<'_> {
         let rows: Vec<Row> = held
             .par_iter()
             .map(|h| {
-                let (stop, zone, seconds) = default_scores(&router, h, &base)?;
+                let scored = default_scores(&router, h, &base)?;
                 let given = RouteOptions {
                     zones: ZoneMethod::Given(h.driven_zones().to_vec()),
                     direction: ZoneDirection::AsPredicted,
@@ -154,14 +169,23 @@ impl DefaultOnly<'_> {
                 Ok(Row {
                     route_id: h.route.instance.route_id.clone(),
                     station: h.route.instance.station.code.clone(),
-                    stop,
-                    zone,
+                    stop: scored.stop,
+                    zone: scored.zone,
                     given: h.stop_score(&plan.order),
-                    seconds,
+                    seconds: scored.seconds,
                     estimated: h.estimated(),
+                    plan: h.route.instance.ids_in_order(&scored.order),
                 })
             })
             .collect::<Result<_, LearnError>>()?;
+        if let Some(path) = self.plans {
+            let plans: Sequences = rows
+                .iter()
+                .map(|r| (r.route_id.clone(), r.plan.clone()))
+                .collect();
+            write_proposed_sequences_file(path, &plans)?;
+            eprintln!("{} plan(s) written to {}", plans.len(), path.display());
+        }
         self.report(&model, &rows, train_seconds, started)
     }
 

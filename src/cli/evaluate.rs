@@ -61,6 +61,11 @@ pub struct EvaluateArgs {
     /// orders alone, and are not comparable with scores on real travel times.
     #[arg(long)]
     estimate_missing_times: bool,
+    /// With `--default-only`: also write the default's plan of every scored test route
+    /// here, as `proposed_sequences.json` (what `routelore score --proposed` reads), to
+    /// look at or re-score the plans the figures come from.
+    #[arg(long)]
+    plans: Option<PathBuf>,
 }
 
 /// Every score of one test route.
@@ -122,6 +127,10 @@ impl std::fmt::Display for EvaluateSplit {
 
 pub fn run(args: EvaluateArgs) -> Result<(), Box<dyn Error>> {
     let started = Instant::now();
+    let one_split = matches!(args.split, EvaluateSplit::Split(_));
+    if args.plans.is_some() && !(args.default_only && one_split) {
+        return Err("--plans needs --default-only and a train/test split (one plan per test route: the default's)".into());
+    }
     let spec = match args.split {
         EvaluateSplit::Split(spec) => spec,
         EvaluateSplit::LeaveStationOut { train_fraction } => {
@@ -160,6 +169,7 @@ pub fn run(args: EvaluateArgs) -> Result<(), Box<dyn Error>> {
             budget: solve_budget(args.iterations, args.budget_ms),
             direction: args.direction,
             json: args.json.as_deref(),
+            plans: args.plans.as_deref(),
         };
         return run.run(&split.train, &held, started);
     }
@@ -322,14 +332,14 @@ fn evaluate_route(
             )?;
         }
     }
-    let (default_stop, default_zone, default_seconds) = default_scores(&router, held, &base)?;
+    let default = default_scores(&router, held, &base)?;
     Ok(RouteResult {
         station: instance.station.code.clone(),
         zone,
         stop,
-        default_stop,
-        default_zone,
-        default_seconds,
+        default_stop: default.stop,
+        default_zone: default.zone,
+        default_seconds: default.seconds,
         seconds: started.elapsed().as_secs_f64(),
     })
 }

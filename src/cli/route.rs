@@ -127,9 +127,9 @@ fn propose(
             vec![format!("routing failed ({err}); proposing the input order")],
         ),
     };
-    let ids = order
-        .iter()
-        .map(|&i| instance.nodes()[i].id.clone())
-        .collect();
-    (instance.route_id.clone(), ids, warnings)
+    (
+        instance.route_id.clone(),
+        instance.ids_in_order(&order),
+        warnings,
+    )
 }

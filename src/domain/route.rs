@@ -147,6 +147,16 @@ impl RouteInstance {
         &self.nodes
     }
 
+    /// The ids of the nodes of `order` (node indices; the station's id for node 0), in that
+    /// order: a plan as `proposed_sequences.json` lists it. Indices past the nodes are
+    /// skipped.
+    pub fn ids_in_order(&self, order: &[usize]) -> Vec<String> {
+        order
+            .iter()
+            .filter_map(|&i| self.nodes.get(i).map(|node| node.id.clone()))
+            .collect()
+    }
+
     /// The drop-offs (nodes 1..=n).
     pub fn stops(&self) -> &[Stop] {
         &self.nodes[1..]
