@@ -8,7 +8,8 @@ order for our plan (PLANS, as `routelore evaluate --default-only --plans` writes
 the history's majority order of the pair (seen together; ties count a half), and for the
 typical-position prior, each zone's mean first-visit position normalised to [0, 1], and
 its reverse (never together). Last, how often the plan goes round the way the driver did
-(the sign of the area of the zone centroids' tour from the station).
+(the sign of the area of the zone centroids' tour from the station), beside how often the
+history's majority way round does (a station's habit of direction).
 Standard library only.
 
   python3 scripts/zone_position.py ROUTE_DATA ACTUAL_SEQUENCES PLANS [FRACTION] STATION...
@@ -59,14 +60,17 @@ def main():
         fraction = float(args.pop(0))
     print("| station | test routes | seen together: pairs / plan / history majority "
           "| never together: pairs / plan / prior / reversed prior "
-          "| an unseen zone: pairs / plan | plan goes round as the driver |")
+          "| an unseen zone: pairs / plan | goes round as the driver: plan / history majority |")
     print("| --- | --- | --- | --- | --- | --- |")
     for station in args:
         history, test = split(routes, station, fraction)
         before, together, mean = history_of(routes, actual, history)
+        turns = [clockwise(routes[r]["stops"], zone_order(routes[r]["stops"], actual[r]["actual"]))
+                 for r in history]
+        habit = sum(turns) > len(turns) / 2
         pairs, plan_right = collections.Counter(), collections.Counter()
         majority = prior = 0.0
-        routed = same_way = 0
+        routed = same_way = as_habit = 0
         for r in test:
             if r not in plans:
                 continue
@@ -76,6 +80,7 @@ def main():
             place = {z: i for i, z in enumerate(ours)}
             routed += 1
             same_way += clockwise(stops, truth) == clockwise(stops, ours)
+            as_habit += clockwise(stops, truth) == habit
             for i, a in enumerate(truth):
                 for b in truth[i + 1:]:
                     kind = (KINDS[0] if frozenset((a, b)) in together
@@ -95,7 +100,7 @@ def main():
               f"| {pairs[KINDS[1]]} / {plan_right[KINDS[1]] / n(KINDS[1]):.3f} / "
               f"{prior / n(KINDS[1]):.3f} / {1 - prior / n(KINDS[1]):.3f} "
               f"| {pairs[KINDS[2]]} / {plan_right[KINDS[2]] / n(KINDS[2]):.3f} "
-              f"| {same_way / max(routed, 1):.3f} |")
+              f"| {same_way / max(routed, 1):.3f} / {as_habit / max(routed, 1):.3f} |")
 
 
 if __name__ == "__main__":
