@@ -9,7 +9,8 @@ the history's majority order of the pair (seen together; ties count a half), and
 typical-position prior, each zone's mean first-visit position normalised to [0, 1], and
 its reverse (never together). Last, how often the plan goes round the way the driver did
 (the sign of the area of the zone centroids' tour from the station), beside how often the
-history's majority way round does (a station's habit of direction).
+history's majority way round does (a station's habit of direction), and the share of test
+routes that go round clockwise, driven and planned.
 Standard library only.
 
   python3 scripts/zone_position.py ROUTE_DATA ACTUAL_SEQUENCES PLANS [FRACTION] STATION...
@@ -60,8 +61,8 @@ def main():
         fraction = float(args.pop(0))
     print("| station | test routes | seen together: pairs / plan / history majority "
           "| never together: pairs / plan / prior / reversed prior "
-          "| an unseen zone: pairs / plan | goes round as the driver: plan / history majority |")
-    print("| --- | --- | --- | --- | --- | --- |")
+          "| an unseen zone: pairs / plan | goes round as the driver: plan / history majority | clockwise: driven / planned |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
     for station in args:
         history, test = split(routes, station, fraction)
         before, together, mean = history_of(routes, actual, history)
@@ -70,7 +71,7 @@ def main():
         habit = sum(turns) > len(turns) / 2
         pairs, plan_right = collections.Counter(), collections.Counter()
         majority = prior = 0.0
-        routed = same_way = as_habit = 0
+        routed = same_way = as_habit = driven_cw = planned_cw = 0
         for r in test:
             if r not in plans:
                 continue
@@ -79,8 +80,11 @@ def main():
             ours = zone_order(stops, sequence(plans[r]))
             place = {z: i for i, z in enumerate(ours)}
             routed += 1
-            same_way += clockwise(stops, truth) == clockwise(stops, ours)
-            as_habit += clockwise(stops, truth) == habit
+            way, planned = clockwise(stops, truth), clockwise(stops, ours)
+            same_way += way == planned
+            as_habit += way == habit
+            driven_cw += way
+            planned_cw += planned
             for i, a in enumerate(truth):
                 for b in truth[i + 1:]:
                     kind = (KINDS[0] if frozenset((a, b)) in together
@@ -100,7 +104,8 @@ def main():
               f"| {pairs[KINDS[1]]} / {plan_right[KINDS[1]] / n(KINDS[1]):.3f} / "
               f"{prior / n(KINDS[1]):.3f} / {1 - prior / n(KINDS[1]):.3f} "
               f"| {pairs[KINDS[2]]} / {plan_right[KINDS[2]] / n(KINDS[2]):.3f} "
-              f"| {same_way / max(routed, 1):.3f} / {as_habit / max(routed, 1):.3f} |")
+              f"| {same_way / max(routed, 1):.3f} / {as_habit / max(routed, 1):.3f} "
+              f"| {driven_cw / max(routed, 1):.3f} / {planned_cw / max(routed, 1):.3f} |")
 
 
 if __name__ == "__main__":
