@@ -10,7 +10,8 @@ typical-position prior, each zone's mean first-visit position normalised to [0, 
 its reverse (never together). Last, how often the plan goes round the way the driver did
 (the sign of the area of the zone centroids' tour from the station), beside how often the
 history's majority way round does (a station's habit of direction), and the share of test
-routes that go round clockwise, driven and planned.
+routes that go round clockwise, driven and planned. The pairs with an unseen zone are also
+split by whether the plan goes round as the driver did.
 Standard library only.
 
   python3 scripts/zone_position.py ROUTE_DATA ACTUAL_SEQUENCES PLANS [FRACTION] STATION...
@@ -61,7 +62,7 @@ def main():
         fraction = float(args.pop(0))
     print("| station | test routes | seen together: pairs / plan / history majority "
           "| never together: pairs / plan / prior / reversed prior "
-          "| an unseen zone: pairs / plan | goes round as the driver: plan / history majority | clockwise: driven / planned |")
+          "| an unseen zone: pairs / plan / plan on routes gone round as the driver / the other way | goes round as the driver: plan / history majority | clockwise: driven / planned |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
     for station in args:
         history, test = split(routes, station, fraction)
@@ -70,6 +71,7 @@ def main():
                  for r in history]
         habit = sum(turns) > len(turns) / 2
         pairs, plan_right = collections.Counter(), collections.Counter()
+        unseen_pairs, unseen_right = collections.Counter(), collections.Counter()
         majority = prior = 0.0
         routed = same_way = as_habit = driven_cw = planned_cw = 0
         for r in test:
@@ -91,6 +93,9 @@ def main():
                             else KINDS[1] if a in mean and b in mean else KINDS[2])
                     pairs[kind] += 1
                     plan_right[kind] += place[a] < place[b]
+                    if kind == KINDS[2]:
+                        unseen_pairs[way == planned] += 1
+                        unseen_right[way == planned] += place[a] < place[b]
                     if kind == KINDS[0]:
                         ab, ba = before[a, b], before[b, a]
                         majority += 1.0 if ab > ba else 0.5 if ab == ba else 0.0
@@ -103,7 +108,9 @@ def main():
               f"{majority / n(KINDS[0]):.3f} "
               f"| {pairs[KINDS[1]]} / {plan_right[KINDS[1]] / n(KINDS[1]):.3f} / "
               f"{prior / n(KINDS[1]):.3f} / {1 - prior / n(KINDS[1]):.3f} "
-              f"| {pairs[KINDS[2]]} / {plan_right[KINDS[2]] / n(KINDS[2]):.3f} "
+              f"| {pairs[KINDS[2]]} / {plan_right[KINDS[2]] / n(KINDS[2]):.3f} / "
+              f"{unseen_right[True] / max(unseen_pairs[True], 1):.3f} ({unseen_pairs[True]}) / "
+              f"{unseen_right[False] / max(unseen_pairs[False], 1):.3f} ({unseen_pairs[False]}) "
               f"| {same_way / max(routed, 1):.3f} / {as_habit / max(routed, 1):.3f} "
               f"| {driven_cw / max(routed, 1):.3f} / {planned_cw / max(routed, 1):.3f} |")
 
