@@ -38,6 +38,13 @@ def split(routes, station, fraction):
     return ids[:k], ids[k:]
 
 
+def fraction_and_stations(args, default=0.8):
+    """The optional FRACTION that may lead the STATION arguments, and the stations."""
+    if args and args[0].replace(".", "", 1).isdigit():
+        return float(args[0]), args[1:]
+    return default, args
+
+
 def centroids(stops):
     points = collections.defaultdict(list)
     for stop in stops.values():
@@ -92,13 +99,10 @@ def context(orders, tests):
 def main():
     routes = json.load(open(sys.argv[1]))
     actual = json.load(open(sys.argv[2]))
-    args = sys.argv[3:]
-    fraction = 0.8
-    if args and args[0].replace(".", "", 1).isdigit():
-        fraction = float(args.pop(0))
+    fraction, stations = fraction_and_stations(sys.argv[3:])
     print("| station | test steps | steps with both counts | next zone right, first order | second order | new zones per test route (mean share) | new zone to nearest history zone, median m | history zone spacing, median m |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- |")
-    for station in args:
+    for station in stations:
         history, test = split(routes, station, fraction)
         order = lambda r: zone_order(routes[r]["stops"], actual[r]["actual"])
         steps, both, acc1, acc2 = context([order(r) for r in history], [order(r) for r in test])

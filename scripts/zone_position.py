@@ -22,7 +22,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from zone_context import centroids, split, zone_order  # noqa: E402
+from zone_context import centroids, fraction_and_stations, split, zone_order  # noqa: E402
 from zone_turns import area, plane  # noqa: E402
 
 KINDS = ("seen together", "never together", "an unseen zone")
@@ -56,15 +56,12 @@ def main():
     routes = json.load(open(sys.argv[1]))
     actual = json.load(open(sys.argv[2]))
     plans = json.load(open(sys.argv[3]))
-    args = sys.argv[4:]
-    fraction = 0.8
-    if args and args[0].replace(".", "", 1).isdigit():
-        fraction = float(args.pop(0))
+    fraction, stations = fraction_and_stations(sys.argv[4:])
     print("| station | test routes | seen together: pairs / plan / history majority "
           "| never together: pairs / plan / prior / reversed prior "
           "| an unseen zone: pairs / plan / plan on routes gone round as the driver / the other way | goes round as the driver: plan / history majority | clockwise: driven / planned |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
-    for station in args:
+    for station in stations:
         history, test = split(routes, station, fraction)
         before, together, mean = history_of(routes, actual, history)
         turns = [clockwise(routes[r]["stops"], zone_order(routes[r]["stops"], actual[r]["actual"]))
