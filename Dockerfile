@@ -17,9 +17,11 @@ RUN mkdir src \
     && touch src/lib.rs \
     && cargo build --release --locked --bin routelore \
     && rm -rf src
-# The crate: its sources plus the files they include_str! (migrations, the OpenAPI spec).
+# The crate: its sources plus the files they include_str! (migrations, the OpenAPI spec, the
+# web page). scripts/ci/container_inputs.py (in .ci/run) fails when an included file is missing here.
 COPY src ./src
 COPY migrations ./migrations
+COPY web ./web
 COPY openapi.yaml ./
 # touch: COPY keeps the sources' old mtimes, which cargo would take for the placeholders'.
 RUN touch src/main.rs src/lib.rs \
