@@ -3,7 +3,7 @@
 # The bases are build arguments so that a machine without a registry can name local images:
 #   podman build --isolation chroot --build-arg RUST_IMAGE=localhost/rust:1.95-slim-bookworm \
 #     --build-arg RUNTIME_IMAGE=localhost/debian:bookworm-slim -t localhost/routelore .
-# (scripts/container-check.sh does exactly that, then runs the image's binary).
+# (scripts/ops/container-check.sh does exactly that, then runs the image's binary).
 ARG RUST_IMAGE=rust:1.95-slim-bookworm
 ARG RUNTIME_IMAGE=debian:bookworm-slim
 

@@ -1,6 +1,6 @@
 # Two routelore replicas behind nginx over one PostgreSQL:
 #   docker compose up --build        (or podman-compose)
-#   scripts/smoke.sh http://127.0.0.1:8080      (through the balancer)
+#   scripts/ops/smoke.sh http://127.0.0.1:8080      (through the balancer)
 # See the README's "Replicas" section: what the replicas share, what happens when one dies.
 x-routelore: &routelore
   build:

@@ -42,4 +42,6 @@ pub mod rng;
 pub mod score;
 #[cfg(feature = "service")]
 pub mod service;
+#[cfg(test)]
+mod testdata;
 pub mod tsp;

@@ -4,6 +4,10 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod cli;
+// The library's test-data helper, for the CLI's unit tests (one function for every test).
+#[cfg(test)]
+#[path = "testdata.rs"]
+mod testdata;
 
 #[derive(Parser)]
 #[command(

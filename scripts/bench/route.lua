@@ -1,5 +1,5 @@
 -- wrk script: POST /route cycling through the request bodies in $BODIES_DIR/route-*.json
--- (written by scripts/make_route_requests.py); counts non-2xx answers.
+-- (written by scripts/tools/make_route_requests.py); counts non-2xx answers.
 --   BODIES_DIR=/tmp/x wrk -t2 -c4 -d60s --latency -s scripts/bench/route.lua http://127.0.0.1:PORT
 local bodies = {}
 local dir = os.getenv("BODIES_DIR") or "."

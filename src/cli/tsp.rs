@@ -198,8 +198,8 @@ EDGE_WEIGHT_TYPE: EXPLICIT\nEDGE_WEIGHT_FORMAT: FULL_MATRIX\nEDGE_WEIGHT_SECTION
 
     #[test]
     fn a_tsptw_file_is_solved_with_its_windows_and_reports_its_lateness() {
-        let path = std::path::Path::new("../shared/data/tsptw/dumas/n20w20.001.tsptw");
-        let instance = read_problem(path).unwrap();
+        let path = crate::testdata::shared("data/tsptw/dumas/n20w20.001.tsptw");
+        let instance = read_problem(&path).unwrap();
         let report = solve_instance(&DefaultSolver::default(), &instance, 100, 0).unwrap();
         assert_eq!(report.tour[0], 0);
         assert_eq!(report.late_s, Some(0.0));

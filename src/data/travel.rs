@@ -852,7 +852,10 @@ mod tests {
 
     #[test]
     fn real_sample_agrees_with_serde_json_entry_by_entry() {
-        let text = std::fs::read("../shared/data/lmrrc/sample/travel_times.json").unwrap();
+        let text = std::fs::read(crate::testdata::shared(
+            "data/lmrrc/sample/travel_times.json",
+        ))
+        .unwrap();
         let ours: Vec<RouteTravelTimes> = TravelTimesReader::new(&text[..], "sample")
             .collect::<Result<_>>()
             .unwrap();

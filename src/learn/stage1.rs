@@ -54,7 +54,7 @@ pub const STAGE1_FEATURES: usize = 2 + EXTRA_FEATURES;
 ///   `D-16.3C`), one of the two kinds of `neighbour_id` step. Drivers follow this axis of
 ///   the inner-id grid: on each of the six stations in `../shared/data/lmrrc/`, such an
 ///   arc of a route is driven 34-46% of the time, the letter step (`D-16.2C` ->
-///   `D-16.2D`) 15-23% (`scripts/zone_steps.py`), and `neighbour_id` alone rewards both
+///   `D-16.2D`) 15-23% (`scripts/research/zone_steps.py`), and `neighbour_id` alone rewards both
 ///   alike.
 ///
 /// Arc features of the cost `c_ab = -sum_k w_k f_k(a, b)`, all with `w_k >= 0`: each says

@@ -1,5 +1,5 @@
 //! The score on the real sample routes of `../shared/data/lmrrc/sample/`, against values of
-//! the independent Python transcription `scripts/score_reference.py` (committed fixture).
+//! the independent Python transcription `scripts/tools/score_reference.py` (committed fixture).
 
 use super::*;
 use crate::data::input::open_path;
@@ -9,8 +9,13 @@ use crate::domain::TravelMatrix;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-const SAMPLE: &str = "../shared/data/lmrrc/sample";
 const FIXTURE: &str = "tests/fixtures/score";
+
+/// A file of the shared sample routes.
+fn sample_file(name: &str) -> String {
+    let path = crate::testdata::shared("data/lmrrc/sample").join(name);
+    path.to_string_lossy().into_owned()
+}
 
 fn open(path: &str) -> Box<dyn std::io::Read> {
     open_path(Path::new(path)).unwrap()
@@ -22,9 +27,9 @@ struct Sample {
 }
 
 fn sample() -> Sample {
-    let actual = read_actual_sequences(open(&format!("{SAMPLE}/actual_sequences.json"))).unwrap();
+    let actual = read_actual_sequences(open(&sample_file("actual_sequences.json"))).unwrap();
     assert!(actual.invalid.is_empty());
-    let path = format!("{SAMPLE}/travel_times.json");
+    let path = sample_file("travel_times.json");
     let mut reader = TravelTimesReader::new(open(&path), path);
     let mut travel = BTreeMap::new();
     for_each_travel_times(
@@ -171,7 +176,7 @@ fn an_actual_order_that_disagrees_with_the_matrix_is_an_error() {
 #[test]
 fn zone_scores_of_sample_routes() {
     let sample = sample();
-    let routes = read_route_data(open(&format!("{SAMPLE}/route_data.json"))).unwrap();
+    let routes = read_route_data(open(&sample_file("route_data.json"))).unwrap();
     let proposals = fixture_proposals();
     for (route, (ids, travel)) in &sample.travel {
         // Zones per matrix node; a stop without a zone (the station too) is its own zone.

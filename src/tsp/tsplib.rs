@@ -665,15 +665,18 @@ mod tests {
     use super::*;
     use std::path::PathBuf;
 
-    const DATA: &str = "../shared/data/tsplib";
+    /// A file or folder of the shared TSPLIB data.
+    fn data(rel: &str) -> PathBuf {
+        crate::testdata::shared("data/tsplib").join(rel)
+    }
 
     fn optima() -> BTreeMap<String, f64> {
-        let text = std::fs::read_to_string(format!("{DATA}/optima.tsv")).unwrap();
+        let text = std::fs::read_to_string(data("optima.tsv")).unwrap();
         parse_optima(&text).unwrap()
     }
 
     fn files(dir: &str, suffix: &str) -> Vec<PathBuf> {
-        let mut paths: Vec<PathBuf> = std::fs::read_dir(format!("{DATA}/{dir}"))
+        let mut paths: Vec<PathBuf> = std::fs::read_dir(data(dir))
             .unwrap()
             .map(|e| e.unwrap().path())
             .filter(|p| p.to_string_lossy().ends_with(suffix))
@@ -715,7 +718,7 @@ mod tests {
 
     #[test]
     fn every_instance_parses_with_its_listed_dimension() {
-        let optima_text = std::fs::read_to_string(format!("{DATA}/optima.tsv")).unwrap();
+        let optima_text = std::fs::read_to_string(data("optima.tsv")).unwrap();
         let dims: BTreeMap<&str, usize> = optima_text
             .lines()
             .skip(1)
@@ -742,13 +745,13 @@ mod tests {
 
     #[test]
     fn atsp_matrix_is_read_row_major_and_asymmetric() {
-        let br17 = read_instance(Path::new(&format!("{DATA}/atsp/br17.atsp"))).unwrap();
+        let br17 = read_instance(&data("atsp/br17.atsp")).unwrap();
         // First row of br17: 9999 3 5 48 48 8 8 5 5 3 3 0 3 5 8 8 5.
         assert_eq!(br17.costs.cost(0, 0), 0.0);
         assert_eq!(br17.costs.cost(0, 1), 3.0);
         assert_eq!(br17.costs.cost(0, 3), 48.0);
         assert_eq!(br17.costs.cost(0, 16), 5.0);
-        let ftv33 = read_instance(Path::new(&format!("{DATA}/atsp/ftv33.atsp"))).unwrap();
+        let ftv33 = read_instance(&data("atsp/ftv33.atsp")).unwrap();
         let n = ftv33.dimension;
         assert!((0..n).any(|i| (0..n).any(|j| ftv33.costs.cost(i, j) != ftv33.costs.cost(j, i))));
     }

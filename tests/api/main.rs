@@ -23,6 +23,9 @@ mod score;
 mod spec;
 mod spec_shape;
 mod tasks;
+// The test-data helper every test shares (unit and integration tests alike).
+#[path = "../../src/testdata.rs"]
+mod testdata;
 mod train;
 mod training_path;
 mod windows;

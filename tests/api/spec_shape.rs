@@ -1,4 +1,4 @@
-//! The shape of `openapi.yaml` that client generators need (scripts/clients.sh runs two of
+//! The shape of `openapi.yaml` that client generators need (scripts/ci/clients.sh runs two of
 //! them): every JSON body of an operation is a named schema; every object with properties,
 //! and every enum, is a component of its own (a generator names an inline one after where it
 //! sits: `RouteRequestOptionsType0`); and "may be null" is a `oneOf` with `{type: "null"}`

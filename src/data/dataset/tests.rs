@@ -4,7 +4,7 @@ use crate::data::travel::travel_times_from_value;
 use std::path::PathBuf;
 
 fn lmrrc() -> PathBuf {
-    PathBuf::from("../shared/data/lmrrc")
+    crate::testdata::shared("data/lmrrc")
 }
 
 /// A small model-build directory. Route R1 is clean; R2 has a non-square matrix and

@@ -412,8 +412,8 @@ fn cancellation_stops_training() {
 fn trains_and_routes_real_sample_routes_with_the_default_solver() {
     use crate::data::dataset::{load_dataset, LoadOptions};
     use crate::learn::{RouteOptions, Router};
-    let dir = std::path::Path::new("../shared/data/lmrrc/sample");
-    let data = load_dataset(dir, &LoadOptions::all()).unwrap();
+    let dir = crate::testdata::shared("data/lmrrc/sample");
+    let data = load_dataset(&dir, &LoadOptions::all()).unwrap();
     let (test, train_set) = data.routes.split_first().unwrap();
     let solver = crate::tsp::DefaultSolver::default();
     let opts = TrainOptions {

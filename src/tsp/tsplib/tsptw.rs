@@ -154,7 +154,7 @@ TIME_WINDOW_SECTION\n1 0 100\n2 10 20\n3 0 15\nDEPOT_SECTION\n1\n-1\nEOF\n";
 
     #[test]
     fn the_shared_instances_parse_and_their_best_known_tours_are_on_time() {
-        let dir = std::path::Path::new("../shared/data/tsptw/dumas");
+        let dir = crate::testdata::shared("data/tsptw/dumas");
         for name in ["n20w20.001", "n200w40.002"] {
             let inst = read_tsptw(&dir.join(format!("{name}.tsptw"))).unwrap();
             let tour = super::super::read_tour(&dir.join(format!("{name}.tour"))).unwrap();

@@ -72,7 +72,7 @@ pub fn small_route() -> Value {
 
 /// The sample directory's path.
 pub fn sample_dir() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/lmrrc/sample")
+    crate::testdata::shared("data/lmrrc/sample")
 }
 
 /// [`counts_model_json`] as a model row to store.
