@@ -47,7 +47,7 @@ impl Default for Limits {
     }
 }
 
-/// How replicas sharing a database share its training jobs ([`crate::service::jobs`]).
+/// How replicas sharing a database share its training jobs ([`crate::service::training`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct JobLeases {
     /// How long a claim on a running job holds without renewal: a replica that dies

@@ -5,9 +5,9 @@
 use super::dto::{HistoryRequest, RawRoutes};
 use super::engine::RouteEngine;
 use super::http::history::split_routes;
-use super::job_spec::{JobModelParams, TrainJobSpec, JOB_SPEC_VERSION};
-use super::jobs::publish::JobPlan;
 use super::store::{NewModel, Store};
+use super::training::publish::JobPlan;
+use super::training::spec::{JobModelParams, TrainJobSpec, JOB_SPEC_VERSION};
 use crate::data::synth::{RouteJson, Synth, SynthConfig, SynthError};
 use crate::learn::{SolveBudget, TrainOptions};
 use serde_json::{json, Value};
@@ -134,7 +134,14 @@ pub async fn prepare(
     let engine = engine.clone();
     let trained = tokio::task::spawn_blocking(move || {
         let cancel = Arc::new(AtomicBool::new(false));
-        super::training::train_from_history(&*engine, &spec, params, &records, &|_| {}, &cancel)
+        super::training::model::train_from_history(
+            &*engine,
+            &spec,
+            params,
+            &records,
+            &|_| {},
+            &cancel,
+        )
     })
     .await
     .map_err(|e| DemoError::Failed(format!("training task: {e}")))?

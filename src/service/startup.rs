@@ -5,12 +5,12 @@
 use super::config::{JobLeases, ServiceConfig};
 use super::engine::{default_engine, parse_model, RouteEngine};
 use super::http::router;
-use super::jobs::{JobRunner, Workers};
 use super::model_sync::ModelSync;
 use super::served::{serve_model, ModelSlot, ServedModel};
 use super::state::{AppState, Inner};
 use super::store::{Store, StoreError};
 use super::telemetry::metrics_handle;
+use super::training::runner::{JobRunner, Workers};
 use arc_swap::ArcSwapOption;
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicBool, AtomicI64, AtomicU64, Ordering};

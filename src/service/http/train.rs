@@ -3,12 +3,12 @@
 use crate::service::dto::{JobAccepted, JobResponse, ProgressDto, TrainRequest};
 use crate::service::error::ApiError;
 use crate::service::extract::ApiJson;
-use crate::service::job_spec::TrainJobSpec;
-use crate::service::jobs::LiveSnapshot;
 use crate::service::state::AppState;
 use crate::service::store::{CreateJob, JobRow, JobStatus, TaskRow};
-use crate::service::task_progress::{job_progress, TaskView};
 use crate::service::time::{format_rfc3339_ms, now_ms};
+use crate::service::training::runner::LiveSnapshot;
+use crate::service::training::spec::TrainJobSpec;
+use crate::service::training::task_progress::{job_progress, TaskView};
 use axum::extract::{Path, State};
 use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};

@@ -1,7 +1,7 @@
 //! Training tasks: one per station of a planned job, shared by every replica's training
 //! threads.
 //!
-//! A task is claimed, leased and fenced like a job ([`super::jobs`]): one conditional
+//! A task is claimed, leased and fenced like a job ([`crate::service::training`]): one conditional
 //! `UPDATE` claims it, its runner renews the lease, and every write matches the claim
 //! (owner and attempt). Every transaction that ends a task, or may end its job, writes the
 //! job's row first: on PostgreSQL that row lock makes two replicas ending a job's last two

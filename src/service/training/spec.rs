@@ -4,12 +4,12 @@
 //! The spec is what the job row stores (versioned); the job runner reads it back and hands
 //! the options to the core as they are, without checking them again.
 
-use super::dto::{Activation, LabelWeightsRequest, TrainRequest, DEFAULT_HOLDOUT};
-use super::error::ApiError;
-use super::store::HistoryFilter;
 use crate::domain::time::parse_date;
 use crate::learn::reference::{ReferenceWeighting, MAX_REFERENCES};
 use crate::learn::{LearnError, ModelParams, StraightLineShare, TrainOptions, ZoneModelParams};
+use crate::service::dto::{Activation, LabelWeightsRequest, TrainRequest, DEFAULT_HOLDOUT};
+use crate::service::error::ApiError;
+use crate::service::store::HistoryFilter;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -282,13 +282,14 @@ fn parse_params(params: &Value) -> Result<TrainOptions, ApiError> {
             ),
         ));
     }
-    let options =
-        super::extract::from_value::<TrainOptions>(params.clone()).map_err(|err| match err {
+    let options = crate::service::extract::from_value::<TrainOptions>(params.clone()).map_err(
+        |err| match err {
             ApiError::InvalidField { field, detail } => {
                 ApiError::invalid(format!("params.{field}"), detail)
             }
             other => other,
-        })?;
+        },
+    )?;
     options.check().map_err(|err| match err {
         LearnError::InvalidOption { field, reason } => {
             ApiError::invalid(format!("params.{field}"), reason)

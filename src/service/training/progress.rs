@@ -2,7 +2,7 @@
 //! goes back within its count nor past `total`, and an ETA only once the observed rate
 //! means something.
 
-use super::dto::ProgressDto;
+use crate::service::dto::ProgressDto;
 use std::time::{Duration, Instant};
 
 /// What a report's `done`/`total` count. Each count has its own figures and its own rate:

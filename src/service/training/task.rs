@@ -6,24 +6,24 @@
 //! A replica killed mid-task loses that task's progress only: the others keep their
 //! stored results, and the task itself is claimed again once its lease runs out.
 
+use super::model::{train_station_part, StationPart};
+use super::progress::{Count, Meter, Report};
 use super::publish::{publication, JobPlan, TaskResult};
-use super::{lock, task_key, Context, Lease, LiveWork, Throttle};
+use super::runner::{lock, task_key, Context, Lease, LiveWork, Throttle};
+use super::spec::TrainJobSpec;
+use super::task_progress::{TaskProgress, TaskStage};
 use crate::domain::HistoricalRoute;
 use crate::learn::{assemble_model, ModelParams};
 use crate::service::engine::{EngineError, Model, PhaseProgress};
-use crate::service::job_spec::TrainJobSpec;
-use crate::service::progress::{Count, Meter, Report};
 use crate::service::served::ServedModel;
 use crate::service::store::{
     ActiveArtifact, JobEnded, JobRow, JobStatus, Publication, StoreError, TaskClaim, TaskEnd,
     TaskEnded, TaskRow,
 };
-use crate::service::task_progress::{TaskProgress, TaskStage};
 use crate::service::telemetry::{
     TRAINING_JOBS_FINISHED, TRAINING_JOBS_RUNNING, TRAINING_PROGRESS, TRAINING_TASKS_FINISHED,
 };
 use crate::service::time::now_ms;
-use crate::service::training::{train_station_part, StationPart};
 use std::sync::atomic::Ordering;
 use std::sync::Mutex;
 use std::time::Instant;
@@ -38,7 +38,7 @@ pub(super) fn run(context: &Context, claim: &TaskClaim) -> Result<(), StoreError
         return Ok(());
     };
     let key = task_key(&claim.job_id, &claim.station);
-    let (live, watch) = super::start_work(
+    let (live, watch) = super::runner::start_work(
         context,
         &key,
         job.cancel_requested,

@@ -10,17 +10,13 @@
 //! Idle threads sweep for queued work and for work whose lease ran out (its replica is
 //! gone); a notification of new tasks (PostgreSQL) wakes them at once.
 
-mod plan;
-pub mod publish;
-mod task;
-
-use super::config::JobLeases;
-use super::dto::ProgressDto;
-use super::engine::RouteEngine;
-use super::model_sync::ModelSync;
 use super::progress::progress;
-use super::store::{JobClaim, Store, StoreError, TaskClaim};
 use super::task_progress::TaskProgress;
+use crate::service::config::JobLeases;
+use crate::service::dto::ProgressDto;
+use crate::service::engine::RouteEngine;
+use crate::service::model_sync::ModelSync;
+use crate::service::store::{JobClaim, Store, StoreError, TaskClaim};
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError, SyncSender};
@@ -42,15 +38,15 @@ const CANCEL_POLL: Duration = Duration::from_secs(1);
 #[derive(Debug)]
 pub struct LiveWork {
     /// What the engine polls: set by a user's cancel, by shutdown, or by a lost claim.
-    stop: Arc<AtomicBool>,
+    pub(super) stop: Arc<AtomicBool>,
     user_cancelled: AtomicBool,
     /// Set when a write found the claim gone: another replica runs the work now, so this
     /// run stops and writes nothing more (its results would overwrite the newer run's).
     lost: AtomicBool,
     /// Planning: the job's progress.
-    progress: Mutex<ProgressDto>,
+    pub(super) progress: Mutex<ProgressDto>,
     /// A task: its progress.
-    task: Mutex<TaskProgress>,
+    pub(super) task: Mutex<TaskProgress>,
 }
 
 impl LiveWork {
@@ -71,7 +67,7 @@ impl LiveWork {
     }
 
     /// The claim is gone (the lease ran out and another replica took the work over).
-    fn lose(&self, what: &str) {
+    pub(super) fn lose(&self, what: &str) {
         if !self.lost.swap(true, Ordering::SeqCst) {
             tracing::warn!(
                 work = what,
@@ -82,11 +78,11 @@ impl LiveWork {
         self.stop.store(true, Ordering::SeqCst);
     }
 
-    fn is_lost(&self) -> bool {
+    pub(super) fn is_lost(&self) -> bool {
         self.lost.load(Ordering::SeqCst)
     }
 
-    fn is_user_cancelled(&self) -> bool {
+    pub(super) fn is_user_cancelled(&self) -> bool {
         self.user_cancelled.load(Ordering::SeqCst)
     }
 }
@@ -103,7 +99,7 @@ pub struct LiveSnapshot {
     pub tasks: HashMap<String, TaskProgress>,
 }
 
-fn task_key(job_id: &str, station: &str) -> String {
+pub(super) fn task_key(job_id: &str, station: &str) -> String {
     format!("{job_id}/{station}")
 }
 
@@ -145,24 +141,24 @@ impl Waker {
 }
 
 #[derive(Clone)]
-struct Context {
-    store: Store,
-    engine: Arc<dyn RouteEngine>,
-    sync: Arc<ModelSync>,
-    runtime: Handle,
-    live: LiveMap,
-    shutting_down: Arc<AtomicBool>,
-    speed_m_per_s: f64,
+pub(super) struct Context {
+    pub(super) store: Store,
+    pub(super) engine: Arc<dyn RouteEngine>,
+    pub(super) sync: Arc<ModelSync>,
+    pub(super) runtime: Handle,
+    pub(super) live: LiveMap,
+    pub(super) shutting_down: Arc<AtomicBool>,
+    pub(super) speed_m_per_s: f64,
     /// This replica's id, the owner of the leases it takes (`ServiceConfig`'s, or a random
     /// one). Claims are fenced by owner and attempt, so a restarted replica's new claims
     /// never pass for its previous life's.
-    replica: Arc<str>,
-    leases: JobLeases,
+    pub(super) replica: Arc<str>,
+    pub(super) leases: JobLeases,
     /// Set at start with a stable replica id (the default one is): the first sweep ends
     /// this id's leases, which can only be a previous life's (this process has claimed
     /// nothing yet, and no other live process has its id).
-    reclaim_own: Arc<AtomicBool>,
-    waker: Waker,
+    pub(super) reclaim_own: Arc<AtomicBool>,
+    pub(super) waker: Waker,
 }
 
 pub struct JobRunner {
@@ -173,7 +169,7 @@ pub struct JobRunner {
     replica: Arc<str>,
 }
 
-fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+pub(super) fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
@@ -326,8 +322,8 @@ fn work(context: &Context, wakes: &Mutex<Receiver<()>>) {
         }
         while let Some(work) = next_work(context) {
             let done = match &work {
-                Work::Plan(claim) => plan::run(context, claim),
-                Work::Task(claim) => task::run(context, claim),
+                Work::Plan(claim) => super::plan::run(context, claim),
+                Work::Task(claim) => super::task::run(context, claim),
             };
             if let Err(err) = done {
                 tracing::error!(error = %err, "training job bookkeeping failed");
@@ -344,7 +340,7 @@ fn is_shutting_down(context: &Context) -> bool {
 /// stopped at once when a shutdown has begun, and the watch that renews its lease; the
 /// running gauge counts it. The caller aborts the watch and decrements the gauge when
 /// the work ends, and removes the live entry when its end is stored.
-fn start_work(
+pub(super) fn start_work(
     context: &Context,
     key: &str,
     cancel_requested: bool,
@@ -363,7 +359,7 @@ fn start_work(
         live.clone(),
         context.leases.clone(),
     ));
-    metrics::gauge!(super::telemetry::TRAINING_JOBS_RUNNING).increment(1.0);
+    metrics::gauge!(crate::service::telemetry::TRAINING_JOBS_RUNNING).increment(1.0);
     (live, watch)
 }
 
@@ -440,7 +436,7 @@ fn next_work(context: &Context) -> Option<Work> {
 
 /// A lease to keep: a job's planning, or a task.
 #[derive(Clone)]
-enum Lease {
+pub(super) enum Lease {
     Job(JobClaim),
     Task(TaskClaim),
 }
@@ -516,10 +512,10 @@ async fn watch(store: Store, lease: Lease, live: Arc<LiveWork>, leases: JobLease
 /// Whether a phase's progress is due to be written: at once on a new phase, then at most
 /// every [`PERSIST_EVERY`].
 #[derive(Default)]
-struct Throttle(Mutex<Option<(Instant, String)>>);
+pub(super) struct Throttle(Mutex<Option<(Instant, String)>>);
 
 impl Throttle {
-    fn due(&self, phase: &str) -> bool {
+    pub(super) fn due(&self, phase: &str) -> bool {
         let mut last = lock(&self.0);
         let due = last
             .as_ref()

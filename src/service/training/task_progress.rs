@@ -3,8 +3,8 @@
 //! ([`TaskProgress`]); the job's figures are the sums over its tasks, its ETA the rate
 //! observed since its tasks were created (any replica computes the same from the rows).
 
-use super::dto::{ProgressDto, StationTaskDto};
-use super::store::{JobStatus, TaskRow};
+use crate::service::dto::{ProgressDto, StationTaskDto};
+use crate::service::store::{JobStatus, TaskRow};
 use serde::{Deserialize, Serialize};
 
 /// Where a task is.

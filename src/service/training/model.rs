@@ -3,16 +3,16 @@
 //! the engine (the library's one-station training), the model assembled by the library and
 //! serialised once. The same path `routelore train` takes, so both give the same stations.
 
-use super::engine::{
-    historical_routes, training_phase, EngineError, Model, PhaseProgress, RouteEngine,
-};
-use super::job_spec::TrainJobSpec;
-use super::store::HistoryRecord;
+use super::spec::TrainJobSpec;
 use crate::domain::HistoricalRoute;
 use crate::learn::{
     assemble_model, planned_totals, routes_by_station, split_routes, ModelParams, SplitSpec,
     StationProgress, StationResult, TrainOptions,
 };
+use crate::service::engine::{
+    historical_routes, training_phase, EngineError, Model, PhaseProgress, RouteEngine,
+};
+use crate::service::store::HistoryRecord;
 use serde_json::{json, Value};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;

@@ -2,14 +2,14 @@
 //! the holdout scores the tasks computed, activated by the job's policy. Runs inside the
 //! transaction that ends the job's last task ([`crate::service::store::Store::end_task`]).
 
+use super::model::describe_model;
+use super::spec::{JobModelParams, TrainJobSpec};
+use super::task_progress::{job_progress, TaskView};
 use crate::learn::{assemble_model, ModelParams, StationResult, StraightLineShare};
 use crate::service::dto::Activation;
 use crate::service::engine::Model;
-use crate::service::job_spec::{JobModelParams, TrainJobSpec};
 use crate::service::store::{ActiveArtifact, JobRow, JobStatus, NewModel, Publication, TaskRow};
-use crate::service::task_progress::{job_progress, TaskView};
 use crate::service::time::now_ms;
-use crate::service::training::describe_model;
 use serde::{Deserialize, Serialize};
 
 /// The stored plan's format. Version 2 fixes stage 2's straight-line share; version 3

@@ -3,15 +3,15 @@
 //! the job's own lease. A planning thread that stops (cancel, shutdown, a lost lease)
 //! ends the job as the single-thread jobs did: cancelled, back in the queue, or nothing.
 
+use super::model::plan_stations;
+use super::progress::{Count, Meter, Report};
 use super::publish::JobPlan;
-use super::{lock, Context, Lease, LiveWork, Throttle};
+use super::runner::{lock, Context, Lease, LiveWork, Throttle};
+use super::spec::TrainJobSpec;
 use crate::service::dto::ProgressDto;
 use crate::service::engine::{EngineError, PhaseProgress};
-use crate::service::job_spec::TrainJobSpec;
-use crate::service::progress::{Count, Meter, Report};
 use crate::service::store::{JobClaim, JobEnd, JobStatus, NewTask, StoreError, INITIAL_PROGRESS};
 use crate::service::telemetry::{TRAINING_JOBS_FINISHED, TRAINING_JOBS_RUNNING};
-use crate::service::training::plan_stations;
 use std::sync::atomic::Ordering;
 use std::sync::Mutex;
 
@@ -33,7 +33,7 @@ pub(super) fn run(context: &Context, claim: &JobClaim) -> Result<(), StoreError>
         return Ok(());
     };
     let (live, watch) =
-        super::start_work(context, id, row.cancel_requested, Lease::Job(claim.clone()));
+        super::runner::start_work(context, id, row.cancel_requested, Lease::Job(claim.clone()));
     tracing::info!(job_id = %id, attempt = claim.attempt, "training job started: planning its stations");
     let reporter = Reporter::new(context, claim, &live);
     let outcome = plan(context, &row.request, &reporter);
