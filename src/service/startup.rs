@@ -10,7 +10,7 @@ use super::served::{serve_model, ModelSlot, ServedModel};
 use super::state::{AppState, Inner};
 use super::store::{Store, StoreError};
 use super::telemetry::metrics_handle;
-use super::training::runner::{JobRunner, Workers};
+use super::training::{JobRunner, Workers};
 use arc_swap::ArcSwapOption;
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicBool, AtomicI64, AtomicU64, Ordering};

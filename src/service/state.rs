@@ -6,7 +6,7 @@ use super::engine::RouteEngine;
 use super::model_sync::ModelSync;
 use super::served::ModelSlot;
 use super::store::Store;
-use super::training::runner::JobRunner;
+use super::training::JobRunner;
 use metrics_exporter_prometheus::PrometheusHandle;
 use std::sync::atomic::{AtomicBool, AtomicI64, AtomicU64, Ordering};
 use std::sync::Arc;

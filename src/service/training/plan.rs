@@ -3,10 +3,11 @@
 //! the job's own lease. A planning thread that stops (cancel, shutdown, a lost lease)
 //! ends the job as the single-thread jobs did: cancelled, back in the queue, or nothing.
 
+use super::context::{lock, Context, LiveWork};
+use super::lease::{Lease, Throttle};
 use super::model::plan_stations;
 use super::progress::{Count, Meter, Report};
 use super::publish::JobPlan;
-use super::runner::{lock, Context, Lease, LiveWork, Throttle};
 use super::spec::TrainJobSpec;
 use crate::service::dto::ProgressDto;
 use crate::service::engine::{EngineError, PhaseProgress};
@@ -27,25 +28,23 @@ enum Planned {
     Lost,
 }
 
-pub(super) fn run(context: &Context, claim: &JobClaim) -> Result<(), StoreError> {
+/// Plans the claimed job; `Ok(true)` when its tasks are stored (idle threads may take them).
+pub(super) fn run(context: &Context, claim: &JobClaim) -> Result<bool, StoreError> {
     let (store, rt, id) = (&context.store, &context.runtime, claim.job_id.as_str());
     let Some(row) = rt.block_on(store.get_job(id))? else {
-        return Ok(());
+        return Ok(false);
     };
     let (live, watch) =
-        super::runner::start_work(context, id, row.cancel_requested, Lease::Job(claim.clone()));
+        super::lease::start_work(context, id, row.cancel_requested, Lease::Job(claim.clone()));
     tracing::info!(job_id = %id, attempt = claim.attempt, "training job started: planning its stations");
     let reporter = Reporter::new(context, claim, &live);
     let outcome = plan(context, &row.request, &reporter);
     watch.abort();
     metrics::gauge!(TRAINING_JOBS_RUNNING).decrement(1.0);
+    let planned = matches!(outcome, Ok(Planned::Tasks));
     // As for a task: the live entry stays until the end is stored.
     let status = match outcome {
-        Ok(Planned::Tasks) => {
-            // This thread takes a task next; the others may take the rest.
-            context.waker.wake_all();
-            Ok(None)
-        }
+        Ok(Planned::Tasks) => Ok(None),
         Ok(Planned::Lost) => Ok(None),
         _ if live.is_lost() => Ok(None),
         Ok(Planned::Stopped) => stopped(context, &reporter),
@@ -56,7 +55,7 @@ pub(super) fn run(context: &Context, claim: &JobClaim) -> Result<(), StoreError>
     if let Some(status) = status {
         metrics::counter!(TRAINING_JOBS_FINISHED, "status" => status.as_str()).increment(1);
     }
-    Ok(())
+    Ok(planned)
 }
 
 /// Reads the job's history, and stores its plan and one task per station.

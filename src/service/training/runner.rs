@@ -1,26 +1,16 @@
-//! Training jobs: a bounded set of worker threads (never the solve pool), progress,
-//! cancellation, and the activation policy. Jobs live in the store, so they survive
-//! restarts and are shared by the replicas on one database.
-//!
-//! A job is worked on in two kinds of pieces, both claimed with a lease that the claiming
-//! thread renews ([`crate::service::store`] has the claim rules): first its planning (one
-//! thread reads the job's history and turns each station into a task, [`plan`]), then one
-//! task per station, which any idle thread of any replica claims ([`task`]); the thread
-//! that ends the last task publishes the model in the same transaction ([`publish`]).
-//! Idle threads sweep for queued work and for work whose lease ran out (its replica is
-//! gone); a notification of new tasks (PostgreSQL) wakes them at once.
+//! The training threads: a bounded set (never the solve pool) that each loop on the
+//! store's queue (recovering work whose lease ran out, then claiming a task, else a job
+//! to plan), the [`Waker`] that starts idle ones at once, and the shutdown that hands
+//! running work back to the queue.
 
-use super::progress::progress;
-use super::task_progress::TaskProgress;
+use super::context::{is_shutting_down, lock, task_station, Context, LiveMap, LiveSnapshot};
 use crate::service::config::JobLeases;
-use crate::service::dto::ProgressDto;
 use crate::service::engine::RouteEngine;
 use crate::service::model_sync::ModelSync;
 use crate::service::store::{JobClaim, Store, StoreError, TaskClaim};
-use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError, SyncSender};
-use std::sync::{Arc, Mutex, PoisonError};
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 use tokio::runtime::Handle;
@@ -28,85 +18,6 @@ use tokio::runtime::Handle;
 /// A job's planning, or a station's task, interrupted this many times (its replica
 /// stopped, or lost its lease) fails (and its job with it) instead of being re-queued.
 pub const MAX_ATTEMPTS: i64 = 3;
-/// Progress is written to the store at most this often within a phase (it is always live
-/// in memory, and a new phase is written at once): what other replicas show.
-const PERSIST_EVERY: Duration = Duration::from_secs(1);
-/// How often running work reads the store for a cancel requested on another replica.
-const CANCEL_POLL: Duration = Duration::from_secs(1);
-
-/// Running work's in-memory state: a job being planned, or one station's task.
-#[derive(Debug)]
-pub struct LiveWork {
-    /// What the engine polls: set by a user's cancel, by shutdown, or by a lost claim.
-    pub(super) stop: Arc<AtomicBool>,
-    user_cancelled: AtomicBool,
-    /// Set when a write found the claim gone: another replica runs the work now, so this
-    /// run stops and writes nothing more (its results would overwrite the newer run's).
-    lost: AtomicBool,
-    /// Planning: the job's progress.
-    pub(super) progress: Mutex<ProgressDto>,
-    /// A task: its progress.
-    pub(super) task: Mutex<TaskProgress>,
-}
-
-impl LiveWork {
-    fn new(cancelled: bool) -> LiveWork {
-        LiveWork {
-            stop: Arc::new(AtomicBool::new(cancelled)),
-            user_cancelled: AtomicBool::new(cancelled),
-            lost: AtomicBool::new(false),
-            progress: Mutex::new(progress("loading history", None, 0, 0, None)),
-            task: Mutex::default(),
-        }
-    }
-
-    /// A user's cancel (on this replica or recorded in the store), or the job has ended.
-    fn cancel(&self) {
-        self.user_cancelled.store(true, Ordering::SeqCst);
-        self.stop.store(true, Ordering::SeqCst);
-    }
-
-    /// The claim is gone (the lease ran out and another replica took the work over).
-    pub(super) fn lose(&self, what: &str) {
-        if !self.lost.swap(true, Ordering::SeqCst) {
-            tracing::warn!(
-                work = what,
-                "this replica's lease ran out and another claim replaced it: stopping here \
-                 without writing the results"
-            );
-        }
-        self.stop.store(true, Ordering::SeqCst);
-    }
-
-    pub(super) fn is_lost(&self) -> bool {
-        self.lost.load(Ordering::SeqCst)
-    }
-
-    pub(super) fn is_user_cancelled(&self) -> bool {
-        self.user_cancelled.load(Ordering::SeqCst)
-    }
-}
-
-/// Keyed by job id (planning) or [`task_key`].
-type LiveMap = Arc<Mutex<HashMap<String, Arc<LiveWork>>>>;
-
-/// A job's in-memory progress on this replica, as [`JobRunner::live_snapshot`] took it.
-#[derive(Debug, Clone, Default)]
-pub struct LiveSnapshot {
-    /// Its planning's, when this replica plans it.
-    pub progress: Option<ProgressDto>,
-    /// Its tasks running here, by station code.
-    pub tasks: HashMap<String, TaskProgress>,
-}
-
-pub(super) fn task_key(job_id: &str, station: &str) -> String {
-    format!("{job_id}/{station}")
-}
-
-/// The station of a [`task_key`] of job `job_id`; `None` for any other key.
-fn task_station<'k>(key: &'k str, job_id: &str) -> Option<&'k str> {
-    key.strip_prefix(job_id)?.strip_prefix('/')
-}
 
 /// The training threads: how many, and how they share jobs with other replicas.
 #[derive(Debug, Clone)]
@@ -140,37 +51,12 @@ impl Waker {
     }
 }
 
-#[derive(Clone)]
-pub(super) struct Context {
-    pub(super) store: Store,
-    pub(super) engine: Arc<dyn RouteEngine>,
-    pub(super) sync: Arc<ModelSync>,
-    pub(super) runtime: Handle,
-    pub(super) live: LiveMap,
-    pub(super) shutting_down: Arc<AtomicBool>,
-    pub(super) speed_m_per_s: f64,
-    /// This replica's id, the owner of the leases it takes (`ServiceConfig`'s, or a random
-    /// one). Claims are fenced by owner and attempt, so a restarted replica's new claims
-    /// never pass for its previous life's.
-    pub(super) replica: Arc<str>,
-    pub(super) leases: JobLeases,
-    /// Set at start with a stable replica id (the default one is): the first sweep ends
-    /// this id's leases, which can only be a previous life's (this process has claimed
-    /// nothing yet, and no other live process has its id).
-    pub(super) reclaim_own: Arc<AtomicBool>,
-    pub(super) waker: Waker,
-}
-
 pub struct JobRunner {
     waker: Waker,
     live: LiveMap,
     shutting_down: Arc<AtomicBool>,
     threads: Mutex<Vec<JoinHandle<()>>>,
     replica: Arc<str>,
-}
-
-pub(super) fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
 impl JobRunner {
@@ -209,10 +95,9 @@ impl JobRunner {
             replica: replica.clone(),
             leases: workers.leases,
             reclaim_own: Arc::new(AtomicBool::new(stable.is_some())),
-            waker: waker.clone(),
         };
         let threads = (0..count)
-            .map(|n| spawn_worker(n, &context, &wakes))
+            .map(|n| spawn_worker(n, &context, &wakes, &waker))
             .collect::<Result<Vec<_>, _>>()?;
         waker.wake_all();
         Ok(JobRunner {
@@ -296,11 +181,12 @@ fn spawn_worker(
     n: usize,
     context: &Context,
     wakes: &Arc<Mutex<Receiver<()>>>,
+    waker: &Waker,
 ) -> Result<JoinHandle<()>, StoreError> {
-    let (context, wakes) = (context.clone(), wakes.clone());
+    let (context, wakes, waker) = (context.clone(), wakes.clone(), waker.clone());
     std::thread::Builder::new()
         .name(format!("train-{n}"))
-        .spawn(move || work(&context, &wakes))
+        .spawn(move || work(&context, &wakes, &waker))
         .map_err(|err| StoreError::Corrupt {
             what: "training thread".into(),
             detail: err.to_string(),
@@ -313,7 +199,7 @@ enum Work {
     Task(TaskClaim),
 }
 
-fn work(context: &Context, wakes: &Mutex<Receiver<()>>) {
+fn work(context: &Context, wakes: &Mutex<Receiver<()>>, waker: &Waker) {
     loop {
         // Woken or not, once the sweep period is over the thread looks for work.
         let woken = lock(wakes).recv_timeout(context.leases.sweep_every);
@@ -322,7 +208,12 @@ fn work(context: &Context, wakes: &Mutex<Receiver<()>>) {
         }
         while let Some(work) = next_work(context) {
             let done = match &work {
-                Work::Plan(claim) => super::plan::run(context, claim),
+                Work::Plan(claim) => super::plan::run(context, claim).map(|planned| {
+                    if planned {
+                        // This thread takes a task next; the others may take the rest.
+                        waker.wake_all();
+                    }
+                }),
                 Work::Task(claim) => super::task::run(context, claim),
             };
             if let Err(err) = done {
@@ -330,37 +221,6 @@ fn work(context: &Context, wakes: &Mutex<Receiver<()>>) {
             }
         }
     }
-}
-
-fn is_shutting_down(context: &Context) -> bool {
-    context.shutting_down.load(Ordering::SeqCst)
-}
-
-/// Registers claimed work (a job to plan or a station's task) under `key`: its live flags,
-/// stopped at once when a shutdown has begun, and the watch that renews its lease; the
-/// running gauge counts it. The caller aborts the watch and decrements the gauge when
-/// the work ends, and removes the live entry when its end is stored.
-pub(super) fn start_work(
-    context: &Context,
-    key: &str,
-    cancel_requested: bool,
-    lease: Lease,
-) -> (Arc<LiveWork>, tokio::task::JoinHandle<()>) {
-    let live = Arc::new(LiveWork::new(cancel_requested));
-    lock(&context.live).insert(key.to_owned(), live.clone());
-    // Checked after the insert: a shutdown that began meanwhile either sees this work in
-    // the map or is seen here, and the work goes straight back to the queue.
-    if is_shutting_down(context) {
-        live.stop.store(true, Ordering::SeqCst);
-    }
-    let watch = context.runtime.spawn(watch(
-        context.store.clone(),
-        lease,
-        live.clone(),
-        context.leases.clone(),
-    ));
-    metrics::gauge!(crate::service::telemetry::TRAINING_JOBS_RUNNING).increment(1.0);
-    (live, watch)
 }
 
 /// Recovers the work of replicas that are gone, then claims the first queued task of the
@@ -432,111 +292,4 @@ fn next_work(context: &Context) -> Option<Work> {
         }
     }
     None
-}
-
-/// A lease to keep: a job's planning, or a task.
-#[derive(Clone)]
-pub(super) enum Lease {
-    Job(JobClaim),
-    Task(TaskClaim),
-}
-
-impl Lease {
-    fn job_id(&self) -> &str {
-        match self {
-            Lease::Job(claim) => &claim.job_id,
-            Lease::Task(claim) => &claim.job_id,
-        }
-    }
-
-    fn describe(&self) -> String {
-        match self {
-            Lease::Job(claim) => format!("job {} (attempt {})", claim.job_id, claim.attempt),
-            Lease::Task(claim) => format!(
-                "job {} station {} (attempt {})",
-                claim.job_id, claim.station, claim.attempt
-            ),
-        }
-    }
-}
-
-/// While work runs: renews its lease, and sets its cancel flag once the store says a user
-/// asked (a `DELETE` may reach any replica, and only this one can stop the work) or, for a
-/// task, that its job has ended.
-async fn watch(store: Store, lease: Lease, live: Arc<LiveWork>, leases: JobLeases) {
-    let mut cancel_poll = tokio::time::interval(CANCEL_POLL);
-    let mut renewal = tokio::time::interval(leases.renew_every);
-    renewal.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
-    renewal.tick().await; // immediate: the claim has just set the lease
-    let mut cancelled = false;
-    loop {
-        tokio::select! {
-            _ = cancel_poll.tick(), if !cancelled => {
-                let stopping = match &lease {
-                    Lease::Job(claim) => store.cancel_requested(&claim.job_id).await,
-                    Lease::Task(claim) => store.job_stopping(&claim.job_id).await,
-                };
-                match stopping {
-                    Ok(true) => {
-                        live.cancel();
-                        cancelled = true;
-                    }
-                    Ok(false) => {}
-                    Err(err) => {
-                        tracing::warn!(job_id = %lease.job_id(), error = %err, "could not read cancel flag");
-                    }
-                }
-            }
-            _ = renewal.tick() => {
-                let renewed = match &lease {
-                    Lease::Job(claim) => store.renew_lease(claim, leases.lease).await,
-                    Lease::Task(claim) => store.renew_task_lease(claim, leases.lease).await,
-                };
-                match renewed {
-                    Ok(true) => {}
-                    Ok(false) => {
-                        live.lose(&lease.describe());
-                        return;
-                    }
-                    // A failed write keeps the work going: if the lease runs out meanwhile,
-                    // its next write learns that another replica took it over.
-                    Err(err) => {
-                        tracing::warn!(job_id = %lease.job_id(), error = %err, "could not renew the lease");
-                    }
-                }
-            }
-        }
-    }
-}
-
-/// Whether a phase's progress is due to be written: at once on a new phase, then at most
-/// every [`PERSIST_EVERY`].
-#[derive(Default)]
-pub(super) struct Throttle(Mutex<Option<(Instant, String)>>);
-
-impl Throttle {
-    pub(super) fn due(&self, phase: &str) -> bool {
-        let mut last = lock(&self.0);
-        let due = last
-            .as_ref()
-            .is_none_or(|(at, written)| written != phase || at.elapsed() >= PERSIST_EVERY);
-        if due {
-            *last = Some((Instant::now(), phase.to_owned()));
-        }
-        due
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn task_station_reads_back_a_task_key_of_that_job_only() {
-        let key = task_key("ab12", "DLA3");
-        assert_eq!(task_station(&key, "ab12"), Some("DLA3"));
-        // Another job whose id starts the same, and the job's own planning key.
-        assert_eq!(task_station(&key, "ab1"), None);
-        assert_eq!(task_station("ab12", "ab12"), None);
-    }
 }

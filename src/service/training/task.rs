@@ -6,10 +6,11 @@
 //! A replica killed mid-task loses that task's progress only: the others keep their
 //! stored results, and the task itself is claimed again once its lease runs out.
 
+use super::context::{lock, task_key, Context, LiveWork};
+use super::lease::{Lease, Throttle};
 use super::model::{train_station_part, StationPart};
 use super::progress::{Count, Meter, Report};
 use super::publish::{publication, JobPlan, TaskResult};
-use super::runner::{lock, task_key, Context, Lease, LiveWork, Throttle};
 use super::spec::TrainJobSpec;
 use super::task_progress::{TaskProgress, TaskStage};
 use crate::domain::HistoricalRoute;
@@ -38,7 +39,7 @@ pub(super) fn run(context: &Context, claim: &TaskClaim) -> Result<(), StoreError
         return Ok(());
     };
     let key = task_key(&claim.job_id, &claim.station);
-    let (live, watch) = super::runner::start_work(
+    let (live, watch) = super::lease::start_work(
         context,
         &key,
         job.cancel_requested,
