@@ -146,7 +146,7 @@ impl DefaultOnly<'_> {
         let train_started = Instant::now();
         let options = self.train.options();
         let bar = progress_bar(training_calls(train, &options), "training TSP calls");
-        let model = train_stations(train, self.train.params(), &options, &bar)?;
+        let model = train_stations(train, self.train.params()?, &options, &bar)?;
         bar.finish_and_clear();
         let train_seconds = train_started.elapsed().as_secs_f64();
         let solver = DefaultSolver::default();

@@ -127,6 +127,8 @@ impl std::fmt::Display for EvaluateSplit {
 
 pub fn run(args: EvaluateArgs) -> Result<(), Box<dyn Error>> {
     let started = Instant::now();
+    // Refused before any data is read, as `train` refuses them.
+    let params = args.train.params()?;
     let one_split = matches!(args.split, EvaluateSplit::Split(_));
     if args.plans.is_some() && !(args.default_only && one_split) {
         return Err("--plans needs --default-only and a train/test split (one plan per test route: the default's)".into());
@@ -149,9 +151,7 @@ pub fn run(args: EvaluateArgs) -> Result<(), Box<dyn Error>> {
         return Err("--estimate-missing-times needs --default-only or --split leave-station-out (the full tables mix no estimated routes)".into());
     }
     let split = load_split(&args.data, Some(&spec))?;
-    let estimate_speed = args
-        .estimate_missing_times
-        .then(|| args.train.params().speed_mps);
+    let estimate_speed = args.estimate_missing_times.then_some(params.speed_mps);
     let held = held_out(&split.test, estimate_speed);
     let estimated = held.iter().filter(|h| h.estimated()).count();
     eprintln!(
@@ -255,7 +255,7 @@ fn train_models(
         }
         models.push((
             labels,
-            train_stations(&routes, flags.params(), &options, &bar)?,
+            train_stations(&routes, flags.params()?, &options, &bar)?,
         ));
     }
     bar.finish_and_clear();

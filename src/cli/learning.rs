@@ -95,7 +95,7 @@ pub struct TrainFlags {
     pub backoff: Backoff,
     /// Transition pseudo-count alpha where validation does not choose one (`--no-validation`
     /// or an empty `--validation-alphas`).
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
     pub alpha: f64,
     /// The pseudo-counts validation tries for stage 1, per station (comma-separated; empty:
     /// `--alpha` only).
@@ -114,7 +114,9 @@ pub struct TrainFlags {
 }
 
 impl TrainFlags {
-    pub fn params(&self) -> ModelParams {
+    /// The model parameters, checked as `POST /train` checks them: a refusal names the
+    /// field in the API's words ([`ModelParams::check`]).
+    pub fn params(&self) -> Result<ModelParams, LearnError> {
         let mut params = ModelParams::default();
         params.zone_model.backoff = self.backoff;
         params.zone_model.alpha = self.alpha;
@@ -124,7 +126,8 @@ impl TrainFlags {
         params.reference_routes = self.reference_routes;
         params.reference_weighting = self.reference_weighting;
         params.straight_line_share = self.straight_line_share;
-        params
+        params.check()?;
+        Ok(params)
     }
 
     pub fn options(&self) -> TrainOptions {

@@ -51,7 +51,7 @@ pub fn run(
     if stations.len() < 2 {
         return Err("leave-station-out needs routes of at least two stations".into());
     }
-    let params = train.params();
+    let params = train.params()?;
     let options = train.options();
     let mut rows = Vec::new();
     for code in &stations {

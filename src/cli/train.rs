@@ -32,6 +32,7 @@ pub struct TrainArgs {
 }
 
 pub fn run(args: TrainArgs) -> Result<(), Box<dyn Error>> {
+    let params = args.train.params()?;
     let split = load_split(&args.data, args.split.as_ref())?;
     let options = args.train.options();
     eprintln!(
@@ -41,7 +42,7 @@ pub fn run(args: TrainArgs) -> Result<(), Box<dyn Error>> {
     );
     let started = Instant::now();
     let bar = progress_bar(training_calls(&split.train, &options), "TSP calls");
-    let mut model = train_stations(&split.train, args.train.params(), &options, &bar)?;
+    let mut model = train_stations(&split.train, params, &options, &bar)?;
     bar.finish_and_clear();
     let seconds = started.elapsed().as_secs_f64();
     eprintln!("trained in {seconds:.1} s");

@@ -61,6 +61,7 @@ impl Tally {
 }
 
 pub fn run(args: WindowsBenchArgs) -> Result<(), Box<dyn Error>> {
+    let params = args.train.params()?;
     let dataset = load_dataset(&args.data, &LoadOptions::all())?;
     let split = split_routes(dataset.routes, &args.split);
     let test_ids: BTreeSet<String> = split
@@ -71,7 +72,7 @@ pub fn run(args: WindowsBenchArgs) -> Result<(), Box<dyn Error>> {
     let options = args.train.options();
     let bar = progress_bar(training_calls(&split.train, &options), "TSP calls");
     let trained = Instant::now();
-    let model = train_stations(&split.train, args.train.params(), &options, &bar)?;
+    let model = train_stations(&split.train, params, &options, &bar)?;
     bar.finish_and_clear();
     let train_s = trained.elapsed().as_secs_f64();
     let timed: Vec<&HistoricalRoute> = split

@@ -1,9 +1,13 @@
-//! The bounds of the training options: what [`TrainOptions::check`] refuses, so that bad
-//! input fails at once naming its field instead of running for ever or producing
-//! non-finite weights. `POST /train` answers 422 with the same field names.
+//! The bounds of the training options and the model parameters: what
+//! [`TrainOptions::check`] and [`ModelParams::check`] refuse, so that bad input fails at
+//! once naming its field instead of running for ever or producing non-finite weights.
+//! `routelore train` and `POST /train` both call them: the CLI prints the same words the
+//! API's 422 detail gives, and the API names the same fields.
 
 use super::error::LearnError;
+use super::model::ModelParams;
 use super::options::{TrainOptions, Validation};
+use super::reference::MAX_REFERENCES;
 
 /// The most epochs either perceptron (or a validation setting) may run.
 pub const MAX_EPOCHS: usize = 100;
@@ -20,6 +24,9 @@ pub const MAX_ALPHA: f64 = 1e6;
 pub const MAX_TRAIN_ITERATIONS: u64 = 100_000;
 /// The largest millisecond cap of one training TSP call.
 pub const MAX_TRAIN_MILLIS: u64 = 60_000;
+/// The largest pseudo-count or label weight the model parameters may hold: beyond it the
+/// counts are all prior (or all one label), and a larger number only risks overflow.
+pub const MAX_COUNT_WEIGHT: f64 = 1_000_000.0;
 
 fn invalid(field: &'static str, reason: impl Into<String>) -> LearnError {
     LearnError::InvalidOption {
@@ -54,6 +61,44 @@ fn check_weights(field: &'static str, weights: &[f64]) -> Result<(), LearnError>
     match weights.iter().find(|w| !w.is_finite()) {
         None => Ok(()),
         Some(w) => Err(invalid(field, format!("{w} is not a finite number"))),
+    }
+}
+
+fn check_count_weight(field: &'static str, value: f64) -> Result<(), LearnError> {
+    if value.is_finite() && (0.0..=MAX_COUNT_WEIGHT).contains(&value) {
+        Ok(())
+    } else {
+        Err(invalid(
+            field,
+            format!("must be a number in [0, {MAX_COUNT_WEIGHT}]"),
+        ))
+    }
+}
+
+impl ModelParams {
+    /// Checks the parameters a caller chooses (the pseudo-count, the label weights, the
+    /// reference count), each error naming its field as `POST /train` names it. The
+    /// straight-line share and the backoff are valid by their types. Checked parameters
+    /// keep the zone model's probabilities proper: a pseudo-count >= 0 is what
+    /// [`super::zone_model`] relies on.
+    pub fn check(&self) -> Result<(), LearnError> {
+        check_count_weight("alpha", self.zone_model.alpha)?;
+        let labels = &self.zone_model.labels;
+        for (field, value) in [
+            ("label_weights.high", labels.high),
+            ("label_weights.medium", labels.medium),
+            ("label_weights.low", labels.low),
+            ("label_weights.unlabeled", labels.unlabeled),
+        ] {
+            check_count_weight(field, value)?;
+        }
+        if self.reference_routes > MAX_REFERENCES {
+            return Err(invalid(
+                "reference_routes",
+                format!("must be at most {MAX_REFERENCES} (a station keeps its latest {MAX_REFERENCES} routes as references)"),
+            ));
+        }
+        Ok(())
     }
 }
 

@@ -52,6 +52,9 @@ pub enum ModelError {
     Json(#[from] serde_json::Error),
     #[error("model I/O failed: {0}")]
     Io(#[from] std::io::Error),
+    /// Parameters no checked training writes ([`ModelParams::check`]).
+    #[error("model parameters are out of bounds: {0}")]
+    Params(#[source] super::error::LearnError),
 }
 
 /// Parameters that shape the features (fixed at training, used again when routing).
@@ -402,7 +405,23 @@ impl Model {
                 expected: FORMAT_VERSION,
             });
         }
-        Ok(serde_json::from_value(value)?)
+        let model: Model = serde_json::from_value(value)?;
+        model.check()?;
+        Ok(model)
+    }
+
+    /// A read model holds only what checked training writes: its parameters pass
+    /// [`ModelParams::check`] and every station's chosen pseudo-count is one validation may
+    /// try, so routing never sees a negative one.
+    fn check(&self) -> Result<(), ModelError> {
+        self.params.check().map_err(ModelError::Params)?;
+        for station in self.stations.values() {
+            let params = station.zone_params(&self.params.zone_model);
+            let mut chosen = self.params;
+            chosen.zone_model = params;
+            chosen.check().map_err(ModelError::Params)?;
+        }
+        Ok(())
     }
 }
 

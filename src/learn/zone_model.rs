@@ -72,7 +72,7 @@ pub enum Backoff {
 /// The parameters of the probability estimate.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ZoneModelParams {
-    /// Pseudo-count per transition (default 0.1).
+    /// Pseudo-count per transition (default 0.1), >= 0 ([`super::ModelParams::check`]).
     pub alpha: f64,
     pub labels: LabelWeights,
     pub backoff: Backoff,
@@ -224,7 +224,8 @@ impl ZoneModel {
             .map(|level| self.level_keys(zones, level))
             .collect();
         let k = (m - 1) as f64;
-        let prior_mass = params.alpha.max(0.0) * k;
+        // alpha >= 0: checked params only (`ModelParams::check`, and model files on read).
+        let prior_mass = params.alpha * k;
         let mut p = vec![0.0; m];
         let mut n = vec![0.0; m];
         for a in 0..m {
@@ -267,7 +268,7 @@ impl ZoneModel {
         for (z, &l) in keys.local.iter().enumerate() {
             model_of[l] = keys.model[z];
         }
-        let alpha = params.alpha.max(0.0);
+        let alpha = params.alpha;
         let mut log_p = vec![0.0; k * k];
         for a in 0..k {
             let counts: Vec<f64> = (0..k)

@@ -8,7 +8,8 @@ use super::dto::{Activation, LabelWeightsRequest, TrainRequest, DEFAULT_HOLDOUT}
 use super::error::ApiError;
 use super::store::HistoryFilter;
 use crate::domain::time::parse_date;
-use crate::learn::reference::{ReferenceWeighting, MAX_REFERENCES};
+use crate::learn::instance::DEFAULT_SPEED_MPS;
+use crate::learn::reference::ReferenceWeighting;
 use crate::learn::{LearnError, ModelParams, StraightLineShare, TrainOptions, ZoneModelParams};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -81,8 +82,8 @@ impl JobModelParams {
         }
     }
 
-    /// The request's model parameters, each checked, a missing one the default; errors
-    /// name the field.
+    /// The request's model parameters, a missing one the default, checked as
+    /// `routelore train` checks them ([`ModelParams::check`]); errors name the field.
     fn from_request(request: &TrainRequest) -> Result<Self, ApiError> {
         let mut params = JobModelParams::default();
         if let Some(share) = request.straight_line_share {
@@ -90,54 +91,39 @@ impl JobModelParams {
                 .map_err(|_| ApiError::invalid("straight_line_share", "must be in [0, 1]"))?;
         }
         if let Some(alpha) = request.alpha {
-            params.zone_model.alpha = bounded("alpha", alpha)?;
+            params.zone_model.alpha = alpha;
         }
         if let Some(backoff) = request.backoff {
             params.zone_model.backoff = backoff;
         }
         if let Some(given) = request.label_weights {
             let labels = &mut params.zone_model.labels;
-            for (name, value, slot) in [
-                ("high", given.high, &mut labels.high),
-                ("medium", given.medium, &mut labels.medium),
-                ("low", given.low, &mut labels.low),
-                ("unlabeled", given.unlabeled, &mut labels.unlabeled),
+            for (value, slot) in [
+                (given.high, &mut labels.high),
+                (given.medium, &mut labels.medium),
+                (given.low, &mut labels.low),
+                (given.unlabeled, &mut labels.unlabeled),
             ] {
                 if let Some(value) = value {
-                    *slot = bounded(&format!("label_weights.{name}"), value)?;
+                    *slot = value;
                 }
             }
         }
         if let Some(count) = request.reference_routes {
-            params.reference_routes = usize::try_from(count)
-                .ok()
-                .filter(|&c| c <= MAX_REFERENCES)
-                .ok_or_else(|| {
-                    ApiError::invalid(
-                        "reference_routes",
-                        format!("must be at most {MAX_REFERENCES} (a station keeps its latest {MAX_REFERENCES} routes as references)"),
-                    )
-                })?;
+            // Beyond usize: out of bounds, as any count over the cap.
+            params.reference_routes = usize::try_from(count).unwrap_or(usize::MAX);
         }
         if let Some(weighting) = request.reference_weighting {
             params.reference_weighting = weighting;
         }
+        params
+            .at_speed(DEFAULT_SPEED_MPS)
+            .check()
+            .map_err(|err| match err {
+                LearnError::InvalidOption { field, reason } => ApiError::invalid(field, reason),
+                other => ApiError::invalid("params", other.to_string()),
+            })?;
         Ok(params)
-    }
-}
-
-/// The largest pseudo-count or label weight a request may give: beyond it the counts are
-/// all prior (or all one label), and a larger number only risks overflow.
-const MAX_COUNT_WEIGHT: f64 = 1_000_000.0;
-
-fn bounded(field: &str, value: f64) -> Result<f64, ApiError> {
-    if value.is_finite() && (0.0..=MAX_COUNT_WEIGHT).contains(&value) {
-        Ok(value)
-    } else {
-        Err(ApiError::invalid(
-            field,
-            format!("must be a number in [0, {MAX_COUNT_WEIGHT}]"),
-        ))
     }
 }
 

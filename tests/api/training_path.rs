@@ -15,6 +15,7 @@ use std::process::Command;
 backend_tests!(
     cli_and_service_train_the_same_stations,
     cli_and_service_agree_on_model_parameters,
+    cli_and_service_refuse_the_same_model_parameters,
     another_stations_history_changes_nothing_for_this_one,
     training_some_stations_keeps_the_others
 );
@@ -142,6 +143,45 @@ async fn cli_and_service_agree_on_model_parameters(backend: Backend) {
     assert_eq!(params["reference_routes"], 2);
     assert_eq!(params["reference_weighting"], "share");
     assert_eq!(params["straight_line_share"], 0.25);
+}
+
+/// A model parameter out of bounds: `routelore train` exits with an error carrying the
+/// words of `POST /train`'s 422 detail, naming the same field.
+async fn cli_and_service_refuse_the_same_model_parameters(backend: Backend) {
+    let tmp = tempfile::tempdir().unwrap();
+    let db = TestDb::new(backend).await;
+    let app = spawn_with(test_config(&db.url), default_engine()).await;
+    for (flag, value, body, field) in [
+        ("--alpha", "-1", json!({"alpha": -1}), "alpha"),
+        (
+            "--reference-routes",
+            "1001",
+            json!({"reference_routes": 1001}),
+            "reference_routes",
+        ),
+    ] {
+        let problem = app
+            .post_json("/train", &body)
+            .await
+            .assert_problem(422, Some(field));
+        let detail = problem["detail"].as_str().unwrap();
+        let cli = Command::new(env!("CARGO_BIN_EXE_routelore"))
+            .args(["train", "--data"])
+            .arg(tmp.path())
+            .arg("--out")
+            .arg(tmp.path().join("model.json"))
+            .args([flag, value])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&cli.stderr);
+        assert!(!cli.status.success(), "{flag} {value} trained: {stderr}");
+        assert!(
+            stderr.contains(&format!("`{field}`: {detail}")),
+            "{flag} {value}: `{stderr}` does not say `{field}`: {detail}"
+        );
+        assert!(!tmp.path().join("model.json").exists());
+    }
+    app.stop().await;
 }
 
 /// `routelore train` with `cli_extra` and a `POST /train` job with `body_extra` over the
