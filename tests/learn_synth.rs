@@ -72,7 +72,7 @@ fn sop_recovers_the_latent_zone_order_better_than_distance() {
                 ..RouteOptions::default()
             };
             let (order, _) = router
-                .zone_order(&h.route.instance, &options, None)
+                .zone_order(h.route.instance(), &options, None)
                 .unwrap();
             h.zone_score(&order)
         })
@@ -85,7 +85,7 @@ fn sop_recovers_the_latent_zone_order_better_than_distance() {
                 budget,
                 ..RouteOptions::default()
             };
-            let plan = router.route(&h.route.instance, &options, None).unwrap();
+            let plan = router.route(h.route.instance(), &options, None).unwrap();
             h.stop_score(&plan.order)
         })
     };

@@ -98,7 +98,7 @@ fn route_scores(
     options: &RouteOptions,
 ) -> Result<Scored, LearnError> {
     let started = Instant::now();
-    let plan = router.route(&held.route.instance, options, None)?;
+    let plan = router.route(held.route.instance(), options, None)?;
     let seconds = started.elapsed().as_secs_f64();
     Ok(Scored {
         stop: held.stop_score(&plan.order),
@@ -165,16 +165,16 @@ impl DefaultOnly<'_> {
                     direction: ZoneDirection::AsPredicted,
                     ..base.clone()
                 };
-                let plan = router.route(&h.route.instance, &given, None)?;
+                let plan = router.route(h.route.instance(), &given, None)?;
                 Ok(Row {
-                    route_id: h.route.instance.route_id.clone(),
-                    station: h.route.instance.station.code.clone(),
+                    route_id: h.route.instance().route_id().to_owned(),
+                    station: h.route.instance().station().code().to_owned(),
                     stop: scored.stop,
                     zone: scored.zone,
                     given: h.stop_score(&plan.order),
                     seconds: scored.seconds,
                     estimated: h.estimated(),
-                    plan: h.route.instance.ids_in_order(&scored.order),
+                    plan: h.route.instance().ids_in_order(&scored.order),
                 })
             })
             .collect::<Result<_, LearnError>>()?;

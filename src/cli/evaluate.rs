@@ -233,7 +233,7 @@ fn train_models(
         .map(|&labels| {
             let routes: Vec<HistoricalRoute> = train
                 .iter()
-                .filter(|r| labels.admits(r.label))
+                .filter(|r| labels.admits(r.label()))
                 .cloned()
                 .collect();
             let mut options = flags.options();
@@ -270,7 +270,7 @@ fn evaluate_route(
 ) -> Result<RouteResult, LearnError> {
     let started = Instant::now();
     let solver = DefaultSolver::default();
-    let instance = &held.route.instance;
+    let instance = held.route.instance();
     let base = RouteOptions {
         budget,
         direction,
@@ -334,7 +334,7 @@ fn evaluate_route(
     }
     let default = default_scores(&router, held, &base)?;
     Ok(RouteResult {
-        station: instance.station.code.clone(),
+        station: instance.station().code().to_owned(),
         zone,
         stop,
         default_stop: default.stop,

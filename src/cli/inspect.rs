@@ -81,13 +81,15 @@ struct StationCounts {
 fn station_counts(dataset: &Dataset) -> BTreeMap<String, StationCounts> {
     let mut out: BTreeMap<String, StationCounts> = BTreeMap::new();
     for route in &dataset.routes {
-        let counts = out.entry(route.instance.station.code.clone()).or_default();
+        let counts = out
+            .entry(route.instance().station().code().to_owned())
+            .or_default();
         counts.routes += 1;
-        counts.with_travel_times += usize::from(route.instance.travel().is_some());
+        counts.with_travel_times += usize::from(route.instance().travel().is_some());
         counts.with_packages += usize::from(has_packages(route));
         *counts
             .labels
-            .entry(route.label.map_or("none", Quality::as_str))
+            .entry(route.label().map_or("none", Quality::as_str))
             .or_default() += 1;
     }
     out
@@ -95,10 +97,10 @@ fn station_counts(dataset: &Dataset) -> BTreeMap<String, StationCounts> {
 
 fn has_packages(route: &HistoricalRoute) -> bool {
     route
-        .instance
+        .instance()
         .stops()
         .iter()
-        .any(|s| s.service_time_s.is_some() || s.time_window.is_some())
+        .any(|s| s.service_time_s().is_some() || s.time_window().is_some())
 }
 
 fn print_counts(counts: &BTreeMap<String, StationCounts>) {

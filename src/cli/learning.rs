@@ -259,7 +259,7 @@ pub fn load_split(data: &DataArgs, spec: Option<&SplitSpec>) -> Result<Split, Bo
             train: dataset
                 .routes
                 .into_iter()
-                .filter(|r| !r.instance.is_empty())
+                .filter(|r| !r.instance().is_empty())
                 .collect(),
             test: Vec::new(),
         },

@@ -58,7 +58,7 @@ pub fn run(
         let (own_routes, others): (Vec<HistoricalRoute>, Vec<HistoricalRoute>) = all
             .iter()
             .cloned()
-            .partition(|r| &r.instance.station.code == code);
+            .partition(|r| r.instance().station().code() == code);
         let split = split_routes(
             own_routes,
             &SplitSpec::Chronological {

@@ -80,14 +80,14 @@ pub fn run(args: RenderArgs) -> Result<(), Box<dyn Error>> {
     }
     let heading = format!(
         "{} ({}, {}, {} stops)",
-        instance.route_id,
-        instance.station.code,
+        instance.route_id(),
+        instance.station().code(),
         instance.date.as_deref().unwrap_or("no date"),
         instance.stops().len()
     );
     std::fs::write(&args.out, route_svg(&instance, &heading, &panels))
         .map_err(|e| format!("{}: {e}", args.out.display()))?;
-    eprintln!("{} drawn to {}", instance.route_id, args.out.display());
+    eprintln!("{} drawn to {}", instance.route_id(), args.out.display());
     Ok(())
 }
 
@@ -99,7 +99,7 @@ fn load_route(args: &RenderArgs) -> Result<RouteInstance, Box<dyn Error>> {
     let instance = loaded
         .instances
         .into_iter()
-        .find(|i| i.route_id == args.route)
+        .find(|i| i.route_id() == args.route)
         .ok_or_else(|| format!("{}: no route `{}`", args.route_data.display(), args.route))?;
     Ok(instance)
 }
@@ -158,7 +158,7 @@ fn file_order(
         Sequences::Actual => read_actual_sequences_file(path)?,
         Sequences::Proposed => read_proposed_sequences_file(path)?,
     };
-    let route = &instance.route_id;
+    let route = instance.route_id();
     if let Some(problem) = file.invalid.get(route) {
         return Err(format!("{}: route `{route}`: {problem}", path.display()).into());
     }

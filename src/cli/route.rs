@@ -128,7 +128,7 @@ fn propose(
         ),
     };
     (
-        instance.route_id.clone(),
+        instance.route_id().to_owned(),
         instance.ids_in_order(&order),
         warnings,
     )

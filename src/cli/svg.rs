@@ -51,12 +51,16 @@ pub fn route_svg(instance: &RouteInstance, heading: &str, panels: &[Panel]) -> S
             .order
             .iter()
             .filter_map(|&i| nodes.get(i))
-            .map(|s| project.point(s.location.lat, s.location.lng))
+            .map(|s| project.point(s.location().lat, s.location().lng))
             .collect();
         // Runs of consecutive stops in one zone, wide and in the zone's colour, under the path.
         let mut start = 0;
         for end in 1..=panel.order.len() {
-            let zone = |at: usize| nodes.get(panel.order[at]).and_then(|s| s.zone.as_deref());
+            let zone = |at: usize| {
+                nodes
+                    .get(panel.order[at])
+                    .and_then(|s| s.zone().map(|z| z.as_str()))
+            };
             if end == panel.order.len() || zone(end) != zone(start) {
                 if end - start > 1 {
                     let _ = writeln!(
@@ -75,14 +79,14 @@ pub fn route_svg(instance: &RouteInstance, heading: &str, panels: &[Panel]) -> S
             polyline(&points)
         );
         for (i, stop) in nodes.iter().enumerate() {
-            let (x, y) = project.point(stop.location.lat, stop.location.lng);
+            let (x, y) = project.point(stop.location().lat, stop.location().lng);
             if i == 0 {
                 let _ = writeln!(
                     svg,
                     r##"<rect x="{:.1}" y="{:.1}" width="12" height="12" fill="#000"><title>station {}</title></rect>"##,
                     x - 6.0,
                     y - 6.0,
-                    escape(&stop.id)
+                    escape(stop.id())
                 );
                 let _ = writeln!(
                     svg,
@@ -96,9 +100,9 @@ pub fn route_svg(instance: &RouteInstance, heading: &str, panels: &[Panel]) -> S
                 let _ = writeln!(
                     svg,
                     r##"<circle cx="{x:.1}" cy="{y:.1}" r="4" fill="{}" stroke="#fff" stroke-width="1"><title>{} ({})</title></circle>"##,
-                    zone_colour(stop.zone.as_deref()),
-                    escape(&stop.id),
-                    escape(stop.zone.as_deref().unwrap_or("no zone"))
+                    zone_colour(stop.zone().map(|z| z.as_str())),
+                    escape(stop.id()),
+                    escape(stop.zone().map(|z| z.as_str()).unwrap_or("no zone"))
                 );
             }
         }
@@ -112,7 +116,7 @@ pub fn route_svg(instance: &RouteInstance, heading: &str, panels: &[Panel]) -> S
 fn station_km(instance: &RouteInstance, order: &[usize]) -> f64 {
     let nodes = instance.nodes();
     match (nodes.first(), order.get(1).and_then(|&i| nodes.get(i))) {
-        (Some(station), Some(first)) => haversine_m(station.location, first.location) / 1000.0,
+        (Some(station), Some(first)) => haversine_m(station.location(), first.location()) / 1000.0,
         _ => 0.0,
     }
 }
@@ -145,11 +149,11 @@ impl Projection {
             stops => stops,
         };
         let n = nodes.len().max(1) as f64;
-        let mean_lat = nodes.iter().map(|s| s.location.lat).sum::<f64>() / n;
+        let mean_lat = nodes.iter().map(|s| s.location().lat).sum::<f64>() / n;
         let kx = mean_lat.to_radians().cos();
         let (mut min_x, mut max_x, mut min_y, mut max_y) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
         for s in nodes {
-            let (x, y) = (s.location.lng * kx, -s.location.lat);
+            let (x, y) = (s.location().lng * kx, -s.location().lat);
             min_x = min_x.min(x);
             max_x = max_x.max(x);
             min_y = min_y.min(y);

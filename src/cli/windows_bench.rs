@@ -45,8 +45,8 @@ struct Tally {
 
 impl Tally {
     fn add(&mut self, route: &HistoricalRoute, schedule: &Schedule) {
-        let windowed: BTreeSet<usize> = (1..route.instance.len())
-            .filter(|&v| route.instance.nodes()[v].time_window.is_some())
+        let windowed: BTreeSet<usize> = (1..route.instance().len())
+            .filter(|&v| route.instance().nodes()[v].time_window().is_some())
             .collect();
         let late = schedule
             .visits
@@ -66,7 +66,7 @@ pub fn run(args: WindowsBenchArgs) -> Result<(), Box<dyn Error>> {
     let test_ids: BTreeSet<String> = split
         .test
         .iter()
-        .map(|r| r.instance.route_id.clone())
+        .map(|r| r.instance().route_id().to_owned())
         .collect();
     let options = args.train.options();
     let bar = progress_bar(training_calls(&split.train, &options), "TSP calls");
@@ -78,9 +78,14 @@ pub fn run(args: WindowsBenchArgs) -> Result<(), Box<dyn Error>> {
         .train
         .iter()
         .chain(&split.test)
-        .filter(|r| r.instance.travel().is_some())
-        .filter(|r| r.instance.stops().iter().any(|s| s.time_window.is_some()))
-        .filter(|r| r.instance.departure_unix().is_some())
+        .filter(|r| r.instance().travel().is_some())
+        .filter(|r| {
+            r.instance()
+                .stops()
+                .iter()
+                .any(|s| s.time_window().is_some())
+        })
+        .filter(|r| r.instance().departure_unix().is_some())
         .collect();
     let budget = solve_budget(args.iterations, None);
     let report = measure(&model, &timed, &test_ids, budget)?;
@@ -106,7 +111,7 @@ fn measure(
     let (mut score_ignore, mut score_soft) = (Vec::new(), Vec::new());
     let mut windows = 0;
     for route in routes {
-        let instance = &route.instance;
+        let instance = route.instance();
         let timing = RouteTiming::new(
             instance,
             &TravelTimes::new(instance, model.params.speed_mps),
@@ -115,7 +120,7 @@ fn measure(
         windows += instance
             .stops()
             .iter()
-            .filter(|s| s.time_window.is_some())
+            .filter(|s| s.time_window().is_some())
             .count();
         let mut plans = Vec::new();
         for (mode, tally, ms) in [
@@ -133,7 +138,7 @@ fn measure(
             tally.add(route, &plan.schedule);
             plans.push(plan.order);
         }
-        if test_ids.contains(&instance.route_id) {
+        if test_ids.contains(instance.route_id()) {
             if let Some(held) = HeldOutRoute::new(route) {
                 score_ignore.push(held.stop_score(&plans[0]));
                 score_soft.push(held.stop_score(&plans[1]));

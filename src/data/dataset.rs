@@ -15,7 +15,9 @@ use super::challenge::{
 use super::error::DataError;
 use super::input::{find_file, open_path};
 use super::travel::{RouteTravelTimes, TravelTimesReader};
-use crate::domain::{HistoricalRoute, Quality, RouteInstance, Station, Stop, TravelMatrix};
+use crate::domain::{
+    DomainError, HistoricalRoute, Quality, RouteInstance, Station, Stop, TravelMatrix,
+};
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::path::Path;
@@ -182,7 +184,7 @@ pub fn load_dataset(dir: &Path, options: &LoadOptions) -> Result<Dataset, DataEr
                 continue;
             };
             let matrix = reader.read_route()?;
-            attach_matrix(&mut route.instance, matrix, &mut seen, &mut issues);
+            attach_matrix(route, matrix, &mut seen, &mut issues);
         }
         report_unseen(routes.keys(), &seen, DataFile::TravelTimes, &mut issues);
     }
@@ -207,7 +209,7 @@ pub fn dataset_from_parts(
     let mut seen = BTreeSet::new();
     for matrix in travel_times {
         if let Some(route) = routes.get_mut(&matrix.route_id) {
-            attach_matrix(&mut route.instance, matrix, &mut seen, &mut issues);
+            attach_matrix(route, matrix, &mut seen, &mut issues);
         }
     }
     issues.sort_by(|a, b| a.route_id.cmp(&b.route_id));
@@ -232,7 +234,7 @@ pub fn load_instances(
         for matrix in travel_times {
             let matrix = matrix?;
             match instances.get_mut(&matrix.route_id) {
-                Some(instance) => attach_matrix(instance, matrix, &mut seen, &mut issues),
+                Some(route) => attach_matrix(route, matrix, &mut seen, &mut issues),
                 None if !route_data.contains_key(&matrix.route_id) => issues.push(issue(
                     &matrix.route_id,
                     DataFile::TravelTimes,
@@ -544,7 +546,7 @@ fn node_index(instance: &RouteInstance) -> HashMap<&str, usize> {
         .nodes()
         .iter()
         .enumerate()
-        .map(|(i, s)| (s.id.as_str(), i))
+        .map(|(i, s)| (s.id(), i))
         .collect()
 }
 
@@ -568,8 +570,33 @@ fn stop_set_difference<'a>(
     (missing, extra)
 }
 
+/// What a matrix attaches to: an instance, or a driven route (whose nodes stay as they are,
+/// so its driven order stays valid).
+trait WithTravel {
+    fn instance(&self) -> &RouteInstance;
+    fn set_travel(&mut self, travel: TravelMatrix) -> Result<(), DomainError>;
+}
+
+impl WithTravel for RouteInstance {
+    fn instance(&self) -> &RouteInstance {
+        self
+    }
+    fn set_travel(&mut self, travel: TravelMatrix) -> Result<(), DomainError> {
+        RouteInstance::set_travel(self, travel)
+    }
+}
+
+impl WithTravel for HistoricalRoute {
+    fn instance(&self) -> &RouteInstance {
+        HistoricalRoute::instance(self)
+    }
+    fn set_travel(&mut self, travel: TravelMatrix) -> Result<(), DomainError> {
+        HistoricalRoute::set_travel(self, travel)
+    }
+}
+
 fn attach_matrix(
-    instance: &mut RouteInstance,
+    route: &mut impl WithTravel,
     matrix: RouteTravelTimes,
     seen: &mut BTreeSet<String>,
     issues: &mut Vec<DataIssue>,
@@ -583,8 +610,8 @@ fn attach_matrix(
         return;
     }
     let route_id = matrix.route_id.clone();
-    if let Err(problem) = node_order_matrix(instance, matrix).and_then(|m| {
-        instance.set_travel(m).map_err(|e| Problem::InvalidMatrix {
+    if let Err(problem) = node_order_matrix(route.instance(), matrix).and_then(|m| {
+        route.set_travel(m).map_err(|e| Problem::InvalidMatrix {
             message: e.to_string(),
         })
     }) {

@@ -48,8 +48,8 @@ impl std::str::FromStr for Quality {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "RawRouteInstance")]
 pub struct RouteInstance {
-    pub route_id: String,
-    pub station: Station,
+    route_id: String,
+    station: Station,
     /// Node 0 is the station itself (its zone is always `None`), then the stops.
     nodes: Vec<Stop>,
     travel: Option<TravelMatrix>,
@@ -84,8 +84,8 @@ impl TryFrom<RawRouteInstance> for RouteInstance {
         // would make the station and node 0 disagree about where the route starts.
         if instance.nodes[0] != node0 {
             return Err(DomainError::StationNodeMismatch {
-                station: instance.station.id.clone(),
-                found: node0.id,
+                station: instance.station.id().to_owned(),
+                found: node0.id().to_owned(),
             });
         }
         instance.date = raw.date;
@@ -102,14 +102,14 @@ impl RouteInstance {
         travel: Option<TravelMatrix>,
     ) -> Result<Self, DomainError> {
         let mut seen: HashSet<&str> = HashSet::with_capacity(stops.len() + 1);
-        seen.insert(station.id.as_str());
+        seen.insert(station.id());
         for (index, stop) in stops.iter().enumerate() {
-            if stop.id.is_empty() {
+            if stop.id().is_empty() {
                 return Err(DomainError::EmptyStopId { index });
             }
-            if !seen.insert(stop.id.as_str()) {
+            if !seen.insert(stop.id()) {
                 return Err(DomainError::DuplicateStop {
-                    stop: stop.id.clone(),
+                    stop: stop.id().to_owned(),
                     index,
                 });
             }
@@ -123,7 +123,7 @@ impl RouteInstance {
             }
         }
         let mut nodes = Vec::with_capacity(stops.len() + 1);
-        nodes.push(depot(&station));
+        nodes.push(Stop::at_station(&station));
         nodes.extend(stops);
         Ok(RouteInstance {
             route_id: route_id.into(),
@@ -142,6 +142,16 @@ impl RouteInstance {
         crate::domain::time::parse_challenge_timestamp(&format!("{date} {time}")).ok()
     }
 
+    /// The route's id (e.g. `RouteID_...`).
+    pub fn route_id(&self) -> &str {
+        &self.route_id
+    }
+
+    /// The station the route starts and ends at. Read-only: node 0 is derived from it.
+    pub fn station(&self) -> &Station {
+        &self.station
+    }
+
     /// All nodes, station first.
     pub fn nodes(&self) -> &[Stop] {
         &self.nodes
@@ -153,7 +163,7 @@ impl RouteInstance {
     pub fn ids_in_order(&self, order: &[usize]) -> Vec<String> {
         order
             .iter()
-            .filter_map(|&i| self.nodes.get(i).map(|node| node.id.clone()))
+            .filter_map(|&i| self.nodes.get(i).map(|node| node.id().to_owned()))
             .collect()
     }
 
@@ -190,18 +200,7 @@ impl RouteInstance {
 
     /// Node index of a stop id (0 for the station).
     pub fn index_of(&self, id: &str) -> Option<usize> {
-        self.nodes.iter().position(|s| s.id == id)
-    }
-}
-
-/// Node 0 of a route: the station as a stop, without zone, service time or window.
-fn depot(station: &Station) -> Stop {
-    Stop {
-        id: station.id.clone(),
-        location: station.location,
-        zone: None,
-        service_time_s: None,
-        time_window: None,
+        self.nodes.iter().position(|s| s.id() == id)
     }
 }
 
@@ -210,10 +209,10 @@ fn depot(station: &Station) -> Stop {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "RawHistoricalRoute")]
 pub struct HistoricalRoute {
-    pub instance: RouteInstance,
+    instance: RouteInstance,
     /// Node indices in driven order, starting with 0 (the station), each node exactly once.
     driven: Vec<usize>,
-    pub label: Option<Quality>,
+    label: Option<Quality>,
 }
 
 /// The serialized shape of a [`HistoricalRoute`], unchecked.
@@ -246,9 +245,32 @@ impl HistoricalRoute {
         })
     }
 
+    /// The route as dispatch sent it. Never handed out mutably: replacing it could break
+    /// the driven order, so [`HistoricalRoute::with_instance`] checks a replacement.
+    pub fn instance(&self) -> &RouteInstance {
+        &self.instance
+    }
+
     /// The driven order as node indices, station first.
     pub fn driven(&self) -> &[usize] {
         &self.driven
+    }
+
+    /// The challenge's quality label, when known.
+    pub fn label(&self) -> Option<Quality> {
+        self.label
+    }
+
+    /// Attaches (or replaces) the instance's travel matrix ([`RouteInstance::set_travel`]):
+    /// the nodes stay as they are, so the driven order stays valid.
+    pub fn set_travel(&mut self, travel: TravelMatrix) -> Result<(), DomainError> {
+        self.instance.set_travel(travel)
+    }
+
+    /// The same drive over another instance (e.g. one with a travel matrix attached); the
+    /// driven order must still be a permutation of its nodes from the station.
+    pub fn with_instance(self, instance: RouteInstance) -> Result<Self, DomainError> {
+        HistoricalRoute::new(instance, self.driven, self.label)
     }
 }
 
@@ -260,7 +282,7 @@ pub fn check_order(instance: &RouteInstance, order: &[usize]) -> Result<(), Doma
         Some(&first) => return Err(DomainError::OrderNotFromStation { first }),
         None => {
             return Err(DomainError::OrderMissing {
-                stop: instance.station.id.clone(),
+                stop: instance.station.id().to_owned(),
             })
         }
     }
@@ -272,13 +294,13 @@ pub fn check_order(instance: &RouteInstance, order: &[usize]) -> Result<(), Doma
         if std::mem::replace(&mut seen[node], true) {
             return Err(DomainError::OrderDuplicate {
                 node,
-                stop: instance.nodes[node].id.clone(),
+                stop: instance.nodes[node].id().to_owned(),
             });
         }
     }
     if let Some(missing) = seen.iter().position(|&s| !s) {
         return Err(DomainError::OrderMissing {
-            stop: instance.nodes[missing].id.clone(),
+            stop: instance.nodes[missing].id().to_owned(),
         });
     }
     Ok(())
@@ -302,7 +324,7 @@ pub(crate) mod tests {
     fn station_is_node_zero() {
         let r = three_stop_instance();
         assert_eq!(r.len(), 4);
-        assert_eq!(r.nodes()[0].id, "ST");
+        assert_eq!(r.nodes()[0].id(), "ST");
         assert_eq!(r.index_of("NA"), Some(2));
     }
 

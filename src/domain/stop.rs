@@ -13,8 +13,25 @@ pub type ZoneId = String;
 /// and a stop reads its window through that.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub struct TimeWindow {
-    pub start: i64,
-    pub end: i64,
+    start: i64,
+    end: i64,
+}
+
+impl TimeWindow {
+    /// The window `[start, end]`; `None` when it would end before it starts.
+    pub fn new(start: i64, end: i64) -> Option<Self> {
+        (start <= end).then_some(TimeWindow { start, end })
+    }
+
+    /// The earliest arrival, Unix seconds.
+    pub fn start(&self) -> i64 {
+        self.start
+    }
+
+    /// The latest arrival, Unix seconds.
+    pub fn end(&self) -> i64 {
+        self.end
+    }
 }
 
 /// One node of a route: a drop-off or the station. Built only through [`Stop::new`] (and
@@ -22,11 +39,11 @@ pub struct TimeWindow {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "RawStop")]
 pub struct Stop {
-    pub id: String,
-    pub location: LatLng,
-    pub zone: Option<ZoneId>,
-    pub service_time_s: Option<f64>,
-    pub time_window: Option<TimeWindow>,
+    id: String,
+    location: LatLng,
+    zone: Option<ZoneId>,
+    service_time_s: Option<f64>,
+    time_window: Option<TimeWindow>,
 }
 
 /// The serialized shape of a [`Stop`], unchecked.
@@ -95,15 +112,49 @@ impl Stop {
 
     /// Adds a time window (Unix seconds).
     pub fn with_time_window(mut self, start: i64, end: i64) -> Result<Self, DomainError> {
-        if end < start {
+        let Some(window) = TimeWindow::new(start, end) else {
             return Err(DomainError::InvalidTimeWindow {
                 stop: self.id,
                 start,
                 end,
             });
-        }
-        self.time_window = Some(TimeWindow { start, end });
+        };
+        self.time_window = Some(window);
         Ok(self)
+    }
+
+    /// The station as a route's node 0: its id and place, no zone, service time or window.
+    pub(crate) fn at_station(station: &Station) -> Stop {
+        Stop {
+            id: station.id.clone(),
+            location: station.location,
+            zone: None,
+            service_time_s: None,
+            time_window: None,
+        }
+    }
+
+    /// The stop's id, unique within its route.
+    pub fn id(&self) -> &str {
+        &self.id
+    }
+
+    pub fn location(&self) -> LatLng {
+        self.location
+    }
+
+    /// The zone id, `None` when the data gave none (never an empty id).
+    pub fn zone(&self) -> Option<&ZoneId> {
+        self.zone.as_ref()
+    }
+
+    /// The planned service time in seconds, when known.
+    pub fn service_time_s(&self) -> Option<f64> {
+        self.service_time_s
+    }
+
+    pub fn time_window(&self) -> Option<TimeWindow> {
+        self.time_window
     }
 }
 
@@ -134,9 +185,9 @@ fn check_coordinate(
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "RawStation")]
 pub struct Station {
-    pub id: String,
-    pub code: String,
-    pub location: LatLng,
+    id: String,
+    code: String,
+    location: LatLng,
 }
 
 /// The serialized shape of a [`Station`], unchecked.
@@ -175,6 +226,20 @@ impl Station {
             code: code.into(),
             location: LatLng { lat, lng },
         })
+    }
+
+    /// The station's stop id: node 0's id in its routes.
+    pub fn id(&self) -> &str {
+        &self.id
+    }
+
+    /// The station code (e.g. `DLA3`), which keys its learned preferences.
+    pub fn code(&self) -> &str {
+        &self.code
+    }
+
+    pub fn location(&self) -> LatLng {
+        self.location
     }
 }
 
@@ -255,7 +320,7 @@ mod tests {
         assert!(s.clone().with_time_window(10, 5).is_err());
         assert_eq!(
             s.with_time_window(5, 10).unwrap().time_window,
-            Some(TimeWindow { start: 5, end: 10 })
+            TimeWindow::new(5, 10)
         );
     }
 }

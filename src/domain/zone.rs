@@ -33,27 +33,27 @@ pub struct ZoneAssignment {
 pub fn assign_zones(instance: &RouteInstance) -> ZoneAssignment {
     let nodes = instance.nodes();
     let zoned: Vec<usize> = (1..nodes.len())
-        .filter(|&i| nodes[i].zone.is_some())
+        .filter(|&i| nodes[i].zone().is_some())
         .collect();
     let mut zones = Vec::with_capacity(nodes.len());
     let mut filled = Vec::new();
-    zones.push(station_zone(&instance.station.code));
+    zones.push(station_zone(instance.station().code()));
     for (i, stop) in nodes.iter().enumerate().skip(1) {
-        if let Some(zone) = &stop.zone {
+        if let Some(zone) = stop.zone() {
             zones.push(zone.clone());
             continue;
         }
         filled.push(i);
         let distance = |j: usize| match instance.travel() {
             Some(t) => t.get(i, j),
-            None => haversine_m(stop.location, nodes[j].location),
+            None => haversine_m(stop.location(), nodes[j].location()),
         };
         // Ties go to the lower index so the rule is deterministic.
         let nearest = zoned
             .iter()
             .copied()
             .min_by(|&a, &b| distance(a).total_cmp(&distance(b)).then(a.cmp(&b)));
-        zones.push(match nearest.and_then(|j| nodes[j].zone.clone()) {
+        zones.push(match nearest.and_then(|j| nodes[j].zone().cloned()) {
             Some(zone) => zone,
             None => UNZONED.to_owned(),
         });

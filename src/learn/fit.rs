@@ -74,20 +74,20 @@ impl Trainer<'_> {
         leave_one_out: bool,
         params: &ZoneModelParams,
     ) -> ZoneExample<'r> {
-        let zones = InstanceZones::new(&route.instance);
+        let zones = InstanceZones::new(route.instance());
         let left_out = leave_one_out.then(|| {
-            let weight = params.labels.weight(route.label);
+            let weight = params.labels.weight(route.label());
             LeftOut {
                 transitions: station
                     .zone_model
                     .transitions(&driven_zone_cycle(route), weight),
-                route_id: &route.instance.route_id,
+                route_id: route.instance().route_id(),
             }
         });
         let features = zone_features(
             params,
             self.params.references(),
-            &route.instance,
+            route.instance(),
             &zones,
             Some(station),
             left_out.as_ref(),
@@ -191,7 +191,7 @@ impl Trainer<'_> {
             perceptron,
             |r, w| {
                 let ex = &examples[r];
-                let instance = &ex.route.instance;
+                let instance = ex.route.instance();
                 let travel = StopTravel::new(instance, &TravelTimes::new(instance, speed), share);
                 let index =
                     ZoneOrderIndex::new(&zone_tours[r], ex.zones.node_zone(), ex.zones.len());

@@ -99,7 +99,7 @@ impl InstanceZones {
             .map(|members| {
                 let k = members.len().max(1) as f64;
                 let (lat, lng) = members.iter().fold((0.0, 0.0), |(la, ln), &i| {
-                    (la + nodes[i].location.lat, ln + nodes[i].location.lng)
+                    (la + nodes[i].location().lat, ln + nodes[i].location().lng)
                 });
                 LatLng {
                     lat: lat / k,
@@ -108,7 +108,7 @@ impl InstanceZones {
             })
             .collect();
         if let Some(first) = out.first_mut() {
-            *first = instance.station.location;
+            *first = instance.station().location();
         }
         out
     }
@@ -187,7 +187,7 @@ impl TravelTimes {
                     DEFAULT_SPEED_MPS
                 };
                 (0..n * n)
-                    .map(|k| haversine_m(nodes[k / n].location, nodes[k % n].location) / speed)
+                    .map(|k| haversine_m(nodes[k / n].location(), nodes[k % n].location()) / speed)
                     .collect()
             }
         };
@@ -275,7 +275,7 @@ mod tests {
     fn centroid_is_the_mean_of_the_zone_stops_and_the_station_keeps_its_own() {
         let r = three_stop_instance();
         let c = InstanceZones::new(&r).centroids(&r);
-        assert_eq!(c[0], r.station.location);
+        assert_eq!(c[0], r.station().location());
         assert!((c[1].lat - 47.015).abs() < 1e-12);
         assert!((c[2].lat - 47.03).abs() < 1e-12);
     }
@@ -294,7 +294,7 @@ mod tests {
     fn travel_times_without_matrix_use_the_speed_and_the_mean_normalises() {
         let r = three_stop_instance();
         let t = TravelTimes::new(&r, 10.0);
-        let metres = haversine_m(r.nodes()[0].location, r.nodes()[1].location);
+        let metres = haversine_m(r.nodes()[0].location(), r.nodes()[1].location());
         assert!((t.get(0, 1) - metres / 10.0).abs() < 1e-9);
         let mean: f64 = (0..4)
             .flat_map(|i| (0..4).map(move |j| (i, j)))

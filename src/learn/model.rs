@@ -131,7 +131,7 @@ impl StationModel {
         let mut dated = Vec::new();
         for route in routes {
             let cycle = driven_zone_cycle(route);
-            let weight = labels.weight(route.label);
+            let weight = labels.weight(route.label());
             zone_model.add_cycle(&cycle, weight);
             if weight > 0.0 {
                 dated.push((chronological_key(route), cycle));
@@ -193,11 +193,11 @@ impl TrainingSummary {
         for route in routes {
             *summary
                 .stations
-                .entry(route.instance.station.code.clone())
+                .entry(route.instance().station().code().to_owned())
                 .or_insert(0) += 1;
-            let label = route.label.map_or("none", |q| q.as_str());
+            let label = route.label().map_or("none", |q| q.as_str());
             *summary.labels.entry(label.to_owned()).or_insert(0) += 1;
-            let date = route.instance.date.clone();
+            let date = route.instance().date.clone();
             summary.widen(date.clone(), date);
         }
         summary
@@ -247,7 +247,7 @@ pub struct Model {
 pub fn routes_by_station(routes: &[HistoricalRoute]) -> BTreeMap<&str, Vec<&HistoricalRoute>> {
     let mut out: BTreeMap<&str, Vec<&HistoricalRoute>> = BTreeMap::new();
     for route in routes {
-        out.entry(route.instance.station.code.as_str())
+        out.entry(route.instance().station().code())
             .or_default()
             .push(route);
     }
@@ -257,7 +257,7 @@ pub fn routes_by_station(routes: &[HistoricalRoute]) -> BTreeMap<&str, Vec<&Hist
 /// The zone cycle of a driven route: the station's zone node, then the zones in order of
 /// first visit (the return to the station is implied).
 pub fn driven_zone_cycle(route: &HistoricalRoute) -> Vec<ZoneId> {
-    let zones = InstanceZones::new(&route.instance);
+    let zones = InstanceZones::new(route.instance());
     zones
         .sequence(route.driven())
         .into_iter()
@@ -409,7 +409,7 @@ impl Model {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learn::testutil::{history, route};
+    use crate::learn::testutil::{history, renamed, route};
 
     #[test]
     fn counts_the_driven_zone_cycles_and_summarises_the_data() {
@@ -435,10 +435,10 @@ mod tests {
         // Route ids run against time: r0000 is the latest, so the cap cannot be by id.
         let routes: Vec<HistoricalRoute> = (0..MAX_REFERENCES + extra)
             .map(|k| {
-                let mut r = route(1);
-                r.instance.route_id = format!("r{k:04}");
-                r.instance.date = Some(format!("day{:05}", MAX_REFERENCES + extra - k));
-                r
+                let r = route(1);
+                let mut instance = renamed(r.instance(), &format!("r{k:04}"), None);
+                instance.date = Some(format!("day{:05}", MAX_REFERENCES + extra - k));
+                r.with_instance(instance).unwrap()
             })
             .collect();
         let refs: Vec<&HistoricalRoute> = routes.iter().collect();

@@ -231,7 +231,7 @@ impl TrainOptions {
         let (fit, held, scored) = match &self.validation {
             Some(v) => {
                 let (fit, held) = chronological_cut(routes, v.fraction);
-                let scored = held.iter().filter(|r| r.instance.travel().is_some());
+                let scored = held.iter().filter(|r| r.instance().travel().is_some());
                 (fit.len(), held.len(), scored.count())
             }
             None => (0, 0, 0),

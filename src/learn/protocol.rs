@@ -146,7 +146,7 @@ impl TrainingLabels {
 /// The zone score's inputs of a route on `matrix` (its nodes' zones, stops without one
 /// assigned as routing assigns them).
 pub(crate) fn route_zone_times(route: &HistoricalRoute, matrix: &TravelMatrix) -> ZoneTimes {
-    let zones = InstanceZones::new(&route.instance);
+    let zones = InstanceZones::new(route.instance());
     let node_zones: Vec<ZoneId> = zones
         .node_zone()
         .iter()
@@ -169,7 +169,7 @@ impl<'r> HeldOutRoute<'r> {
     pub fn new(route: &'r HistoricalRoute) -> Option<Self> {
         Some(Self::with_matrix(
             route,
-            Cow::Borrowed(route.instance.travel()?),
+            Cow::Borrowed(route.instance().travel()?),
         ))
     }
 
@@ -178,7 +178,7 @@ impl<'r> HeldOutRoute<'r> {
     /// for comparing methods on stations whose data has no matrices (drivers' orders alone):
     /// such scores are not comparable with scores on real travel times.
     pub fn or_estimated(route: &'r HistoricalRoute, speed_mps: f64) -> Option<Self> {
-        let matrix = TravelTimes::matrix_or_estimate(&route.instance, speed_mps)?;
+        let matrix = TravelTimes::matrix_or_estimate(route.instance(), speed_mps)?;
         Some(Self::with_matrix(route, matrix))
     }
 
@@ -268,7 +268,7 @@ mod tests {
     fn a_route_without_travel_times_scores_on_the_estimate_only_when_asked() {
         let routes = crate::learn::testutil::history();
         let route = &routes[0];
-        assert!(route.instance.travel().is_none());
+        assert!(route.instance().travel().is_none());
         assert!(HeldOutRoute::new(route).is_none());
         let held = HeldOutRoute::or_estimated(route, 8.0).unwrap();
         assert!(held.estimated());

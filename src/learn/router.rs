@@ -214,7 +214,7 @@ impl<'a> Router<'a> {
     ) -> Result<RoutePlan, LearnError> {
         let zones = InstanceZones::new(instance);
         let mut warnings = zone_warnings(instance, &zones);
-        let station = self.model.stations.get(&instance.station.code);
+        let station = self.model.stations.get(instance.station().code());
         let travel = TravelTimes::new(instance, self.model.params.speed_mps);
         let timing = RouteTiming::new(instance, &travel)?;
         if timing.windows_without_departure {
@@ -276,7 +276,7 @@ impl<'a> Router<'a> {
     ) -> Result<(Vec<ZoneId>, Vec<RouteWarning>), LearnError> {
         let zones = InstanceZones::new(instance);
         let mut warnings = zone_warnings(instance, &zones);
-        let station = self.model.stations.get(&instance.station.code);
+        let station = self.model.stations.get(instance.station().code());
         let tour = self.zone_tour(instance, &zones, station, options, cancel, &mut warnings)?;
         let names = tour.into_iter().map(|z| zones.names()[z].clone()).collect();
         Ok((names, warnings))
@@ -299,7 +299,7 @@ impl<'a> Router<'a> {
             (ZoneMethod::Distance, _) => None,
             (method, None) => {
                 warnings.push(RouteWarning::UnseenStation {
-                    station: instance.station.code.clone(),
+                    station: instance.station().code().to_owned(),
                 });
                 // Only the learned method borrows: the fixed-weight ones need counts.
                 match method {
@@ -426,7 +426,7 @@ fn late_warnings(instance: &RouteInstance, schedule: &Schedule, warnings: &mut V
     let late: Vec<_> = schedule.visits.iter().filter(|v| v.late_s > 0.0).collect();
     for visit in late.iter().take(MAX_LATE_WARNINGS) {
         warnings.push(RouteWarning::LateStop {
-            stop: instance.nodes()[visit.node].id.clone(),
+            stop: instance.nodes()[visit.node].id().to_owned(),
             late_s: visit.late_s,
         });
     }
@@ -439,14 +439,14 @@ fn late_warnings(instance: &RouteInstance, schedule: &Schedule, warnings: &mut V
 
 fn zone_warnings(instance: &RouteInstance, zones: &InstanceZones) -> Vec<RouteWarning> {
     let mut warnings = Vec::new();
-    if instance.stops().iter().all(|s| s.zone.is_none()) && !instance.is_empty() {
+    if instance.stops().iter().all(|s| s.zone().is_none()) && !instance.is_empty() {
         warnings.push(RouteWarning::NoZones);
     } else if !zones.filled().is_empty() {
         warnings.push(RouteWarning::ZonelessStops {
             stops: zones
                 .filled()
                 .iter()
-                .map(|&i| instance.nodes()[i].id.clone())
+                .map(|&i| instance.nodes()[i].id().to_owned())
                 .collect(),
         });
     }
@@ -483,10 +483,11 @@ fn given_zone_tour(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::domain::{Station, Stop};
     use crate::learn::model::{driven_zone_cycle, ModelParams};
     use crate::learn::stage1::STAGE1_FEATURES;
     use crate::learn::stage2::PAPER_PENALTIES;
-    use crate::learn::testutil::{history, route, BruteForce, DRIVEN_ZONES, ZONES};
+    use crate::learn::testutil::{history, renamed, route, BruteForce, DRIVEN_ZONES, ZONES};
 
     fn plan(model: &Model, day: usize, zones: ZoneMethod, stops: StopMethod) -> RoutePlan {
         let options = RouteOptions {
@@ -495,7 +496,7 @@ mod tests {
             ..RouteOptions::default()
         };
         Router::new(model, &BruteForce)
-            .route(&route(day).instance, &options, None)
+            .route(route(day).instance(), &options, None)
             .unwrap()
     }
 
@@ -532,7 +533,8 @@ mod tests {
     #[test]
     fn a_direction_choice_keeps_stage_ones_tour_or_its_reverse_whichever_is_cheaper() {
         let model = Model::from_history(&history(), ModelParams::default());
-        let instance = route(1).instance;
+        let route1 = route(1);
+        let instance = route1.instance();
         let with = |direction| {
             let options = RouteOptions {
                 zones: ZoneMethod::Markov,
@@ -541,7 +543,7 @@ mod tests {
                 ..RouteOptions::default()
             };
             Router::new(&model, &BruteForce)
-                .route(&instance, &options, None)
+                .route(instance, &options, None)
                 .unwrap()
         };
         let forward = with(ZoneDirection::AsPredicted);
@@ -552,7 +554,7 @@ mod tests {
             ZoneDirection::LowerTravelTime,
         ] {
             let chosen = with(direction);
-            crate::domain::check_order(&instance, &chosen.order).unwrap();
+            crate::domain::check_order(instance, &chosen.order).unwrap();
             assert!(
                 chosen.zone_order == forward.zone_order || chosen.zone_order == reverse,
                 "{direction:?}: {:?}",
@@ -573,7 +575,7 @@ mod tests {
         let tt = plan(&model, 2, ZoneMethod::Sop, StopMethod::TravelTime);
         assert!(tt.zone_order.is_empty() && tt.class_counts.is_none());
         assert!(tt.travel_time_s <= p.travel_time_s + 1e-9);
-        let travel = TravelTimes::new(&route(2).instance, model.params.speed_mps);
+        let travel = TravelTimes::new(route(2).instance(), model.params.speed_mps);
         assert!((tt.travel_time_s - travel.tour_seconds(&tt.order)).abs() < 1e-9);
     }
 
@@ -583,13 +585,15 @@ mod tests {
         assert!(model.params.straight_line_share.get() > 0.0);
         // The same route with a driving matrix: great-circle seconds, and every arc into
         // stop 1 a long way round.
-        let r = route(2).instance;
+        let route2 = route(2);
+        let r = route2.instance();
         let nodes = r.nodes();
         let rows = (0..nodes.len())
             .map(|i| {
                 (0..nodes.len())
                     .map(|j| {
-                        let s = crate::domain::haversine_m(nodes[i].location, nodes[j].location);
+                        let s =
+                            crate::domain::haversine_m(nodes[i].location(), nodes[j].location());
                         if i != j && j == 1 {
                             s / 8.0 + 600.0
                         } else {
@@ -601,7 +605,7 @@ mod tests {
             .collect();
         let matrix = crate::domain::TravelMatrix::from_rows(rows).unwrap();
         let with =
-            RouteInstance::new("m", r.station.clone(), r.stops().to_vec(), Some(matrix)).unwrap();
+            RouteInstance::new("m", r.station().clone(), r.stops().to_vec(), Some(matrix)).unwrap();
         let options = RouteOptions::default();
         let p = Router::new(&model, &BruteForce)
             .route(&with, &options, None)
@@ -622,14 +626,21 @@ mod tests {
                 stops: vec!["N0".into()]
             }]
         );
-        let mut other = routes[2].clone();
-        other.instance.station.code = "DNEW".into();
+        let station = routes[2].instance().station();
+        let location = station.location();
+        let new_station = Station::new(station.id(), "DNEW", location.lat, location.lng).unwrap();
+        let instance = renamed(
+            routes[2].instance(),
+            routes[2].instance().route_id(),
+            Some(new_station),
+        );
+        let other = routes[2].clone().with_instance(instance).unwrap();
         let options = RouteOptions {
             zones: ZoneMethod::Sop,
             ..RouteOptions::default()
         };
         let p = Router::new(&model, &BruteForce)
-            .route(&other.instance, &options, None)
+            .route(other.instance(), &options, None)
             .unwrap();
         assert_eq!(
             p.warnings,
@@ -729,19 +740,22 @@ mod tests {
     #[test]
     fn warns_about_zones_the_station_never_saw() {
         let model = Model::from_history(&history(), ModelParams::default());
-        let base = route(1).instance;
+        let route1 = route(1);
+        let base = route1.instance();
         let stops = base
             .stops()
             .iter()
             .cloned()
-            .map(|mut s| {
-                if s.zone.as_deref() == Some("A-1.2B") {
-                    s.zone = Some("B-9.9A".into());
+            .map(|s| {
+                if s.zone().map(|z| z.as_str()) == Some("A-1.2B") {
+                    let at = s.location();
+                    Stop::new(s.id(), at.lat, at.lng, Some("B-9.9A".into())).unwrap()
+                } else {
+                    s
                 }
-                s
             })
             .collect();
-        let instance = RouteInstance::new("new", base.station.clone(), stops, None).unwrap();
+        let instance = RouteInstance::new("new", base.station().clone(), stops, None).unwrap();
         let options = RouteOptions {
             zones: ZoneMethod::MarkovDistance,
             ..RouteOptions::default()

@@ -105,12 +105,8 @@ pub struct Split {
 
 /// The order routes are split in: (date, departure time, route id); missing first.
 pub fn chronological_key(route: &HistoricalRoute) -> (Option<&str>, Option<&str>, &str) {
-    let i = &route.instance;
-    (
-        i.date.as_deref(),
-        i.departure_time.as_deref(),
-        i.route_id.as_str(),
-    )
+    let i = route.instance();
+    (i.date.as_deref(), i.departure_time.as_deref(), i.route_id())
 }
 
 /// A station's routes cut in time: the chronologically last `fraction` (by
@@ -133,9 +129,9 @@ pub fn chronological_cut<'r>(
 /// depend on which other stations are in the data.
 pub fn split_routes(routes: Vec<HistoricalRoute>, spec: &SplitSpec) -> Split {
     let mut by_station: BTreeMap<String, Vec<HistoricalRoute>> = BTreeMap::new();
-    for route in routes.into_iter().filter(|r| !r.instance.is_empty()) {
+    for route in routes.into_iter().filter(|r| !r.instance().is_empty()) {
         by_station
-            .entry(route.instance.station.code.clone())
+            .entry(route.instance().station().code().to_owned())
             .or_default()
             .push(route);
     }
@@ -174,7 +170,7 @@ fn training_count(n: usize, fraction: f64) -> usize {
 fn stratified(routes: &[HistoricalRoute], fraction: f64, seed: u64) -> Vec<bool> {
     let mut by_label: BTreeMap<Option<Quality>, Vec<usize>> = BTreeMap::new();
     for (i, route) in routes.iter().enumerate() {
-        by_label.entry(route.label).or_default().push(i);
+        by_label.entry(route.label()).or_default().push(i);
     }
     let mut train = vec![false; routes.len()];
     for (group, mut members) in by_label.into_values().enumerate() {
@@ -207,10 +203,7 @@ mod tests {
     }
 
     fn ids(routes: &[HistoricalRoute]) -> Vec<&str> {
-        routes
-            .iter()
-            .map(|r| r.instance.route_id.as_str())
-            .collect()
+        routes.iter().map(|r| r.instance().route_id()).collect()
     }
 
     #[test]
@@ -248,8 +241,10 @@ mod tests {
     fn chronological_trains_on_the_first_floor_of_each_station() {
         let mut all = routes();
         // Same date for two routes: the departure time, then the id break the tie.
-        all[1].instance.date = all[0].instance.date.clone();
-        all[1].instance.departure_time = Some("00:00:00".into());
+        let mut instance = all[1].instance().clone();
+        instance.date = all[0].instance().date.clone();
+        instance.departure_time = Some("00:00:00".into());
+        all[1] = all[1].clone().with_instance(instance).unwrap();
         all.reverse();
         let split = split_routes(
             all.clone(),
@@ -262,27 +257,27 @@ mod tests {
         for station in ["DSY1", "DSY2"] {
             let mut mine: Vec<HistoricalRoute> = all
                 .iter()
-                .filter(|r| r.instance.station.code == station)
+                .filter(|r| r.instance().station().code() == station)
                 .cloned()
                 .collect();
             mine.sort_by(|a, b| chronological_key(a).cmp(&chronological_key(b)));
             let train: Vec<&HistoricalRoute> = split
                 .train
                 .iter()
-                .filter(|r| r.instance.station.code == station)
+                .filter(|r| r.instance().station().code() == station)
                 .collect();
             assert_eq!(
                 ids(&mine[..18]),
                 train
                     .iter()
-                    .map(|r| r.instance.route_id.as_str())
+                    .map(|r| r.instance().route_id())
                     .collect::<Vec<_>>()
             );
             let last_train = chronological_key(train[17]);
             assert!(split
                 .test
                 .iter()
-                .filter(|r| r.instance.station.code == station)
+                .filter(|r| r.instance().station().code() == station)
                 .all(|r| chronological_key(r) > last_train));
         }
         assert_eq!(training_count(10, 0.8), 8);
@@ -316,7 +311,9 @@ mod tests {
             for label in Quality::ALL {
                 let count = |rs: &[HistoricalRoute]| {
                     rs.iter()
-                        .filter(|r| r.instance.station.code == station && r.label == Some(label))
+                        .filter(|r| {
+                            r.instance().station().code() == station && r.label() == Some(label)
+                        })
                         .count()
                 };
                 assert_eq!(count(&a.train), training_count(count(&all), 0.8));

@@ -106,7 +106,7 @@ impl StopTravel {
         }
         let nodes = instance.nodes();
         let metres: Vec<f64> = (0..n * n)
-            .map(|k| haversine_m(nodes[k / n].location, nodes[k % n].location))
+            .map(|k| haversine_m(nodes[k / n].location(), nodes[k % n].location()))
             .collect();
         // The diagonal is 0 in both terms, so the sum over all pairs is the off-diagonal sum.
         let mean_m = metres.iter().sum::<f64>() / (n * (n - 1)) as f64;
@@ -168,7 +168,8 @@ mod tests {
         let none = StopTravel::new(&r, &travel, StraightLineShare::NONE);
         assert!((none.get(1, 2) - 70.0 / 15.0).abs() < 1e-12);
         let half = StopTravel::new(&r, &travel, StraightLineShare::DEFAULT);
-        let metres = |i: usize, j: usize| haversine_m(r.nodes()[i].location, r.nodes()[j].location);
+        let metres =
+            |i: usize, j: usize| haversine_m(r.nodes()[i].location(), r.nodes()[j].location());
         let mean_m: f64 = (0..4)
             .flat_map(|i| (0..4).map(move |j| (i, j)))
             .filter(|(i, j)| i != j)

@@ -92,6 +92,21 @@ pub(crate) fn route(day: usize) -> HistoricalRoute {
     HistoricalRoute::new(instance, driven, Some(label)).unwrap()
 }
 
+/// `instance` under another route id and, when given, another station (stops, matrix and
+/// departure kept): the domain types are immutable, so a variant is built anew.
+pub(crate) fn renamed(
+    instance: &RouteInstance,
+    route_id: &str,
+    station: Option<Station>,
+) -> RouteInstance {
+    let station = station.unwrap_or_else(|| instance.station().clone());
+    let stops = instance.stops().to_vec();
+    let mut out = RouteInstance::new(route_id, station, stops, instance.travel().cloned()).unwrap();
+    out.date = instance.date.clone();
+    out.departure_time = instance.departure_time.clone();
+    out
+}
+
 pub(crate) fn history() -> Vec<HistoricalRoute> {
     (0..4).map(route).collect()
 }

@@ -37,17 +37,17 @@ impl RouteTiming {
         let nodes = instance.nodes();
         let service: Vec<f64> = nodes
             .iter()
-            .map(|s| s.service_time_s.unwrap_or(0.0))
+            .map(|s| s.service_time_s().unwrap_or(0.0))
             .collect();
-        let any_window = nodes.iter().skip(1).any(|s| s.time_window.is_some());
+        let any_window = nodes.iter().skip(1).any(|s| s.time_window().is_some());
         let departure = instance.departure_unix();
         let windows: Vec<Option<(f64, f64)>> = match departure {
             Some(t0) => nodes
                 .iter()
                 .enumerate()
                 .map(|(v, s)| {
-                    let w = s.time_window.filter(|_| v > 0)?;
-                    Some(((w.start - t0) as f64, (w.end - t0) as f64))
+                    let w = s.time_window().filter(|_| v > 0)?;
+                    Some(((w.start() - t0) as f64, (w.end() - t0) as f64))
                 })
                 .collect(),
             None => vec![None; n],
@@ -83,7 +83,7 @@ mod tests {
             .unwrap();
         stops[1] = stops[1].clone().with_service_time(30.0).unwrap();
         let mut with =
-            RouteInstance::new(r.route_id.clone(), r.station.clone(), stops, None).unwrap();
+            RouteInstance::new(r.route_id().to_owned(), r.station().clone(), stops, None).unwrap();
         with.date = r.date.clone();
         with.departure_time = r.departure_time.clone();
         let travel = TravelTimes::new(&with, 10.0);
@@ -168,17 +168,17 @@ mod schedule_properties {
         for &v in order.iter().chain([&0]) {
             let arrival = prev.map_or(t0, |p| clock + m.get(p, v));
             let node = &r.nodes()[v];
-            let (wait, late) = match node.time_window.filter(|_| v != 0) {
+            let (wait, late) = match node.time_window().filter(|_| v != 0) {
                 Some(w) => (
-                    ((w.start as f64) - arrival).max(0.0),
-                    (arrival - w.end as f64).max(0.0),
+                    ((w.start() as f64) - arrival).max(0.0),
+                    (arrival - w.end() as f64).max(0.0),
                 ),
                 None => (0.0, 0.0),
             };
             let service = if v == 0 {
                 0.0
             } else {
-                node.service_time_s.unwrap_or(0.0)
+                node.service_time_s().unwrap_or(0.0)
             };
             clock = arrival + wait + service;
             out.push((arrival - t0, wait, clock - t0, late));

@@ -48,12 +48,15 @@ pub fn train_station(
 ) -> Result<StationResult, LearnError> {
     options.check()?;
     let first = routes.first().ok_or(LearnError::NoRoutes)?;
-    let code = first.instance.station.code.as_str();
-    if let Some(other) = routes.iter().find(|r| r.instance.station.code != code) {
+    let code = first.instance().station().code();
+    if let Some(other) = routes
+        .iter()
+        .find(|r| r.instance().station().code() != code)
+    {
         return Err(LearnError::OtherStation {
-            route: other.instance.route_id.clone(),
+            route: other.instance().route_id().to_owned(),
             expected: code.to_owned(),
-            found: other.instance.station.code.clone(),
+            found: other.instance().station().code().to_owned(),
         });
     }
     let mut station = StationModel::from_routes(routes, &params.zone_model.labels);

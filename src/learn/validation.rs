@@ -45,7 +45,7 @@ fn paired_gain(base: &[f64], candidate: &[f64]) -> (f64, f64) {
 /// a station whose history has no matrices still chooses its stage-1 setting instead of
 /// falling back to the options' untuned one.
 fn zone_times(route: &HistoricalRoute, speed_mps: f64) -> Option<ZoneTimes> {
-    let travel = TravelTimes::matrix_or_estimate(&route.instance, speed_mps)?;
+    let travel = TravelTimes::matrix_or_estimate(route.instance(), speed_mps)?;
     Some(route_zone_times(route, &travel))
 }
 
@@ -80,7 +80,7 @@ impl ValidationPart<'_> {
     fn scored(&self) -> usize {
         self.held
             .iter()
-            .filter(|ex| ex.route.instance.travel().is_some())
+            .filter(|ex| ex.route.instance().travel().is_some())
             .count()
     }
 }
@@ -267,7 +267,7 @@ impl Trainer<'_> {
             };
             let mut scores = Vec::with_capacity(part.held.len());
             for (r, (ex, zone_tour)) in part.held.iter().zip(&held_tours).enumerate() {
-                let instance = &ex.route.instance;
+                let instance = ex.route.instance();
                 let Some(matrix) = instance.travel() else {
                     continue; // its zone score used estimated times; a stop score cannot
                 };

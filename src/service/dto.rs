@@ -140,7 +140,7 @@ impl TryFrom<RouteRequest> for RouteInstance {
             None => None,
         };
         if departure.is_none() {
-            if let Some(i) = stops.iter().position(|s| s.time_window.is_some()) {
+            if let Some(i) = stops.iter().position(|s| s.time_window().is_some()) {
                 return Err(ApiError::invalid(
                     "departure_time",
                     format!("stops[{i}] has a time_window: the route needs a departure_time"),
@@ -740,7 +740,7 @@ mod tests {
             "travel_times":[[0,1,2],[1,1e308,3],[2,3,0]],"options":{{"method":"markov","seed":7.0}}}}"#
         );
         let valid = request(&json).validate(&Limits::default()).unwrap();
-        assert_eq!(valid.instance.nodes()[0].id, "ST");
+        assert_eq!(valid.instance.nodes()[0].id(), "ST");
         let diagonal = valid.instance.travel().unwrap();
         assert_eq!((diagonal.get(0, 0), diagonal.get(1, 1)), (0.0, 0.0));
         assert_eq!(valid.instance.len(), 3);

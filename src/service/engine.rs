@@ -403,14 +403,14 @@ impl RouteEngine for LearnEngine {
         let options = learn::RouteOptions::default();
         let scored: Vec<(&HistoricalRoute, &TravelMatrix)> = routes
             .iter()
-            .filter_map(|&route| Some((route, route.instance.travel()?)))
+            .filter_map(|&route| Some((route, route.instance().travel()?)))
             .collect();
         let total = scored.len() as u64;
         progress(0, total);
         let mut scores = Vec::new();
         for (route, matrix) in scored {
             let plan = router
-                .route(&route.instance, &options, None)
+                .route(route.instance(), &options, None)
                 .map_err(|e| EngineError::Failed(e.to_string()))?;
             scores.push(crate::score::route_score(
                 route.driven(),

@@ -182,7 +182,7 @@ pub fn train_station_part(
     let (routes, _) = historical_routes(history)?;
     let routes: Vec<HistoricalRoute> = routes
         .into_iter()
-        .filter(|r| r.instance.station.code == code)
+        .filter(|r| r.instance().station().code() == code)
         .collect();
     let (training, holdout) = holdout_split(routes, spec.holdout_fraction);
     let refs: Vec<&HistoricalRoute> = training.iter().collect();
@@ -215,8 +215,8 @@ mod tests {
     fn ids(routes: &[HistoricalRoute], code: &str) -> Vec<String> {
         routes
             .iter()
-            .filter(|r| r.instance.station.code == code)
-            .map(|r| r.instance.route_id.clone())
+            .filter(|r| r.instance().station().code() == code)
+            .map(|r| r.instance().route_id().to_owned())
             .collect()
     }
 
@@ -234,7 +234,7 @@ mod tests {
         let routes = Synth::new(config).unwrap().historical_routes().unwrap();
         let alone: Vec<HistoricalRoute> = routes
             .iter()
-            .filter(|r| r.instance.station.code == "DSY2")
+            .filter(|r| r.instance().station().code() == "DSY2")
             .cloned()
             .collect();
         let (train_all, held_all) = holdout_split(routes.clone(), 0.2);
@@ -243,10 +243,10 @@ mod tests {
         assert_eq!(ids(&train_all, "DSY2"), ids(&train_one, "DSY2"));
         assert_eq!((train_one.len(), held_one.len()), (8, 2));
         // The held-out routes are the station's latest.
-        let latest = held_one.iter().map(|r| r.instance.date.clone()).min();
+        let latest = held_one.iter().map(|r| r.instance().date.clone()).min();
         assert!(train_one
             .iter()
-            .all(|r| r.instance.date <= latest.clone().flatten()));
+            .all(|r| r.instance().date <= latest.clone().flatten()));
         // A station's only route trains: it is never dropped for the holdout.
         let (train, held) = holdout_split(routes[..1].to_vec(), 0.5);
         assert_eq!((train.len(), held.len()), (1, 0));

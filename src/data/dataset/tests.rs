@@ -63,35 +63,35 @@ fn joins_good_routes_and_reports_the_rest() {
     let ids: Vec<&str> = data
         .routes
         .iter()
-        .map(|r| r.instance.route_id.as_str())
+        .map(|r| r.instance().route_id())
         .collect();
     assert_eq!(ids, vec!["R1", "R2"]);
 
     let r1 = &data.routes[0];
-    let node_ids: Vec<&str> = r1.instance.nodes().iter().map(|s| s.id.as_str()).collect();
+    let node_ids: Vec<&str> = r1.instance().nodes().iter().map(|s| s.id()).collect();
     assert_eq!(
         node_ids,
         vec!["ST", "BB", "NA"],
         "station first, then stops by id"
     );
     assert_eq!(r1.driven(), &[0, 1, 2]);
-    assert_eq!(r1.label, Some(Quality::High));
-    assert_eq!(r1.instance.date.as_deref(), Some("2018-07-27"));
-    assert_eq!(r1.instance.departure_time.as_deref(), Some("15:42:12"));
-    let m = r1.instance.travel().expect("R1 has a matrix");
+    assert_eq!(r1.label(), Some(Quality::High));
+    assert_eq!(r1.instance().date.as_deref(), Some("2018-07-27"));
+    assert_eq!(r1.instance().departure_time.as_deref(), Some("15:42:12"));
+    let m = r1.instance().travel().expect("R1 has a matrix");
     // the file's rows are BB, NA, ST: reordered to ST, BB, NA
     assert_eq!(
         (m.get(0, 1), m.get(0, 2), m.get(1, 2), m.get(2, 0)),
         (2.0, 1.0, 5.0, 8.0)
     );
-    let na = &r1.instance.nodes()[2];
-    assert_eq!(na.service_time_s, Some(42.5));
+    let na = &r1.instance().nodes()[2];
+    assert_eq!(na.service_time_s(), Some(42.5));
     let start = crate::data::challenge::parse_utc_timestamp("2018-07-27 16:00:00").unwrap();
     assert_eq!(
-        na.time_window.map(|w| (w.start, w.end - w.start)),
+        na.time_window().map(|w| (w.start(), w.end() - w.start())),
         Some((start, 4 * 3600))
     );
-    assert_eq!(r1.instance.nodes()[1].service_time_s, None);
+    assert_eq!(r1.instance().nodes()[1].service_time_s(), None);
     assert!(
         problems_of(&data.issues, "R1").is_empty(),
         "{:?}",
@@ -99,9 +99,9 @@ fn joins_good_routes_and_reports_the_rest() {
     );
 
     let r2 = &data.routes[1];
-    assert_eq!(r2.label, None);
+    assert_eq!(r2.label(), None);
     assert!(
-        r2.instance.travel().is_none(),
+        r2.instance().travel().is_none(),
         "the non-square matrix is dropped"
     );
     assert_eq!(
@@ -153,7 +153,7 @@ fn missing_entries_and_missing_matrices_are_issues() {
         r#"{"R1":{"ST":{"ST":0,"NA":1,"BB":2},"NA":{"ST":1,"NA":0},"BB":{"ST":1,"NA":1,"BB":0}}}"#;
     let dir = write_dir(Some(travel));
     let data = load_dataset(dir.path(), &LoadOptions::all()).unwrap();
-    assert!(data.routes[0].instance.travel().is_none());
+    assert!(data.routes[0].instance().travel().is_none());
     assert!(problems_of(&data.issues, "R1").contains(&(
         DataFile::TravelTimes,
         &Problem::MissingTravelTimes {
@@ -173,7 +173,7 @@ fn optional_files_may_be_absent_and_required_ones_may_not() {
     std::fs::remove_file(dir.path().join("package_data.json")).unwrap();
     let data = load_dataset(dir.path(), &LoadOptions::all()).unwrap();
     assert_eq!(data.routes.len(), 2);
-    assert!(data.routes.iter().all(|r| r.instance.travel().is_none()));
+    assert!(data.routes.iter().all(|r| r.instance().travel().is_none()));
     assert!(data
         .issues
         .iter()
@@ -222,13 +222,13 @@ fn sample_routes_load_completely() {
     assert_eq!(data.routes.len(), 5);
     assert!(data.issues.is_empty(), "{:?}", data.issues);
     for route in &data.routes {
-        assert_eq!(route.instance.station.code, "DBO1");
-        assert!(route.instance.travel().is_some());
+        assert_eq!(route.instance().station().code(), "DBO1");
+        assert!(route.instance().travel().is_some());
         assert!(route
-            .instance
+            .instance()
             .stops()
             .iter()
-            .all(|s| s.service_time_s.is_some()));
+            .all(|s| s.service_time_s().is_some()));
     }
 }
 
@@ -239,7 +239,7 @@ fn the_real_data_set_loads_with_only_missing_file_issues() {
     let with_travel = data
         .routes
         .iter()
-        .filter(|r| r.instance.travel().is_some())
+        .filter(|r| r.instance().travel().is_some())
         .count();
     assert_eq!(with_travel, 467);
     let by_kind = |file, problem: &Problem| {
@@ -265,13 +265,16 @@ fn the_real_data_set_loads_with_only_missing_file_issues() {
     let na_routes = data
         .routes
         .iter()
-        .filter(|r| r.instance.index_of("NA").is_some())
+        .filter(|r| r.instance().index_of("NA").is_some())
         .count();
     assert!(
         na_routes > 0,
         "the stop id NA is a stop, not a missing value"
     );
-    assert_eq!(data.routes.iter().filter(|r| r.label.is_none()).count(), 6);
+    assert_eq!(
+        data.routes.iter().filter(|r| r.label().is_none()).count(),
+        6
+    );
 }
 
 #[test]
@@ -297,8 +300,8 @@ fn disjoint_package_windows_keep_the_service_time_and_report() {
     .into();
     let stop = Stop::new("AA", 1.0, 1.0, None).unwrap();
     let (stop, problem) = with_packages(stop, &packages);
-    assert_eq!(stop.service_time_s, Some(20.0));
-    assert_eq!(stop.time_window, None);
+    assert_eq!(stop.service_time_s(), Some(20.0));
+    assert_eq!(stop.time_window(), None);
     assert!(problem.unwrap().contains("time window"));
     let bad = [("P".to_string(), window("yesterday", "2018-07-27 11:00:00"))].into();
     let (_, problem) = with_packages(Stop::new("AA", 1.0, 1.0, None).unwrap(), &bad);

@@ -323,11 +323,14 @@ fn routes_convert_to_valid_domain_routes() {
     assert_eq!(routes.len(), 6);
     let first = &routes[0];
     let source = synth.route(0);
-    assert_eq!(first.instance.station.code, "DSY1");
-    assert_eq!(first.instance.len(), source.nodes.len());
+    assert_eq!(first.instance().station().code(), "DSY1");
+    assert_eq!(first.instance().len(), source.nodes.len());
     assert_eq!(first.driven(), source.driven.as_slice());
-    assert_eq!(first.instance.date.as_deref(), Some(source.date().as_str()));
-    assert!(first.instance.travel().unwrap().mean_off_diagonal() > 0.0);
+    assert_eq!(
+        first.instance().date.as_deref(),
+        Some(source.date().as_str())
+    );
+    assert!(first.instance().travel().unwrap().mean_off_diagonal() > 0.0);
 }
 
 #[test]
@@ -373,32 +376,35 @@ fn a_written_set_loads_back_through_the_challenge_readers_without_issues() {
     assert_eq!(loaded.routes.len(), expected.len());
     for (got, want) in loaded.routes.iter().zip(&expected) {
         let mine = want.to_historical().unwrap();
-        assert_eq!(got.instance.route_id, want.route_id);
-        assert_eq!(got.instance.station, mine.instance.station);
-        assert_eq!(got.instance.travel(), mine.instance.travel());
+        assert_eq!(got.instance().route_id(), want.route_id);
+        assert_eq!(got.instance().station(), mine.instance().station());
+        assert_eq!(got.instance().travel(), mine.instance().travel());
         assert_eq!(got.driven(), mine.driven());
-        assert_eq!(got.label, mine.label);
-        assert_eq!(got.instance.date, mine.instance.date);
-        assert_eq!(got.instance.departure_time, mine.instance.departure_time);
+        assert_eq!(got.label(), mine.label());
+        assert_eq!(got.instance().date, mine.instance().date);
+        assert_eq!(
+            got.instance().departure_time,
+            mine.instance().departure_time
+        );
         for ((a, b), node) in got
-            .instance
+            .instance()
             .nodes()
             .iter()
-            .zip(mine.instance.nodes())
+            .zip(mine.instance().nodes())
             .zip(&want.nodes)
             .skip(1)
         {
             assert_eq!(
-                (&a.id, a.location, &a.zone, a.time_window),
-                (&b.id, b.location, &b.zone, b.time_window)
+                (a.id(), a.location(), &a.zone(), a.time_window()),
+                (b.id(), b.location(), &b.zone(), b.time_window())
             );
             // The reader sums the packages' planned service times; the generator writes
             // the stop's planned time on each package, as the real files do.
-            let summed = b.service_time_s.unwrap() * node.packages.len() as f64;
+            let summed = b.service_time_s().unwrap() * node.packages.len() as f64;
             assert!(
-                (a.service_time_s.unwrap() - summed).abs() < 1e-6,
+                (a.service_time_s().unwrap() - summed).abs() < 1e-6,
                 "{}",
-                a.id
+                a.id()
             );
         }
     }

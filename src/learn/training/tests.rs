@@ -85,13 +85,13 @@ fn the_perceptron_moves_towards_the_markov_weight_when_distance_misleads() {
     let w = m.stations["DTS1"].weights.stage1;
     assert!(w[1] > 0.0, "{w:?}");
     // With the learned weights, stage 1 reproduces the driven zone order.
-    let ex_zones = InstanceZones::new(&routes[1].instance);
+    let ex_zones = InstanceZones::new(routes[1].instance());
     let station = &m.stations["DTS1"];
     let params = station.zone_params(&m.params.zone_model);
     let f = zone_features(
         &params,
         m.params.references(),
-        &routes[1].instance,
+        routes[1].instance(),
         &ex_zones,
         Some(station),
         None,
@@ -109,13 +109,15 @@ fn the_perceptron_moves_towards_the_markov_weight_when_distance_misleads() {
 }
 
 fn with_travel_times(mut route: HistoricalRoute) -> HistoricalRoute {
-    let nodes = route.instance.nodes();
+    let nodes = route.instance().nodes();
     let n = nodes.len();
     let data = (0..n * n)
-        .map(|k| crate::domain::haversine_m(nodes[k / n].location, nodes[k % n].location) / 10.0)
+        .map(|k| {
+            crate::domain::haversine_m(nodes[k / n].location(), nodes[k % n].location()) / 10.0
+        })
         .collect();
     let travel = crate::domain::TravelMatrix::from_flat(n, data).unwrap();
-    route.instance.set_travel(travel).unwrap();
+    route.set_travel(travel).unwrap();
     route
 }
 
@@ -443,9 +445,9 @@ fn trains_and_routes_real_sample_routes_with_the_default_solver() {
         ..RouteOptions::default()
     };
     let plan = Router::new(&model, &solver)
-        .route(&test.instance, &options, None)
+        .route(test.instance(), &options, None)
         .unwrap();
-    crate::domain::check_order(&test.instance, &plan.order).unwrap();
+    crate::domain::check_order(test.instance(), &plan.order).unwrap();
     assert!(plan.travel_time_s > 0.0);
     assert_eq!(plan.zone_order.len(), plan.zone_sequence.len());
 }

@@ -290,7 +290,7 @@ fn checked_record(
     drop(content);
     let route = historical_route(&record)?;
     // A matrix the readers drop (e.g. other stops) leaves a route training uses without one.
-    record.has_travel_times = route.instance.travel().is_some();
+    record.has_travel_times = route.instance().travel().is_some();
     Ok(record)
 }
 

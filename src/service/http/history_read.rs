@@ -125,17 +125,17 @@ fn route_view(record: &HistoryRecord) -> Result<Value, ApiError> {
     let route = historical_route(record).map_err(|reason| {
         ApiError::Internal(format!("stored route `{}`: {reason}", record.route_id))
     })?;
-    let nodes = route.instance.nodes();
+    let nodes = route.instance().nodes();
     let actual: Vec<&str> = route
         .driven()
         .iter()
-        .filter_map(|&i| nodes.get(i).map(|s| s.id.as_str()))
+        .filter_map(|&i| nodes.get(i).map(|s| s.id()))
         .collect();
     Ok(json!({
         "route_id": record.route_id,
         "station_code": record.station_code,
         "date": record.date,
-        "departure_time": route.instance.departure_time,
+        "departure_time": route.instance().departure_time,
         "label": record.label,
         "stop_count": record.stop_count,
         "has_travel_times": record.has_travel_times,
@@ -145,8 +145,8 @@ fn route_view(record: &HistoryRecord) -> Result<Value, ApiError> {
 }
 
 fn route_request(route: &HistoricalRoute) -> Value {
-    let instance = &route.instance;
-    let station = &instance.station;
+    let instance = route.instance();
+    let station = &instance.station();
     // The departure as POST /route takes it (RFC 3339, UTC), which it needs to place time
     // windows; a route stored without a date and time keeps its stops, not their windows.
     let departure = match (&instance.date, &instance.departure_time) {
@@ -155,12 +155,12 @@ fn route_request(route: &HistoricalRoute) -> Value {
     };
     let with_windows = departure.is_some();
     let mut request = json!({
-        "route_id": instance.route_id,
+        "route_id": instance.route_id(),
         "station": {
-            "id": station.id,
-            "code": station.code,
-            "lat": station.location.lat,
-            "lng": station.location.lng,
+            "id": station.id(),
+            "code": station.code(),
+            "lat": station.location().lat,
+            "lng": station.location().lng,
         },
         "stops": instance.stops().iter().map(|s| stop(s, with_windows)).collect::<Vec<_>>(),
     });
@@ -176,9 +176,9 @@ fn route_request(route: &HistoricalRoute) -> Value {
                 let row: Map<String, Value> = nodes
                     .iter()
                     .enumerate()
-                    .map(|(j, to)| (to.id.clone(), json!(travel.get(i, j))))
+                    .map(|(j, to)| (to.id().to_owned(), json!(travel.get(i, j))))
                     .collect();
-                (from.id.clone(), Value::Object(row))
+                (from.id().to_owned(), Value::Object(row))
             })
             .collect();
         request["travel_times"] = Value::Object(rows);
@@ -188,17 +188,17 @@ fn route_request(route: &HistoricalRoute) -> Value {
 
 fn stop(stop: &Stop, with_windows: bool) -> Value {
     let mut value = json!({
-        "id": stop.id,
-        "lat": stop.location.lat,
-        "lng": stop.location.lng,
-        "zone_id": stop.zone,
+        "id": stop.id(),
+        "lat": stop.location().lat,
+        "lng": stop.location().lng,
+        "zone_id": stop.zone(),
     });
-    if let Some(seconds) = stop.service_time_s {
+    if let Some(seconds) = stop.service_time_s() {
         value["service_time_s"] = json!(seconds);
     }
-    if let Some(window) = stop.time_window.filter(|_| with_windows) {
+    if let Some(window) = stop.time_window().filter(|_| with_windows) {
         let at = |s: i64| format_rfc3339_ms(s.saturating_mul(1000));
-        value["time_window"] = json!({"start": at(window.start), "end": at(window.end)});
+        value["time_window"] = json!({"start": at(window.start()), "end": at(window.end())});
     }
     value
 }

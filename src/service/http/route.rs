@@ -217,7 +217,7 @@ async fn solve(
     let mut abandon = CancelOnDrop {
         cancel: Arc::new(AtomicBool::new(false)),
         finished: false,
-        route_id: valid.instance.route_id.clone(),
+        route_id: valid.instance.route_id().to_owned(),
     };
     let cancel = abandon.cancel.clone();
     let ValidRoute {
@@ -243,7 +243,7 @@ async fn solve(
     state.record_solve_s(elapsed.as_secs_f64());
     // The `route_id` the spec promises in the log, so a dispatcher's route can be found.
     tracing::info!(
-        route_id = %instance.route_id,
+        route_id = %instance.route_id(),
         stops = instance.len().saturating_sub(1),
         solve_ms = elapsed.as_secs_f64() * 1e3,
         ok = outcome.is_ok(),
@@ -254,7 +254,7 @@ async fn solve(
     let sequence = outcome
         .sequence
         .iter()
-        .map(|&i| nodes.get(i).map(|s| s.id.clone()))
+        .map(|&i| nodes.get(i).map(|s| s.id().to_owned()))
         .collect::<Option<Vec<_>>>()
         .ok_or_else(|| ApiError::Internal("engine returned a node outside the route".into()))?;
     let mut all_warnings = warnings;
@@ -268,7 +268,7 @@ async fn solve(
         .map(|v| {
             nodes
                 .get(v.node)
-                .map(|s| ScheduleEntry::new(s.id.clone(), v, departure))
+                .map(|s| ScheduleEntry::new(s.id().to_owned(), v, departure))
         })
         .collect::<Option<Vec<_>>>()
         .ok_or_else(|| ApiError::Internal("schedule names a node outside the route".into()))?;

@@ -175,7 +175,7 @@ fn train(
     let scored_routes = part
         .holdout
         .iter()
-        .filter(|r| r.instance.travel().is_some())
+        .filter(|r| r.instance().travel().is_some())
         .count();
     Ok(Some(TaskResult {
         holdout_routes: part.holdout.len(),
