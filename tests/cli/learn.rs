@@ -1,9 +1,9 @@
 //! The learning commands on a small synthetic data set: train -> route -> score round trip,
 //! and evaluate's JSON.
 
+use crate::{routelore, routelore_command};
 use std::ffi::OsStr;
 use std::path::Path;
-use crate::{routelore, routelore_command};
 
 fn s(text: &str) -> &OsStr {
     OsStr::new(text)
@@ -244,10 +244,7 @@ fn evaluate_default_only_writes_the_plans_it_scored() {
             plans.as_os_str(),
         ];
         args.extend(extra.iter().map(|e| s(e)));
-        let out = routelore_command()
-            .args(&args)
-            .output()
-            .unwrap();
+        let out = routelore_command().args(&args).output().unwrap();
         assert!(!out.status.success());
         assert!(String::from_utf8_lossy(&out.stderr).contains("--plans needs --default-only"));
     }

@@ -1,9 +1,9 @@
 //! `routelore score` end to end on the bundled example (values from
 //! `scripts/tools/score_reference.py`, the independent transcription of SCORE.md).
 
+use crate::{routelore_command, testdata};
 use serde_json::{json, Value};
 use std::path::Path;
-use crate::{routelore_command, testdata};
 
 fn score(args: &[&str]) -> (Value, String) {
     let out = routelore_command()

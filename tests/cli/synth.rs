@@ -1,8 +1,8 @@
 //! The parallel `routelore synth` command writes exactly what the sequential library
 //! writer does for the same configuration (several render batches, so batch joins count).
 
-use routelore::data::synth::{write_dataset, SynthConfig, FILE_NAMES};
 use crate::routelore_command;
+use routelore::data::synth::{write_dataset, SynthConfig, FILE_NAMES};
 
 #[test]
 fn parallel_cli_output_equals_the_sequential_writer() {

@@ -80,7 +80,7 @@ impl RouteEngine for TestEngine {
         cancel: &Arc<AtomicBool>,
     ) -> Result<StationResult, EngineError> {
         let deadline = Instant::now() + Duration::from_secs(20);
-        let code = routes[0].instance.station.code.clone();
+        let code = routes[0].instance().station().code().to_owned();
         let mut done = 0;
         while !self.release_training.load(Ordering::SeqCst) || done == 0 {
             if cancel.load(Ordering::SeqCst) {
