@@ -9,6 +9,8 @@
 mod learn;
 mod learn_synth;
 #[cfg(feature = "cli")]
+mod model_compat;
+#[cfg(feature = "cli")]
 mod score;
 #[cfg(feature = "cli")]
 mod synth;
