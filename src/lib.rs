@@ -27,9 +27,9 @@
 //! let solver = DefaultSolver::default();
 //! let options = TrainOptions { validation: None, ..TrainOptions::default() };
 //! let model = train_model(past, ModelParams::default(), &options, &solver, &NoProgress, None)?;
-//! let plan = Router::new(&model, &solver).route(&driven.instance, &RouteOptions::default(), None)?;
+//! let plan = Router::new(&model, &solver).route(&driven.instance(), &RouteOptions::default(), None)?;
 //! assert_eq!(plan.order[0], 0); // the station first
-//! let matrix = driven.instance.travel().expect("synthetic routes carry travel times");
+//! let matrix = driven.instance().travel().expect("synthetic routes carry travel times");
 //! let score = route_score(driven.driven(), &plan.order, matrix);
 //! assert!((0.0..2.0).contains(&score), "{score}");
 //! # Ok::<(), Box<dyn std::error::Error>>(())
