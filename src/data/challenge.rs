@@ -146,6 +146,10 @@ pub fn read_package_data(reader: impl Read) -> Result<PackageData, DataError> {
     read_json(reader, "package_data.json")
 }
 
+pub fn package_data_from_value(value: serde_json::Value) -> Result<PackageData, DataError> {
+    from_value(value, "package_data")
+}
+
 pub fn read_invalid_scores(reader: impl Read) -> Result<InvalidScores, DataError> {
     read_json(reader, "invalid_sequence_scores.json")
 }

@@ -4,12 +4,14 @@
 //! - [`challenge`]: typed records of `route_data`, `actual_sequences`, `package_data`,
 //!   `invalid_sequence_scores`, and the `proposed_sequences` writer;
 //! - [`travel`]: the streaming `travel_times.json` reader;
-//! - [`dataset`]: the join into [`crate::domain::HistoricalRoute`]s / instances, with issues.
+//! - [`dataset`]: the join into [`crate::domain::HistoricalRoute`]s / instances, with issues;
+//! - [`stored`]: one stored route's challenge slices read back into a historical route.
 
 pub mod challenge;
 pub mod dataset;
 pub mod error;
 pub mod input;
+pub mod stored;
 pub mod travel;
 
 pub use challenge::{

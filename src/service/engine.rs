@@ -1,19 +1,18 @@
-//! The seam between the service and the learning core: routing one instance with a model,
-//! and training a model from stored history. Handlers and the job runner call only the
-//! [`RouteEngine`] trait; [`LearnEngine`] implements it with `crate::learn` (the two-stage
-//! router and the structured perceptron), `crate::data` (stored routes back into
-//! historical routes) and `crate::score` (holdout scores).
+//! The seam between the service and the learning core's CPU-heavy work: routing one
+//! instance with a model, training one station, and scoring a model on a holdout. Handlers
+//! and training tasks call these three only through the [`RouteEngine`] trait (so tests can
+//! replace them with a controllable double); [`LearnEngine`] implements them with
+//! `crate::learn` (the two-stage router, the structured perceptron) and `crate::score`.
+//!
+//! What the seam does not cover, the service calls in the core directly, as the CLI does:
+//! reading stored routes back ([`crate::data::stored`]), the chronological holdout split,
+//! the planned call counts, and assembling the station models into one model
+//! (`crate::learn`).
 
-use crate::data::challenge::{
-    actual_positions_from_value, route_data_from_value, PackageData, RouteData, SequencePositions,
-};
-use crate::data::dataset::{dataset_from_parts, DataFile, Dataset};
-use crate::data::travel_times_from_value;
 use crate::domain::{HistoricalRoute, RouteInstance, TravelMatrix, ZoneId};
 use crate::learn::{
     self, ModelParams, Router, StationResult, StopMethod, TrainOptions, WindowMode, ZoneMethod,
 };
-use crate::service::store::HistoryRecord;
 use crate::tsp::{DefaultSolver, Schedule, Solution, SolveRequest, TspError, TspSolver};
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -232,78 +231,6 @@ impl TspSolver for CapWatch<'_> {
         }
         Ok(solution)
     }
-}
-
-/// Turns stored routes back into historical routes with the challenge readers; routes the
-/// readers reject are counted, not fatal.
-pub fn historical_routes(
-    records: &[HistoryRecord],
-) -> Result<(Vec<HistoricalRoute>, usize), EngineError> {
-    let dataset = read_records(records)?;
-    let rejected = records.len().saturating_sub(dataset.routes.len());
-    Ok((dataset.routes, rejected))
-}
-
-/// One stored route as training will read it, or why training would drop it: what
-/// `POST /history` checks before storing.
-///
-/// A travel matrix the readers drop (missing or NaN entries, negative times, other stops)
-/// also refuses the route: the readers would keep the route without its matrix, but a
-/// client that sent travel times means them, and `POST /route` and `POST /score` refuse
-/// the same matrix, so storing the route would quietly train on great-circle guesses.
-pub fn historical_route(record: &HistoryRecord) -> Result<HistoricalRoute, String> {
-    let dataset = read_records(std::slice::from_ref(record)).map_err(|e| e.to_string())?;
-    // Problems in package_data drop only a stop's extras, not the route.
-    let reasons: Vec<String> = dataset
-        .issues
-        .iter()
-        .filter(|issue| {
-            matches!(
-                issue.file,
-                DataFile::RouteData | DataFile::ActualSequences | DataFile::TravelTimes
-            )
-        })
-        .map(|issue| format!("{}: {}", issue.file.file_name(), issue.problem))
-        .collect();
-    match dataset.routes.into_iter().next() {
-        Some(route) if reasons.is_empty() => Ok(route),
-        _ if reasons.is_empty() => Err("the challenge readers do not accept this route".to_owned()),
-        _ => Err(reasons.join("; ")),
-    }
-}
-
-/// The stored routes' slices of each challenge file, joined and read as the files are.
-fn read_records(records: &[HistoryRecord]) -> Result<Dataset, EngineError> {
-    let mut route_data = serde_json::Map::new();
-    let mut actual = serde_json::Map::new();
-    let mut travel = serde_json::Map::new();
-    let mut packages = serde_json::Map::new();
-    for record in records {
-        let content: serde_json::Value = serde_json::from_str(&record.content)
-            .map_err(|e| EngineError::Failed(format!("stored route `{}`: {e}", record.route_id)))?;
-        for (part, into) in [
-            ("route_data", &mut route_data),
-            ("actual_sequences", &mut actual),
-            ("travel_times", &mut travel),
-            ("package_data", &mut packages),
-        ] {
-            if let Some(map) = content.get(part).and_then(|v| v.as_object()) {
-                into.extend(map.clone());
-            }
-        }
-    }
-    let bad = |e: crate::data::DataError| EngineError::Failed(e.to_string());
-    let route_data: RouteData = route_data_from_value(route_data.into()).map_err(bad)?;
-    let actual: SequencePositions = actual_positions_from_value(actual.into()).map_err(bad)?;
-    let travel = travel_times_from_value(&travel.into()).map_err(bad)?;
-    let packages: PackageData = serde_json::from_value(packages.into())
-        .map_err(|e| EngineError::Failed(format!("package_data: {e}")))?;
-    Ok(dataset_from_parts(
-        &route_data,
-        &actual,
-        travel,
-        Some(&packages),
-    ))
 }
 
 /// The service's name of a core training phase, e.g. `training DBO1: zone orders`. Taken

@@ -1,8 +1,9 @@
 //! The HTTP service over the core: config, startup, the HTTP API (routes, errors, DTOs),
 //! the store (SQLite or PostgreSQL), training jobs and telemetry.
 //!
-//! The only module of the library that uses axum, sqlx and tokio. It reaches the learning
-//! core only through [`engine::RouteEngine`].
+//! The only module of the library that uses axum, sqlx and tokio. Routing, training a
+//! station and scoring go through [`engine::RouteEngine`]; the rest of the core (reading
+//! stored routes, splitting, assembling a model) is called directly, as the CLI calls it.
 
 pub mod config;
 pub mod conn;

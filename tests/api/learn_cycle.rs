@@ -6,7 +6,7 @@ use crate::helpers::{
     first_route_id, sample_dir, sample_history, spawn_with, test_config, Backend, TestDb,
 };
 use routelore::service::default_engine;
-use routelore::service::engine::historical_routes;
+use routelore::service::store::historical_routes;
 use routelore::service::store::HistoryFilter;
 use serde_json::{json, Value};
 use std::collections::BTreeSet;

@@ -4,7 +4,6 @@ use crate::domain::time::{parse_challenge_timestamp, parse_date, TimeError};
 use crate::service::dto::{
     HistoryRequest, HistoryResponse, HistoryStatsResponse, RawRoutes, Rejected,
 };
-use crate::service::engine::historical_route;
 use crate::service::error::ApiError;
 use crate::service::extract::{parse_json, JsonBody};
 use crate::service::state::AppState;
@@ -132,7 +131,7 @@ impl<'de> serde::de::Visitor<'de> for SkipVisitor {
 
 /// One record per route, or the reason it cannot be stored. A route is stored as its own
 /// slice of each file and only when the challenge's readers accept it as training will
-/// read it back ([`historical_route`]): a route training would drop is rejected here, not
+/// read it back ([`HistoryRecord::historical_route`]): a route training would drop is rejected here, not
 /// left to fail or shrink a later job. The request is consumed route by route, so each
 /// route's text is freed as its record is made.
 ///
@@ -288,7 +287,7 @@ fn checked_record(
         content: content.to_string(),
     };
     drop(content);
-    let route = historical_route(&record)?;
+    let route = record.historical_route().map_err(|e| e.to_string())?;
     // A matrix the readers drop (e.g. other stops) leaves a route training uses without one.
     record.has_travel_times = route.instance().travel().is_some();
     Ok(record)

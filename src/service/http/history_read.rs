@@ -3,7 +3,6 @@
 
 use crate::domain::time::parse_date;
 use crate::domain::{HistoricalRoute, Stop};
-use crate::service::engine::historical_route;
 use crate::service::error::ApiError;
 use crate::service::state::AppState;
 use crate::service::store::{HistoryQuery, HistoryRecord, HistorySummary};
@@ -122,7 +121,7 @@ pub async fn show(
 /// The stored route as training reads it, written as a `POST /route` request.
 fn route_view(record: &HistoryRecord) -> Result<Value, ApiError> {
     // It was checked with the same reader when it was stored, so a failure is corruption.
-    let route = historical_route(record).map_err(|reason| {
+    let route = record.historical_route().map_err(|reason| {
         ApiError::Internal(format!("stored route `{}`: {reason}", record.route_id))
     })?;
     let nodes = route.instance().nodes();

@@ -2,6 +2,8 @@
 //! without sqlx's derive macros).
 
 use super::StoreError;
+use crate::data::stored::{read_stored_route, read_stored_routes, RouteRejected, StoredRouteError};
+use crate::domain::HistoricalRoute;
 
 /// The progress of a job that has not started.
 pub const INITIAL_PROGRESS: &str =
@@ -21,6 +23,28 @@ pub struct HistoryRecord {
     /// The route's slice of the challenge files, as JSON: `{"route_data": {...},
     /// "actual_sequences": {...}, "travel_times": {...}?, "package_data": {...}?}`.
     pub content: String,
+}
+
+impl HistoryRecord {
+    /// The stored route read back by the core's one reader ([`crate::data::stored`]), or why
+    /// training would drop it: what `POST /history` checks before storing.
+    pub fn historical_route(&self) -> Result<HistoricalRoute, RouteRejected> {
+        read_stored_route(&self.route_id, &self.content)
+    }
+}
+
+/// Stored routes read back as training reads them ([`read_stored_routes`]); routes the
+/// readers reject are counted, not fatal.
+pub fn historical_routes(
+    records: &[HistoryRecord],
+) -> Result<(Vec<HistoricalRoute>, usize), StoredRouteError> {
+    let dataset = read_stored_routes(
+        records
+            .iter()
+            .map(|r| (r.route_id.as_str(), r.content.as_str())),
+    )?;
+    let rejected = records.len().saturating_sub(dataset.routes.len());
+    Ok((dataset.routes, rejected))
 }
 
 pub(super) type HistoryTuple = (

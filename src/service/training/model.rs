@@ -9,10 +9,8 @@ use crate::learn::{
     assemble_model, planned_totals, routes_by_station, split_routes, ModelParams, SplitSpec,
     StationProgress, StationResult, TrainOptions,
 };
-use crate::service::engine::{
-    historical_routes, training_phase, EngineError, Model, PhaseProgress, RouteEngine,
-};
-use crate::service::store::HistoryRecord;
+use crate::service::engine::{training_phase, EngineError, Model, PhaseProgress, RouteEngine};
+use crate::service::store::{historical_routes, HistoryRecord};
 use serde_json::{json, Value};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -57,7 +55,8 @@ pub fn train_from_history(
     cancel: &Arc<AtomicBool>,
 ) -> Result<TrainedModel, EngineError> {
     progress(PhaseProgress::uncounted("reading routes"));
-    let (routes, rejected) = historical_routes(history)?;
+    let (routes, rejected) =
+        historical_routes(history).map_err(|e| EngineError::Failed(e.to_string()))?;
     if routes.is_empty() {
         return Err(EngineError::BadInput(format!(
             "none of the {} stored routes could be read",
@@ -140,7 +139,8 @@ pub fn plan_stations(
     spec: &TrainJobSpec,
     history: &[HistoryRecord],
 ) -> Result<Planned, EngineError> {
-    let (routes, rejected) = historical_routes(history)?;
+    let (routes, rejected) =
+        historical_routes(history).map_err(|e| EngineError::Failed(e.to_string()))?;
     if routes.is_empty() {
         return Err(EngineError::BadInput(format!(
             "none of the {} stored routes could be read",
@@ -179,7 +179,7 @@ pub fn train_station_part(
     progress: &dyn Fn(PhaseProgress),
     cancel: &Arc<AtomicBool>,
 ) -> Result<StationPart, EngineError> {
-    let (routes, _) = historical_routes(history)?;
+    let (routes, _) = historical_routes(history).map_err(|e| EngineError::Failed(e.to_string()))?;
     let routes: Vec<HistoricalRoute> = routes
         .into_iter()
         .filter(|r| r.instance().station().code() == code)
