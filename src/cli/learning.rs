@@ -67,8 +67,8 @@ pub struct TrainFlags {
     pub reference_weighting: ReferenceWeighting,
     /// The straight line's share in stage 2's travel term, in [0, 1]: each stop pair costs
     /// (1 - s) times its driving time over the route's mean plus s times its great-circle
-    /// distance over the mean (BENCHMARKS.md, "Stage 2 on foot"). 0 plans on driving times
-    /// alone, as models before format 5.
+    /// distance over the mean (docs/research/2026-12-18-session-10-stage-2-on-foot.md). 0
+    /// plans on driving times alone, as models before format 5.
     #[arg(long, default_value = "0.5")]
     pub straight_line_share: StraightLineShare,
     /// Weight of each label's routes in the zone counts, e.g. `High=1,Medium=1,Low=0`
@@ -84,7 +84,7 @@ pub struct TrainFlags {
     #[arg(long)]
     pub averaged: bool,
     /// Count each training route's own transitions when it is the example (off by default:
-    /// leave-one-out, METHOD.md).
+    /// leave-one-out, docs/method.md, "Leave-one-out").
     #[arg(long)]
     pub no_leave_one_out: bool,
     /// Start each TSP call from scratch instead of the route's previous prediction.

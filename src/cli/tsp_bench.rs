@@ -1,5 +1,5 @@
 //! `routelore tsp-bench DIR`: every TSPLIB instance in DIR at each budget, one thread,
-//! as Markdown tables (paste-ready for BENCHMARKS.md) or JSON lines.
+//! as Markdown tables (paste-ready for a record in docs/research/) or JSON lines.
 
 use super::tsp::{read_problem, solve_instance, Problem};
 use routelore::tsp::tsplib::parse_optima;

@@ -27,9 +27,10 @@ pub struct ZoneAssignment {
     pub filled: Vec<usize>,
 }
 
-/// Applies METHOD.md's rule: a stop without a zone takes the zone of the nearest stop that
-/// has one (by travel time from it when the route has a matrix, else great-circle distance).
-/// No stop is ever dropped. When no stop has a zone, all take [`UNZONED`].
+/// Applies the rule of docs/method.md, "Stops without a zone": a stop without a zone takes
+/// the zone of the nearest stop that has one (by travel time from it when the route has a
+/// matrix, else great-circle distance). No stop is ever dropped. When no stop has a zone,
+/// all take [`UNZONED`].
 pub fn assign_zones(instance: &RouteInstance) -> ZoneAssignment {
     let nodes = instance.nodes();
     let zoned: Vec<usize> = (1..nodes.len())

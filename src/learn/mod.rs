@@ -1,4 +1,4 @@
-//! The zone model, the two-stage router and the structured perceptron (METHOD.md).
+//! The zone model, the two-stage router and the structured perceptron (docs/method.md).
 //!
 //! - [`zone_model`]: label-weighted zone transition counts per station, smoothed
 //!   probabilities with optional backoff through the zone-id hierarchy, leave-one-out;

@@ -324,12 +324,13 @@ impl Model {
         self.fallback = mean;
     }
 
-    /// The stage-1 weights for a station with no history at all: the pooled directions
-    /// (the fallback) of a trained model, used on the features that need no history
-    /// (distances, zone-id indicators). `None` for a model that trained no station (counts
-    /// only, or empty): there stage 1 orders an unseen station's zones by distance.
-    /// Measured with `evaluate --split leave-station-out` (BENCHMARKS.md, "A station with
-    /// no history"): 0.0451 against 0.0597 by distance.
+    /// The stage-1 weights for a station with no history at all: the pooled directions (the
+    /// fallback) of a trained model, used on the features that need no history (distances,
+    /// zone-id indicators). `None` for a model that trained no station (counts only, or
+    /// empty): there stage 1 orders an unseen station's zones by distance. Measured with
+    /// `evaluate --split leave-station-out`
+    /// (docs/research/2026-12-18-session-7-station-without-history.md, "A station with no
+    /// history"): 0.0451 against 0.0597 by distance.
     pub fn pooled_stage1(&self) -> Option<[f64; STAGE1_FEATURES]> {
         let w = self.fallback.stage1_all();
         let trained = self.train_options.is_some() && !self.stations.is_empty();

@@ -11,9 +11,9 @@ use crate::domain::HistoricalRoute;
 use serde::{Deserialize, Serialize};
 
 /// The default iteration budget of a training TSP call. Measured on the three shared
-/// stations (BENCHMARKS.md, "Learning core"): 500 kicks learn the same stage-1 weights as
-/// the solver's default budget and a held-out stop score within noise (0.0401 vs 0.0405);
-/// one epoch of both stages over 352 routes takes seconds on one core.
+/// stations (docs/research/2026-12-13-learning-core.md): 500 kicks learn the same stage-1
+/// weights as the solver's default budget and a held-out stop score within noise (0.0401 vs
+/// 0.0405); one epoch of both stages over 352 routes takes seconds on one core.
 pub const TRAIN_ITERATIONS: u64 = 500;
 
 /// Every knob of training; each can be measured by `evaluate`.
@@ -33,7 +33,8 @@ pub struct TrainOptions {
     pub shuffle: bool,
     /// Return the average of the weights over all steps instead of the last.
     pub averaged: bool,
-    /// Estimate p without the training route's own counts (METHOD.md: the default).
+    /// Estimate p without the training route's own counts (the default; docs/method.md,
+    /// "Leave-one-out").
     pub leave_one_out: bool,
     /// Start every TSP call from the route's previous prediction.
     pub warm_start: bool,
@@ -81,20 +82,23 @@ impl Default for Validation {
             // Stage 1 starts from zero weights (`TrainOptions::initial`), so the rate only
             // scales them and the argmin does not see the scale: one rate is enough.
             rates: vec![1e-3],
-            // More epochs of the averaged perceptron depend less on the shuffle: with {1, 3}
-            // the same chosen setting gave DLA3 0.0276 or 0.0308 by seed; with {3, 10} the
-            // default's mean over seeds 0-3 went from 0.0390 to 0.0377 (BENCHMARKS.md,
-            // "Learning, session 3"), for three times the training time.
+            // More epochs of the averaged perceptron depend less on the shuffle: with {1,
+            // 3} the same chosen setting gave DLA3 0.0276 or 0.0308 by seed; with {3, 10}
+            // the default's mean over seeds 0-3 went from 0.0390 to 0.0377
+            // (docs/research/2026-12-13-session-3-validated-alpha.md), for three times the
+            // training time.
             epochs: vec![3, 10],
             // The averaged perceptron: over four seeds it kept the held-out zone score
             // within 0.0035 (0.0895-0.0930) where the last weights ranged over 0.023
-            // (0.0870-0.1096), once driving w_d to 0.03 (BENCHMARKS.md, "Learning").
+            // (0.0870-0.1096), once driving w_d to 0.03
+            // (docs/research/2026-12-13-session-2-validated-stage-2.md).
             averaged: vec![true],
             stage2_starts: vec![PAPER_PENALTIES, PAPER_PENALTIES_MILD],
             stage2_rates: vec![0.0, 1e-3, 1e-2],
-            // Log-spaced around METHOD.md's 0.1. The pseudo-count sets how far a sparse row
-            // of counts is trusted against distance; on the three shared stations a larger
-            // one helped every station (BENCHMARKS.md, "Learning, session 3").
+            // Log-spaced around the default 0.1 (docs/method.md, "Transition
+            // probabilities"). The pseudo-count sets how far a sparse row of counts is
+            // trusted against distance; on the three shared stations a larger one helped
+            // every station (docs/research/2026-12-13-session-3-validated-alpha.md).
             alphas: vec![0.1, 1.0, 10.0],
         }
     }
@@ -251,9 +255,10 @@ impl Default for TrainOptions {
             initial: Weights {
                 // From zero the perceptron's stage-1 weights, and so its zone orders, do
                 // not depend on the rate (every update scales with it); from (1, 1) the
-                // rate decided how far the weights left that start, and validation's
-                // choice of it was noisy (1e-4 to 1e-2 between similar stations). Measured:
-                // 0.0351 from (1, 1) with the rate grid, 0.0342 from zero (BENCHMARKS.md).
+                // rate decided how far the weights left that start, and validation's choice
+                // of it was noisy (1e-4 to 1e-2 between similar stations). Measured: 0.0351
+                // from (1, 1) with the rate grid, 0.0342 from zero
+                // (docs/research/2026-12-18-session-6-closer-to-the-driver.md).
                 stage1: [0.0, 0.0],
                 ..Weights::default()
             },

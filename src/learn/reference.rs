@@ -1,12 +1,13 @@
 //! Reference routes: a station's driven zone orders, kept in its model, so that a new route
 //! can follow the most similar past routes. Drivers repeat themselves: of the zone pairs a
 //! route shares with the earlier route of its station whose zone set overlaps most, about
-//! 80% are visited in the same order (`../shared/docs/ZONES.md`). The challenge winner
-//! (Cook, Held, Helsgaun) turned that route into hard precedences; here its order becomes
-//! two stage-1 arc features that the perceptron weighs like the others. Measured on the
-//! shared stations (BENCHMARKS.md, "Closer to the driver"): learned, they take the default
-//! from 0.0353 to 0.0343; trusted as near-hard precedences, they lose (0.0379-0.0394),
-//! since the station's transition counts already hold most of what one route says.
+//! 80% are visited in the same order (docs/zones.md, "A reference route"). The challenge
+//! winner (Cook, Held, Helsgaun) turned that route into hard precedences; here its order
+//! becomes two stage-1 arc features that the perceptron weighs like the others. Measured on
+//! the shared stations (docs/research/2026-12-18-session-6-closer-to-the-driver.md):
+//! learned, they take the default from 0.0353 to 0.0343; trusted as near-hard precedences,
+//! they lose (0.0379-0.0394), since the station's transition counts already hold most of
+//! what one route says.
 
 use crate::domain::ZoneId;
 use serde::{Deserialize, Serialize};
@@ -34,7 +35,8 @@ pub enum ReferenceWeighting {
     /// The share times the largest overlap (Jaccard index) among the chosen: a route whose
     /// past routes are alike gets strong reference features, one with no close past route
     /// weak ones, so the single learned weight means "trust the references as far as they
-    /// resemble this route". Measured on the shared stations (BENCHMARKS.md, "Reference
+    /// resemble this route". Measured on the shared stations
+    /// (docs/research/2026-12-18-session-7-station-without-history.md, "Reference
     /// confidence"): better than `share` on all four protocols, by 0.0002-0.0005.
     Confidence,
 }

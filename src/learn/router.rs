@@ -42,8 +42,9 @@ pub enum StopMethod {
 ///
 /// Measured, that does not carry over to *optimised* tours: once each direction has its own
 /// best stop order, the cheaper one is the driver's less often than stage 1's own choice
-/// (held-out stop score 0.0486 vs 0.0419 on the shared stations; BENCHMARKS.md, "Learning,
-/// session 3"). So the default follows stage 1; the others stay as measured options.
+/// (held-out stop score 0.0486 vs 0.0419 on the shared stations;
+/// docs/research/2026-12-13-session-3-validated-alpha.md). So the default follows stage 1;
+/// the others stay as measured options.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ZoneDirection {
@@ -74,7 +75,7 @@ pub struct RouteOptions {
 
 /// TSP iterations (ILS kicks) per routing call by default: deterministic, about 18 ms per
 /// 100-220-stop route on one core, and within 0.001 of the 5,000-kick score on the real
-/// held-out routes (BENCHMARKS.md, "Learning core").
+/// held-out routes (docs/research/2026-12-13-learning-core.md).
 pub const ROUTE_ITERATIONS: u64 = 1_000;
 
 impl Default for RouteOptions {
@@ -82,7 +83,8 @@ impl Default for RouteOptions {
     /// are the ones training's validation chose: the paper's penalties (2,1,2,4,2,4,6)
     /// unless a perceptron run beat them clearly on the station's later routes. (Unguarded,
     /// the stage-2 perceptron lost to those penalties on every measurement, 0.0424 vs
-    /// 0.0414 on the shared stations, as METHOD.md predicts; BENCHMARKS.md, "Learning".)
+    /// 0.0414 on the shared stations, as docs/method.md, "Stage-2 perceptron", predicts;
+    /// docs/research/2026-12-13-session-2-validated-stage-2.md.)
     fn default() -> Self {
         RouteOptions {
             zones: ZoneMethod::Sop,
@@ -325,7 +327,8 @@ impl<'a> Router<'a> {
             }
         };
         // The learned weights route with the pseudo-count they were learned with; the
-        // fixed-weight methods keep the model's (METHOD.md's), as the paper compares them.
+        // fixed-weight methods keep the model's, as the paper compares them (docs/method.md,
+        // "Methods").
         let base = self.model.params.zone_model;
         let params = match (&options.zones, station) {
             (ZoneMethod::Sop, Some(s)) => s.zone_params(&base),
@@ -407,7 +410,7 @@ impl Stage2<'_, '_> {
         let (solver, cancel) = (self.router.solver, self.cancel);
         // From the zone order itself: at the routing budget the solver's own construction
         // left the driven zone order's stop score at 0.0133, this start at 0.0111
-        // (BENCHMARKS.md, "Closer to the driver").
+        // (docs/research/2026-12-18-session-6-closer-to-the-driver.md).
         let start = index.zone_ordered_tour(&costs);
         let warm = Some(start.as_slice());
         let order = solve_timed_tour(solver, &costs, self.windows, budget, cancel, seed, warm)?;

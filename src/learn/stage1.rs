@@ -2,7 +2,8 @@
 //! probability `d'_ab` and the transition probability `p_ab`,
 //! `c_ab = -w_d log d'_ab - w_p log p_ab`, and the zone order is the station-anchored
 //! tour `TSP(c)`; the structured perceptron's features are
-//! `Phi(u, x) = [sum x_ab log d'_ab, sum x_ab log p_ab]` (METHOD.md).
+//! `Phi(u, x) = [sum x_ab log d'_ab, sum x_ab log p_ab]` (docs/method.md, "Stage-1 cost"
+//! and "Stage-1 perceptron").
 
 use super::instance::closed_arcs;
 use crate::domain::{zone_ancestors, ZoneId};
@@ -58,9 +59,10 @@ pub const STAGE1_FEATURES: usize = 2 + EXTRA_FEATURES;
 ///   alike.
 ///
 /// Arc features of the cost `c_ab = -sum_k w_k f_k(a, b)`, all with `w_k >= 0`: each says
-/// what drivers are expected to prefer. `../shared/docs/ZONES.md` measures the zone-id ones:
-/// three zone steps in four stay inside the super-zone with an inner id one step away, and
-/// leaving a super-zone almost always goes to the next or previous number.
+/// what drivers are expected to prefer. docs/zones.md, "Steps between consecutive zones",
+/// measures the zone-id ones: three zone steps in four stay inside the super-zone with an
+/// inner id one step away, and leaving a super-zone almost always goes to the next or
+/// previous number.
 pub const EXTRA_FEATURES: usize = 8;
 
 /// The names of the [`EXTRA_FEATURES`], in weight order.

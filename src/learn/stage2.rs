@@ -1,9 +1,9 @@
 //! Stage 2: the stop order. Every arc i -> j gets a class from the zone order of stage 1
 //! (`k = O_j - O_i`: same, next, next2, prev, prev2, far) and the cost
 //! `c_ij = w0 t_ij + w1 [same] + ... + w6 [far]`, with `t_ij` the travel term of
-//! [`super::stop_travel`]: the travel time over the instance's mean (METHOD.md), mixed with
-//! the great-circle distance over its mean. The station has `O = 0` leaving and `O = m + 1`
-//! entering.
+//! [`super::stop_travel`]: the travel time over the instance's mean (docs/method.md,
+//! "Stage-2 cost"), mixed with the great-circle distance over its mean. The station has
+//! `O = 0` leaving and `O = m + 1` entering.
 
 use super::instance::{closed_arcs, TravelTimes};
 use super::stop_travel::StopTravel;
@@ -12,7 +12,8 @@ use serde::{Deserialize, Serialize};
 
 /// The paper's first penalty row (w0..w6).
 pub const PAPER_PENALTIES_MILD: [f64; 7] = [2.0, 1.0, 1.5, 2.0, 1.5, 2.0, 2.0];
-/// The paper's best starting weights (METHOD.md), also the perceptron's default start.
+/// The paper's best starting weights (docs/method.md, "The paper's starting weights"), also
+/// the perceptron's default start.
 pub const PAPER_PENALTIES: [f64; 7] = [2.0, 1.0, 2.0, 4.0, 2.0, 4.0, 6.0];
 
 /// The class of an arc relative to the zone order.

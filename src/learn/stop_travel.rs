@@ -3,10 +3,11 @@
 //!
 //! Why the straight line: planned on driving times alone, stage 2 given the driven zone
 //! order scored 0.0111 on the shared stations; with an even mix 0.0104, and the default
-//! 0.0334 -> 0.0316, every station better (BENCHMARKS.md, "Stage 2 on foot"). The cause is
-//! not measured; one reading is that drivers park and walk between nearby stops, which a
-//! driving-time matrix (one-way streets, turns, the way round a block) does not see. The reported travel time and the schedule stay in driving seconds:
-//! only the order stage 2 chooses changes.
+//! 0.0334 -> 0.0316, every station better
+//! (docs/research/2026-12-18-session-10-stage-2-on-foot.md). The cause is not measured; one
+//! reading is that drivers park and walk between nearby stops, which a driving-time matrix
+//! (one-way streets, turns, the way round a block) does not see. The reported travel time
+//! and the schedule stay in driving seconds: only the order stage 2 chooses changes.
 
 use super::instance::TravelTimes;
 use crate::domain::{haversine_m, RouteInstance};
@@ -14,7 +15,8 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// The weight of the great-circle distance in stage 2's travel term, in [0, 1]: 0 is the
-/// driving time alone (METHOD.md; model files before format 5), 1 the straight line alone.
+/// driving time alone (docs/method.md, "Stage-2 cost"; model files before format 5), 1 the
+/// straight line alone.
 #[derive(Debug, Clone, Copy, PartialEq, PartialOrd, Serialize, Deserialize)]
 #[serde(try_from = "f64", into = "f64")]
 pub struct StraightLineShare(f64);
@@ -29,7 +31,8 @@ impl StraightLineShare {
     pub const NONE: StraightLineShare = StraightLineShare(0.0);
     /// The default for new models: the middle of a smooth optimum on the shared stations
     /// (0.25 / 0.4 / 0.5 / 0.6 / 0.75 scored 0.0324 / 0.0319 / 0.0316 / 0.0322 / 0.0328
-    /// against 0.0334 at 0 and 0.0347 at 1; BENCHMARKS.md, "Stage 2 on foot").
+    /// against 0.0334 at 0 and 0.0347 at 1;
+    /// docs/research/2026-12-18-session-10-stage-2-on-foot.md).
     pub const DEFAULT: StraightLineShare = StraightLineShare(0.5);
 
     pub fn get(self) -> f64 {

@@ -20,10 +20,10 @@ use crate::domain::HistoricalRoute;
 use crate::rng::derive_seed;
 use crate::score::{route_score, ZoneTimes};
 
-/// How many standard errors a stage-2 challenger must gain over the incumbent: a
-/// one-sided test at 1% per challenger, 5% over the default five (Bonferroni). At one
-/// standard error, validation picked a perceptron run for DLA3 that lost on the test
-/// routes (0.0426 vs 0.0419 overall, BENCHMARKS.md, "Learning").
+/// How many standard errors a stage-2 challenger must gain over the incumbent: a one-sided
+/// test at 1% per challenger, 5% over the default five (Bonferroni). At one standard error,
+/// validation picked a perceptron run for DLA3 that lost on the test routes (0.0426 vs
+/// 0.0419 overall, docs/research/2026-12-13-session-2-validated-stage-2.md).
 pub const CHALLENGER_Z: f64 = 2.33;
 
 /// The mean of `base[r] - candidate[r]` (positive: the candidate scores lower, i.e.
@@ -133,9 +133,10 @@ impl Trainer<'_> {
         if scored == 0 {
             // Stop scores need real travel times, so stage 2 cannot be chosen here. Its
             // perceptron would run unmeasured: keep the grid's first setting that does not
-            // train (the default grid's is the paper's row as it is, what validation kept on
-            // every shared station it could measure; BENCHMARKS.md, "Stage 2 without travel
-            // times"). A grid with no such setting: the options' own.
+            // train (the default grid's is the paper's row as it is, what validation kept
+            // on every shared station it could measure;
+            // docs/research/2026-12-18-session-9-next-zone-signals.md, "Stage 2 without
+            // travel times"). A grid with no such setting: the options' own.
             let kept = validation
                 .stage2_settings()
                 .into_iter()
@@ -240,11 +241,12 @@ impl Trainer<'_> {
     }
 
     /// The stage-2 setting chosen by validation stop scores. The first candidate (the first
-    /// start, kept when its rate is 0) is the incumbent: the hand weights METHOD.md finds
-    /// near a local optimum. Another candidate replaces it only when its mean improvement
-    /// over the same validation routes is significant ([`CHALLENGER_Z`] standard errors of
-    /// the paired differences), because on a few dozen routes smaller gains are noise that
-    /// does not carry over to later routes; among those, the best mean wins.
+    /// start, kept when its rate is 0) is the incumbent: the hand weights, which sit near a
+    /// local optimum (docs/method.md, "Stage-2 perceptron"). Another candidate replaces it
+    /// only when its mean improvement over the same validation routes is significant
+    /// ([`CHALLENGER_Z`] standard errors of the paired differences), because on a few dozen
+    /// routes smaller gains are noise that does not carry over to later routes; among
+    /// those, the best mean wins.
     fn choose_stage2(
         &mut self,
         code: &str,

@@ -1,5 +1,6 @@
 //! The zone model of one station: label-weighted zone transition counts from driven
-//! routes, and the smoothed transition probabilities of METHOD.md,
+//! routes, and the smoothed transition probabilities (docs/method.md, "Transition
+//! probabilities"),
 //! `p_ab = (N[a][b] + alpha) / (sum_k N[a][k] + alpha * K_a)`, renormalised over the zones
 //! of the instance at hand.
 //!
@@ -64,7 +65,7 @@ pub enum Backoff {
     None,
     /// Back off through the zone-id hierarchy (see the module docs). The default: with the
     /// stage-1 features beyond the paper and validation it improved the held-out zone score
-    /// on all three shared stations (BENCHMARKS.md, "Learning core").
+    /// on all three shared stations (docs/research/2026-12-13-learning-core.md).
     #[default]
     Hierarchy,
 }

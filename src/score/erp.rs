@@ -1,5 +1,5 @@
-//! The per-route score of `SCORE.md` on node indices: sequence deviation, normalised travel
-//! times and the ERP dynamic programme with its edit count.
+//! The per-route score (docs/score.md, "Per route") on node indices: sequence deviation,
+//! normalised travel times and the ERP dynamic programme with its edit count.
 
 use crate::domain::TravelMatrix;
 
@@ -7,9 +7,9 @@ use crate::domain::TravelMatrix;
 /// programme never prefers a gap to a substitution.
 pub const GAP_PENALTY: f64 = 1000.0;
 
-/// The normalised travel times `t~` of `SCORE.md`, row-major in the source matrix's node
-/// order: z-scored over all entries (diagonal included, as given), then shifted so that the
-/// smallest entry is 0.
+/// The normalised travel times `t~` (docs/score.md, "Normalised travel times"), row-major
+/// in the source matrix's node order: z-scored over all entries (diagonal included, as
+/// given), then shifted so that the smallest entry is 0.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NormalisedTimes {
     n: usize,
@@ -130,8 +130,9 @@ pub fn sequence_deviation(actual: &[usize], proposed: &[usize]) -> f64 {
 
 /// ERP of `a` against `b` with cost `cost(a_i, b_j)` for a substitution and `gap` for a
 /// deletion or insertion, and the edit count along the chosen alignment. Ties go to
-/// substitution, then deletion, then insertion (as `SCORE.md` and the challenge's code).
-/// Runs over suffixes with two rows: O(|a| |b|) time, O(|b|) memory.
+/// substitution, then deletion, then insertion (as docs/score.md, "ERP with edit count",
+/// and the challenge's code). Runs over suffixes with two rows: O(|a| |b|) time, O(|b|)
+/// memory.
 pub fn erp_with_edits(
     a: &[usize],
     b: &[usize],
@@ -167,9 +168,10 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    /// `SCORE.md`'s closed form on valid proposals: SD times the mean of `t~(a_k, b_k)` over
-    /// the positions where the extended sequences differ. A test oracle only; it assumes a
-    /// zero diagonal (then every matched position costs `t~(x, x) = 0`).
+    /// The closed form on valid proposals (docs/score.md, "A closed form on valid routes"):
+    /// SD times the mean of `t~(a_k, b_k)` over the positions where the extended sequences
+    /// differ. A test oracle only; it assumes a zero diagonal (then every matched position
+    /// costs `t~(x, x) = 0`).
     fn closed_form(actual: &[usize], proposed: &[usize], t: &TravelMatrix) -> f64 {
         closed_form_with_matched_costs(actual, proposed, t, false)
     }

@@ -1,4 +1,4 @@
-//! The Amazon Last Mile Routing Research Challenge score (`SCORE.md`).
+//! The Amazon Last Mile Routing Research Challenge score (docs/score.md).
 //!
 //! - [`route_score`]: one route on node indices (`SD * ERP / E`, the full ERP programme);
 //! - [`validate_proposal`]: id-level checks, naming the offending stop;

@@ -1,4 +1,4 @@
-//! Id-level validation of a proposal against the actual order (`SCORE.md`, "Invalid
+//! Id-level validation of a proposal against the actual order (docs/score.md, "Invalid
 //! proposals").
 
 use std::collections::HashMap;

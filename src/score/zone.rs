@@ -1,5 +1,5 @@
 //! The zone score: the route score applied to zone sequences, with the mean stop-to-stop
-//! travel time between two zones standing in for `t` (`SCORE.md`, "Over a data set").
+//! travel time between two zones standing in for `t` (docs/score.md, "The zone score").
 
 use super::erp::{score_normalised, NormalisedTimes};
 use super::validate::{validate_proposal, InvalidReason};

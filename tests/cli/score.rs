@@ -1,5 +1,5 @@
 //! `routelore score` end to end on the bundled example (values from
-//! `scripts/tools/score_reference.py`, the independent transcription of SCORE.md).
+//! `scripts/tools/score_reference.py`, the independent transcription of docs/score.md).
 
 use crate::{routelore_command, testdata};
 use serde_json::{json, Value};

@@ -38,7 +38,7 @@ pub struct WindowSearchConfig {
     /// Unless the budget is a deadline alone, phase 2 ends after this many kicks in a row
     /// without a new best (0, the default: never early). Measured on the real routes with
     /// windows, 100 cut the p99 solve time from 116 to 98 ms but moved the held-out stop
-    /// score from 0.0584 to 0.0607 (BENCHMARKS.md, "Schedules and time windows").
+    /// score from 0.0584 to 0.0607 (docs/research/2026-12-18-session-5-time-windows.md).
     pub patience: u64,
 }
 
