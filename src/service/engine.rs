@@ -29,7 +29,7 @@ pub fn parse_model(artifact_json: &str) -> Result<Model, EngineError> {
         .map_err(|err| EngineError::BadModel(err.to_string()))
 }
 
-/// How to route: the methods METHOD.md keeps selectable.
+/// How to route: the methods docs/method.md, "Methods", keeps selectable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Method {
@@ -84,7 +84,8 @@ pub struct RouteSettings {
 pub const TIME_CAP_WARNING: &str =
     "the time budget stopped the solver before its iteration budget: this route may differ between runs";
 
-/// Counts of each zone-transition class along the returned tour (METHOD.md, stage 2).
+/// Counts of each zone-transition class along the returned tour (docs/method.md, "Zone-order
+/// classes").
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Transitions {
     pub same: u32,
