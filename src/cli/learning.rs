@@ -62,7 +62,8 @@ pub struct TrainFlags {
     pub reference_routes: usize,
     /// How the reference features mix those routes: `confidence` (each by its share of
     /// their overlap, times the largest overlap, so routes without a close past route get
-    /// weak reference features) or `share` (the share alone, as models before it).
+    /// weak reference features) or `share` (the share alone, what a model file without
+    /// the setting uses).
     #[arg(long, default_value = "confidence")]
     pub reference_weighting: ReferenceWeighting,
     /// The straight line's share in stage 2's travel term, in [0, 1]: each stop pair costs

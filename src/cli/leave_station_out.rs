@@ -7,7 +7,7 @@
 //! columns compare as a ratio. Two more columns route the same test routes as a station
 //! with no history at all: with the pooled weights on the features that need none
 //! (distances, zone ids; what the router does for a station its model has not seen), and
-//! by zone distance alone (what it did before).
+//! by zone distance alone (what the router does when its model trained no station).
 
 use super::default_method::{held_out, score_default, score_method};
 use super::learning::{load_split, progress_bar, train_stations, training_calls, TrainFlags};
@@ -84,7 +84,7 @@ pub fn run(
         let own = train_stations(&split.train, params, &options, &bar)?;
         bar.finish_and_clear();
         let unseen = score_default(&pooled, &held, budget);
-        // The router's answer for an unseen station before it borrowed the pooled weights:
+        // The router's answer for an unseen station when its model has no pooled weights:
         // stage 1 by zone distance, stage 2 the fallback weights.
         let distance = RouteOptions {
             budget,

@@ -328,9 +328,10 @@ impl Model {
     /// fallback) of a trained model, used on the features that need no history (distances,
     /// zone-id indicators). `None` for a model that trained no station (counts only, or
     /// empty): there stage 1 orders an unseen station's zones by distance. Measured with
-    /// `evaluate --split leave-station-out`
+    /// `evaluate --split leave-station-out`, the pooled weights route a station with no
+    /// history clearly closer to its drivers than distance alone
     /// (docs/research/2026-12-18-session-7-station-without-history.md, "A station with no
-    /// history"): 0.0451 against 0.0597 by distance.
+    /// history").
     pub fn pooled_stage1(&self) -> Option<[f64; STAGE1_FEATURES]> {
         let w = self.fallback.stage1_all();
         let trained = self.train_options.is_some() && !self.stations.is_empty();
@@ -588,7 +589,7 @@ mod tests {
         let model = Model::from_history(&history(), ModelParams::default());
         assert!(!model.stations["DTS1"].references.is_empty());
         let mut value = serde_json::to_value(&model).unwrap();
-        // What session 5 wrote: no references, three extra weights, no reference count.
+        // A version-2 file: no references, three extra weights, no reference count.
         value["format_version"] = serde_json::json!(2);
         value["params"]
             .as_object_mut()
@@ -654,7 +655,8 @@ mod tests {
         assert_eq!(value["params"]["reference_weighting"], "confidence");
         let again = Model::from_reader(value.to_string().as_bytes()).unwrap();
         assert_eq!(again.params, model.params);
-        // What session 6 wrote (format 3): the field did not exist; `share` was the rule.
+        // A file written before the field existed (format 3 or older) learned with `share`,
+        // and keeps it.
         value["params"]
             .as_object_mut()
             .unwrap()

@@ -12,8 +12,8 @@ use serde::{Deserialize, Serialize};
 
 /// The default iteration budget of a training TSP call. Measured on the three shared
 /// stations (docs/research/2026-12-13-learning-core.md): 500 kicks learn the same stage-1
-/// weights as the solver's default budget and a held-out stop score within noise (0.0401 vs
-/// 0.0405); one epoch of both stages over 352 routes takes seconds on one core.
+/// weights as the solver's default budget, and a held-out stop score within noise of it,
+/// while one epoch of both stages over 352 routes takes seconds on one core.
 pub const TRAIN_ITERATIONS: u64 = 500;
 
 /// Every knob of training; each can be measured by `evaluate`.
@@ -82,16 +82,14 @@ impl Default for Validation {
             // Stage 1 starts from zero weights (`TrainOptions::initial`), so the rate only
             // scales them and the argmin does not see the scale: one rate is enough.
             rates: vec![1e-3],
-            // More epochs of the averaged perceptron depend less on the shuffle: with {1,
-            // 3} the same chosen setting gave DLA3 0.0276 or 0.0308 by seed; with {3, 10}
-            // the default's mean over seeds 0-3 went from 0.0390 to 0.0377
-            // (docs/research/2026-12-13-session-3-validated-alpha.md), for three times the
-            // training time.
+            // More epochs of the averaged perceptron depend less on the shuffle: with {1, 3}
+            // the same chosen setting scored a station visibly differently by seed; with
+            // {3, 10} the default's mean over four seeds improved, for three times the
+            // training time (docs/research/2026-12-13-session-3-validated-alpha.md).
             epochs: vec![3, 10],
-            // The averaged perceptron: over four seeds it kept the held-out zone score
-            // within 0.0035 (0.0895-0.0930) where the last weights ranged over 0.023
-            // (0.0870-0.1096), once driving w_d to 0.03
-            // (docs/research/2026-12-13-session-2-validated-stage-2.md).
+            // The averaged perceptron: over four seeds it kept the held-out zone score in a
+            // band several times narrower than the last weights did, which once drove w_d
+            // nearly to 0 (docs/research/2026-12-13-session-2-validated-stage-2.md).
             averaged: vec![true],
             stage2_starts: vec![PAPER_PENALTIES, PAPER_PENALTIES_MILD],
             stage2_rates: vec![0.0, 1e-3, 1e-2],
@@ -256,8 +254,8 @@ impl Default for TrainOptions {
                 // From zero the perceptron's stage-1 weights, and so its zone orders, do
                 // not depend on the rate (every update scales with it); from (1, 1) the
                 // rate decided how far the weights left that start, and validation's choice
-                // of it was noisy (1e-4 to 1e-2 between similar stations). Measured: 0.0351
-                // from (1, 1) with the rate grid, 0.0342 from zero
+                // of it was noisy (1e-4 to 1e-2 between similar stations). Measured, the
+                // zero start with one rate scores better than (1, 1) with the rate grid
                 // (docs/research/2026-12-18-session-6-closer-to-the-driver.md).
                 stage1: [0.0, 0.0],
                 ..Weights::default()

@@ -5,9 +5,9 @@
 //! winner (Cook, Held, Helsgaun) turned that route into hard precedences; here its order
 //! becomes two stage-1 arc features that the perceptron weighs like the others. Measured on
 //! the shared stations (docs/research/2026-12-18-session-6-closer-to-the-driver.md):
-//! learned, they take the default from 0.0353 to 0.0343; trusted as near-hard precedences,
-//! they lose (0.0379-0.0394), since the station's transition counts already hold most of
-//! what one route says.
+//! learned, they improve the default's stop score; trusted as near-hard precedences, they
+//! make it worse, since the station's transition counts already hold most of what one
+//! route says.
 
 use crate::domain::ZoneId;
 use serde::{Deserialize, Serialize};
@@ -30,14 +30,14 @@ pub const MAX_REFERENCES: usize = 1000;
 pub enum ReferenceWeighting {
     /// Each reference by its share of the chosen references' total overlap: the features
     /// are as strong for a route whose best past route shares a tenth of its zones as for
-    /// one that shares them all (the models written before `confidence`).
+    /// one that shares them all (what a model file without `reference_weighting` uses).
     Share,
     /// The share times the largest overlap (Jaccard index) among the chosen: a route whose
     /// past routes are alike gets strong reference features, one with no close past route
     /// weak ones, so the single learned weight means "trust the references as far as they
-    /// resemble this route". Measured on the shared stations
-    /// (docs/research/2026-12-18-session-7-station-without-history.md, "Reference
-    /// confidence"): better than `share` on all four protocols, by 0.0002-0.0005.
+    /// resemble this route". Measured on the shared stations, slightly better than `share`
+    /// on all four protocols (docs/research/2026-12-18-session-7-station-without-history.md,
+    /// "Reference confidence").
     Confidence,
 }
 

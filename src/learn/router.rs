@@ -41,9 +41,9 @@ pub enum StopMethod {
 /// (one-way streets, turns). So stage 2 can solve both directions and keep the cheaper.
 ///
 /// Measured, that does not carry over to *optimised* tours: once each direction has its own
-/// best stop order, the cheaper one is the driver's less often than stage 1's own choice
-/// (held-out stop score 0.0486 vs 0.0419 on the shared stations;
-/// docs/research/2026-12-13-session-3-validated-alpha.md). So the default follows stage 1;
+/// best stop order, the cheaper one is the driver's less often than stage 1's own choice,
+/// and the held-out stop score on the shared stations is clearly worse
+/// (docs/research/2026-12-13-session-3-validated-alpha.md). So the default follows stage 1;
 /// the others stay as measured options.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -74,7 +74,7 @@ pub struct RouteOptions {
 }
 
 /// TSP iterations (ILS kicks) per routing call by default: deterministic, about 18 ms per
-/// 100-220-stop route on one core, and within 0.001 of the 5,000-kick score on the real
+/// 100-220-stop route on one core, and within noise of the 5,000-kick score on the real
 /// held-out routes (docs/research/2026-12-13-learning-core.md).
 pub const ROUTE_ITERATIONS: u64 = 1_000;
 
@@ -82,8 +82,8 @@ impl Default for RouteOptions {
     /// The product's default: both stages' learned weights (`sop/sop`). Stage 2's weights
     /// are the ones training's validation chose: the paper's penalties (2,1,2,4,2,4,6)
     /// unless a perceptron run beat them clearly on the station's later routes. (Unguarded,
-    /// the stage-2 perceptron lost to those penalties on every measurement, 0.0424 vs
-    /// 0.0414 on the shared stations, as docs/method.md, "Stage-2 perceptron", predicts;
+    /// the stage-2 perceptron lost to those penalties on every measurement on the shared
+    /// stations, as docs/method.md, "Stage-2 perceptron", predicts;
     /// docs/research/2026-12-13-session-2-validated-stage-2.md.)
     fn default() -> Self {
         RouteOptions {
@@ -408,8 +408,8 @@ impl Stage2<'_, '_> {
         let seed = derive_seed(self.options.seed, 2);
         let budget = &self.options.budget;
         let (solver, cancel) = (self.router.solver, self.cancel);
-        // From the zone order itself: at the routing budget the solver's own construction
-        // left the driven zone order's stop score at 0.0133, this start at 0.0111
+        // From the zone order itself: at the routing budget, given the driven zone order,
+        // this start ends clearly closer to the driver than the solver's own construction
         // (docs/research/2026-12-18-session-6-closer-to-the-driver.md).
         let start = index.zone_ordered_tour(&costs);
         let warm = Some(start.as_slice());

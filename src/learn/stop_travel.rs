@@ -1,9 +1,9 @@
 //! Stage 2's travel term: a stop pair's driving time over the route's mean, mixed with
 //! their great-circle distance over its mean.
 //!
-//! Why the straight line: planned on driving times alone, stage 2 given the driven zone
-//! order scored 0.0111 on the shared stations; with an even mix 0.0104, and the default
-//! 0.0334 -> 0.0316, every station better
+//! Why the straight line: with an even mix instead of driving times alone, stage 2 given
+//! the driven zone order came closer to the drivers on the shared stations, and so did the
+//! default method, on every station
 //! (docs/research/2026-12-18-session-10-stage-2-on-foot.md). The cause is not measured; one
 //! reading is that drivers park and walk between nearby stops, which a driving-time matrix
 //! (one-way streets, turns, the way round a block) does not see. The reported travel time
@@ -27,12 +27,12 @@ pub struct StraightLineShare(f64);
 pub struct InvalidShare(pub f64);
 
 impl StraightLineShare {
-    /// Driving time alone: what stage 2 planned with before the share existed.
+    /// Driving time alone: the paper's travel term, and what model files before format 5
+    /// plan with.
     pub const NONE: StraightLineShare = StraightLineShare(0.0);
-    /// The default for new models: the middle of a smooth optimum on the shared stations
-    /// (0.25 / 0.4 / 0.5 / 0.6 / 0.75 scored 0.0324 / 0.0319 / 0.0316 / 0.0322 / 0.0328
-    /// against 0.0334 at 0 and 0.0347 at 1;
-    /// docs/research/2026-12-18-session-10-stage-2-on-foot.md).
+    /// The default for new models: the middle of a smooth optimum on the shared stations,
+    /// where every share from 0.25 to 0.75 beat both ends (0 and 1) and 0.5 scored best
+    /// (docs/research/2026-12-18-session-10-stage-2-on-foot.md).
     pub const DEFAULT: StraightLineShare = StraightLineShare(0.5);
 
     pub fn get(self) -> f64 {

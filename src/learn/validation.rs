@@ -22,8 +22,8 @@ use crate::score::{route_score, ZoneTimes};
 
 /// How many standard errors a stage-2 challenger must gain over the incumbent: a one-sided
 /// test at 1% per challenger, 5% over the default five (Bonferroni). At one standard error,
-/// validation picked a perceptron run for DLA3 that lost on the test routes (0.0426 vs
-/// 0.0419 overall, docs/research/2026-12-13-session-2-validated-stage-2.md).
+/// validation picked a perceptron run for DLA3 that then lost on the test routes
+/// (docs/research/2026-12-13-session-2-validated-stage-2.md).
 pub const CHALLENGER_Z: f64 = 2.33;
 
 /// The mean of `base[r] - candidate[r]` (positive: the candidate scores lower, i.e.

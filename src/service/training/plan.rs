@@ -1,7 +1,8 @@
 //! Planning a claimed job: its history read and split once, each station with training
 //! routes becomes a task (with its planned TSP calls), in one transaction that also ends
-//! the job's own lease. A planning thread that stops (cancel, shutdown, a lost lease)
-//! ends the job as the single-thread jobs did: cancelled, back in the queue, or nothing.
+//! the job's own lease. A planning thread that stops ends the job by why it stopped: a
+//! user's cancel leaves it `cancelled`, shutdown puts it back in the queue (`queued`), and
+//! a lost lease writes nothing (the claim is gone).
 
 use super::context::{lock, Context, LiveWork};
 use super::lease::{Lease, Throttle};

@@ -37,8 +37,8 @@ pub struct WindowSearchConfig {
     pub default_iterations: u64,
     /// Unless the budget is a deadline alone, phase 2 ends after this many kicks in a row
     /// without a new best (0, the default: never early). Measured on the real routes with
-    /// windows, 100 cut the p99 solve time from 116 to 98 ms but moved the held-out stop
-    /// score from 0.0584 to 0.0607 (docs/research/2026-12-18-session-5-time-windows.md).
+    /// windows, 100 cut the p99 solve time by about a sixth but made the held-out stop
+    /// score worse (docs/research/2026-12-18-session-5-time-windows.md).
     pub patience: u64,
 }
 
