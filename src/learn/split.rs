@@ -110,8 +110,11 @@ pub fn chronological_key(route: &HistoricalRoute) -> (Option<&str>, Option<&str>
 }
 
 /// A station's routes cut in time: the chronologically last `fraction` (by
-/// [`chronological_key`]) is held out, the rest comes first. Training's validation and the
-/// service's holdout both cut this way, per station.
+/// [`chronological_key`]) is held out, the rest comes first; the first part has
+/// `floor((1 - fraction) * n)` routes and may be empty. Training's validation (and the call
+/// count planned for it) cuts each station's training routes this way. The service's
+/// holdout and `--split chronological:F` do not: they use [`split_routes`], which rounds
+/// the training part `F * n` down instead and keeps at least one route to train on.
 pub fn chronological_cut<'r>(
     routes: &[&'r HistoricalRoute],
     fraction: f64,

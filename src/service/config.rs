@@ -4,7 +4,9 @@ use super::map_tiles::MapTiles;
 use std::path::PathBuf;
 use std::time::Duration;
 
-/// Caps that keep one client from taking the server down.
+/// The service's per-request and per-server bounds (route size, body size, solve slots and
+/// their queue, time budgets, batch size, concurrent uploads), and the great-circle speed
+/// that the models this server trains use for routes without travel times.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Limits {
     /// Stops per route (the station not counted).
