@@ -42,7 +42,7 @@ def main():
     os.makedirs(out, exist_ok=True)
     kept, proposed = {}, {}
     for station in sys.argv[4:]:
-        for r in split(routes, station, FRACTION)[1]:
+        for r in split(routes, station, FRACTION, actual)[1]:
             kept[r] = actual[r]
             sequence = contiguous(routes[r]["stops"], actual[r]["actual"])
             proposed[r] = {"proposed": {s: i for i, s in enumerate(sequence)}}

@@ -12,7 +12,11 @@ the rest the test routes; zones in first-visit order):
   history's own zones (median nearest-neighbour distance): renamed zones would sit on top
   of old ones.
 
-Standard library only; `lmrrc.py` beside it supplies the split and the zone orders.
+Standard library only; `lmrrc.py` beside it supplies the split and the zone orders. Its
+split is routelore's (`learn::split_routes`, `--split chronological:FRACTION`) to the
+route: on DLA3, DSE2 and DBO1 at the default 0.8 (and at 0.7) the test routes are exactly
+the ones `routelore evaluate` scores (DLA3 51, DSE2 25, DBO1 12 at 0.8; checked on
+2026-12-25, see `lmrrc.py`).
 
   python3 scripts/research/zone_context.py ROUTE_DATA ACTUAL_SEQUENCES [FRACTION] STATION...
 """
@@ -62,7 +66,7 @@ def main():
     print("| station | test steps | steps with both counts | next zone right, first order | second order | new zones per test route (mean share) | new zone to nearest history zone, median m | history zone spacing, median m |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for station in stations:
-        history, test = split(routes, station, fraction)
+        history, test = split(routes, station, fraction, actual)
         order = lambda r: zone_order(routes[r]["stops"], actual[r]["actual"])
         steps, both, acc1, acc2 = context([order(r) for r in history], [order(r) for r in test])
         seen = {}

@@ -42,7 +42,7 @@ def main():
     print("| station | test routes | driven direction agrees with the flow | mean step cosine | steps touching a new zone | their mean cosine |")
     print("| --- | --- | --- | --- | --- | --- |")
     for station in sys.argv[4:]:
-        history, test = split(routes, station, 0.8)
+        history, test = split(routes, station, 0.8, actual)
         first = routes[history[0]]["stops"]
         depot = next(s for s in first.values() if s["type"] == "Station")
         xy = plane((depot["lat"], depot["lng"]))

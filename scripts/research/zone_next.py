@@ -167,7 +167,7 @@ def main():
     half_lives = (None, 30, 14, 7)
     rows = []
     for station in sys.argv[3:]:
-        history, test = split(routes, station, FRACTION)
+        history, test = split(routes, station, FRACTION, actual)
         orders = [zone_order(routes[r]["stops"], actual[r]["actual"]) for r in history]
         steps = list(test_steps(routes, actual, test))
         counted, avail = availability(orders, steps)

@@ -62,7 +62,7 @@ def main():
           "| an unseen zone: pairs / plan / plan on routes gone round as the driver / the other way | goes round as the driver: plan / history majority | clockwise: driven / planned |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
     for station in stations:
-        history, test = split(routes, station, fraction)
+        history, test = split(routes, station, fraction, actual)
         before, together, mean = history_of(routes, actual, history)
         turns = [clockwise(routes[r]["stops"], zone_order(routes[r]["stops"], actual[r]["actual"]))
                  for r in history]
