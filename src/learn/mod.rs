@@ -51,7 +51,7 @@ pub use instance::{InstanceZones, TravelTimes};
 pub use model::{routes_by_station, Model, ModelError, ModelParams, StationModel, TrainingSummary};
 pub use options::{Stage1Setting, Stage2Setting, TrainOptions, Validation, TRAIN_ITERATIONS};
 pub use progress::{NoProgress, Phase, Progress, StationProgress, Totals};
-pub use protocol::{HeldOutRoute, MethodSpec, TrainingLabels};
+pub use protocol::{HeldOutRoute, MethodSpec, TrainingLabels, METHOD_ALIASES};
 pub use router::{
     RouteOptions, RoutePlan, RouteWarning, Router, StopMethod, ZoneDirection, MAX_LATE_WARNINGS,
 };

@@ -66,9 +66,33 @@ pub struct MethodError {
     pub reason: String,
 }
 
+/// The service's names of methods (`POST /route`'s `options.method`), each an alias of one
+/// spelling: every zone method routes its stops with the station's learned stage-2 weights,
+/// the product default's stop stage (see [`super::RouteOptions::default`]).
+pub const METHOD_ALIASES: [(&str, &str); 5] = [
+    ("sop", "sop/sop"),
+    ("markov_distance", "markov_distance/sop"),
+    ("markov", "markov/sop"),
+    ("distance", "distance/sop"),
+    ("travel_time", "travel_time"),
+];
+
 impl MethodSpec {
     pub fn name(&self) -> &str {
         &self.name
+    }
+
+    /// The method an alias of [`METHOD_ALIASES`] stands for, named by the alias (the name
+    /// the service echoes). The aliases are not spellings: `sop` alone stays refused where a
+    /// `<stage1>/<weights>` spelling is asked for.
+    pub fn alias(alias: &str) -> Option<MethodSpec> {
+        let (_, spelling) = METHOD_ALIASES.iter().find(|(name, _)| *name == alias)?;
+        // Every spelling in the table parses (a test checks): `None` is an unknown alias.
+        let spec: MethodSpec = spelling.parse().ok()?;
+        Some(MethodSpec {
+            name: alias.to_owned(),
+            ..spec
+        })
     }
 }
 
@@ -242,6 +266,24 @@ mod tests {
         assert!(err.to_string().contains("unknown stage-1 method `tsp`"));
         let err = "sop/heavy".parse::<MethodSpec>().unwrap_err();
         assert!(err.to_string().contains("unknown weights `heavy`"));
+    }
+
+    #[test]
+    fn every_alias_names_a_spelling_under_its_own_name() {
+        for (alias, spelling) in METHOD_ALIASES {
+            let named = MethodSpec::alias(alias).unwrap();
+            let spelled: MethodSpec = spelling.parse().unwrap();
+            assert_eq!(
+                (&named.zones, &named.stops),
+                (&spelled.zones, &spelled.stops)
+            );
+            assert_eq!(named.name(), alias);
+        }
+        let sop = MethodSpec::alias("sop").unwrap();
+        let default = super::super::RouteOptions::default();
+        assert_eq!((sop.zones, sop.stops), (default.zones, default.stops));
+        assert_eq!(MethodSpec::alias("sop/sop"), None);
+        assert_eq!(MethodSpec::alias("teleport"), None);
     }
 
     #[test]

@@ -2,18 +2,17 @@
 //! the edge: handlers get a valid [`RouteInstance`] or a problem naming the bad field.
 
 use super::config::Limits;
-use super::engine::{Method, RouteSettings, Transitions};
+use super::engine::Transitions;
 use super::error::ApiError;
 use super::extract::{named, whole_numbers, whole_u64};
 use crate::domain::error::Place;
 use crate::domain::time::{date_and_time_of_day, format_rfc3339, parse_rfc3339};
 use crate::domain::{DomainError, RouteInstance, Station, Stop, TravelMatrix};
 use crate::learn::reference::ReferenceWeighting;
-use crate::learn::{Backoff, WindowMode};
+use crate::learn::{Backoff, MethodSpec, RouteOptions, SolveBudget, WindowMode, METHOD_ALIASES};
 use crate::tsp::Visit;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
-use std::time::Duration;
 
 // ---------- POST /route ----------
 
@@ -90,7 +89,11 @@ pub const MAX_ITERATIONS: u64 = 1_000_000;
 #[derive(Debug, Clone)]
 pub struct ValidRoute {
     pub instance: RouteInstance,
-    pub options: RouteSettings,
+    /// The learning core's options: the method's stages, the budget (the request's
+    /// iterations, its time budget as a per-call cap), the seed and the window mode.
+    pub options: RouteOptions,
+    /// The method's name as the request gave it (the answer echoes it).
+    pub method: String,
     /// Adjustments the server made (e.g. a capped time budget).
     pub warnings: Vec<String>,
 }
@@ -178,11 +181,13 @@ impl RouteRequest {
                 ),
             ));
         }
-        let (options, warnings) = route_options(self.options.clone().unwrap_or_default(), limits)?;
+        let (method, options, warnings) =
+            route_options(self.options.clone().unwrap_or_default(), limits)?;
         let instance = RouteInstance::try_from(self)?;
         Ok(ValidRoute {
             instance,
             options,
+            method,
             warnings,
         })
     }
@@ -371,24 +376,24 @@ fn seconds(cell: &Value, diagonal: bool, field: impl Fn() -> String) -> Result<f
     }
 }
 
+/// The method's name and the core's options of a request's `options`, and the warnings of
+/// what the server adjusted.
 fn route_options(
     dto: RouteOptionsDto,
     limits: &Limits,
-) -> Result<(RouteSettings, Vec<String>), ApiError> {
+) -> Result<(String, RouteOptions, Vec<String>), ApiError> {
     let mut warnings = Vec::new();
-    let method = match dto.method.as_deref() {
-        None => Method::Sop,
-        Some(text) => Method::parse(text).ok_or_else(|| {
-            let names: Vec<&str> = Method::ALL.iter().map(|m| m.as_str()).collect();
-            ApiError::invalid(
-                "options.method",
-                format!(
-                    "unknown method `{text}` (expected one of {})",
-                    names.join(", ")
-                ),
-            )
-        })?,
-    };
+    let text = dto.method.as_deref().unwrap_or("sop");
+    let method = MethodSpec::alias(text).ok_or_else(|| {
+        let names: Vec<&str> = METHOD_ALIASES.iter().map(|(alias, _)| *alias).collect();
+        ApiError::invalid(
+            "options.method",
+            format!(
+                "unknown method `{text}` (expected one of {})",
+                names.join(", ")
+            ),
+        )
+    })?;
     let iterations = dto
         .iterations
         .unwrap_or(crate::learn::router::ROUTE_ITERATIONS);
@@ -412,11 +417,16 @@ fn route_options(
         ));
         budget_ms = limits.max_time_budget_ms;
     }
-    let options = RouteSettings {
-        method,
-        iterations,
-        time_budget: Duration::from_millis(budget_ms),
+    let options = RouteOptions {
+        zones: method.zones.clone(),
+        stops: method.stops.clone(),
+        // Deterministic iterations; the time budget only caps each call.
+        budget: SolveBudget {
+            iterations: Some(iterations),
+            millis: Some(budget_ms),
+        },
         seed: dto.seed.unwrap_or(0),
+        direction: RouteOptions::default().direction,
         time_windows: match dto.time_windows.as_deref() {
             None | Some("soft") => WindowMode::Soft,
             Some("ignore") => WindowMode::Ignore,
@@ -428,7 +438,7 @@ fn route_options(
             }
         },
     };
-    Ok((options, warnings))
+    Ok((method.name().to_owned(), options, warnings))
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -437,7 +447,7 @@ pub struct RouteResponse {
     pub zone_sequence: Vec<String>,
     pub total_travel_time_s: f64,
     pub transitions: Transitions,
-    pub method: &'static str,
+    pub method: String,
     pub model_version: Option<i64>,
     pub solve_ms: f64,
     pub warnings: Vec<String>,
@@ -745,15 +755,16 @@ mod tests {
         assert_eq!((diagonal.get(0, 0), diagonal.get(1, 1)), (0.0, 0.0));
         assert_eq!(valid.instance.len(), 3);
         assert_eq!(valid.instance.travel().unwrap().get(2, 1), 3.0);
-        assert_eq!(valid.options.method, Method::Markov);
+        assert_eq!(valid.method, "markov");
+        assert_eq!(valid.options.zones, crate::learn::ZoneMethod::Markov);
         assert_eq!(valid.options.seed, 7);
         // The departure is kept as the challenge keeps it: a UTC date and time of day.
         assert_eq!(valid.instance.date.as_deref(), Some("2018-07-27"));
         assert_eq!(valid.instance.departure_time.as_deref(), Some("12:30:00"));
         assert_eq!(valid.options.time_windows, crate::learn::WindowMode::Soft);
         assert_eq!(
-            valid.options.iterations,
-            crate::learn::router::ROUTE_ITERATIONS
+            valid.options.budget.iterations,
+            Some(crate::learn::router::ROUTE_ITERATIONS)
         );
     }
 
@@ -888,10 +899,7 @@ mod tests {
         );
         let limits = Limits::default();
         let valid = request(&json).validate(&limits).unwrap();
-        assert_eq!(
-            valid.options.time_budget,
-            Duration::from_millis(limits.max_time_budget_ms)
-        );
+        assert_eq!(valid.options.budget.millis, Some(limits.max_time_budget_ms));
         assert_eq!(valid.warnings.len(), 1);
     }
 

@@ -10,14 +10,12 @@
 //! (`crate::learn`).
 
 use crate::domain::{HistoricalRoute, RouteInstance, TravelMatrix, ZoneId};
-use crate::learn::{
-    self, ModelParams, Router, StationResult, StopMethod, TrainOptions, WindowMode, ZoneMethod,
-};
+use crate::learn::{self, ModelParams, Router, StationResult, TrainOptions};
 use crate::tsp::{DefaultSolver, Schedule, Solution, SolveRequest, TspError, TspSolver};
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// A loaded model: the learning core's versioned artifact, parsed once when activated.
 pub type Model = learn::Model;
@@ -26,57 +24,6 @@ pub type Model = learn::Model;
 pub fn parse_model(artifact_json: &str) -> Result<Model, EngineError> {
     learn::Model::from_reader(artifact_json.as_bytes())
         .map_err(|err| EngineError::BadModel(err.to_string()))
-}
-
-/// How to route: the methods docs/method.md, "Methods", keeps selectable.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Method {
-    Sop,
-    MarkovDistance,
-    Markov,
-    Distance,
-    TravelTime,
-}
-
-impl Method {
-    pub const ALL: [Method; 5] = [
-        Method::Sop,
-        Method::MarkovDistance,
-        Method::Markov,
-        Method::Distance,
-        Method::TravelTime,
-    ];
-
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Method::Sop => "sop",
-            Method::MarkovDistance => "markov_distance",
-            Method::Markov => "markov",
-            Method::Distance => "distance",
-            Method::TravelTime => "travel_time",
-        }
-    }
-
-    pub fn parse(text: &str) -> Option<Method> {
-        Method::ALL.into_iter().find(|m| m.as_str() == text)
-    }
-}
-
-/// Validated settings of one routing call (the request's `options`, checked at the edge;
-/// the learning core's own [`learn::RouteOptions`] are derived from them).
-#[derive(Debug, Clone, PartialEq)]
-pub struct RouteSettings {
-    pub method: Method,
-    /// Solver iterations (ILS kicks) per TSP call: what makes a route reproducible.
-    pub iterations: u64,
-    /// A safety cap per TSP call (a route makes two: zone order, then stop order); when it
-    /// stops the solver before `iterations`, the route carries a warning and may differ
-    /// between runs.
-    pub time_budget: Duration,
-    pub seed: u64,
-    /// Keep the stops' time windows (`soft`) or order as if there were none.
-    pub time_windows: WindowMode,
 }
 
 /// The warning a route gets when the time cap, not the iteration budget, ended a solve.
@@ -152,7 +99,7 @@ pub trait RouteEngine: Send + Sync + 'static {
         &self,
         model: &Model,
         instance: &RouteInstance,
-        settings: &RouteSettings,
+        options: &learn::RouteOptions,
         cancel: &Arc<AtomicBool>,
     ) -> Result<RouteOutcome, EngineError>;
 
@@ -182,37 +129,6 @@ pub trait RouteEngine: Send + Sync + 'static {
 #[derive(Debug, Clone, Default)]
 pub struct LearnEngine {
     solver: DefaultSolver,
-}
-
-impl LearnEngine {
-    /// The learning core's options for a method. Every zone-based method uses the product
-    /// default's stop stage (the station's validated stage-2 weights: see
-    /// `learn::RouteOptions::default`); the budget is deterministic iterations with the
-    /// request's time budget as a per-call cap.
-    fn learn_options(options: &RouteSettings) -> learn::RouteOptions {
-        let default = learn::RouteOptions::default();
-        let (zones, stops) = match options.method {
-            Method::Sop => (default.zones, default.stops),
-            Method::MarkovDistance => (ZoneMethod::MarkovDistance, default.stops),
-            Method::Markov => (ZoneMethod::Markov, default.stops),
-            Method::Distance => (ZoneMethod::Distance, default.stops),
-            Method::TravelTime => (ZoneMethod::Distance, StopMethod::TravelTime),
-        };
-        let cap_ms = u64::try_from(options.time_budget.as_millis())
-            .unwrap_or(u64::MAX)
-            .max(1);
-        learn::RouteOptions {
-            zones,
-            stops,
-            budget: learn::SolveBudget {
-                iterations: Some(options.iterations),
-                millis: Some(cap_ms),
-            },
-            seed: options.seed,
-            direction: default.direction,
-            time_windows: options.time_windows,
-        }
-    }
 }
 
 /// Wraps the solver to notice when a call's deadline (not its iteration budget) ended it:
@@ -259,7 +175,7 @@ impl RouteEngine for LearnEngine {
         &self,
         model: &Model,
         instance: &RouteInstance,
-        settings: &RouteSettings,
+        options: &learn::RouteOptions,
         cancel: &Arc<AtomicBool>,
     ) -> Result<RouteOutcome, EngineError> {
         let watch = CapWatch {
@@ -267,7 +183,7 @@ impl RouteEngine for LearnEngine {
             capped: AtomicBool::new(false),
         };
         let plan = Router::new(model, &watch)
-            .route(instance, &Self::learn_options(settings), Some(cancel))
+            .route(instance, options, Some(cancel))
             .map_err(|e| EngineError::Failed(e.to_string()))?;
         // A cancelled TSP call returns its best tour so far, not an error: nobody waits for
         // this route, so it is not passed off as an answer.

@@ -223,10 +223,10 @@ async fn solve(
     let ValidRoute {
         instance,
         options,
+        method,
         warnings,
     } = valid;
     let version = served.version;
-    let method = options.method;
     let joined = tokio::task::spawn_blocking(move || {
         // Owned by the blocking task: the slot is free the moment the engine returns,
         // also when the request was dropped and the engine stopped on `cancel`.
@@ -281,7 +281,7 @@ async fn solve(
         zone_sequence: outcome.zone_sequence,
         total_travel_time_s: outcome.total_travel_time_s,
         transitions: outcome.transitions,
-        method: method.as_str(),
+        method,
         model_version: version,
         solve_ms: elapsed.as_secs_f64() * 1e3,
         warnings: all_warnings,

@@ -4,12 +4,10 @@
 use routelore::domain::HistoricalRoute;
 use routelore::domain::RouteInstance;
 use routelore::learn::{
-    ModelParams, Phase, Progress, StationModel, StationProgress, StationResult, TrainOptions,
-    TrainingSummary,
+    ModelParams, Phase, Progress, RouteOptions, StationModel, StationProgress, StationResult,
+    TrainOptions, TrainingSummary,
 };
-use routelore::service::engine::{
-    EngineError, Model, RouteEngine, RouteOutcome, RouteSettings, Transitions,
-};
+use routelore::service::engine::{EngineError, Model, RouteEngine, RouteOutcome, Transitions};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -45,7 +43,7 @@ impl RouteEngine for TestEngine {
         &self,
         _: &Model,
         instance: &RouteInstance,
-        options: &RouteSettings,
+        options: &RouteOptions,
         cancel: &Arc<AtomicBool>,
     ) -> Result<RouteOutcome, EngineError> {
         self.routes_started.fetch_add(1, Ordering::SeqCst);
