@@ -16,9 +16,10 @@ use serde::{Deserialize, Serialize};
 /// while one epoch of both stages over 352 routes takes seconds on one core.
 pub const TRAIN_ITERATIONS: u64 = 500;
 
-/// Every knob of training; each can be measured by `evaluate`.
+/// Every knob of training; each can be measured by `evaluate`. An unknown key is refused,
+/// so a misspelt option (`POST /train`'s `params`) is an error, not a default.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct TrainOptions {
     /// Epochs of each stage's perceptron (the paper: 1).
     pub stage1_epochs: usize,

@@ -250,23 +250,9 @@ fn keep_by_default() -> bool {
 /// `params` are the learning core's training options: known names, right types, within
 /// the core's bounds (epochs, grid sizes, budgets), each error naming `params.<field>`.
 fn parse_params(params: &Value) -> Result<TrainOptions, ApiError> {
-    let Some(given) = params.as_object() else {
+    // Checked here so that the problem names `params`, not `params.body`.
+    if !params.is_object() {
         return Err(ApiError::invalid("params", "must be an object"));
-    };
-    let known = serde_json::to_value(TrainOptions::default()).unwrap_or_default();
-    let known: Vec<&String> = known
-        .as_object()
-        .map(|m| m.keys().collect())
-        .unwrap_or_default();
-    if let Some(unknown) = given.keys().find(|k| !known.contains(k)) {
-        let names: Vec<&str> = known.iter().map(|k| k.as_str()).collect();
-        return Err(ApiError::invalid(
-            format!("params.{unknown}"),
-            format!(
-                "unknown training parameter (expected one of {})",
-                names.join(", ")
-            ),
-        ));
     }
     let options = crate::service::extract::from_value::<TrainOptions>(params.clone()).map_err(
         |err| match err {
@@ -319,6 +305,15 @@ mod tests {
         assert_eq!(
             field(br#"{"params":{"epochs":2}}"#).as_deref(),
             Some("params.epochs")
+        );
+        // serde's refusal (`deny_unknown_fields`) lists the known names.
+        let unknown = spec(br#"{"params":{"epochs":2}}"#)
+            .unwrap_err()
+            .problem()
+            .detail;
+        assert!(
+            unknown.contains("unknown field `epochs`") && unknown.contains("`stage1_epochs`"),
+            "{unknown}"
         );
         assert_eq!(
             field(br#"{"params":{"stage1_epochs":1000}}"#).as_deref(),
