@@ -47,8 +47,8 @@ pub struct ServeArgs {
     #[arg(long, env = "ROUTELORE_MAX_CONCURRENT_UPLOADS", default_value_t = Limits::default().max_concurrent_uploads)]
     pub max_concurrent_uploads: usize,
     /// Speed for great-circle travel times when a route has none, in metres per second.
-    #[arg(long, env = "ROUTELORE_SPEED_M_PER_S", default_value_t = Limits::default().speed_m_per_s)]
-    pub speed_m_per_s: f64,
+    #[arg(long = "speed-m-per-s", value_name = "SPEED_M_PER_S", env = "ROUTELORE_SPEED_M_PER_S", default_value_t = ServiceConfig::default().speed_mps)]
+    pub speed_mps: f64,
     /// Threads running training jobs.
     #[arg(long, env = "ROUTELORE_TRAINING_WORKERS", default_value_t = 1)]
     pub training_workers: usize,
@@ -125,8 +125,8 @@ impl ServeArgs {
                 max_time_budget_ms: self.max_time_budget_ms,
                 max_batch_routes: self.max_batch_routes,
                 max_concurrent_uploads: self.max_concurrent_uploads,
-                speed_m_per_s: self.speed_m_per_s,
             },
+            speed_mps: self.speed_mps,
             training_workers: self.training_workers,
             job_leases: JobLeases {
                 lease: Duration::from_millis(self.job_lease_ms),

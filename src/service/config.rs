@@ -1,12 +1,12 @@
 //! What the service is started with: where it listens, its database, and its limits.
 
 use super::map_tiles::MapTiles;
+use crate::learn::instance::DEFAULT_SPEED_MPS;
 use std::path::PathBuf;
 use std::time::Duration;
 
 /// The service's per-request and per-server bounds (route size, body size, solve slots and
-/// their queue, time budgets, batch size, concurrent uploads), and the great-circle speed
-/// that the models this server trains use for routes without travel times.
+/// their queue, time budgets, batch size, concurrent uploads).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Limits {
     /// Stops per route (the station not counted).
@@ -28,9 +28,6 @@ pub struct Limits {
     /// before its body is read. An upload takes about twice its body in memory while it is
     /// split, so this times the body limit bounds what uploads can take.
     pub max_concurrent_uploads: usize,
-    /// Speed (m/s) turning great-circle metres into seconds for routes without travel
-    /// times, in the models this server trains (a model keeps the speed it was trained with).
-    pub speed_m_per_s: f64,
 }
 
 impl Default for Limits {
@@ -44,7 +41,6 @@ impl Default for Limits {
             max_time_budget_ms: 10_000,
             max_batch_routes: 500,
             max_concurrent_uploads: 2,
-            speed_m_per_s: 8.0,
         }
     }
 }
@@ -186,6 +182,9 @@ pub struct ServiceConfig {
     /// Serve this model file instead of the database's active model.
     pub model_file: Option<PathBuf>,
     pub limits: Limits,
+    /// Speed (m/s) turning great-circle metres into seconds for routes without travel
+    /// times, in the models this server trains (a model keeps the speed it was trained with).
+    pub speed_mps: f64,
     /// Threads running training jobs (they never share the solve pool).
     pub training_workers: usize,
     pub job_leases: JobLeases,
@@ -207,6 +206,7 @@ impl Default for ServiceConfig {
             database_url: "sqlite://routelore.db".into(),
             model_file: None,
             limits: Limits::default(),
+            speed_mps: DEFAULT_SPEED_MPS,
             training_workers: 1,
             job_leases: JobLeases::default(),
             model_sync: ModelSyncConfig::default(),

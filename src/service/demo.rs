@@ -93,7 +93,7 @@ pub fn demo_route_request() -> Result<Value, DemoError> {
 pub async fn prepare(
     store: &Store,
     engine: &Arc<dyn RouteEngine>,
-    speed_m_per_s: f64,
+    speed_mps: f64,
 ) -> Result<Option<i64>, DemoError> {
     let failed = |e: super::store::StoreError| DemoError::Failed(e.to_string());
     let has_history = !store.history_stats().await.map_err(failed)?.is_empty();
@@ -130,7 +130,7 @@ pub async fn prepare(
         model: JobModelParams::default(),
     };
     // The parameters a job's plan would fix (one mapping from a job to its parameters).
-    let params = JobPlan::new(speed_m_per_s, &spec.model, 0).params();
+    let params = JobPlan::new(speed_mps, &spec.model, 0).params();
     let engine = engine.clone();
     let trained = tokio::task::spawn_blocking(move || {
         let cancel = Arc::new(AtomicBool::new(false));

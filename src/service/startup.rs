@@ -95,7 +95,7 @@ impl Application {
             );
         }
         if config.demo {
-            super::demo::prepare(&store, &engine, config.limits.speed_m_per_s).await?;
+            super::demo::prepare(&store, &engine, config.speed_mps).await?;
         }
         let slot: ModelSlot = Arc::new(ArcSwapOption::empty());
         let follows = config.model_file.is_none();
@@ -134,7 +134,7 @@ impl Application {
                     replica_id: Some(replica_id(&config.job_leases, addr)),
                     ..config.job_leases.clone()
                 },
-                speed_m_per_s: config.limits.speed_m_per_s,
+                speed_mps: config.speed_mps,
             },
         )?;
         let waker = jobs.waker();

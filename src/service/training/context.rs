@@ -95,7 +95,7 @@ pub(super) struct Context {
     pub(super) runtime: Handle,
     pub(super) live: LiveMap,
     pub(super) shutting_down: Arc<AtomicBool>,
-    pub(super) speed_m_per_s: f64,
+    pub(super) speed_mps: f64,
     /// This replica's id, the owner of the leases it takes (`ServiceConfig`'s, or a random
     /// one). Claims are fenced by owner and attempt, so a restarted replica's new claims
     /// never pass for its previous life's.

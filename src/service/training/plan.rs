@@ -79,7 +79,7 @@ fn plan(context: &Context, stored: &str, reporter: &Reporter<'_>) -> Result<Plan
     if stop.load(Ordering::SeqCst) {
         return Ok(Planned::Stopped);
     }
-    let plan = JobPlan::new(context.speed_m_per_s, &spec.model, planned.rejected);
+    let plan = JobPlan::new(context.speed_mps, &spec.model, planned.rejected);
     let tasks: Vec<NewTask> = planned
         .stations
         .iter()

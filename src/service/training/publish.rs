@@ -30,7 +30,8 @@ pub struct JobPlan {
     pub format_version: u32,
     /// The model parameters' speed (m/s), the planning replica's `--speed-m-per-s`: every
     /// station trains with the same parameters.
-    pub speed_m_per_s: f64,
+    #[serde(alias = "speed_m_per_s")]
+    pub speed_mps: f64,
     /// The job's model parameters (`TrainJobSpec::model`), flattened. A version-2 plan
     /// holds the share only and trains with the others' defaults; a version-1 plan holds
     /// none and trains on driving times alone (share 0), as the builds that wrote it did.
@@ -43,10 +44,10 @@ pub struct JobPlan {
 impl JobPlan {
     /// A plan of this build's format: the job's model parameters at the planning
     /// replica's speed.
-    pub fn new(speed_m_per_s: f64, model: &JobModelParams, routes_unreadable: usize) -> Self {
+    pub fn new(speed_mps: f64, model: &JobModelParams, routes_unreadable: usize) -> Self {
         JobPlan {
             format_version: PLAN_VERSION,
-            speed_m_per_s,
+            speed_mps,
             model: *model,
             routes_unreadable,
         }
@@ -54,7 +55,7 @@ impl JobPlan {
 
     /// The model parameters every task of the job trains with.
     pub fn params(&self) -> ModelParams {
-        self.model.at_speed(self.speed_m_per_s)
+        self.model.at_speed(self.speed_mps)
     }
 
     pub fn from_stored(text: Option<&str>) -> Result<JobPlan, String> {
@@ -207,6 +208,8 @@ mod tests {
         assert_eq!(plan.params(), model.at_speed(8.0));
         let stored = serde_json::to_string(&plan).unwrap();
         assert_eq!(JobPlan::from_stored(Some(&stored)).unwrap(), plan);
+        // Plans are written with the speed's one name; older plans' name still reads.
+        assert!(stored.contains(r#""speed_mps":8.0"#), "{stored}");
         let v1 = r#"{"format_version":1,"speed_m_per_s":8.0,"routes_unreadable":0}"#;
         let old = JobPlan::from_stored(Some(v1)).unwrap();
         assert_eq!(old.params().straight_line_share, StraightLineShare::NONE);

@@ -24,7 +24,7 @@ pub const MAX_ATTEMPTS: i64 = 3;
 pub struct Workers {
     pub count: usize,
     pub leases: JobLeases,
-    pub speed_m_per_s: f64,
+    pub speed_mps: f64,
 }
 
 /// Wakes idle training threads. Dropped senders (shutdown) end the idle threads.
@@ -91,7 +91,7 @@ impl JobRunner {
             runtime: Handle::current(),
             live: live.clone(),
             shutting_down: shutting_down.clone(),
-            speed_m_per_s: workers.speed_m_per_s,
+            speed_mps: workers.speed_mps,
             replica: replica.clone(),
             leases: workers.leases,
             reclaim_own: Arc::new(AtomicBool::new(stable.is_some())),
