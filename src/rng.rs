@@ -26,6 +26,35 @@ pub fn derive_seed(seed: u64, stream: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// The named stream indices of [`derive_seed`], one per random choice that derives its own
+/// seed from a parent's. Each number is part of every route's and model's output: a new
+/// stream takes a new number, and none of these changes.
+pub mod stream {
+    /// Routing, stage 1: the zone tour (of the route's seed).
+    pub const ROUTE_ZONES: u64 = 1;
+    /// Routing, stage 2: the stop tour, both directions alike; also `travel_time`'s tour.
+    pub const ROUTE_STOPS: u64 = 2;
+    /// Training a station (of its station seed): stage 1's perceptron.
+    pub const TRAIN_STAGE1: u64 = 1;
+    /// Training a station: the zone orders predicted for stage 2's examples.
+    pub const TRAIN_ZONE_ORDERS: u64 = 2;
+    /// Training a station: stage 2's perceptron.
+    pub const TRAIN_STAGE2: u64 = 3;
+    /// Training a station: validation's choice of settings.
+    pub const TRAIN_VALIDATION: u64 = 4;
+    /// Validation (of its own seed): the choice of stage 2's setting.
+    pub const VALIDATION_STAGE2: u64 = 5;
+    /// The time-window search's perturbations (of the TSP call's seed), after its seeded
+    /// construction.
+    pub const WINDOWS_SEARCH: u64 = 7;
+    /// A perceptron's epoch `e` is shuffled with stream `EPOCH_SHUFFLE - e`: counting down
+    /// from the top, clear of the per-route streams `0, 1, ...` of the same seed.
+    pub const EPOCH_SHUFFLE: u64 = u64::MAX;
+    /// Synthetic data: station `s`'s routes draw from stream `SYNTH_STATION_ROUTES + s` of
+    /// the data set's seed, clear of the territories' streams `0..stations`.
+    pub const SYNTH_STATION_ROUTES: u64 = 1_000_003;
+}
+
 /// The stream index of a name: 64-bit FNV-1a over its UTF-8 bytes (offset basis
 /// 0xcbf29ce484222325, prime 0x100000001b3). Stable by definition, unlike std's hashers,
 /// which are randomised per process or free to change between releases.
@@ -61,6 +90,20 @@ mod tests {
         assert_eq!(first, GOLDEN_SEED_0);
         assert_eq!(station_seed(0, "DLA3"), station_seed(0, "DLA3"));
         assert_ne!(station_seed(0, "DLA3"), station_seed(0, "DSE2"));
+        // The named streams keep the numbers they had when they were written inline.
+        use stream::*;
+        assert_eq!([ROUTE_ZONES, ROUTE_STOPS], [1, 2]);
+        assert_eq!(
+            [
+                TRAIN_STAGE1,
+                TRAIN_ZONE_ORDERS,
+                TRAIN_STAGE2,
+                TRAIN_VALIDATION
+            ],
+            [1, 2, 3, 4]
+        );
+        assert_eq!([VALIDATION_STAGE2, WINDOWS_SEARCH], [5, 7]);
+        assert_eq!([EPOCH_SHUFFLE, SYNTH_STATION_ROUTES], [u64::MAX, 1_000_003]);
     }
 
     const GOLDEN_SEED_0: [u64; 3] = [

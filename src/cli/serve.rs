@@ -50,7 +50,7 @@ pub struct ServeArgs {
     #[arg(long = "speed-m-per-s", value_name = "SPEED_M_PER_S", env = "ROUTELORE_SPEED_M_PER_S", default_value_t = ServiceConfig::default().speed_mps)]
     pub speed_mps: f64,
     /// Threads running training jobs.
-    #[arg(long, env = "ROUTELORE_TRAINING_WORKERS", default_value_t = 1)]
+    #[arg(long, env = "ROUTELORE_TRAINING_WORKERS", default_value_t = ServiceConfig::default().training_workers)]
     pub training_workers: usize,
     /// How long a replica's claim on a running training job holds without renewal, in
     /// milliseconds: after a replica dies, others take its job over this long after.
@@ -93,7 +93,7 @@ pub struct ServeArgs {
     #[arg(long, env = "ROUTELORE_IDLE_TIMEOUT_MS", default_value_t = millis(Connections::default().idle_timeout))]
     pub idle_timeout_ms: u64,
     /// Seconds shutdown waits for in-flight requests.
-    #[arg(long, env = "ROUTELORE_SHUTDOWN_GRACE_S", default_value_t = 30)]
+    #[arg(long, env = "ROUTELORE_SHUTDOWN_GRACE_S", default_value_t = ServiceConfig::default().shutdown_grace.as_secs())]
     pub shutdown_grace_s: u64,
     /// On an empty database, store a small synthetic station (DSY1), train and activate a
     /// model for it, then serve (examples/demo-route-request.json routes against it).

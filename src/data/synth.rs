@@ -30,7 +30,7 @@ use crate::domain::{
     DomainError, HistoricalRoute, LatLng, Quality, RouteInstance, Station, Stop, TravelMatrix,
     ZoneId,
 };
-use crate::rng::{derive_seed, seeded, Rng};
+use crate::rng::{derive_seed, seeded, stream, Rng};
 use rand::Rng as _;
 use thiserror::Error;
 use travel::{standard_normal, travel_matrix, Place};
@@ -309,7 +309,10 @@ impl Synth {
         let station = index / self.config.routes_per_station.max(1);
         let territory = &self.territories[station];
         let route_seed = derive_seed(
-            derive_seed(self.config.seed, 1_000_003 + station as u64),
+            derive_seed(
+                self.config.seed,
+                stream::SYNTH_STATION_ROUTES + station as u64,
+            ),
             index as u64,
         );
         RouteBuilder {

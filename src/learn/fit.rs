@@ -15,7 +15,7 @@ use super::stage2::ZoneOrderIndex;
 use super::stop_travel::StopTravel;
 use super::zone_model::ZoneModelParams;
 use crate::domain::HistoricalRoute;
-use crate::rng::{derive_seed, seeded};
+use crate::rng::{derive_seed, seeded, stream};
 use crate::tsp::{CostMatrix, TspError, TspSolver};
 use rand::seq::SliceRandom;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -246,7 +246,10 @@ impl Trainer<'_> {
     pub(super) fn epoch_order(&self, n: usize, seed: u64, epoch: usize) -> Vec<usize> {
         let mut order: Vec<usize> = (0..n).collect();
         if self.options.shuffle {
-            order.shuffle(&mut seeded(derive_seed(seed, u64::MAX - epoch as u64)));
+            order.shuffle(&mut seeded(derive_seed(
+                seed,
+                stream::EPOCH_SHUFFLE - epoch as u64,
+            )));
         }
         order
     }

@@ -12,7 +12,7 @@ use super::stop_travel::StopTravel;
 use super::timing::{RouteTiming, WindowMode};
 use super::weights::Weights;
 use crate::domain::{RouteInstance, ZoneId};
-use crate::rng::derive_seed;
+use crate::rng::{derive_seed, stream};
 use crate::tsp::{Schedule, TspSolver};
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::AtomicBool;
@@ -226,7 +226,7 @@ impl<'a> Router<'a> {
         let (order, zone_tour, counts) = match &options.stops {
             StopMethod::TravelTime => {
                 let costs = travel_costs(&travel)?;
-                let seed = derive_seed(options.seed, 2);
+                let seed = derive_seed(options.seed, stream::ROUTE_STOPS);
                 let budget = &options.budget;
                 let order =
                     solve_timed_tour(self.solver, &costs, windows, budget, cancel, seed, None)?;
@@ -340,7 +340,7 @@ impl<'a> Router<'a> {
             Some(w) => features.costs_all(&w)?,
             None => features.distance_costs()?,
         };
-        let seed = derive_seed(options.seed, 1);
+        let seed = derive_seed(options.seed, stream::ROUTE_ZONES);
         Ok(solve_tour(
             self.solver,
             &costs,
@@ -405,7 +405,7 @@ impl Stage2<'_, '_> {
         let index = ZoneOrderIndex::new(&zone_tour, self.zones.node_zone(), self.zones.len());
         let costs = index.costs(self.stop_travel, self.weights)?;
         // Both directions use the same seed: the comparison is between tours, not seeds.
-        let seed = derive_seed(self.options.seed, 2);
+        let seed = derive_seed(self.options.seed, stream::ROUTE_STOPS);
         let budget = &self.options.budget;
         let (solver, cancel) = (self.router.solver, self.cancel);
         // From the zone order itself: at the routing budget, given the driven zone order,

@@ -22,7 +22,7 @@ use super::progress::{Phase, Progress, Totals};
 use super::validation::Chosen;
 use super::weights::Weights;
 use crate::domain::HistoricalRoute;
-use crate::rng::{derive_seed, station_seed};
+use crate::rng::{derive_seed, station_seed, stream};
 use crate::tsp::TspSolver;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -141,7 +141,13 @@ impl Trainer<'_> {
     ) -> Result<(Weights, Chosen), LearnError> {
         let o = self.options;
         let chosen = match &o.validation {
-            Some(v) => self.validate(code, station, routes, v, derive_seed(seed, 4))?,
+            Some(v) => self.validate(
+                code,
+                station,
+                routes,
+                v,
+                derive_seed(seed, stream::TRAIN_VALIDATION),
+            )?,
             None => Chosen::default(),
         };
         let setting1 = chosen.stage1.unwrap_or_else(|| o.stage1_default());
@@ -153,12 +159,23 @@ impl Trainer<'_> {
             .map(|route| self.zone_example(station, route, o.leave_one_out, &params))
             .collect();
         let refs: Vec<&ZoneExample> = examples.iter().collect();
-        let stage1 = self.stage1(code, Phase::Stage1, &refs, &setting1, derive_seed(seed, 1))?;
+        let stage1 = self.stage1(
+            code,
+            Phase::Stage1,
+            &refs,
+            &setting1,
+            derive_seed(seed, stream::TRAIN_STAGE1),
+        )?;
         let stage2 = if setting2.trains(o.stage2_epochs) {
             let phase = Phase::ZoneOrders;
-            let zone_tours =
-                self.predict_zone_orders(code, phase, &examples, stage1, derive_seed(seed, 2))?;
-            let seed = derive_seed(seed, 3);
+            let zone_tours = self.predict_zone_orders(
+                code,
+                phase,
+                &examples,
+                stage1,
+                derive_seed(seed, stream::TRAIN_ZONE_ORDERS),
+            )?;
+            let seed = derive_seed(seed, stream::TRAIN_STAGE2);
             self.stage2(code, Phase::Stage2, &examples, &zone_tours, &setting2, seed)?
         } else {
             setting2.start

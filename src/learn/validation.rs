@@ -17,7 +17,7 @@ use super::stage2::ZoneOrderIndex;
 use super::stop_travel::StopTravel;
 use super::zone_model::ZoneModelParams;
 use crate::domain::HistoricalRoute;
-use crate::rng::derive_seed;
+use crate::rng::{derive_seed, stream};
 use crate::score::{route_score, ZoneTimes};
 
 /// How many standard errors a stage-2 challenger must gain over the incumbent: a one-sided
@@ -158,7 +158,13 @@ impl Trainer<'_> {
                 }
             }
         };
-        let setting2 = self.choose_stage2(code, part, w1, validation, derive_seed(seed, 5))?;
+        let setting2 = self.choose_stage2(
+            code,
+            part,
+            w1,
+            validation,
+            derive_seed(seed, stream::VALIDATION_STAGE2),
+        )?;
         Ok(Chosen {
             stage1: Some(setting1),
             stage2: Some(setting2),

@@ -96,7 +96,10 @@ impl TspSolver for WindowSearch<'_> {
         let mut run = Run {
             config: &self.config,
             budget: &phase2,
-            rng: crate::rng::seeded(crate::rng::derive_seed(request.seed, 7)),
+            rng: crate::rng::seeded(crate::rng::derive_seed(
+                request.seed,
+                crate::rng::stream::WINDOWS_SEARCH,
+            )),
             iterations: 0,
         };
         let stopped_by_budget = run.search(&mut state);
