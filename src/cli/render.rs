@@ -82,7 +82,9 @@ pub fn run(args: RenderArgs) -> Result<(), Box<dyn Error>> {
         "{} ({}, {}, {} stops)",
         instance.route_id(),
         instance.station().code(),
-        instance.date.as_deref().unwrap_or("no date"),
+        instance
+            .date()
+            .map_or_else(|| "no date".to_owned(), |d| d.to_string()),
         instance.stops().len()
     );
     std::fs::write(&args.out, route_svg(&instance, &heading, &panels))

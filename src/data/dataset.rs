@@ -15,6 +15,7 @@ use super::challenge::{
 use super::error::DataError;
 use super::input::{find_file, open_path};
 use super::travel::{RouteTravelTimes, TravelTimesReader};
+use crate::domain::time::{parse_time_of_day, Date};
 use crate::domain::{
     DomainError, HistoricalRoute, Quality, RouteInstance, Station, Stop, TravelMatrix,
 };
@@ -393,8 +394,13 @@ fn build_instance(
             stop: String::new(),
             message: e.to_string(),
         })?;
-    instance.date = record.date.clone();
-    instance.departure_time = record.departure_time.clone();
+    // A date or time the calendar does not have is as good as none (an upload refuses it).
+    let date = record.date.as_deref().and_then(|d| Date::parse(d).ok());
+    let time = record
+        .departure_time
+        .as_deref()
+        .and_then(|t| parse_time_of_day(t).ok());
+    instance.set_schedule(date, time);
     Ok(instance)
 }
 

@@ -261,8 +261,7 @@ impl SynthRoute {
             .collect::<Result<Vec<_>, _>>()?;
         let matrix = TravelMatrix::from_flat(self.nodes.len(), self.travel.clone())?;
         let mut instance = RouteInstance::new(self.route_id.clone(), station, stops, Some(matrix))?;
-        instance.date = Some(self.date());
-        instance.departure_time = Some(self.departure_time());
+        instance.set_departure(self.day * 86_400 + i64::from(self.departure_s));
         HistoricalRoute::new(instance, self.driven.clone(), Some(self.label))
     }
 }

@@ -15,4 +15,5 @@ pub use geo::{haversine_m, LatLng};
 pub use matrix::TravelMatrix;
 pub use route::{check_order, HistoricalRoute, Quality, RouteInstance};
 pub use stop::{Station, Stop, TimeWindow, ZoneId};
+pub use time::Date;
 pub use zone::{assign_zones, station_zone, zone_ancestors, zone_sequence, ZoneAssignment};

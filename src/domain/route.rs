@@ -3,6 +3,7 @@
 use super::error::DomainError;
 use super::matrix::TravelMatrix;
 use super::stop::{Station, Stop};
+use super::time::{format_time_of_day, Date};
 use serde::{Deserialize, Serialize};
 use std::collections::HashSet;
 
@@ -53,10 +54,11 @@ pub struct RouteInstance {
     /// Node 0 is the station itself (its zone is always `None`), then the stops.
     nodes: Vec<Stop>,
     travel: Option<TravelMatrix>,
-    /// `YYYY-MM-DD`, when known.
-    pub date: Option<String>,
-    /// `hh:mm:ss` UTC, when known.
-    pub departure_time: Option<String>,
+    /// The day of the route, when known.
+    date: Option<Date>,
+    /// The departure from the station, Unix seconds (UTC), when known: always on `date`'s
+    /// day (a time of day without a date names no moment).
+    departure: Option<i64>,
 }
 
 /// The serialized shape of a [`RouteInstance`], unchecked: node 0 repeats the station.
@@ -66,8 +68,8 @@ struct RawRouteInstance {
     station: Station,
     nodes: Vec<Stop>,
     travel: Option<TravelMatrix>,
-    date: Option<String>,
-    departure_time: Option<String>,
+    date: Option<Date>,
+    departure: Option<i64>,
 }
 
 impl TryFrom<RawRouteInstance> for RouteInstance {
@@ -88,8 +90,10 @@ impl TryFrom<RawRouteInstance> for RouteInstance {
                 found: node0.id().to_owned(),
             });
         }
-        instance.date = raw.date;
-        instance.departure_time = raw.departure_time;
+        match raw.departure {
+            Some(unix) => instance.set_departure(unix),
+            None => instance.set_date(raw.date),
+        }
         Ok(instance)
     }
 }
@@ -131,15 +135,44 @@ impl RouteInstance {
             nodes,
             travel,
             date: None,
-            departure_time: None,
+            departure: None,
         })
     }
 
-    /// The departure from the station in Unix seconds: `date` and `departure_time` (UTC)
-    /// together, when both are known and valid.
+    /// The departure from the station in Unix seconds (UTC), when known.
     pub fn departure_unix(&self) -> Option<i64> {
-        let (date, time) = (self.date.as_deref()?, self.departure_time.as_deref()?);
-        crate::domain::time::parse_challenge_timestamp(&format!("{date} {time}")).ok()
+        self.departure
+    }
+
+    /// The day of the route, when known.
+    pub fn date(&self) -> Option<Date> {
+        self.date
+    }
+
+    /// The departure's time of day, `hh:mm:ss` UTC (the challenge's `departure_time_utc`).
+    pub fn departure_time_of_day(&self) -> Option<String> {
+        self.departure.map(format_time_of_day)
+    }
+
+    /// Departs at `unix` (UTC); the route's date becomes that day.
+    pub fn set_departure(&mut self, unix: i64) {
+        self.date = Some(Date::of_unix(unix));
+        self.departure = Some(unix);
+    }
+
+    /// The route's day without a known departure time.
+    pub fn set_date(&mut self, date: Option<Date>) {
+        self.date = date;
+        self.departure = None;
+    }
+
+    /// The challenge's pair of fields: a day, and a time of day in seconds after midnight
+    /// that gives the departure only together with the day.
+    pub fn set_schedule(&mut self, date: Option<Date>, time_of_day_s: Option<i64>) {
+        match (date, time_of_day_s) {
+            (Some(day), Some(seconds)) => self.set_departure(day.midnight_unix() + seconds),
+            _ => self.set_date(date),
+        }
     }
 
     /// The route's id (e.g. `RouteID_...`).
@@ -362,6 +395,27 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn a_departure_needs_its_day_and_gives_it() {
+        let day = "2018-07-27".parse::<super::Date>().unwrap();
+        let mut r = three_stop_instance();
+        assert_eq!((r.date(), r.departure_unix()), (None, None));
+        r.set_schedule(Some(day), Some(15 * 3600));
+        assert_eq!(r.date(), Some(day));
+        assert_eq!(r.departure_unix(), Some(day.midnight_unix() + 15 * 3600));
+        assert_eq!(r.departure_time_of_day().as_deref(), Some("15:00:00"));
+        // A time of day without its day names no moment.
+        r.set_schedule(None, Some(15 * 3600));
+        assert_eq!((r.date(), r.departure_unix()), (None, None));
+        r.set_schedule(Some(day), None);
+        assert_eq!((r.date(), r.departure_unix()), (Some(day), None));
+        r.set_departure(day.midnight_unix() - 1);
+        assert_eq!(
+            r.date().map(|d| d.to_string()).as_deref(),
+            Some("2018-07-26")
+        );
+    }
+
+    #[test]
     fn routes_round_trip_through_json_and_bad_ones_are_refused() {
         let mut instance = three_stop_instance();
         let rows = (0..4)
@@ -370,7 +424,7 @@ pub(crate) mod tests {
         instance
             .set_travel(TravelMatrix::from_rows(rows).unwrap())
             .unwrap();
-        instance.date = Some("2018-07-27".into());
+        instance.set_date(Some("2018-07-27".parse().unwrap()));
         let driven = HistoricalRoute::new(instance, vec![0, 2, 1, 3], Some(Quality::Low)).unwrap();
         let json = serde_json::to_value(&driven).unwrap();
         assert_eq!(

@@ -93,6 +93,73 @@ pub fn civil_from_days(days: i64) -> (i64, i64, i64) {
     (year, month, day)
 }
 
+/// A day of the calendar (UTC), e.g. the challenge's `date_YYYY_MM_DD`: kept as days since
+/// 1970-01-01, so it orders as time does and cannot name a day that does not exist. It reads
+/// and writes as `YYYY-MM-DD`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Date {
+    days: i64,
+}
+
+impl Date {
+    /// `YYYY-MM-DD` ([`parse_date`]'s rules).
+    pub fn parse(text: &str) -> Result<Date, TimeError> {
+        parse_date(text).map(Date::of_unix)
+    }
+
+    /// The day a Unix time falls on (UTC).
+    pub fn of_unix(unix: i64) -> Date {
+        Date {
+            days: unix.div_euclid(86_400),
+        }
+    }
+
+    /// The Unix time of its midnight (UTC).
+    pub fn midnight_unix(self) -> i64 {
+        self.days * 86_400
+    }
+}
+
+impl std::fmt::Display for Date {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (y, m, d) = civil_from_days(self.days);
+        write!(f, "{y:04}-{m:02}-{d:02}")
+    }
+}
+
+impl std::str::FromStr for Date {
+    type Err = TimeError;
+
+    fn from_str(text: &str) -> Result<Date, TimeError> {
+        Date::parse(text)
+    }
+}
+
+impl serde::Serialize for Date {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_str(self)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Date {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Date, D::Error> {
+        let text = String::deserialize(deserializer)?;
+        Date::parse(&text).map_err(serde::de::Error::custom)
+    }
+}
+
+/// `hh:mm:ss`, a time of day -> seconds after midnight (the challenge's
+/// `departure_time_utc`; the time part of [`parse_challenge_timestamp`]).
+pub fn parse_time_of_day(text: &str) -> Result<i64, TimeError> {
+    parse_challenge_timestamp(&format!("1970-01-01 {text}"))
+}
+
+/// Seconds after midnight -> `hh:mm:ss`.
+pub fn format_time_of_day(seconds: i64) -> String {
+    let secs = seconds.rem_euclid(86_400);
+    format!("{:02}:{:02}:{:02}", secs / 3600, secs / 60 % 60, secs % 60)
+}
+
 /// Unix seconds -> `YYYY-MM-DD` and `hh:mm:ss` (UTC), the challenge's date and time fields.
 pub fn date_and_time_of_day(unix: i64) -> (String, String) {
     let (days, secs) = (unix.div_euclid(86_400), unix.rem_euclid(86_400));
@@ -217,6 +284,31 @@ fn parse_offset(text: &str) -> Option<i64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_date_reads_writes_and_orders_as_the_calendar() {
+        let date = Date::parse("2018-07-27").unwrap();
+        assert_eq!(date.to_string(), "2018-07-27");
+        assert_eq!(date.midnight_unix(), parse_date("2018-07-27").unwrap());
+        assert_eq!(Date::of_unix(date.midnight_unix() + 86_399), date);
+        assert!(Date::parse("2018-07-26").unwrap() < date);
+        assert!(date < Date::parse("2019-01-01").unwrap());
+        assert_eq!(Date::parse("1969-12-31").unwrap().to_string(), "1969-12-31");
+        assert!(Date::parse("2018-02-30").is_err());
+        assert!(Date::parse("day00001").is_err());
+        let json = serde_json::to_string(&date).unwrap();
+        assert_eq!(json, "\"2018-07-27\"");
+        assert_eq!(serde_json::from_str::<Date>(&json).unwrap(), date);
+        assert!(serde_json::from_str::<Date>("\"2019-02-29\"").is_err());
+    }
+
+    #[test]
+    fn a_time_of_day_reads_and_writes_as_hh_mm_ss() {
+        assert_eq!(parse_time_of_day("15:42:12"), Ok(15 * 3600 + 42 * 60 + 12));
+        assert_eq!(format_time_of_day(15 * 3600 + 42 * 60 + 12), "15:42:12");
+        assert!(parse_time_of_day("24:00:01").is_err());
+        assert!(parse_time_of_day("15:42").is_err());
+    }
 
     #[test]
     fn bare_dates_are_days_of_the_calendar() {

@@ -200,7 +200,7 @@ impl TrainingSummary {
                 .or_insert(0) += 1;
             let label = route.label().map_or("none", |q| q.as_str());
             *summary.labels.entry(label.to_owned()).or_insert(0) += 1;
-            let date = route.instance().date.clone();
+            let date = route.instance().date().map(|d| d.to_string());
             summary.widen(date.clone(), date);
         }
         summary
@@ -430,6 +430,7 @@ impl Model {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::domain::Date;
     use crate::learn::testutil::{history, renamed, route};
 
     #[test]
@@ -458,7 +459,8 @@ mod tests {
             .map(|k| {
                 let r = route(1);
                 let mut instance = renamed(r.instance(), &format!("r{k:04}"), None);
-                instance.date = Some(format!("day{:05}", MAX_REFERENCES + extra - k));
+                let day = i64::try_from(MAX_REFERENCES + extra - k).unwrap();
+                instance.set_date(Some(Date::of_unix(day * 86_400)));
                 r.with_instance(instance).unwrap()
             })
             .collect();

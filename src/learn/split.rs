@@ -7,7 +7,7 @@
 //! RNG (stratified, like the paper's random split). Every training route feeds the counts;
 //! which test routes are scored (those with travel times) is the scorer's business.
 
-use crate::domain::{HistoricalRoute, Quality};
+use crate::domain::{Date, HistoricalRoute, Quality};
 use crate::rng::{derive_seed, seeded, station_seed};
 use rand::seq::SliceRandom;
 use std::collections::BTreeMap;
@@ -104,9 +104,9 @@ pub struct Split {
 }
 
 /// The order routes are split in: (date, departure time, route id); missing first.
-pub fn chronological_key(route: &HistoricalRoute) -> (Option<&str>, Option<&str>, &str) {
+pub fn chronological_key(route: &HistoricalRoute) -> (Option<Date>, Option<i64>, &str) {
     let i = route.instance();
-    (i.date.as_deref(), i.departure_time.as_deref(), i.route_id())
+    (i.date(), i.departure_unix(), i.route_id())
 }
 
 /// A station's routes cut in time: the chronologically last `fraction` (by
@@ -245,8 +245,7 @@ mod tests {
         let mut all = routes();
         // Same date for two routes: the departure time, then the id break the tie.
         let mut instance = all[1].instance().clone();
-        instance.date = all[0].instance().date.clone();
-        instance.departure_time = Some("00:00:00".into());
+        instance.set_schedule(all[0].instance().date(), Some(0));
         all[1] = all[1].clone().with_instance(instance).unwrap();
         all.reverse();
         let split = split_routes(

@@ -1,6 +1,6 @@
 //! Test fixtures: an exact brute-force TSP solver for tiny instances and a small history.
 
-use crate::domain::{HistoricalRoute, Quality, RouteInstance, Station, Stop};
+use crate::domain::{Date, HistoricalRoute, Quality, RouteInstance, Station, Stop};
 use crate::tsp::{CostMatrix, Solution, SolveRequest, SolveStats, TspError, TspSolver};
 
 /// Tries every tour from node 0 (n <= 9); ties go to the lexicographically first tour.
@@ -79,7 +79,7 @@ pub(crate) fn route(day: usize) -> HistoricalRoute {
         }
     }
     let mut instance = RouteInstance::new(format!("R{day}"), station, stops, None).unwrap();
-    instance.date = Some(format!("2018-07-0{}", day + 1));
+    instance.set_date(Some(Date::parse(&format!("2018-07-0{}", day + 1)).unwrap()));
     let mut driven = vec![0];
     for &z in &DRIVEN_ZONES {
         driven.extend([1 + 2 * z, 2 + 2 * z]);
@@ -102,8 +102,10 @@ pub(crate) fn renamed(
     let station = station.unwrap_or_else(|| instance.station().clone());
     let stops = instance.stops().to_vec();
     let mut out = RouteInstance::new(route_id, station, stops, instance.travel().cloned()).unwrap();
-    out.date = instance.date.clone();
-    out.departure_time = instance.departure_time.clone();
+    match instance.departure_unix() {
+        Some(unix) => out.set_departure(unix),
+        None => out.set_date(instance.date()),
+    }
     out
 }
 

@@ -69,12 +69,12 @@ impl RouteTiming {
 mod tests {
     use super::*;
     use crate::domain::route::tests::three_stop_instance;
+    use crate::domain::Date;
 
     #[test]
     fn windows_are_placed_relative_to_the_departure() {
         let mut r = three_stop_instance();
-        r.date = Some("2018-07-27".into());
-        r.departure_time = Some("15:00:00".into());
+        r.set_schedule(Date::parse("2018-07-27").ok(), Some(15 * 3600));
         let t0 = r.departure_unix().unwrap();
         let mut stops: Vec<_> = r.stops().to_vec();
         stops[0] = stops[0]
@@ -84,8 +84,7 @@ mod tests {
         stops[1] = stops[1].clone().with_service_time(30.0).unwrap();
         let mut with =
             RouteInstance::new(r.route_id().to_owned(), r.station().clone(), stops, None).unwrap();
-        with.date = r.date.clone();
-        with.departure_time = r.departure_time.clone();
+        with.set_departure(t0);
         let travel = TravelTimes::new(&with, 10.0);
         let timing = RouteTiming::new(&with, &travel).unwrap();
         assert!(timing.has_windows && !timing.windows_without_departure);
@@ -97,7 +96,7 @@ mod tests {
         assert!(timing.for_solver(WindowMode::Soft).is_some());
         assert!(timing.for_solver(WindowMode::Ignore).is_none());
         // Without a departure the windows mean nothing to the solver.
-        with.departure_time = None;
+        with.set_date(with.date());
         let timing = RouteTiming::new(&with, &travel).unwrap();
         assert!(!timing.has_windows && timing.windows_without_departure);
         assert!(timing.for_solver(WindowMode::Soft).is_none());
@@ -154,8 +153,10 @@ mod schedule_properties {
             .collect();
         let matrix = TravelMatrix::from_rows_for(n + 1, rows).unwrap();
         let mut r = RouteInstance::new("R", station, stops, Some(matrix)).unwrap();
-        r.date = Some("2018-07-27".into());
-        r.departure_time = Some("15:00:00".into());
+        r.set_schedule(
+            crate::domain::Date::parse("2018-07-27").ok(),
+            Some(15 * 3600),
+        );
         r
     }
 

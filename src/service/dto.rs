@@ -6,7 +6,7 @@ use super::engine::{Method, RouteSettings, Transitions};
 use super::error::ApiError;
 use super::extract::{named, whole_numbers, whole_u64};
 use crate::domain::error::Place;
-use crate::domain::time::{date_and_time_of_day, format_rfc3339, parse_rfc3339};
+use crate::domain::time::{format_rfc3339, parse_rfc3339};
 use crate::domain::{DomainError, RouteInstance, Station, Stop, TravelMatrix};
 use crate::learn::reference::ReferenceWeighting;
 use crate::learn::{Backoff, WindowMode};
@@ -149,11 +149,8 @@ impl TryFrom<RouteRequest> for RouteInstance {
         }
         let route_id = request.route_id.clone().unwrap_or_else(|| "request".into());
         let mut instance = RouteInstance::new(route_id, station, stops, travel).map_err(refused)?;
-        // The domain keeps the departure as the challenge does: a UTC date and time of day.
         if let Some(unix) = departure {
-            let (date, time) = date_and_time_of_day(unix);
-            instance.date = Some(date);
-            instance.departure_time = Some(time);
+            instance.set_departure(unix);
         }
         Ok(instance)
     }
@@ -748,8 +745,10 @@ mod tests {
         assert_eq!(valid.options.method, Method::Markov);
         assert_eq!(valid.options.seed, 7);
         // The departure is kept as the challenge keeps it: a UTC date and time of day.
-        assert_eq!(valid.instance.date.as_deref(), Some("2018-07-27"));
-        assert_eq!(valid.instance.departure_time.as_deref(), Some("12:30:00"));
+        let date = valid.instance.date().map(|d| d.to_string());
+        let time = valid.instance.departure_time_of_day();
+        assert_eq!(date.as_deref(), Some("2018-07-27"));
+        assert_eq!(time.as_deref(), Some("12:30:00"));
         assert_eq!(valid.options.time_windows, crate::learn::WindowMode::Soft);
         assert_eq!(
             valid.options.iterations,

@@ -76,8 +76,10 @@ fn joins_good_routes_and_reports_the_rest() {
     );
     assert_eq!(r1.driven(), &[0, 1, 2]);
     assert_eq!(r1.label(), Some(Quality::High));
-    assert_eq!(r1.instance().date.as_deref(), Some("2018-07-27"));
-    assert_eq!(r1.instance().departure_time.as_deref(), Some("15:42:12"));
+    let date = r1.instance().date().map(|d| d.to_string());
+    let time = r1.instance().departure_time_of_day();
+    assert_eq!(date.as_deref(), Some("2018-07-27"));
+    assert_eq!(time.as_deref(), Some("15:42:12"));
     let m = r1.instance().travel().expect("R1 has a matrix");
     // the file's rows are BB, NA, ST: reordered to ST, BB, NA
     assert_eq!(

@@ -327,7 +327,7 @@ fn routes_convert_to_valid_domain_routes() {
     assert_eq!(first.instance().len(), source.nodes.len());
     assert_eq!(first.driven(), source.driven.as_slice());
     assert_eq!(
-        first.instance().date.as_deref(),
+        first.instance().date().map(|d| d.to_string()).as_deref(),
         Some(source.date().as_str())
     );
     assert!(first.instance().travel().unwrap().mean_off_diagonal() > 0.0);
@@ -381,10 +381,10 @@ fn a_written_set_loads_back_through_the_challenge_readers_without_issues() {
         assert_eq!(got.instance().travel(), mine.instance().travel());
         assert_eq!(got.driven(), mine.driven());
         assert_eq!(got.label(), mine.label());
-        assert_eq!(got.instance().date, mine.instance().date);
+        assert_eq!(got.instance().date(), mine.instance().date());
         assert_eq!(
-            got.instance().departure_time,
-            mine.instance().departure_time
+            got.instance().departure_unix(),
+            mine.instance().departure_unix()
         );
         for ((a, b), node) in got
             .instance()

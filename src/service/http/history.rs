@@ -1,6 +1,6 @@
 //! `POST /history` (driven routes, in the challenge's own file shapes) and its statistics.
 
-use crate::domain::time::{parse_challenge_timestamp, parse_date, TimeError};
+use crate::domain::time::{parse_date, parse_time_of_day, TimeError};
 use crate::service::dto::{
     HistoryRequest, HistoryResponse, HistoryStatsResponse, RawRoutes, Rejected,
 };
@@ -308,7 +308,7 @@ fn check_date(date: &str) -> Result<(), String> {
 
 /// `hh:mm:ss`, a time of day: the time part of the core's challenge timestamp.
 fn check_departure_time(time: &str) -> Result<(), String> {
-    match parse_challenge_timestamp(&format!("1970-01-01 {time}")) {
+    match parse_time_of_day(time) {
         Ok(_) => Ok(()),
         Err(TimeError::NoSuchTime { .. }) => Err(format!(
             "route_data.departure_time_utc `{time}` is not a time of day"

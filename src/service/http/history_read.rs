@@ -1,7 +1,7 @@
 //! `GET /history` (a page of stored routes) and `GET /history/{route_id}` (one route, as a
 //! `POST /route` request with its driven order): what the web page picks routes from.
 
-use crate::domain::time::parse_date;
+use crate::domain::time::{format_rfc3339, parse_date};
 use crate::domain::{HistoricalRoute, Stop};
 use crate::service::error::ApiError;
 use crate::service::state::AppState;
@@ -134,7 +134,7 @@ fn route_view(record: &HistoryRecord) -> Result<Value, ApiError> {
         "route_id": record.route_id,
         "station_code": record.station_code,
         "date": record.date,
-        "departure_time": route.instance().departure_time,
+        "departure_time": route.instance().departure_time_of_day(),
         "label": record.label,
         "stop_count": record.stop_count,
         "has_travel_times": record.has_travel_times,
@@ -148,10 +148,7 @@ fn route_request(route: &HistoricalRoute) -> Value {
     let station = &instance.station();
     // The departure as POST /route takes it (RFC 3339, UTC), which it needs to place time
     // windows; a route stored without a date and time keeps its stops, not their windows.
-    let departure = match (&instance.date, &instance.departure_time) {
-        (Some(date), Some(time)) => Some(format!("{date}T{time}Z")),
-        _ => None,
-    };
+    let departure = instance.departure_unix().map(format_rfc3339);
     let with_windows = departure.is_some();
     let mut request = json!({
         "route_id": instance.route_id(),

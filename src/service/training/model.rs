@@ -243,10 +243,10 @@ mod tests {
         assert_eq!(ids(&train_all, "DSY2"), ids(&train_one, "DSY2"));
         assert_eq!((train_one.len(), held_one.len()), (8, 2));
         // The held-out routes are the station's latest.
-        let latest = held_one.iter().map(|r| r.instance().date.clone()).min();
+        let latest = held_one.iter().map(|r| r.instance().date()).min();
         assert!(train_one
             .iter()
-            .all(|r| r.instance().date <= latest.clone().flatten()));
+            .all(|r| r.instance().date() <= latest.flatten()));
         // A station's only route trains: it is never dropped for the holdout.
         let (train, held) = holdout_split(routes[..1].to_vec(), 0.5);
         assert_eq!((train.len(), held.len()), (1, 0));
