@@ -9,9 +9,10 @@
 //! the planned call counts, and assembling the station models into one model
 //! (`crate::learn`).
 
-use crate::domain::{HistoricalRoute, RouteInstance, TravelMatrix, ZoneId};
+use crate::domain::{HistoricalRoute, RouteInstance, ZoneId};
 use crate::learn::{
-    self, ModelParams, Router, StationResult, StopMethod, TrainOptions, WindowMode, ZoneMethod,
+    self, HeldOutRoute, ModelParams, Router, StationResult, StopMethod, TrainOptions, WindowMode,
+    ZoneMethod,
 };
 use crate::tsp::{DefaultSolver, Schedule, Solution, SolveRequest, TspError, TspSolver};
 use serde::{Deserialize, Serialize};
@@ -329,22 +330,16 @@ impl RouteEngine for LearnEngine {
     ) -> Result<f64, EngineError> {
         let router = Router::new(model, &self.solver);
         let options = learn::RouteOptions::default();
-        let scored: Vec<(&HistoricalRoute, &TravelMatrix)> = routes
-            .iter()
-            .filter_map(|&route| Some((route, route.instance().travel()?)))
-            .collect();
-        let total = scored.len() as u64;
+        // The CLI's scorer: a route without a travel matrix cannot be scored.
+        let held: Vec<HeldOutRoute> = routes.iter().filter_map(|r| HeldOutRoute::new(r)).collect();
+        let total = held.len() as u64;
         progress(0, total);
         let mut scores = Vec::new();
-        for (route, matrix) in scored {
+        for route in &held {
             let plan = router
-                .route(route.instance(), &options, None)
+                .route(route.route.instance(), &options, None)
                 .map_err(|e| EngineError::Failed(e.to_string()))?;
-            scores.push(crate::score::route_score(
-                route.driven(),
-                &plan.order,
-                matrix,
-            ));
+            scores.push(route.stop_score(&plan.order));
             progress(scores.len() as u64, total);
         }
         if scores.is_empty() {
