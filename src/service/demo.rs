@@ -145,7 +145,7 @@ pub async fn prepare(
     })
     .await
     .map_err(|e| DemoError::Failed(format!("training task: {e}")))?
-    .map_err(|e| DemoError::Failed(format!("training: {e}")))?;
+    .map_err(|e| DemoError::Failed(format!("training: {}", e.message())))?;
     let model = NewModel {
         format_version: i64::from(trained.model.format_version),
         job_id: None,

@@ -20,6 +20,7 @@
 //! notification of new tasks (PostgreSQL) wakes them at once.
 
 mod context;
+pub mod error;
 mod lease;
 pub mod model;
 pub mod plan;
@@ -31,4 +32,5 @@ pub mod task;
 pub mod task_progress;
 
 pub use context::LiveSnapshot;
+pub use error::JobError;
 pub use runner::{JobRunner, Waker, Workers, MAX_ATTEMPTS};

@@ -3,6 +3,7 @@
 //! the engine (the library's one-station training), the model assembled by the library and
 //! serialised once. The same path `routelore train` takes, so both give the same stations.
 
+use super::error::JobError;
 use super::spec::TrainJobSpec;
 use crate::domain::HistoricalRoute;
 use crate::learn::{
@@ -10,7 +11,7 @@ use crate::learn::{
     StationProgress, StationResult, TrainOptions,
 };
 use crate::service::engine::{
-    historical_routes, training_phase, EngineError, Model, PhaseProgress, RouteEngine,
+    historical_routes, training_phase, Model, PhaseProgress, RouteEngine,
 };
 use crate::service::store::HistoryRecord;
 use serde_json::{json, Value};
@@ -55,18 +56,17 @@ pub fn train_from_history(
     history: &[HistoryRecord],
     progress: &dyn Fn(PhaseProgress),
     cancel: &Arc<AtomicBool>,
-) -> Result<TrainedModel, EngineError> {
+) -> Result<TrainedModel, JobError> {
     progress(PhaseProgress::uncounted("reading routes"));
     let (routes, rejected) = historical_routes(history)?;
     if routes.is_empty() {
-        return Err(EngineError::BadInput(format!(
-            "none of the {} stored routes could be read",
-            history.len()
-        )));
+        return Err(JobError::NoReadableRoutes {
+            stored: history.len(),
+        });
     }
     let (training, holdout) = holdout_split(routes, spec.holdout_fraction);
     if training.is_empty() {
-        return Err(EngineError::BadInput("no stored route has stops".into()));
+        return Err(JobError::NoStops);
     }
     let options = &spec.options;
     // Counting zones and preparing the first station come before the first report.
@@ -99,16 +99,10 @@ pub fn train_from_history(
 
 /// A model's artifact, serialised once, and the metadata the store keeps beside it
 /// (training summary, weights per station, the options).
-pub fn describe_model(
-    model: &Model,
-    options: &TrainOptions,
-) -> Result<(String, Value), EngineError> {
+pub fn describe_model(model: &Model, options: &TrainOptions) -> Result<(String, Value), JobError> {
     let mut artifact = Vec::new();
-    model
-        .to_writer(&mut artifact)
-        .map_err(|e| EngineError::Failed(e.to_string()))?;
-    let artifact_json =
-        String::from_utf8(artifact).map_err(|e| EngineError::Failed(e.to_string()))?;
+    model.to_writer(&mut artifact).map_err(JobError::Artifact)?;
+    let artifact_json = String::from_utf8(artifact).map_err(JobError::ArtifactText)?;
     let weights: serde_json::Map<String, Value> = model
         .stations
         .iter()
@@ -136,20 +130,16 @@ pub struct Planned {
 }
 
 /// The stations a job trains: its history read and split as [`train_from_history`] does.
-pub fn plan_stations(
-    spec: &TrainJobSpec,
-    history: &[HistoryRecord],
-) -> Result<Planned, EngineError> {
+pub fn plan_stations(spec: &TrainJobSpec, history: &[HistoryRecord]) -> Result<Planned, JobError> {
     let (routes, rejected) = historical_routes(history)?;
     if routes.is_empty() {
-        return Err(EngineError::BadInput(format!(
-            "none of the {} stored routes could be read",
-            history.len()
-        )));
+        return Err(JobError::NoReadableRoutes {
+            stored: history.len(),
+        });
     }
     let (training, _) = holdout_split(routes, spec.holdout_fraction);
     if training.is_empty() {
-        return Err(EngineError::BadInput("no stored route has stops".into()));
+        return Err(JobError::NoStops);
     }
     let stations = routes_by_station(&training)
         .into_iter()
@@ -178,7 +168,7 @@ pub fn train_station_part(
     history: &[HistoryRecord],
     progress: &dyn Fn(PhaseProgress),
     cancel: &Arc<AtomicBool>,
-) -> Result<StationPart, EngineError> {
+) -> Result<StationPart, JobError> {
     let (routes, _) = historical_routes(history)?;
     let routes: Vec<HistoricalRoute> = routes
         .into_iter()
@@ -187,9 +177,9 @@ pub fn train_station_part(
     let (training, holdout) = holdout_split(routes, spec.holdout_fraction);
     let refs: Vec<&HistoricalRoute> = training.iter().collect();
     if refs.is_empty() {
-        return Err(EngineError::BadInput(format!(
-            "no stored route of station {code} to train on"
-        )));
+        return Err(JobError::NoStationRoutes {
+            station: code.to_owned(),
+        });
     }
     let report = |p: &StationProgress<'_>| {
         progress(PhaseProgress {

@@ -4,13 +4,14 @@
 //! ends the job as the single-thread jobs did: cancelled, back in the queue, or nothing.
 
 use super::context::{lock, Context, LiveWork};
+use super::error::JobError;
 use super::lease::{Lease, Throttle};
 use super::model::plan_stations;
 use super::progress::{Count, Meter, Report};
 use super::publish::JobPlan;
 use super::spec::TrainJobSpec;
 use crate::service::dto::ProgressDto;
-use crate::service::engine::{EngineError, PhaseProgress};
+use crate::service::engine::PhaseProgress;
 use crate::service::store::{JobClaim, JobEnd, JobStatus, NewTask, StoreError, INITIAL_PROGRESS};
 use crate::service::telemetry::{TRAINING_JOBS_FINISHED, TRAINING_JOBS_RUNNING};
 use std::sync::atomic::Ordering;
@@ -59,22 +60,20 @@ pub(super) fn run(context: &Context, claim: &JobClaim) -> Result<bool, StoreErro
 }
 
 /// Reads the job's history, and stores its plan and one task per station.
-fn plan(context: &Context, stored: &str, reporter: &Reporter<'_>) -> Result<Planned, String> {
+fn plan(context: &Context, stored: &str, reporter: &Reporter<'_>) -> Result<Planned, JobError> {
     let (store, rt) = (&context.store, &context.runtime);
     let stop = &reporter.live.stop;
     reporter.report(LOADING);
     let spec = TrainJobSpec::from_stored(stored)?;
-    let history = rt
-        .block_on(store.load_history(&spec.history_filter()))
-        .map_err(|err| err.to_string())?;
+    let history = rt.block_on(store.load_history(&spec.history_filter()))?;
     if history.is_empty() {
-        return Err("no stored history matches the requested stations and dates".into());
+        return Err(JobError::NoHistory);
     }
     if stop.load(Ordering::SeqCst) {
         return Ok(Planned::Stopped);
     }
     reporter.report(READING);
-    let planned = plan_stations(&spec, &history).map_err(|err: EngineError| err.to_string())?;
+    let planned = plan_stations(&spec, &history)?;
     if stop.load(Ordering::SeqCst) {
         return Ok(Planned::Stopped);
     }
@@ -95,10 +94,9 @@ fn plan(context: &Context, stored: &str, reporter: &Reporter<'_>) -> Result<Plan
         total: total as u64,
         eta_s: None,
     };
-    let plan_json = serde_json::to_string(&plan).map_err(|e| e.to_string())?;
-    let progress = serde_json::to_string(&progress).map_err(|e| e.to_string())?;
-    let stored = rt.block_on(store.plan_job(reporter.claim, &plan_json, &tasks, &progress));
-    if !stored.map_err(|e| e.to_string())? {
+    let plan_json = serde_json::to_string(&plan).map_err(JobError::serialise("plan"))?;
+    let progress = serde_json::to_string(&progress).map_err(JobError::serialise("progress"))?;
+    if !rt.block_on(store.plan_job(reporter.claim, &plan_json, &tasks, &progress))? {
         reporter
             .live
             .lose(&format!("job {}", reporter.claim.job_id));
@@ -154,13 +152,14 @@ fn stopped(context: &Context, reporter: &Reporter<'_>) -> Result<Option<JobStatu
 fn failed(
     context: &Context,
     reporter: &Reporter<'_>,
-    reason: String,
+    reason: JobError,
 ) -> Result<Option<JobStatus>, StoreError> {
-    let end = ended(JobStatus::Failed, Some(reason.clone()), reporter);
+    let message = reason.message();
+    let end = ended(JobStatus::Failed, Some(message.clone()), reporter);
     if !write_end(context, reporter, &end)? {
         return Ok(None);
     }
-    tracing::warn!(job_id = %reporter.claim.job_id, error = %reason, "training job failed");
+    tracing::warn!(job_id = %reporter.claim.job_id, error = %message, "training job failed");
     Ok(Some(JobStatus::Failed))
 }
 

@@ -2,6 +2,7 @@
 //! the holdout scores the tasks computed, activated by the job's policy. Runs inside the
 //! transaction that ends the job's last task ([`crate::service::store::Store::end_task`]).
 
+use super::error::JobError;
 use super::model::describe_model;
 use super::spec::{JobModelParams, TrainJobSpec};
 use super::task_progress::{job_progress, TaskView};
@@ -57,18 +58,18 @@ impl JobPlan {
         self.model.at_speed(self.speed_m_per_s)
     }
 
-    pub fn from_stored(text: Option<&str>) -> Result<JobPlan, String> {
-        let text = text.ok_or("the job has no plan")?;
+    pub fn from_stored(text: Option<&str>) -> Result<JobPlan, JobError> {
+        let text = text.ok_or(JobError::NoPlan)?;
         let value: serde_json::Value =
-            serde_json::from_str(text).map_err(|e| format!("stored plan is unreadable: {e}"))?;
+            serde_json::from_str(text).map_err(JobError::PlanUnreadable)?;
         let before_the_share = value.get("straight_line_share").is_none();
-        let mut plan: JobPlan =
-            serde_json::from_value(value).map_err(|e| format!("stored plan is unreadable: {e}"))?;
+        let mut plan: JobPlan = serde_json::from_value(value).map_err(JobError::PlanUnreadable)?;
         if !(OLDEST_PLAN_VERSION..=PLAN_VERSION).contains(&plan.format_version) {
-            return Err(format!(
-                "stored plan has format_version {}; this build reads {OLDEST_PLAN_VERSION} to {PLAN_VERSION}",
-                plan.format_version
-            ));
+            return Err(JobError::PlanVersion {
+                found: plan.format_version,
+                oldest: OLDEST_PLAN_VERSION,
+                newest: PLAN_VERSION,
+            });
         }
         if before_the_share {
             plan.model.straight_line_share = StraightLineShare::written_before_the_share();
@@ -124,18 +125,17 @@ pub fn publication(
     job: &JobRow,
     tasks: &[TaskRow],
     active: Option<ActiveArtifact<'_>>,
-) -> Result<(Publication, Model), String> {
+) -> Result<(Publication, Model), JobError> {
     let spec = TrainJobSpec::from_stored(&job.request)?;
     let plan = JobPlan::from_stored(job.plan.as_deref())?;
     let mut results = Vec::with_capacity(tasks.len());
     for task in tasks {
         let text = task.result.as_deref().unwrap_or("");
-        let result: TaskResult = serde_json::from_str(text).map_err(|e| {
-            format!(
-                "station {}: stored result is unreadable: {e}",
-                task.station_code
-            )
-        })?;
+        let result: TaskResult =
+            serde_json::from_str(text).map_err(|source| JobError::ResultUnreadable {
+                station: task.station_code.clone(),
+                source,
+            })?;
         results.push(result);
     }
     let new_score = combined(&results, |r| r.new_score);
@@ -150,18 +150,17 @@ pub fn publication(
     );
     let kept = match active.filter(|_| spec.keep_other_stations) {
         Some(active) => {
-            let old = Model::from_reader(active.artifact.as_bytes()).map_err(|e| {
-                format!(
-                    "the active model (version {}) is unreadable, so its other stations cannot \
-                     be kept ({e}); train with keep_other_stations false to replace it",
-                    active.version
-                )
+            let old = Model::from_reader(active.artifact.as_bytes()).map_err(|source| {
+                JobError::ActiveModelUnreadable {
+                    version: active.version,
+                    source,
+                }
             })?;
             model.keep_stations_of(&old)
         }
         None => Vec::new(),
     };
-    let (artifact, metadata) = describe_model(&model, &spec.options).map_err(|e| e.to_string())?;
+    let (artifact, metadata) = describe_model(&model, &spec.options)?;
     let metrics = serde_json::json!({
         "training_routes": training_routes,
         "holdout_routes": holdout_routes,
@@ -222,7 +221,7 @@ mod tests {
         );
         let v4 = r#"{"format_version":4,"speed_m_per_s":8.0,"routes_unreadable":0}"#;
         let err = JobPlan::from_stored(Some(v4)).unwrap_err();
-        assert!(err.contains("format_version 4"), "{err}");
+        assert!(err.to_string().contains("format_version 4"), "{err}");
         let bad = r#"{"format_version":2,"speed_m_per_s":8.0,"straight_line_share":2.0,"routes_unreadable":0}"#;
         assert!(JobPlan::from_stored(Some(bad)).is_err());
         assert!(JobPlan::from_stored(None).is_err());

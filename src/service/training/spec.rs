@@ -4,6 +4,7 @@
 //! The spec is what the job row stores (versioned); the job runner reads it back and hands
 //! the options to the core as they are, without checking them again.
 
+use super::error::JobError;
 use crate::domain::time::parse_date;
 use crate::learn::instance::DEFAULT_SPEED_MPS;
 use crate::learn::reference::ReferenceWeighting;
@@ -189,19 +190,20 @@ impl TrainJobSpec {
 
     /// Reads a stored spec: this version's, or the request body an older build stored
     /// (checked as `POST /train` checks it).
-    pub fn from_stored(text: &str) -> Result<TrainJobSpec, String> {
-        let value: Value =
-            serde_json::from_str(text).map_err(|e| format!("stored job is unreadable: {e}"))?;
+    pub fn from_stored(text: &str) -> Result<TrainJobSpec, JobError> {
+        let value: Value = serde_json::from_str(text).map_err(JobError::JobUnreadable)?;
         match value.get("format_version").and_then(Value::as_u64) {
-            Some(v) if v == u64::from(JOB_SPEC_VERSION) => serde_json::from_value(value)
-                .map_err(|e| format!("stored job spec is unreadable: {e}")),
-            Some(v) => Err(format!(
-                "stored job spec has format_version {v}; this build reads {JOB_SPEC_VERSION}"
-            )),
+            Some(v) if v == u64::from(JOB_SPEC_VERSION) => {
+                serde_json::from_value(value).map_err(JobError::SpecUnreadable)
+            }
+            Some(found) => Err(JobError::SpecVersion {
+                found,
+                reads: JOB_SPEC_VERSION,
+            }),
             None => {
-                let request: TrainRequest = serde_json::from_value(value)
-                    .map_err(|e| format!("stored request is unreadable: {e}"))?;
-                TrainJobSpec::try_from(request).map_err(|e| e.to_string())
+                let request: TrainRequest =
+                    serde_json::from_value(value).map_err(JobError::RequestUnreadable)?;
+                Ok(TrainJobSpec::try_from(request)?)
             }
         }
     }
@@ -434,6 +436,7 @@ mod tests {
         );
         assert!(TrainJobSpec::from_stored(r#"{"format_version":99}"#)
             .unwrap_err()
+            .to_string()
             .contains("format_version 99"));
         // The resolved request is itself a valid request for the same spec.
         let again = TrainJobSpec::try_from(s.to_request()).unwrap();

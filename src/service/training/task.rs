@@ -7,6 +7,7 @@
 //! stored results, and the task itself is claimed again once its lease runs out.
 
 use super::context::{lock, task_key, Context, LiveWork};
+use super::error::JobError;
 use super::lease::{Lease, Throttle};
 use super::model::{train_station_part, StationPart};
 use super::progress::{Count, Meter, Report};
@@ -62,7 +63,7 @@ fn end(
     claim: &TaskClaim,
     live: &LiveWork,
     reporter: &Reporter<'_>,
-    outcome: Result<Option<TaskResult>, String>,
+    outcome: Result<Option<TaskResult>, JobError>,
 ) -> Result<(), StoreError> {
     if live.is_lost() {
         return Ok(());
@@ -87,7 +88,7 @@ fn end(
         Err(reason) => TaskEnd {
             status: JobStatus::Failed,
             result: None,
-            error: Some(reason),
+            error: Some(reason.message()),
             progress: reporter.stopped(),
         },
     };
@@ -104,7 +105,9 @@ fn end_task(
 ) -> Result<(), StoreError> {
     let built: Mutex<Option<Model>> = Mutex::default();
     let publish = |job: &JobRow, tasks: &[TaskRow], active: Option<ActiveArtifact<'_>>| {
-        let (publication, model): (Publication, Model) = publication(job, tasks, active)?;
+        // The store keeps a failed publication's message: the error with its causes.
+        let (publication, model): (Publication, Model) =
+            publication(job, tasks, active).map_err(|err| err.message())?;
         *lock(&built) = Some(model);
         Ok(publication)
     };
@@ -143,7 +146,7 @@ fn train(
     job: &JobRow,
     claim: &TaskClaim,
     reporter: &Reporter<'_>,
-) -> Result<Option<TaskResult>, String> {
+) -> Result<Option<TaskResult>, JobError> {
     let (store, rt, code) = (&context.store, &context.runtime, claim.station.as_str());
     let stop = &reporter.live.stop;
     reporter.stage(TaskStage::Loading, LOADING);
@@ -151,9 +154,7 @@ fn train(
     let plan = JobPlan::from_stored(job.plan.as_deref())?;
     let mut filter = spec.history_filter();
     filter.stations = Some(vec![code.to_owned()]);
-    let history = rt
-        .block_on(store.load_history(&filter))
-        .map_err(|err| err.to_string())?;
+    let history = rt.block_on(store.load_history(&filter))?;
     let params = plan.params();
     let report = |p: PhaseProgress| reporter.training(p);
     let part = train_station_part(
@@ -168,7 +169,7 @@ fn train(
     if stop.load(Ordering::SeqCst) {
         return Ok(None);
     }
-    let part = part.map_err(|err| err.to_string())?;
+    let part = part?;
     let scores = holdout_scores(context, &part, &params, &spec, reporter)?;
     if stop.load(Ordering::SeqCst) {
         return Ok(None);
@@ -196,7 +197,7 @@ fn holdout_scores(
     params: &ModelParams,
     spec: &TrainJobSpec,
     reporter: &Reporter<'_>,
-) -> Result<(Option<f64>, Option<f64>), String> {
+) -> Result<(Option<f64>, Option<f64>), JobError> {
     if part.holdout.is_empty() {
         return Ok((None, None));
     }
@@ -212,7 +213,7 @@ fn holdout_scores(
     let new_score = match score(0, &new) {
         Err(EngineError::BadInput(_)) => None,
         Ok(score) => Some(score),
-        Err(e) => return Err(format!("scoring the new model: {e}")),
+        Err(e) => return Err(JobError::Scoring(e)),
     };
     let current_score = current
         .as_deref()
