@@ -130,7 +130,7 @@ pub async fn prepare(
         model: JobModelParams::default(),
     };
     // The parameters a job's plan would fix (one mapping from a job to its parameters).
-    let params = JobPlan::new(speed_m_per_s, &spec.model, 0).params();
+    let params = JobPlan::new(speed_m_per_s, 0).params(&spec);
     let engine = engine.clone();
     let trained = tokio::task::spawn_blocking(move || {
         let cancel = Arc::new(AtomicBool::new(false));

@@ -24,7 +24,9 @@ pub async fn create(
     // Checked once, here: the job stores the spec and runs it as it is.
     let spec = TrainJobSpec::try_from(request)?;
     let key = idempotency_key(&headers)?;
-    let canonical = spec.to_json();
+    let canonical = spec
+        .to_json()
+        .map_err(|err| ApiError::Internal(err.message()))?;
     let id = uuid::Uuid::new_v4().simple().to_string();
     let job = match state
         .store

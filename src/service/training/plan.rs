@@ -30,7 +30,7 @@ enum Planned {
 }
 
 /// Plans the claimed job; `Ok(true)` when its tasks are stored (idle threads may take them).
-pub(super) fn run(context: &Context, claim: &JobClaim) -> Result<bool, StoreError> {
+pub(super) fn run(context: &Context, claim: &JobClaim) -> Result<bool, JobError> {
     let (store, rt, id) = (&context.store, &context.runtime, claim.job_id.as_str());
     let Some(row) = rt.block_on(store.get_job(id))? else {
         return Ok(false);
@@ -77,7 +77,7 @@ fn plan(context: &Context, stored: &str, reporter: &Reporter<'_>) -> Result<Plan
     if stop.load(Ordering::SeqCst) {
         return Ok(Planned::Stopped);
     }
-    let plan = JobPlan::new(context.speed_m_per_s, &spec.model, planned.rejected);
+    let plan = JobPlan::new(context.speed_m_per_s, planned.rejected);
     let tasks: Vec<NewTask> = planned
         .stations
         .iter()
@@ -204,7 +204,14 @@ impl<'a> Reporter<'a> {
         if self.live.is_lost() {
             return;
         }
-        let json = serde_json::to_string(dto).unwrap_or_default();
+        let json = match serde_json::to_string(dto) {
+            Ok(json) => json,
+            Err(err) => {
+                // Nothing is written rather than an empty row: the next report tries again.
+                tracing::warn!(job_id = %self.claim.job_id, error = %err, "could not serialise progress");
+                return;
+            }
+        };
         let write = self.context.store.update_job_progress(self.claim, &json);
         match self.context.runtime.block_on(write) {
             Ok(true) => {}

@@ -14,16 +14,20 @@ use crate::service::time::now_ms;
 use serde::{Deserialize, Serialize};
 
 /// The stored plan's format. Version 2 fixes stage 2's straight-line share; version 3
-/// the rest of the job's model parameters (alpha, backoff, label weights, references). A
-/// build that reads older versions only would train its stations with its own defaults,
-/// so it must refuse these plans (its task fails, saying so) rather than mix two settings
-/// in one model.
-pub const PLAN_VERSION: u32 = 3;
+/// the rest of the job's model parameters (alpha, backoff, label weights, references);
+/// version 4 stores them once, in the spec, and the plan keeps only what planning decides
+/// (the speed, the unreadable count). A build that reads older versions only would train
+/// its stations with parameters of its own, so it must refuse these plans (its task
+/// fails, saying so) rather than mix two settings in one model.
+pub const PLAN_VERSION: u32 = 4;
 
 /// The oldest plan format this build still runs. A version-1 plan was made by a build
 /// whose stage 2 planned on driving times alone, and its remaining tasks keep that; plans
 /// before version 3 trained with the defaults of the other parameters.
 pub const OLDEST_PLAN_VERSION: u32 = 1;
+
+/// The first plan format without its own copy of the model parameters.
+const PARAMS_IN_THE_SPEC: u32 = 4;
 
 /// What planning fixed for all of a job's tasks, whichever replica runs them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -32,38 +36,42 @@ pub struct JobPlan {
     /// The model parameters' speed (m/s), the planning replica's `--speed-m-per-s`: every
     /// station trains with the same parameters.
     pub speed_m_per_s: f64,
-    /// The job's model parameters (`TrainJobSpec::model`), flattened. A version-2 plan
-    /// holds the share only and trains with the others' defaults; a version-1 plan holds
-    /// none and trains on driving times alone (share 0), as the builds that wrote it did.
-    #[serde(flatten)]
-    pub model: JobModelParams,
     /// Stored routes the readers could not read.
     pub routes_unreadable: usize,
+    /// A plan before version 4 kept its own copy of the job's model parameters, and its
+    /// remaining tasks keep training with it: a version-3 plan holds them all, a
+    /// version-2 plan the share only (the others their defaults), a version-1 plan none
+    /// (driving times alone: share 0), as the builds that wrote them did. Never written.
+    #[serde(skip)]
+    pub older_params: Option<JobModelParams>,
 }
 
 impl JobPlan {
-    /// A plan of this build's format: the job's model parameters at the planning
-    /// replica's speed.
-    pub fn new(speed_m_per_s: f64, model: &JobModelParams, routes_unreadable: usize) -> Self {
+    /// A plan of this build's format at the planning replica's speed.
+    pub fn new(speed_m_per_s: f64, routes_unreadable: usize) -> Self {
         JobPlan {
             format_version: PLAN_VERSION,
             speed_m_per_s,
-            model: *model,
             routes_unreadable,
+            older_params: None,
         }
     }
 
-    /// The model parameters every task of the job trains with.
-    pub fn params(&self) -> ModelParams {
-        self.model.at_speed(self.speed_m_per_s)
+    /// The model parameters every task of the job trains with: the spec's (an older
+    /// plan's own copy), at the plan's speed.
+    pub fn params(&self, spec: &TrainJobSpec) -> ModelParams {
+        self.older_params
+            .as_ref()
+            .unwrap_or(&spec.model)
+            .at_speed(self.speed_m_per_s)
     }
 
     pub fn from_stored(text: Option<&str>) -> Result<JobPlan, JobError> {
         let text = text.ok_or(JobError::NoPlan)?;
         let value: serde_json::Value =
             serde_json::from_str(text).map_err(JobError::PlanUnreadable)?;
-        let before_the_share = value.get("straight_line_share").is_none();
-        let mut plan: JobPlan = serde_json::from_value(value).map_err(JobError::PlanUnreadable)?;
+        let mut plan: JobPlan =
+            serde_json::from_value(value.clone()).map_err(JobError::PlanUnreadable)?;
         if !(OLDEST_PLAN_VERSION..=PLAN_VERSION).contains(&plan.format_version) {
             return Err(JobError::PlanVersion {
                 found: plan.format_version,
@@ -71,8 +79,15 @@ impl JobPlan {
                 newest: PLAN_VERSION,
             });
         }
-        if before_the_share {
-            plan.model.straight_line_share = StraightLineShare::written_before_the_share();
+        if plan.format_version < PARAMS_IN_THE_SPEC {
+            let before_the_share = value.get("straight_line_share").is_none();
+            // The copy was flattened into the plan; a missing field reads as its default.
+            let mut params: JobModelParams =
+                serde_json::from_value(value).map_err(JobError::PlanUnreadable)?;
+            if before_the_share {
+                params.straight_line_share = StraightLineShare::written_before_the_share();
+            }
+            plan.older_params = Some(params);
         }
         Ok(plan)
     }
@@ -145,7 +160,7 @@ pub fn publication(
     let holdout_routes: usize = results.iter().map(|r| r.holdout_routes).sum();
     let mut model = assemble_model(
         results.into_iter().map(|r| r.station),
-        plan.params(),
+        plan.params(&spec),
         &spec.options,
     );
     let kept = match active.filter(|_| spec.keep_other_stations) {
@@ -183,7 +198,7 @@ pub fn publication(
         },
         activate,
         metrics,
-        progress: serde_json::to_string(&progress).unwrap_or_default(),
+        progress: serde_json::to_string(&progress).map_err(JobError::serialise("progress"))?,
     };
     Ok((publication, model))
 }
@@ -194,6 +209,13 @@ mod tests {
     use crate::learn::reference::ReferenceWeighting;
     use crate::learn::Backoff;
 
+    /// A spec whose model parameters are not the defaults.
+    fn spec_with(model: JobModelParams) -> TrainJobSpec {
+        let mut spec = TrainJobSpec::from_stored("{}").unwrap();
+        spec.model = model;
+        spec
+    }
+
     #[test]
     fn a_plan_fixes_the_parameters_and_older_plans_keep_theirs() {
         let mut model = JobModelParams::default();
@@ -202,28 +224,60 @@ mod tests {
         model.zone_model.labels.low = 0.0;
         model.reference_routes = 3;
         model.reference_weighting = ReferenceWeighting::Share;
-        let plan = JobPlan::new(8.0, &model, 2);
-        assert_eq!(plan.params(), model.at_speed(8.0));
+        let spec = spec_with(model);
+        let plan = JobPlan::new(8.0, 2);
+        assert_eq!(plan.params(&spec), model.at_speed(8.0));
         let stored = serde_json::to_string(&plan).unwrap();
         assert_eq!(JobPlan::from_stored(Some(&stored)).unwrap(), plan);
+        // Older plans train with their own copy, whatever the spec says.
         let v1 = r#"{"format_version":1,"speed_m_per_s":8.0,"routes_unreadable":0}"#;
         let old = JobPlan::from_stored(Some(v1)).unwrap();
-        assert_eq!(old.params().straight_line_share, StraightLineShare::NONE);
-        assert_eq!(old.params().speed_mps, 8.0);
+        assert_eq!(
+            old.params(&spec).straight_line_share,
+            StraightLineShare::NONE
+        );
+        assert_eq!(old.params(&spec).speed_mps, 8.0);
         let v2 = r#"{"format_version":2,"speed_m_per_s":8.0,"straight_line_share":0.5,"routes_unreadable":0}"#;
         let old = JobPlan::from_stored(Some(v2)).unwrap();
         assert_eq!(
-            old.params(),
+            old.params(&spec),
             ModelParams {
                 speed_mps: 8.0,
                 ..ModelParams::default()
             }
         );
-        let v4 = r#"{"format_version":4,"speed_m_per_s":8.0,"routes_unreadable":0}"#;
-        let err = JobPlan::from_stored(Some(v4)).unwrap_err();
-        assert!(err.to_string().contains("format_version 4"), "{err}");
+        let v5 = r#"{"format_version":5,"speed_m_per_s":8.0,"routes_unreadable":0}"#;
+        let err = JobPlan::from_stored(Some(v5)).unwrap_err();
+        assert!(err.to_string().contains("format_version 5"), "{err}");
         let bad = r#"{"format_version":2,"speed_m_per_s":8.0,"straight_line_share":2.0,"routes_unreadable":0}"#;
         assert!(JobPlan::from_stored(Some(bad)).is_err());
         assert!(JobPlan::from_stored(None).is_err());
+    }
+
+    #[test]
+    fn stored_plans_of_versions_3_and_4_read_as_written() {
+        // Written as the builds of each version store them.
+        let v3 = r#"{"format_version":3,"speed_m_per_s":8.0,"straight_line_share":0.25,
+            "zone_model":{"alpha":2.5,"labels":{"high":1.0,"medium":1.0,"low":0.0,"unlabeled":1.0},
+            "backoff":"none"},"reference_routes":3,"reference_weighting":"share",
+            "routes_unreadable":2}"#;
+        let spec = spec_with(JobModelParams::default());
+        let old = JobPlan::from_stored(Some(v3)).unwrap();
+        let params = old.params(&spec);
+        assert_eq!(old.routes_unreadable, 2);
+        assert_eq!(params.straight_line_share.get(), 0.25);
+        assert_eq!(params.zone_model.alpha, 2.5);
+        assert_eq!(params.zone_model.backoff, Backoff::None);
+        assert_eq!(params.zone_model.labels.low, 0.0);
+        assert_eq!(params.reference_routes, 3);
+        assert_eq!(params.reference_weighting, ReferenceWeighting::Share);
+        let v4 = r#"{"format_version":4,"speed_m_per_s":7.5,"routes_unreadable":1}"#;
+        let plan = JobPlan::from_stored(Some(v4)).unwrap();
+        assert_eq!(plan, JobPlan::new(7.5, 1));
+        assert_eq!(
+            serde_json::to_value(&plan).unwrap(),
+            serde_json::from_str::<serde_json::Value>(v4).unwrap()
+        );
+        assert_eq!(plan.params(&spec), spec.model.at_speed(7.5));
     }
 }

@@ -217,7 +217,7 @@ fn work(context: &Context, wakes: &Mutex<Receiver<()>>, waker: &Waker) {
                 Work::Task(claim) => super::task::run(context, claim),
             };
             if let Err(err) = done {
-                tracing::error!(error = %err, "training job bookkeeping failed");
+                tracing::error!(error = %err.message(), "training job bookkeeping failed");
             }
         }
     }

@@ -184,8 +184,8 @@ impl TryFrom<TrainRequest> for TrainJobSpec {
 
 impl TrainJobSpec {
     /// The stored form.
-    pub fn to_json(&self) -> String {
-        serde_json::to_string(self).unwrap_or_default()
+    pub fn to_json(&self) -> Result<String, JobError> {
+        serde_json::to_string(self).map_err(JobError::serialise("job spec"))
     }
 
     /// Reads a stored spec: this version's, or the request body an older build stored
@@ -393,10 +393,10 @@ mod tests {
         assert_eq!(s.model.reference_routes, 3);
         assert_eq!(s.model.reference_weighting, ReferenceWeighting::Share);
         assert_eq!(s.model.straight_line_share.get(), 0.25);
-        assert_eq!(TrainJobSpec::from_stored(&s.to_json()).unwrap(), s);
+        assert_eq!(TrainJobSpec::from_stored(&s.to_json().unwrap()).unwrap(), s);
         assert_eq!(TrainJobSpec::try_from(s.to_request()).unwrap(), s);
         // A version-1 spec stored before these parameters trains with the defaults.
-        let mut stored: Value = serde_json::from_str(&s.to_json()).unwrap();
+        let mut stored: Value = serde_json::from_str(&s.to_json().unwrap()).unwrap();
         for key in [
             "zone_model",
             "reference_routes",
@@ -419,12 +419,12 @@ mod tests {
         assert_eq!((s.options.seed, s.options.stage1_epochs), (7, 2));
         let s = spec(br#"{"params":{"seed":3}}"#).unwrap();
         assert_eq!(s.options.seed, 3);
-        assert_eq!(TrainJobSpec::from_stored(&s.to_json()).unwrap(), s);
+        assert_eq!(TrainJobSpec::from_stored(&s.to_json().unwrap()).unwrap(), s);
         // What an older build stored: the request body itself.
         let old = TrainJobSpec::from_stored(r#"{"seed":5,"activate":"always"}"#).unwrap();
         assert_eq!((old.options.seed, old.activate), (5, Activation::Always));
         // A version-1 spec stored before `keep_other_stations` existed keeps them.
-        let mut stored: Value = serde_json::from_str(&s.to_json()).unwrap();
+        let mut stored: Value = serde_json::from_str(&s.to_json().unwrap()).unwrap();
         stored
             .as_object_mut()
             .unwrap()
@@ -441,5 +441,47 @@ mod tests {
         // The resolved request is itself a valid request for the same spec.
         let again = TrainJobSpec::try_from(s.to_request()).unwrap();
         assert_eq!(again, s);
+    }
+
+    #[test]
+    fn a_stored_spec_of_this_version_reads_as_written() {
+        // Written as this version's builds store it (`to_json`), every field present.
+        let stored = r#"{"format_version":1,"stations":["DLA3"],"keep_other_stations":false,
+            "from_date":"2018-07-01","to_date":null,
+            "options":{"stage1_epochs":1,"stage2_epochs":1,"stage1_rate":0.001,
+                "stage2_rate":0.001,"initial":{"stage1":[0.0,0.0],
+                "stage2":[2.0,1.0,2.0,4.0,2.0,4.0,6.0],
+                "stage1_extra":[0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0]},"seed":7,"shuffle":true,
+                "averaged":false,"leave_one_out":true,"warm_start":true,
+                "budget":{"iterations":100,"millis":null},
+                "stage1_features":[true,true,true,true,true,true,true,true],
+                "validation":{"fraction":0.2,"all_counts":false,"rates":[0.001],"epochs":[1,3],
+                "averaged":[true],"stage2_starts":[[2.0,1.0,2.0,4.0,2.0,4.0,6.0],
+                [2.0,1.0,1.5,2.0,1.5,2.0,2.0]],"stage2_rates":[0.0,0.001,0.01],
+                "alphas":[0.1,1.0,10.0]}},
+            "holdout_fraction":0.25,"activate":"never","straight_line_share":0.25,
+            "zone_model":{"alpha":2.5,"labels":{"high":1.0,"medium":0.5,"low":0.0,
+                "unlabeled":1.0},"backoff":"none"},
+            "reference_routes":3,"reference_weighting":"share"}"#;
+        let spec = TrainJobSpec::from_stored(stored).unwrap();
+        assert_eq!(spec.stations.as_deref(), Some(&["DLA3".to_owned()][..]));
+        assert!(!spec.keep_other_stations);
+        assert_eq!(spec.from_date.as_deref(), Some("2018-07-01"));
+        assert_eq!(
+            (spec.holdout_fraction, spec.activate),
+            (0.25, Activation::Never)
+        );
+        assert_eq!(
+            (spec.options.seed, spec.options.budget.iterations),
+            (7, Some(100))
+        );
+        assert_eq!(spec.model.straight_line_share.get(), 0.25);
+        assert_eq!(spec.model.zone_model.alpha, 2.5);
+        assert_eq!(spec.model.zone_model.labels.medium, 0.5);
+        assert_eq!(spec.model.reference_routes, 3);
+        assert_eq!(spec.model.reference_weighting, ReferenceWeighting::Share);
+        // And this build writes the same fields back.
+        let written: Value = serde_json::from_str(&spec.to_json().unwrap()).unwrap();
+        assert_eq!(written, serde_json::from_str::<Value>(stored).unwrap());
     }
 }

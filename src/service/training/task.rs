@@ -34,7 +34,7 @@ const LOADING: &str = "loading history";
 const EVALUATING: &str = "evaluating holdout";
 const DONE: &str = "done";
 
-pub(super) fn run(context: &Context, claim: &TaskClaim) -> Result<(), StoreError> {
+pub(super) fn run(context: &Context, claim: &TaskClaim) -> Result<(), JobError> {
     let (store, rt) = (&context.store, &context.runtime);
     let Some(job) = rt.block_on(store.get_job(&claim.job_id))? else {
         return Ok(());
@@ -64,16 +64,22 @@ fn end(
     live: &LiveWork,
     reporter: &Reporter<'_>,
     outcome: Result<Option<TaskResult>, JobError>,
-) -> Result<(), StoreError> {
+) -> Result<(), JobError> {
     if live.is_lost() {
         return Ok(());
     }
+    // A result that cannot be stored fails the task, as any other failure does.
+    let outcome = outcome.and_then(|result| {
+        result
+            .map(|r| serde_json::to_string(&r).map_err(JobError::serialise("task result")))
+            .transpose()
+    });
     let end = match outcome {
         Ok(Some(result)) => TaskEnd {
             status: JobStatus::Succeeded,
-            result: Some(serde_json::to_string(&result).unwrap_or_default()),
+            result: Some(result),
             error: None,
-            progress: reporter.finished().to_json(),
+            progress: reporter.finished().to_json()?,
         },
         Ok(None) => TaskEnd {
             status: if live.is_user_cancelled() {
@@ -83,16 +89,16 @@ fn end(
             },
             result: None,
             error: None,
-            progress: reporter.stopped(),
+            progress: reporter.stopped()?,
         },
         Err(reason) => TaskEnd {
             status: JobStatus::Failed,
             result: None,
             error: Some(reason.message()),
-            progress: reporter.stopped(),
+            progress: reporter.stopped()?,
         },
     };
-    end_task(context, claim, live, &end)
+    Ok(end_task(context, claim, live, &end)?)
 }
 
 /// Stores how the task ended (and, when it was the last, the job's model); serves the
@@ -155,7 +161,7 @@ fn train(
     let mut filter = spec.history_filter();
     filter.stations = Some(vec![code.to_owned()]);
     let history = rt.block_on(store.load_history(&filter))?;
-    let params = plan.params();
+    let params = plan.params(&spec);
     let report = |p: PhaseProgress| reporter.training(p);
     let part = train_station_part(
         &*context.engine,
@@ -304,7 +310,14 @@ impl<'a> Reporter<'a> {
         if self.live.is_lost() {
             return;
         }
-        let json = progress.to_json();
+        let json = match progress.to_json() {
+            Ok(json) => json,
+            Err(err) => {
+                // Nothing is written rather than an empty row: the next report tries again.
+                tracing::warn!(job_id = %self.claim.job_id, station = %self.claim.station, error = %err.message(), "could not serialise progress");
+                return;
+            }
+        };
         let write = self.context.store.update_task_progress(self.claim, &json);
         match self.context.runtime.block_on(write) {
             Ok(true) => {}
@@ -332,7 +345,7 @@ impl<'a> Reporter<'a> {
     }
 
     /// Where a stopped task was, JSON.
-    fn stopped(&self) -> String {
+    fn stopped(&self) -> Result<String, JobError> {
         lock(&self.live.task).to_json()
     }
 }

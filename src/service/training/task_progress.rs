@@ -3,6 +3,7 @@
 //! ([`TaskProgress`]); the job's figures are the sums over its tasks, its ETA the rate
 //! observed since its tasks were created (any replica computes the same from the rows).
 
+use super::error::JobError;
 use crate::service::dto::{ProgressDto, StationTaskDto};
 use crate::service::store::{JobStatus, TaskRow};
 use serde::{Deserialize, Serialize};
@@ -41,8 +42,9 @@ pub struct TaskProgress {
 }
 
 impl TaskProgress {
-    pub fn to_json(&self) -> String {
-        serde_json::to_string(self).unwrap_or_default()
+    /// The stored form.
+    pub fn to_json(&self) -> Result<String, JobError> {
+        serde_json::to_string(self).map_err(JobError::serialise("task progress"))
     }
 
     /// Training is over (the task scores its holdout, or has ended after that).
@@ -164,7 +166,7 @@ mod tests {
             lease_owner: None,
             lease_expires_at_ms: None,
             replica: Some("r".into()),
-            progress: progress.to_json(),
+            progress: progress.to_json().unwrap(),
             result: None,
             error: None,
             created_at_ms: 0,
