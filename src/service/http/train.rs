@@ -6,6 +6,7 @@ use crate::service::extract::ApiJson;
 use crate::service::state::AppState;
 use crate::service::store::{CreateJob, JobRow, JobStatus, TaskRow};
 use crate::service::time::{format_rfc3339_ms, now_ms};
+use crate::service::training::progress::Count;
 use crate::service::training::spec::TrainJobSpec;
 use crate::service::training::task_progress::{job_progress, TaskView};
 use crate::service::training::LiveSnapshot;
@@ -166,7 +167,7 @@ fn response(mut live: LiveSnapshot, job: JobRow, tasks: &[TaskRow]) -> JobRespon
             })
     };
     // Rows written by other (e.g. older) replicas are not trusted to keep done <= total.
-    progress.done = progress.done.min(progress.total);
+    progress.done = Count::new(progress.done, progress.total).done();
     // The job's attempts: its planning's, or its most interrupted station's.
     let attempts = tasks
         .iter()

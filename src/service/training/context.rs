@@ -1,7 +1,7 @@
 //! What a training thread works with: the shared [`Context`], and the in-memory state of
 //! the work it runs ([`LiveWork`]), kept in the live map that `GET /train/{id}` reads.
 
-use super::progress::progress;
+use super::progress::{progress, Count};
 use super::task_progress::TaskProgress;
 use crate::service::config::JobLeases;
 use crate::service::dto::ProgressDto;
@@ -34,7 +34,7 @@ impl LiveWork {
             stop: Arc::new(AtomicBool::new(cancelled)),
             user_cancelled: AtomicBool::new(cancelled),
             lost: AtomicBool::new(false),
-            progress: Mutex::new(progress("loading history", None, 0, 0, None)),
+            progress: Mutex::new(progress("loading history", None, Count::default(), None)),
             task: Mutex::default(),
         }
     }

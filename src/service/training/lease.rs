@@ -1,16 +1,13 @@
 //! Keeping claimed work's lease: the watch that renews it and polls the store for a
-//! cancel, and the throttle on progress writes.
+//! cancel.
 
 use super::context::{is_shutting_down, lock, Context, LiveWork};
 use crate::service::config::JobLeases;
 use crate::service::store::{JobClaim, Store, TaskClaim};
 use std::sync::atomic::Ordering;
-use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::sync::Arc;
+use std::time::Duration;
 
-/// Progress is written to the store at most this often within a phase (it is always live
-/// in memory, and a new phase is written at once): what other replicas show.
-const PERSIST_EVERY: Duration = Duration::from_secs(1);
 /// How often running work reads the store for a cancel requested on another replica.
 const CANCEL_POLL: Duration = Duration::from_secs(1);
 
@@ -113,23 +110,5 @@ async fn watch(store: Store, lease: Lease, live: Arc<LiveWork>, leases: JobLease
                 }
             }
         }
-    }
-}
-
-/// Whether a phase's progress is due to be written: at once on a new phase, then at most
-/// every [`PERSIST_EVERY`].
-#[derive(Default)]
-pub(super) struct Throttle(Mutex<Option<(Instant, String)>>);
-
-impl Throttle {
-    pub(super) fn due(&self, phase: &str) -> bool {
-        let mut last = lock(&self.0);
-        let due = last
-            .as_ref()
-            .is_none_or(|(at, written)| written != phase || at.elapsed() >= PERSIST_EVERY);
-        if due {
-            *last = Some((Instant::now(), phase.to_owned()));
-        }
-        due
     }
 }

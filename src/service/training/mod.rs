@@ -26,6 +26,7 @@ pub mod model;
 pub mod plan;
 pub mod progress;
 pub mod publish;
+mod reporter;
 pub mod runner;
 pub mod spec;
 pub mod task;

@@ -3,19 +3,18 @@
 //! the job's own lease. A planning thread that stops (cancel, shutdown, a lost lease)
 //! ends the job as the single-thread jobs did: cancelled, back in the queue, or nothing.
 
-use super::context::{lock, Context, LiveWork};
+use super::context::{lock, Context};
 use super::error::JobError;
-use super::lease::{Lease, Throttle};
+use super::lease::Lease;
 use super::model::plan_stations;
-use super::progress::{Count, Meter, Report};
+use super::progress::{Count, Report};
 use super::publish::JobPlan;
+use super::reporter::Claimed;
 use super::spec::TrainJobSpec;
 use crate::service::dto::ProgressDto;
-use crate::service::engine::PhaseProgress;
 use crate::service::store::{JobClaim, JobEnd, JobStatus, NewTask, StoreError, INITIAL_PROGRESS};
 use crate::service::telemetry::{TRAINING_JOBS_FINISHED, TRAINING_JOBS_RUNNING};
 use std::sync::atomic::Ordering;
-use std::sync::Mutex;
 
 const LOADING: &str = "loading history";
 const READING: &str = "reading routes";
@@ -97,9 +96,7 @@ fn plan(context: &Context, stored: &str, reporter: &Reporter<'_>) -> Result<Plan
     let plan_json = serde_json::to_string(&plan).map_err(JobError::serialise("plan"))?;
     let progress = serde_json::to_string(&progress).map_err(JobError::serialise("progress"))?;
     if !rt.block_on(store.plan_job(reporter.claim, &plan_json, &tasks, &progress))? {
-        reporter
-            .live
-            .lose(&format!("job {}", reporter.claim.job_id));
+        reporter.live.lose(&reporter.claim.describe());
         return Ok(Planned::Lost);
     }
     tracing::info!(job_id = %reporter.claim.job_id, stations = tasks.len(), "training job planned: one task per station");
@@ -127,9 +124,7 @@ fn write_end(context: &Context, reporter: &Reporter<'_>, end: &JobEnd) -> Result
         .runtime
         .block_on(context.store.end_job(reporter.claim, end))?;
     if !written {
-        reporter
-            .live
-            .lose(&format!("job {}", reporter.claim.job_id));
+        reporter.live.lose(&reporter.claim.describe());
     }
     Ok(written)
 }
@@ -163,63 +158,23 @@ fn failed(
     Ok(Some(JobStatus::Failed))
 }
 
-/// Shows planning's phases, live and in the store (at once on a new phase).
-struct Reporter<'a> {
-    context: &'a Context,
-    claim: &'a JobClaim,
-    live: &'a LiveWork,
-    meter: Mutex<Meter>,
-    throttle: Throttle,
-}
+/// Planning's progress: phases that count nothing.
+type Reporter<'a> = super::reporter::Reporter<'a, JobClaim>;
 
-impl<'a> Reporter<'a> {
-    fn new(context: &'a Context, claim: &'a JobClaim, live: &'a LiveWork) -> Self {
-        Reporter {
-            context,
-            claim,
-            live,
-            meter: Mutex::default(),
-            throttle: Throttle::default(),
-        }
-    }
-
+impl Reporter<'_> {
+    /// Shows planning's phase, live and in the store (at once on a new phase).
     fn report(&self, phase: &str) {
-        let p = PhaseProgress::uncounted(phase);
         let report = Report {
-            phase: &p.phase,
-            epoch: p.epoch,
-            count: None::<Count>,
-            done: p.done,
-            total: p.total,
+            phase,
+            epoch: None,
+            counting: None,
+            count: Count::default(),
         };
-        let dto = lock(&self.meter).show(&report, std::time::Instant::now());
+        let dto = self.show(&report);
         *lock(&self.live.progress) = dto.clone();
-        if self.throttle.due(&dto.phase) {
-            self.persist(&dto);
-        }
-    }
-
-    /// Writes progress for other replicas to show; a refused write means the claim is gone.
-    fn persist(&self, dto: &ProgressDto) {
-        if self.live.is_lost() {
-            return;
-        }
-        let json = match serde_json::to_string(dto) {
-            Ok(json) => json,
-            Err(err) => {
-                // Nothing is written rather than an empty row: the next report tries again.
-                tracing::warn!(job_id = %self.claim.job_id, error = %err, "could not serialise progress");
-                return;
-            }
-        };
-        let write = self.context.store.update_job_progress(self.claim, &json);
-        match self.context.runtime.block_on(write) {
-            Ok(true) => {}
-            Ok(false) => self.live.lose(&format!("job {}", self.claim.job_id)),
-            Err(err) => {
-                tracing::warn!(job_id = %self.claim.job_id, error = %err, "could not persist progress")
-            }
-        }
+        self.persist(&dto.phase, || {
+            serde_json::to_string(&dto).map_err(JobError::serialise("progress"))
+        });
     }
 
     /// Where planning stopped, as JSON, without an ETA.

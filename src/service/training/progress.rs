@@ -5,10 +5,35 @@
 use crate::service::dto::ProgressDto;
 use std::time::{Duration, Instant};
 
-/// What a report's `done`/`total` count. Each count has its own figures and its own rate:
-/// training's TSP calls are not comparable with the holdout's routes.
+/// `done` of `total`, never more: the one place progress keeps `done <= total` (stored
+/// rows of other replicas, the core's reports and the holdout's all come through it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Count {
+    done: u64,
+    total: u64,
+}
+
+impl Count {
+    pub fn new(done: u64, total: u64) -> Count {
+        Count {
+            done: done.min(total),
+            total,
+        }
+    }
+
+    pub fn done(&self) -> u64 {
+        self.done
+    }
+
+    pub fn total(&self) -> u64 {
+        self.total
+    }
+}
+
+/// What a report's count counts. Each has its own figures and its own rate: training's
+/// TSP calls are not comparable with the holdout's routes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Count {
+pub enum Counting {
     Training,
     Holdout,
 }
@@ -21,11 +46,11 @@ const ETA_MIN_ELAPSED: Duration = Duration::from_secs(3);
 /// Turns raw reports into shown progress.
 #[derive(Debug, Default)]
 pub struct Meter {
-    count: Option<Count>,
+    counting: Option<Counting>,
     /// When the count's work was first announced (a total above 0) and how much was done then.
     start: Option<(Instant, u64)>,
-    done: u64,
-    total: u64,
+    /// What was shown last.
+    count: Count,
 }
 
 /// One raw report: a phase, and its place in a count (`None`: a phase that counts nothing).
@@ -33,65 +58,52 @@ pub struct Meter {
 pub struct Report<'a> {
     pub phase: &'a str,
     pub epoch: Option<u32>,
-    pub count: Option<Count>,
-    pub done: u64,
-    pub total: u64,
+    pub counting: Option<Counting>,
+    pub count: Count,
 }
 
 impl Meter {
     /// The progress to show for `report` at `now`. A phase that counts nothing shows the last
     /// count's figures (the work finished so far); a new count starts from its own.
     pub fn show(&mut self, report: &Report<'_>, now: Instant) -> ProgressDto {
-        let Some(count) = report.count else {
-            return progress(report.phase, None, self.done, self.total, None);
+        let Some(counting) = report.counting else {
+            return progress(report.phase, None, self.count, None);
         };
-        if self.count != Some(count) {
+        if self.counting != Some(counting) {
             *self = Meter {
-                count: Some(count),
+                counting: Some(counting),
                 ..Meter::default()
             };
         }
-        // The core may re-announce a larger total as it learns more (validation); a report
-        // beyond its total, or a total shrinking below what was shown, never shows done > total
-        // nor moves done back.
-        self.done = self.done.max(report.done.min(report.total));
-        self.total = report.total.max(self.done);
-        if self.start.is_none() && self.total > 0 {
-            self.start = Some((now, self.done));
+        // The core may re-announce a larger total as it learns more (validation); a total
+        // shrinking below what was shown never moves done back (the total keeps it).
+        let done = self.count.done.max(report.count.done);
+        self.count = Count::new(done, report.count.total.max(done));
+        if self.start.is_none() && self.count.total > 0 {
+            self.start = Some((now, self.count.done));
         }
-        progress(
-            report.phase,
-            report.epoch,
-            self.done,
-            self.total,
-            self.eta_s(now),
-        )
+        progress(report.phase, report.epoch, self.count, self.eta_s(now))
     }
 
     /// Seconds left at the rate observed since the count's work was announced.
     fn eta_s(&self, now: Instant) -> Option<f64> {
         let (since, done_then) = self.start?;
         let elapsed = now.saturating_duration_since(since);
-        let observed = self.done.saturating_sub(done_then);
+        let Count { done, total } = self.count;
+        let observed = done.saturating_sub(done_then);
         let enough = elapsed >= ETA_MIN_ELAPSED
             && observed > 0
-            && observed as f64 >= ETA_MIN_FRACTION * self.total as f64;
-        enough.then(|| elapsed.as_secs_f64() / observed as f64 * (self.total - self.done) as f64)
+            && observed as f64 >= ETA_MIN_FRACTION * total as f64;
+        enough.then(|| elapsed.as_secs_f64() / observed as f64 * (total - done) as f64)
     }
 }
 
-pub fn progress(
-    phase: &str,
-    epoch: Option<u32>,
-    done: u64,
-    total: u64,
-    eta_s: Option<f64>,
-) -> ProgressDto {
+pub fn progress(phase: &str, epoch: Option<u32>, count: Count, eta_s: Option<f64>) -> ProgressDto {
     ProgressDto {
         phase: phase.to_owned(),
         epoch,
-        done,
-        total,
+        done: count.done,
+        total: count.total,
         eta_s,
     }
 }
@@ -104,9 +116,8 @@ mod tests {
         Report {
             phase: "training D: stage 1",
             epoch: Some(0),
-            count: Some(Count::Training),
-            done,
-            total,
+            counting: Some(Counting::Training),
+            count: Count::new(done, total),
         }
     }
 
@@ -150,20 +161,24 @@ mod tests {
         let holdout = Report {
             phase: "evaluating holdout",
             epoch: None,
-            count: Some(Count::Holdout),
-            done: 0,
-            total: 4,
+            counting: Some(Counting::Holdout),
+            count: Count::new(0, 4),
         };
         let shown = meter.show(&holdout, t + Duration::from_secs(60));
         assert_eq!((shown.done, shown.total, shown.eta_s), (0, 4, None));
         let storing = Report {
             phase: "storing model",
             epoch: Some(3),
-            count: None,
-            done: 0,
-            total: 0,
+            counting: None,
+            count: Count::default(),
         };
-        let shown = meter.show(&Report { done: 4, ..holdout }, t);
+        let shown = meter.show(
+            &Report {
+                count: Count::new(4, 4),
+                ..holdout
+            },
+            t,
+        );
         assert_eq!(shown.done, 4);
         let shown = meter.show(&storing, t);
         assert_eq!(

@@ -8,10 +8,11 @@
 
 use super::context::{lock, task_key, Context, LiveWork};
 use super::error::JobError;
-use super::lease::{Lease, Throttle};
+use super::lease::Lease;
 use super::model::{train_station_part, StationPart};
-use super::progress::{Count, Meter, Report};
+use super::progress::{Count, Counting, Report};
 use super::publish::{publication, JobPlan, TaskResult};
+use super::reporter::Claimed;
 use super::spec::TrainJobSpec;
 use super::task_progress::{TaskProgress, TaskStage};
 use crate::domain::HistoricalRoute;
@@ -28,7 +29,6 @@ use crate::service::telemetry::{
 use crate::service::time::now_ms;
 use std::sync::atomic::Ordering;
 use std::sync::Mutex;
-use std::time::Instant;
 
 const LOADING: &str = "loading history";
 const EVALUATING: &str = "evaluating holdout";
@@ -122,7 +122,7 @@ fn end_task(
         .block_on(context.store.end_task(claim, end, &publish))?;
     let job = match ended {
         TaskEnded::Lost => {
-            live.lose(&format!("job {} station {}", claim.job_id, claim.station));
+            live.lose(&claim.describe());
             return Ok(());
         }
         TaskEnded::Ended { job } => job,
@@ -227,27 +227,10 @@ fn holdout_scores(
     Ok((new_score, current_score))
 }
 
-/// Shows a task's progress, live and in the store: at once on a new phase, throttled
-/// within one.
-struct Reporter<'a> {
-    context: &'a Context,
-    claim: &'a TaskClaim,
-    live: &'a LiveWork,
-    meter: Mutex<Meter>,
-    throttle: Throttle,
-}
+/// A task's progress: its training's count, then its holdout's.
+type Reporter<'a> = super::reporter::Reporter<'a, TaskClaim>;
 
-impl<'a> Reporter<'a> {
-    fn new(context: &'a Context, claim: &'a TaskClaim, live: &'a LiveWork) -> Self {
-        Reporter {
-            context,
-            claim,
-            live,
-            meter: Mutex::default(),
-            throttle: Throttle::default(),
-        }
-    }
-
+impl Reporter<'_> {
     fn update(&self, change: impl FnOnce(&mut TaskProgress)) {
         let progress = {
             let mut progress = lock(&self.live.task);
@@ -257,9 +240,7 @@ impl<'a> Reporter<'a> {
         if progress.total > 0 {
             metrics::gauge!(TRAINING_PROGRESS).set(progress.done as f64 / progress.total as f64);
         }
-        if self.throttle.due(&progress.phase) {
-            self.persist(&progress);
-        }
+        self.persist(&progress.phase, || progress.to_json());
     }
 
     fn stage(&self, stage: TaskStage, phase: &str) {
@@ -275,11 +256,10 @@ impl<'a> Reporter<'a> {
         let report = Report {
             phase: &p.phase,
             epoch: p.epoch,
-            count: Some(Count::Training),
-            done: p.done,
-            total: p.total,
+            counting: Some(Counting::Training),
+            count: Count::new(p.done, p.total),
         };
-        let shown = lock(&self.meter).show(&report, Instant::now());
+        let shown = self.show(&report);
         self.update(|t| {
             t.stage = TaskStage::Training;
             t.phase = shown.phase;
@@ -300,35 +280,10 @@ impl<'a> Reporter<'a> {
                 t.done = t.total;
                 t.holdout_started_at_ms = Some(now_ms());
             }
-            t.holdout_total = t.holdout_total.max(total);
-            t.holdout_done = t.holdout_done.max(done.min(t.holdout_total));
+            let held = Count::new(done, t.holdout_total.max(total));
+            t.holdout_total = held.total();
+            t.holdout_done = t.holdout_done.max(held.done());
         });
-    }
-
-    /// Writes progress for other replicas to show; a refused write means the claim is gone.
-    fn persist(&self, progress: &TaskProgress) {
-        if self.live.is_lost() {
-            return;
-        }
-        let json = match progress.to_json() {
-            Ok(json) => json,
-            Err(err) => {
-                // Nothing is written rather than an empty row: the next report tries again.
-                tracing::warn!(job_id = %self.claim.job_id, station = %self.claim.station, error = %err.message(), "could not serialise progress");
-                return;
-            }
-        };
-        let write = self.context.store.update_task_progress(self.claim, &json);
-        match self.context.runtime.block_on(write) {
-            Ok(true) => {}
-            Ok(false) => self.live.lose(&format!(
-                "job {} station {}",
-                self.claim.job_id, self.claim.station
-            )),
-            Err(err) => {
-                tracing::warn!(job_id = %self.claim.job_id, station = %self.claim.station, error = %err, "could not persist progress")
-            }
-        }
     }
 
     /// A succeeded task's last progress, shown live from now on.

@@ -4,6 +4,7 @@
 //! observed since its tasks were created (any replica computes the same from the rows).
 
 use super::error::JobError;
+use super::progress::Count;
 use crate::service::dto::{ProgressDto, StationTaskDto};
 use crate::service::store::{JobStatus, TaskRow};
 use serde::{Deserialize, Serialize};
@@ -72,8 +73,9 @@ impl<'a> TaskView<'a> {
                 ..TaskProgress::default()
             };
         }
-        progress.done = progress.done.min(progress.total);
-        progress.holdout_done = progress.holdout_done.min(progress.holdout_total);
+        // Rows written by other (e.g. older) replicas are not trusted to keep done <= total.
+        progress.done = Count::new(progress.done, progress.total).done();
+        progress.holdout_done = Count::new(progress.holdout_done, progress.holdout_total).done();
         TaskView { row, progress }
     }
 
