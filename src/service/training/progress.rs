@@ -122,6 +122,14 @@ mod tests {
     }
 
     #[test]
+    fn a_count_never_has_more_done_than_total() {
+        let count = Count::new(12, 10);
+        assert_eq!((count.done(), count.total()), (10, 10));
+        let count = Count::new(3, 10);
+        assert_eq!((count.done(), count.total()), (3, 10));
+    }
+
+    #[test]
     fn done_never_passes_total_nor_goes_back() {
         let mut meter = Meter::default();
         let t = Instant::now();
