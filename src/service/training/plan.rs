@@ -4,18 +4,18 @@
 //! user's cancel leaves it `cancelled`, shutdown puts it back in the queue (`queued`), and
 //! a lost lease writes nothing (the claim is gone).
 
-use super::context::{lock, Context, LiveWork};
-use super::lease::{Lease, Throttle};
+use super::context::{lock, Context};
+use super::error::JobError;
+use super::lease::Lease;
 use super::model::plan_stations;
-use super::progress::{Count, Meter, Report};
+use super::progress::{Count, Report};
 use super::publish::JobPlan;
+use super::reporter::Claimed;
 use super::spec::TrainJobSpec;
 use crate::service::dto::ProgressDto;
-use crate::service::engine::{EngineError, PhaseProgress};
 use crate::service::store::{JobClaim, JobEnd, JobStatus, NewTask, StoreError, INITIAL_PROGRESS};
 use crate::service::telemetry::{TRAINING_JOBS_FINISHED, TRAINING_JOBS_RUNNING};
 use std::sync::atomic::Ordering;
-use std::sync::Mutex;
 
 const LOADING: &str = "loading history";
 const READING: &str = "reading routes";
@@ -30,7 +30,7 @@ enum Planned {
 }
 
 /// Plans the claimed job; `Ok(true)` when its tasks are stored (idle threads may take them).
-pub(super) fn run(context: &Context, claim: &JobClaim) -> Result<bool, StoreError> {
+pub(super) fn run(context: &Context, claim: &JobClaim) -> Result<bool, JobError> {
     let (store, rt, id) = (&context.store, &context.runtime, claim.job_id.as_str());
     let Some(row) = rt.block_on(store.get_job(id))? else {
         return Ok(false);
@@ -60,26 +60,24 @@ pub(super) fn run(context: &Context, claim: &JobClaim) -> Result<bool, StoreErro
 }
 
 /// Reads the job's history, and stores its plan and one task per station.
-fn plan(context: &Context, stored: &str, reporter: &Reporter<'_>) -> Result<Planned, String> {
+fn plan(context: &Context, stored: &str, reporter: &Reporter<'_>) -> Result<Planned, JobError> {
     let (store, rt) = (&context.store, &context.runtime);
     let stop = &reporter.live.stop;
     reporter.report(LOADING);
     let spec = TrainJobSpec::from_stored(stored)?;
-    let history = rt
-        .block_on(store.load_history(&spec.history_filter()))
-        .map_err(|err| err.to_string())?;
+    let history = rt.block_on(store.load_history(&spec.history_filter()))?;
     if history.is_empty() {
-        return Err("no stored history matches the requested stations and dates".into());
+        return Err(JobError::NoHistory);
     }
     if stop.load(Ordering::SeqCst) {
         return Ok(Planned::Stopped);
     }
     reporter.report(READING);
-    let planned = plan_stations(&spec, &history).map_err(|err: EngineError| err.to_string())?;
+    let planned = plan_stations(&spec, &history)?;
     if stop.load(Ordering::SeqCst) {
         return Ok(Planned::Stopped);
     }
-    let plan = JobPlan::new(context.speed_m_per_s, &spec.model, planned.rejected);
+    let plan = JobPlan::new(context.speed_m_per_s, planned.rejected);
     let tasks: Vec<NewTask> = planned
         .stations
         .iter()
@@ -96,13 +94,10 @@ fn plan(context: &Context, stored: &str, reporter: &Reporter<'_>) -> Result<Plan
         total: total as u64,
         eta_s: None,
     };
-    let plan_json = serde_json::to_string(&plan).map_err(|e| e.to_string())?;
-    let progress = serde_json::to_string(&progress).map_err(|e| e.to_string())?;
-    let stored = rt.block_on(store.plan_job(reporter.claim, &plan_json, &tasks, &progress));
-    if !stored.map_err(|e| e.to_string())? {
-        reporter
-            .live
-            .lose(&format!("job {}", reporter.claim.job_id));
+    let plan_json = serde_json::to_string(&plan).map_err(JobError::serialise("plan"))?;
+    let progress = serde_json::to_string(&progress).map_err(JobError::serialise("progress"))?;
+    if !rt.block_on(store.plan_job(reporter.claim, &plan_json, &tasks, &progress))? {
+        reporter.live.lose(&reporter.claim.describe());
         return Ok(Planned::Lost);
     }
     tracing::info!(job_id = %reporter.claim.job_id, stations = tasks.len(), "training job planned: one task per station");
@@ -130,9 +125,7 @@ fn write_end(context: &Context, reporter: &Reporter<'_>, end: &JobEnd) -> Result
         .runtime
         .block_on(context.store.end_job(reporter.claim, end))?;
     if !written {
-        reporter
-            .live
-            .lose(&format!("job {}", reporter.claim.job_id));
+        reporter.live.lose(&reporter.claim.describe());
     }
     Ok(written)
 }
@@ -155,66 +148,34 @@ fn stopped(context: &Context, reporter: &Reporter<'_>) -> Result<Option<JobStatu
 fn failed(
     context: &Context,
     reporter: &Reporter<'_>,
-    reason: String,
+    reason: JobError,
 ) -> Result<Option<JobStatus>, StoreError> {
-    let end = ended(JobStatus::Failed, Some(reason.clone()), reporter);
+    let message = reason.message();
+    let end = ended(JobStatus::Failed, Some(message.clone()), reporter);
     if !write_end(context, reporter, &end)? {
         return Ok(None);
     }
-    tracing::warn!(job_id = %reporter.claim.job_id, error = %reason, "training job failed");
+    tracing::warn!(job_id = %reporter.claim.job_id, error = %message, "training job failed");
     Ok(Some(JobStatus::Failed))
 }
 
-/// Shows planning's phases, live and in the store (at once on a new phase).
-struct Reporter<'a> {
-    context: &'a Context,
-    claim: &'a JobClaim,
-    live: &'a LiveWork,
-    meter: Mutex<Meter>,
-    throttle: Throttle,
-}
+/// Planning's progress: phases that count nothing.
+type Reporter<'a> = super::reporter::Reporter<'a, JobClaim>;
 
-impl<'a> Reporter<'a> {
-    fn new(context: &'a Context, claim: &'a JobClaim, live: &'a LiveWork) -> Self {
-        Reporter {
-            context,
-            claim,
-            live,
-            meter: Mutex::default(),
-            throttle: Throttle::default(),
-        }
-    }
-
+impl Reporter<'_> {
+    /// Shows planning's phase, live and in the store (at once on a new phase).
     fn report(&self, phase: &str) {
-        let p = PhaseProgress::uncounted(phase);
         let report = Report {
-            phase: &p.phase,
-            epoch: p.epoch,
-            count: None::<Count>,
-            done: p.done,
-            total: p.total,
+            phase,
+            epoch: None,
+            counting: None,
+            count: Count::default(),
         };
-        let dto = lock(&self.meter).show(&report, std::time::Instant::now());
+        let dto = self.show(&report);
         *lock(&self.live.progress) = dto.clone();
-        if self.throttle.due(&dto.phase) {
-            self.persist(&dto);
-        }
-    }
-
-    /// Writes progress for other replicas to show; a refused write means the claim is gone.
-    fn persist(&self, dto: &ProgressDto) {
-        if self.live.is_lost() {
-            return;
-        }
-        let json = serde_json::to_string(dto).unwrap_or_default();
-        let write = self.context.store.update_job_progress(self.claim, &json);
-        match self.context.runtime.block_on(write) {
-            Ok(true) => {}
-            Ok(false) => self.live.lose(&format!("job {}", self.claim.job_id)),
-            Err(err) => {
-                tracing::warn!(job_id = %self.claim.job_id, error = %err, "could not persist progress")
-            }
-        }
+        self.persist(&dto.phase, || {
+            serde_json::to_string(&dto).map_err(JobError::serialise("progress"))
+        });
     }
 
     /// Where planning stopped, as JSON, without an ETA.
