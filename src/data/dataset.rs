@@ -17,7 +17,7 @@ use super::input::{find_file, open_path};
 use super::travel::{RouteTravelTimes, TravelTimesReader};
 use crate::domain::time::{parse_time_of_day, Date};
 use crate::domain::{
-    DomainError, HistoricalRoute, Quality, RouteInstance, Station, Stop, TravelMatrix,
+    DomainError, HistoricalRoute, Quality, RouteInstance, Station, Stop, TravelMatrix, ZoneId,
 };
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
@@ -374,8 +374,8 @@ fn build_instance(
     let mut stops = Vec::with_capacity(record.stops.len().saturating_sub(1));
     for (id, stop) in record.stops.iter().filter(|(id, _)| *id != station_id) {
         let (lat, lng) = coordinates(id);
-        let mut built =
-            Stop::new(id, lat, lng, stop.zone_id.clone()).map_err(|e| invalid(id, e))?;
+        let mut built = Stop::new(id, lat, lng, stop.zone_id.clone().map(ZoneId::from))
+            .map_err(|e| invalid(id, e))?;
         if let Some(stop_packages) = packages.and_then(|p| p.get(id)) {
             let (with, problem) = with_packages(built, stop_packages);
             built = with;

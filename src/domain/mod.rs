@@ -9,11 +9,13 @@ pub mod route;
 pub mod stop;
 pub mod time;
 pub mod zone;
+pub mod zone_id;
 
 pub use error::DomainError;
 pub use geo::{haversine_m, LatLng};
 pub use matrix::TravelMatrix;
 pub use route::{check_order, HistoricalRoute, Quality, RouteInstance};
-pub use stop::{Station, Stop, TimeWindow, ZoneId};
+pub use stop::{Station, Stop, TimeWindow};
 pub use time::Date;
-pub use zone::{assign_zones, station_zone, zone_ancestors, zone_sequence, ZoneAssignment};
+pub use zone::{assign_zones, zone_sequence, ZoneAssignment};
+pub use zone_id::{is_station_zone, zone_ancestors, InnerId, SuperZone, ZoneId, UNZONED};

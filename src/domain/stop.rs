@@ -4,8 +4,7 @@ use super::error::DomainError;
 use super::geo::LatLng;
 use serde::{Deserialize, Serialize};
 
-/// A zone id such as `D-16.2C` (region D, 16, .2, C). Hierarchical: see [`crate::domain::zone`].
-pub type ZoneId = String;
+pub use super::zone_id::ZoneId;
 
 /// A delivery time window in seconds since the Unix epoch (UTC), `start <= end`.
 ///
@@ -88,7 +87,7 @@ impl Stop {
         let id = id.into();
         check_coordinate(&id, "lat", lat, 90.0)?;
         check_coordinate(&id, "lng", lng, 180.0)?;
-        let zone = zone.filter(|z| !z.trim().is_empty());
+        let zone = zone.filter(|z| !z.as_str().trim().is_empty());
         Ok(Stop {
             id,
             location: LatLng { lat, lng },

@@ -1,22 +1,9 @@
-//! Zones of a route: the nearest-zone rule, zone sequences and the zone-id hierarchy.
+//! Zones of a route: the nearest-zone rule and zone sequences (the id hierarchy is
+//! [`super::zone_id`]).
 
 use super::geo::haversine_m;
 use super::route::RouteInstance;
-use super::stop::ZoneId;
-
-/// The zone every stop takes when no stop of the route has a zone at all.
-pub const UNZONED: &str = "unzoned";
-
-/// The station's own zone node, `station:<station code>`. Keyed by the code (not the
-/// station's stop id, which changes from route to route) so that counts accumulate.
-pub fn station_zone(station_code: &str) -> ZoneId {
-    format!("station:{station_code}")
-}
-
-/// True for the station's zone node.
-pub fn is_station_zone(zone: &str) -> bool {
-    zone.starts_with("station:")
-}
+use super::zone_id::ZoneId;
 
 /// The zone of every node of a route, node 0 being the station's zone node.
 #[derive(Debug, Clone, PartialEq)]
@@ -38,7 +25,7 @@ pub fn assign_zones(instance: &RouteInstance) -> ZoneAssignment {
         .collect();
     let mut zones = Vec::with_capacity(nodes.len());
     let mut filled = Vec::new();
-    zones.push(station_zone(instance.station().code()));
+    zones.push(ZoneId::station(instance.station().code()));
     for (i, stop) in nodes.iter().enumerate().skip(1) {
         if let Some(zone) = stop.zone() {
             zones.push(zone.clone());
@@ -56,7 +43,7 @@ pub fn assign_zones(instance: &RouteInstance) -> ZoneAssignment {
             .min_by(|&a, &b| distance(a).total_cmp(&distance(b)).then(a.cmp(&b)));
         zones.push(match nearest.and_then(|j| nodes[j].zone().cloned()) {
             Some(zone) => zone,
-            None => UNZONED.to_owned(),
+            None => ZoneId::unzoned(),
         });
     }
     ZoneAssignment { zones, filled }
@@ -74,35 +61,11 @@ pub fn zone_sequence(zones: &[ZoneId], order: &[usize]) -> Vec<ZoneId> {
         .collect()
 }
 
-/// The ancestors of a zone id, nearest first: `D-16.2C` -> `D-16.2`, `D-16`, `D`.
-/// Each level strips the trailing letters, then the `.` part, then the `-` part.
-pub fn zone_ancestors(zone: &str) -> Vec<&str> {
-    let mut out = Vec::new();
-    let mut current = zone;
-    loop {
-        let next = parent(current);
-        match next {
-            Some(p) if !p.is_empty() && p != current => {
-                out.push(p);
-                current = p;
-            }
-            _ => return out,
-        }
-    }
-}
-
-fn parent(zone: &str) -> Option<&str> {
-    let trimmed = zone.trim_end_matches(|c: char| c.is_ascii_alphabetic());
-    if trimmed.len() < zone.len() && trimmed.contains(['-', '.']) {
-        return Some(trimmed);
-    }
-    zone.rfind(['.', '-']).map(|at| &zone[..at])
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::domain::route::tests::three_stop_instance;
+    use crate::domain::zone_ancestors;
 
     #[test]
     fn stops_without_zone_take_the_nearest_zoned_stop() {
@@ -117,7 +80,7 @@ mod tests {
     fn zone_sequence_is_first_visit_order() {
         let zones: Vec<ZoneId> = ["s", "a", "b", "a", "c"]
             .iter()
-            .map(|z| z.to_string())
+            .map(|z| ZoneId::from(*z))
             .collect();
         assert_eq!(
             zone_sequence(&zones, &[0, 1, 2, 3, 4]),

@@ -92,10 +92,11 @@ pub fn most_similar<'r>(
     k: usize,
     exclude: Option<&str>,
 ) -> Vec<(f64, &'r ReferenceRoute)> {
+    // The station's zone node is in every route: it says nothing of overlap.
     let own: HashSet<&str> = zones
         .iter()
-        .map(String::as_str)
-        .filter(|z| !is_station_zone(z))
+        .filter(|z| !z.is_station())
+        .map(ZoneId::as_str)
         .collect();
     let mut scored: Vec<(f64, usize)> = references
         .iter()
@@ -166,17 +167,12 @@ pub fn reference_features(
     ReferenceFeatures { next, before }
 }
 
-/// The station's zone node (`station:<code>`) is in every route: it says nothing of overlap.
-fn is_station_zone(zone: &str) -> bool {
-    zone.starts_with("station:")
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn ids(z: &[&str]) -> Vec<ZoneId> {
-        z.iter().map(|s| s.to_string()).collect()
+        z.iter().map(|s| ZoneId::from(*s)).collect()
     }
 
     fn share(count: usize) -> ReferenceParams {

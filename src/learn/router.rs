@@ -313,7 +313,10 @@ impl<'a> Router<'a> {
                 let unseen = s.zone_model.unseen_zones(zones.names());
                 if !unseen.is_empty() {
                     warnings.push(RouteWarning::UnseenZones {
-                        zones: unseen.iter().map(|&z| zones.names()[z].clone()).collect(),
+                        zones: unseen
+                            .iter()
+                            .map(|&z| zones.names()[z].to_string())
+                            .collect(),
                     });
                 }
                 Some(match method.fixed_weights() {
@@ -459,23 +462,26 @@ fn zone_warnings(instance: &RouteInstance, zones: &InstanceZones) -> Vec<RouteWa
 /// The local zone tour of a given zone order; zones it misses are appended in id order.
 fn given_zone_tour(
     zones: &InstanceZones,
-    order: &[String],
+    order: &[ZoneId],
     warnings: &mut Vec<RouteWarning>,
 ) -> Vec<usize> {
     let mut tour = vec![0];
     let mut unknown = Vec::new();
     for name in order {
-        match zones.local_id(name) {
+        match zones.local_id(name.as_str()) {
             Some(0) => {}
             Some(z) if !tour.contains(&z) => tour.push(z),
             Some(_) => {}
-            None => unknown.push(name.clone()),
+            None => unknown.push(name.to_string()),
         }
     }
     let missing: Vec<usize> = (1..zones.len()).filter(|z| !tour.contains(z)).collect();
     if !missing.is_empty() || !unknown.is_empty() {
         warnings.push(RouteWarning::GivenZoneOrderMismatch {
-            missing: missing.iter().map(|&z| zones.names()[z].clone()).collect(),
+            missing: missing
+                .iter()
+                .map(|&z| zones.names()[z].to_string())
+                .collect(),
             unknown,
         });
     }
@@ -705,7 +711,10 @@ mod tests {
         assert_eq!(counts.pooled_stage1(), None);
         let by_distance = route(&counts, &sop);
         let supers = |p: &RoutePlan| -> Vec<String> {
-            names(p).iter().map(|z| z[..3].to_string()).collect()
+            names(p)
+                .iter()
+                .map(|z| z.as_str()[..3].to_string())
+                .collect()
         };
         let alternating = supers(&by_distance);
         assert!(

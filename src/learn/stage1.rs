@@ -6,7 +6,7 @@
 //! and "Stage-1 perceptron").
 
 use super::instance::closed_arcs;
-use crate::domain::{zone_ancestors, ZoneId};
+use crate::domain::{InnerId, SuperZone, ZoneId};
 use crate::tsp::{CostMatrix, TspError};
 use serde::{Deserialize, Serialize};
 
@@ -24,7 +24,7 @@ pub enum ZoneMethod {
     Sop,
     /// A given zone order (e.g. the driven one, as a diagnostic of stage 2): zone ids in
     /// visit order, the station's zone node optional. Zones it misses go last.
-    Given(Vec<String>),
+    Given(Vec<ZoneId>),
 }
 
 impl ZoneMethod {
@@ -176,15 +176,9 @@ impl ZoneFeatures {
 /// neighbouring inner ids that are a block step (same letter).
 pub fn zone_id_indicators(zones: &[ZoneId]) -> [Vec<f64>; 5] {
     let m = zones.len();
-    let parts: Vec<Option<ZoneIdParts>> = zones.iter().map(|z| ZoneIdParts::parse(z)).collect();
-    let parents: Vec<Option<&str>> = zones
-        .iter()
-        .map(|z| zone_ancestors(z).first().copied())
-        .collect();
-    let supers: Vec<Option<SuperZone>> = parts
-        .iter()
-        .map(|p| p.as_ref().and_then(|p| SuperZone::parse(p.prefix)))
-        .collect();
+    let parts: Vec<Option<InnerId>> = zones.iter().map(ZoneId::inner).collect();
+    let parents: Vec<Option<&str>> = zones.iter().map(ZoneId::parent).collect();
+    let supers: Vec<Option<SuperZone>> = zones.iter().map(ZoneId::super_zone).collect();
     let mut same = vec![0.0; m * m];
     let mut adjacent = vec![0.0; m * m];
     let mut same_super = vec![0.0; m * m];
@@ -202,78 +196,18 @@ pub fn zone_id_indicators(zones: &[ZoneId]) -> [Vec<f64>; 5] {
                         block_step[a * m + b] = 1.0;
                     }
                 }
-                if x.prefix == y.prefix {
+                if x.super_zone == y.super_zone {
                     same_super[a * m + b] = 1.0;
                 }
             }
             if let (Some(x), Some(y)) = (&supers[a], &supers[b]) {
-                if x.region == y.region && x.number.abs_diff(y.number) == 1 {
+                if x.adjacent(y) {
                     adjacent_super[a * m + b] = 1.0;
                 }
             }
         }
     }
     [same, adjacent, same_super, adjacent_super, block_step]
-}
-
-/// A super-zone id `<region>-<number>`, e.g. `D-16` = (`D`, 16).
-struct SuperZone<'a> {
-    region: &'a str,
-    number: u32,
-}
-
-impl<'a> SuperZone<'a> {
-    fn parse(prefix: &'a str) -> Option<Self> {
-        let (region, number) = prefix.rsplit_once('-')?;
-        Some(SuperZone {
-            region,
-            number: number.parse().ok()?,
-        })
-    }
-}
-
-/// A zone id of the form `<prefix>.<number><letters>`, e.g. `D-16.2C` = (`D-16`, 2, `C`).
-#[derive(Debug, Clone, PartialEq)]
-struct ZoneIdParts<'a> {
-    prefix: &'a str,
-    number: u32,
-    letters: &'a str,
-}
-
-impl<'a> ZoneIdParts<'a> {
-    fn parse(zone: &'a str) -> Option<Self> {
-        let (prefix, inner) = zone.rsplit_once('.')?;
-        let digits = inner.len() - inner.trim_start_matches(|c: char| c.is_ascii_digit()).len();
-        let letters = &inner[digits..];
-        if digits == 0 || letters.len() != 1 || !letters.chars().all(|c| c.is_ascii_alphabetic()) {
-            return None;
-        }
-        Some(ZoneIdParts {
-            prefix,
-            number: inner[..digits].parse().ok()?,
-            letters,
-        })
-    }
-
-    /// Inner ids one step apart: the next letter in the same numbered block, or the same
-    /// letter in the next block (`D-16.2C` ~ `D-16.2D`, `D-16.3C`).
-    fn neighbours(&self, other: &Self) -> bool {
-        if self.prefix != other.prefix {
-            return false;
-        }
-        let dl = (self.letter() - other.letter()).abs();
-        let dn = (self.number as i64 - other.number as i64).abs();
-        (dn == 0 && dl == 1) || (dn == 1 && dl == 0)
-    }
-
-    /// The same letter (`D-16.2C`, `D-16.3C`): with [`Self::neighbours`], a block step.
-    fn same_letter(&self, other: &Self) -> bool {
-        self.letter() == other.letter()
-    }
-
-    fn letter(&self) -> i64 {
-        i64::from(self.letters.as_bytes()[0].to_ascii_uppercase())
-    }
 }
 
 /// `log d'_ab` with `d'_ab = (1/d_ab) / sum_k (1/d_ak)` over the instance's zones.
@@ -362,7 +296,7 @@ mod tests {
             "E-1.2C",
         ]
         .iter()
-        .map(|z| z.to_string())
+        .map(|z| ZoneId::from(*z))
         .collect();
         let [same, adjacent, same_super, adjacent_super, block] = zone_id_indicators(&zones);
         let m = zones.len();
@@ -397,7 +331,7 @@ mod tests {
     fn adjacent_super_zones_are_one_number_apart_in_one_region() {
         let zones: Vec<ZoneId> = ["station:X", "D-16.2C", "D-17.1A", "D-18.1A", "E-17.1A"]
             .iter()
-            .map(|z| z.to_string())
+            .map(|z| ZoneId::from(*z))
             .collect();
         let [_, _, same_super, adjacent_super, _] = zone_id_indicators(&zones);
         let m = zones.len();

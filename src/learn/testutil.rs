@@ -1,6 +1,6 @@
 //! Test fixtures: an exact brute-force TSP solver for tiny instances and a small history.
 
-use crate::domain::{Date, HistoricalRoute, Quality, RouteInstance, Station, Stop};
+use crate::domain::{Date, HistoricalRoute, Quality, RouteInstance, Station, Stop, ZoneId};
 use crate::tsp::{CostMatrix, Solution, SolveRequest, SolveStats, TspError, TspSolver};
 
 /// Tries every tour from node 0 (n <= 9); ties go to the lexicographically first tour.
@@ -68,7 +68,7 @@ pub(crate) fn route(day: usize) -> HistoricalRoute {
             let zone = if day == 0 && z == 0 && k == 1 {
                 None
             } else {
-                Some(zone.to_string())
+                Some(ZoneId::from(zone))
             };
             let id = if zone.is_none() {
                 "N0".to_string()

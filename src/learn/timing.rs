@@ -105,7 +105,7 @@ mod tests {
 
 #[cfg(test)]
 mod schedule_properties {
-    use crate::domain::{RouteInstance, Station, Stop, TravelMatrix};
+    use crate::domain::{RouteInstance, Station, Stop, TravelMatrix, ZoneId};
     use crate::learn::{Model, ModelParams, RouteOptions, Router, WindowMode};
     use crate::tsp::DefaultSolver;
     use proptest::prelude::*;
@@ -119,7 +119,7 @@ mod schedule_properties {
         let station = Station::new("ST", "DXX1", 47.0, -122.0).unwrap();
         let stops: Vec<Stop> = (0..n)
             .map(|k| {
-                let zone = format!("A-1.{}A", k % 2 + 1);
+                let zone = ZoneId::new(format!("A-1.{}A", k % 2 + 1));
                 let mut s = Stop::new(
                     format!("S{k}"),
                     47.0 + rng.gen_range(0.0..0.05),

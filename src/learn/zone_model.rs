@@ -327,7 +327,7 @@ impl ZoneModel {
         let mut local = Vec::with_capacity(zones.len());
         let mut model = Vec::with_capacity(zones.len());
         for zone in zones {
-            let key = level_key(zone, level);
+            let key = level_key(zone.as_str(), level);
             let fresh = local_index.len();
             local.push(*local_index.entry(key).or_insert(fresh));
             model.push(self.index.get(key).copied());
@@ -356,7 +356,7 @@ struct LevelKeys {
 
 /// Consecutive pairs of a closed zone cycle at a level of the hierarchy.
 fn cycle_pairs(cycle: &[ZoneId], level: usize) -> Vec<(&str, &str)> {
-    let keys: Vec<&str> = cycle.iter().map(|z| level_key(z, level)).collect();
+    let keys: Vec<&str> = cycle.iter().map(|z| level_key(z.as_str(), level)).collect();
     let mut pairs: Vec<(&str, &str)> = keys.windows(2).map(|w| (w[0], w[1])).collect();
     if let (Some(&last), Some(&first)) = (keys.last(), keys.first()) {
         pairs.push((last, first));
@@ -433,7 +433,7 @@ mod tests {
     use super::*;
 
     fn cycle(zones: &[&str]) -> Vec<ZoneId> {
-        zones.iter().map(|z| z.to_string()).collect()
+        zones.iter().map(|z| ZoneId::from(*z)).collect()
     }
 
     fn history() -> ZoneModel {

@@ -5,7 +5,7 @@ use super::*;
 use crate::data::input::open_path;
 use crate::data::travel::{for_each_travel_times, TravelTimesReader};
 use crate::data::{read_actual_sequences, read_proposed_sequences, read_route_data, Sequences};
-use crate::domain::TravelMatrix;
+use crate::domain::{TravelMatrix, ZoneId};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -180,13 +180,15 @@ fn zone_scores_of_sample_routes() {
     let proposals = fixture_proposals();
     for (route, (ids, travel)) in &sample.travel {
         // Zones per matrix node; a stop without a zone (the station too) is its own zone.
-        let zones: Vec<String> = ids
+        let zones: Vec<ZoneId> = ids
             .iter()
             .map(|id| {
-                routes[route].stops[id]
-                    .zone_id
-                    .clone()
-                    .unwrap_or(format!("#{id}"))
+                ZoneId::new(
+                    routes[route].stops[id]
+                        .zone_id
+                        .clone()
+                        .unwrap_or(format!("#{id}")),
+                )
             })
             .collect();
         let node = |id: &String| ids.iter().position(|x| x == id).unwrap();

@@ -149,7 +149,7 @@ mod tests {
     use super::*;
 
     fn zones(ids: &[&str]) -> Vec<ZoneId> {
-        ids.iter().map(|z| z.to_string()).collect()
+        ids.iter().map(|z| ZoneId::from(*z)).collect()
     }
 
     /// Station s, then stops in zones a, a, b. t(i, j) = 10 i + j off the diagonal.

@@ -7,7 +7,7 @@ use super::error::ApiError;
 use super::extract::{named, whole_numbers, whole_u64};
 use crate::domain::error::Place;
 use crate::domain::time::{format_rfc3339, parse_rfc3339};
-use crate::domain::{DomainError, RouteInstance, Station, Stop, TravelMatrix};
+use crate::domain::{DomainError, RouteInstance, Station, Stop, TravelMatrix, ZoneId};
 use crate::learn::reference::ReferenceWeighting;
 use crate::learn::{Backoff, WindowMode};
 use crate::tsp::Visit;
@@ -273,8 +273,13 @@ fn stop(
     refused: &impl Fn(DomainError) -> ApiError,
 ) -> Result<Stop, ApiError> {
     let placed = |err: DomainError| refused(err.at(Place::Stop(i)));
-    let mut stop =
-        Stop::new(dto.id.as_str(), dto.lat, dto.lng, dto.zone_id.clone()).map_err(placed)?;
+    let mut stop = Stop::new(
+        dto.id.as_str(),
+        dto.lat,
+        dto.lng,
+        dto.zone_id.clone().map(ZoneId::from),
+    )
+    .map_err(placed)?;
     if let Some(seconds) = dto.service_time_s {
         // This server's bound, as for travel times: larger ones are surely mistakes, and
         // sums of numbers near `f64::MAX` overflow the schedule.

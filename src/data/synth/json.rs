@@ -191,7 +191,7 @@ impl SynthRoute {
                 out.extend_from_slice(kind);
                 out.extend_from_slice(b"\",\"zone_id\":");
                 match &node.zone_id {
-                    Some(zone) => push_string(out, zone),
+                    Some(zone) => push_string(out, zone.as_str()),
                     None => out.extend_from_slice(b"null"),
                 }
                 out.push(b'}');

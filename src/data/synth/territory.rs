@@ -242,13 +242,13 @@ fn zone_id(shape: &TerritoryShape, (col, row): (usize, usize)) -> ZoneId {
     let region = (row / region_h) * shape.regions.0 + col / region_w;
     let cluster =
         ((row % region_h) / ZONE_ROWS) * shape.clusters.0 + (col % region_w) / cluster_w + 1;
-    format!(
+    ZoneId::new(format!(
         "{}-{}.{}{}",
         LETTERS[region] as char,
         cluster,
         row % ZONE_ROWS + 1,
         LETTERS[col % cluster_w] as char
-    )
+    ))
 }
 
 /// The station's preferred order, a fixed sweep that drivers learn and distance alone never
@@ -334,10 +334,7 @@ mod tests {
         assert_eq!(t.zones.last().unwrap().id, "D-6.3D");
         let ids: std::collections::HashSet<_> = t.zones.iter().map(|z| &z.id).collect();
         assert_eq!(ids.len(), t.zones.len());
-        assert_eq!(
-            crate::domain::zone_ancestors(&t.zones[5].id),
-            vec!["A-2.1", "A-2", "A"]
-        );
+        assert_eq!(t.zones[5].id.ancestors(), vec!["A-2.1", "A-2", "A"]);
     }
 
     #[test]

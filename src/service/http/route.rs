@@ -278,7 +278,11 @@ async fn solve(
         late_stops: plan.late_stops,
         total_late_s: plan.total_late_s,
         sequence,
-        zone_sequence: outcome.zone_sequence,
+        zone_sequence: outcome
+            .zone_sequence
+            .into_iter()
+            .map(String::from)
+            .collect(),
         total_travel_time_s: outcome.total_travel_time_s,
         transitions: outcome.transitions,
         method: method.as_str(),
