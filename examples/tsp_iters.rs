@@ -4,7 +4,7 @@
 //! `cargo run --release --example tsp_iters -- ITERS SEEDS FILE...`
 //! e.g. `... -- 20000 0,1,2 ../shared/data/tsplib/atsp/ftv170.atsp`
 
-use routelore::tsp::tsplib::{parse_optima, read_instance};
+use routelore::data::tsplib::{parse_optima, read_instance};
 use routelore::tsp::{Budget, DefaultSolver, SolveRequest, TspSolver};
 use std::path::Path;
 

@@ -1,7 +1,7 @@
 //! `routelore tsp FILE`: solve one TSPLIB instance (or one of LKH-3's TSPTW files) and
 //! print the tour.
 
-use routelore::tsp::tsplib::{
+use routelore::data::tsplib::{
     read_instance, read_tsptw, TsplibError, TsplibInstance, TsptwInstance,
 };
 use routelore::tsp::{
@@ -152,7 +152,7 @@ fn render(report: &TspReport, json: bool) -> Result<String, serde_json::Error> {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use routelore::tsp::tsplib::parse_instance;
+    use routelore::data::tsplib::parse_instance;
     use routelore::tsp::{is_valid_tour, HeldKarp};
 
     /// A 5-node ATSP whose only optimal tour is 0 -> 2 -> 4 -> 1 -> 3 -> 0 (cost 5).

@@ -2,7 +2,7 @@
 //! as Markdown tables (paste-ready for a record in docs/research/) or JSON lines.
 
 use super::tsp::{read_problem, solve_instance, Problem};
-use routelore::tsp::tsplib::parse_optima;
+use routelore::data::tsplib::parse_optima;
 use routelore::tsp::{DefaultSolver, TspSolver};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -192,7 +192,7 @@ fn summary_line(budget: u64, rows: &[BenchRow]) -> String {
 mod tests {
     use super::*;
     use crate::cli::tsp::tests::ATSP5;
-    use routelore::tsp::tsplib::parse_instance;
+    use routelore::data::tsplib::parse_instance;
     use routelore::tsp::HeldKarp;
 
     const TSP4: &str = "NAME: square\nTYPE: TSP\nDIMENSION: 4\nEDGE_WEIGHT_TYPE: EUC_2D

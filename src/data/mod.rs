@@ -6,6 +6,8 @@
 //! - [`travel`]: the streaming `travel_times.json` reader;
 //! - [`dataset`]: the join into [`crate::domain::HistoricalRoute`]s / instances, with issues;
 //! - [`stored`]: one stored route's challenge slices read back into a historical route.
+//! - [`tsplib`]: TSPLIB instances and tours, and LKH-3's TSPTW files (the CLI's `tsp`
+//!   commands and the solver's tests read them).
 
 pub mod challenge;
 pub mod dataset;
@@ -13,6 +15,7 @@ pub mod error;
 pub mod input;
 pub mod stored;
 pub mod travel;
+pub mod tsplib;
 
 pub use challenge::{
     read_actual_sequences, read_actual_sequences_file, read_invalid_scores,

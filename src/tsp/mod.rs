@@ -3,8 +3,13 @@
 //! One trait, [`TspSolver`]: an asymmetric cost matrix, node 0 fixed as the start (the
 //! station), a [`Budget`], a seed and an optional warm-start tour in; the best tour found
 //! and its statistics out. Budgets, seeds and cancellation are passed in, never global.
+//! This file holds that vocabulary; `default.rs` the solver routelore uses (the windows
+//! search depends on the vocabulary, and the vocabulary's request carries the windows, so
+//! both stay in the parent module rather than a sibling). The TSPLIB readers the CLI uses
+//! live in [`crate::data::tsplib`].
 
 mod construct;
+mod default;
 mod exact;
 mod ils;
 mod local_search;
@@ -12,6 +17,7 @@ mod neighbors;
 pub mod windows;
 
 pub use construct::Construction;
+pub use default::DefaultSolver;
 pub use exact::{HeldKarp, HELD_KARP_MAX_N};
 pub use ils::{IlsConfig, IteratedLocalSearch, DEFAULT_ITERATIONS, MAX_MARGIN_DOUBLINGS};
 pub use local_search::MoveSet;
@@ -22,8 +28,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use thiserror::Error;
-
-pub mod tsplib;
 
 /// A dense n x n asymmetric cost matrix, row-major: `cost(i, j)` is the cost of arc i -> j.
 /// Finite entries only (checked by [`CostMatrix::new`]); the diagonal is never read.
@@ -219,46 +223,6 @@ pub trait TspSolver: Send + Sync {
     fn solve(&self, request: &SolveRequest<'_>) -> Result<Solution, TspError>;
 }
 
-/// The solver routelore uses: n <= 3 trivially, n <= [`DefaultSolver::exact_max_n`] by
-/// Held-Karp (proven optimal), larger n by [`IteratedLocalSearch`]; with time windows that
-/// constrain something, [`WindowSearch`] over those.
-#[derive(Debug, Clone)]
-pub struct DefaultSolver {
-    /// Largest n solved exactly (at most [`HELD_KARP_MAX_N`]); 12 by default (< 1 ms).
-    pub exact_max_n: usize,
-    pub ils: IteratedLocalSearch,
-    pub windows: WindowSearchConfig,
-}
-
-impl Default for DefaultSolver {
-    fn default() -> Self {
-        DefaultSolver {
-            exact_max_n: 12,
-            ils: IteratedLocalSearch::default(),
-            windows: WindowSearchConfig::default(),
-        }
-    }
-}
-
-impl TspSolver for DefaultSolver {
-    fn solve(&self, request: &SolveRequest<'_>) -> Result<Solution, TspError> {
-        let n = check_request(request)?;
-        if request.windows.is_some_and(TimeWindows::constrains) {
-            // The search calls `self` back without the windows for its first phase.
-            let search = WindowSearch {
-                base: self,
-                config: self.windows.clone(),
-            };
-            return search.solve(request);
-        }
-        if n <= self.exact_max_n.min(HELD_KARP_MAX_N) {
-            HeldKarp.solve(request)
-        } else {
-            self.ils.solve(request)
-        }
-    }
-}
-
 /// Validates the request (non-empty matrix, warm start a tour of it); returns n.
 pub(crate) fn check_request(request: &SolveRequest<'_>) -> Result<usize, TspError> {
     let n = request.costs.n();
@@ -325,45 +289,5 @@ mod tests {
         assert!(!b.expired());
         flag.store(true, Ordering::Relaxed);
         assert!(b.expired());
-    }
-}
-
-#[cfg(test)]
-mod default_solver_tests {
-    use super::*;
-
-    #[test]
-    fn dispatches_small_instances_to_the_exact_solver() {
-        let costs = CostMatrix::from_fn(9, |i, j| ((i * 5 + j * 3) % 7) as f64 + 1.0).unwrap();
-        let sol = DefaultSolver::default()
-            .solve(&SolveRequest::new(&costs, Budget::default(), 0))
-            .unwrap();
-        assert!(sol.stats.proven_optimal);
-        assert!(is_valid_tour(&sol.tour, 9));
-    }
-
-    #[test]
-    fn large_instances_use_local_search_with_the_default_iteration_count() {
-        let costs = CostMatrix::from_fn(40, |i, j| ((i * 37 + j * 11) % 29) as f64).unwrap();
-        let sol = DefaultSolver::default()
-            .solve(&SolveRequest::new(&costs, Budget::default(), 0))
-            .unwrap();
-        assert!(!sol.stats.proven_optimal);
-        assert_eq!(sol.stats.iterations, DEFAULT_ITERATIONS);
-        assert!(is_valid_tour(&sol.tour, 40));
-    }
-
-    #[test]
-    fn trivial_sizes() {
-        for n in 1..=3 {
-            let costs = CostMatrix::from_fn(n, |i, j| (i * 3 + j) as f64).unwrap();
-            let sol = DefaultSolver::default()
-                .solve(&SolveRequest::new(&costs, Budget::default(), 0))
-                .unwrap();
-            assert!(is_valid_tour(&sol.tour, n));
-        }
-        let empty = CostMatrix::new(0, vec![]).unwrap();
-        let err = DefaultSolver::default().solve(&SolveRequest::new(&empty, Budget::default(), 0));
-        assert_eq!(err, Err(TspError::Empty));
     }
 }

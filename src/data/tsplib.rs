@@ -12,7 +12,7 @@
 //! The diagonal of the returned matrix is 0 whatever the file holds there (TSPLIB files
 //! put 0, 9999 or 100000000 on it; a tour never uses it).
 
-use super::{CostMatrix, TspError};
+use crate::tsp::{CostMatrix, TspError};
 use std::collections::BTreeMap;
 use std::path::Path;
 use thiserror::Error;
@@ -707,7 +707,7 @@ mod tests {
                 .unwrap_or_else(|e| panic!("{name}: {e}"));
             let tour = read_tour(&tour_path).unwrap();
             assert_eq!(tour.tour.len(), instance.dimension, "{name}");
-            assert!(super::super::is_valid_tour(&tour.tour, instance.dimension));
+            assert!(crate::tsp::is_valid_tour(&tour.tour, instance.dimension));
             assert_eq!(
                 instance.costs.tour_cost(&tour.tour),
                 optima[name],
