@@ -130,7 +130,7 @@ pub async fn prepare(
         model: JobModelParams::default(),
     };
     // The parameters a job's plan would fix (one mapping from a job to its parameters).
-    let params = JobPlan::new(speed_mps, &spec.model, 0).params();
+    let params = JobPlan::new(speed_mps, 0).params(&spec);
     let engine = engine.clone();
     let trained = tokio::task::spawn_blocking(move || {
         let cancel = Arc::new(AtomicBool::new(false));
@@ -145,7 +145,7 @@ pub async fn prepare(
     })
     .await
     .map_err(|e| DemoError::Failed(format!("training task: {e}")))?
-    .map_err(|e| DemoError::Failed(format!("training: {e}")))?;
+    .map_err(|e| DemoError::Failed(format!("training: {}", e.message())))?;
     let model = NewModel {
         format_version: i64::from(trained.model.format_version),
         job_id: None,

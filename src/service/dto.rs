@@ -6,8 +6,8 @@ use super::engine::Transitions;
 use super::error::ApiError;
 use super::extract::{named, whole_numbers, whole_u64};
 use crate::domain::error::Place;
-use crate::domain::time::{date_and_time_of_day, format_rfc3339, parse_rfc3339};
-use crate::domain::{DomainError, RouteInstance, Station, Stop, TravelMatrix};
+use crate::domain::time::{format_rfc3339, parse_rfc3339};
+use crate::domain::{DomainError, RouteInstance, Station, Stop, TravelMatrix, ZoneId};
 use crate::learn::reference::ReferenceWeighting;
 use crate::learn::{Backoff, MethodSpec, RouteOptions, SolveBudget, WindowMode, METHOD_ALIASES};
 use crate::tsp::Visit;
@@ -152,11 +152,8 @@ impl TryFrom<RouteRequest> for RouteInstance {
         }
         let route_id = request.route_id.clone().unwrap_or_else(|| "request".into());
         let mut instance = RouteInstance::new(route_id, station, stops, travel).map_err(refused)?;
-        // The domain keeps the departure as the challenge does: a UTC date and time of day.
         if let Some(unix) = departure {
-            let (date, time) = date_and_time_of_day(unix);
-            instance.date = Some(date);
-            instance.departure_time = Some(time);
+            instance.set_departure(unix);
         }
         Ok(instance)
     }
@@ -281,8 +278,13 @@ fn stop(
     refused: &impl Fn(DomainError) -> ApiError,
 ) -> Result<Stop, ApiError> {
     let placed = |err: DomainError| refused(err.at(Place::Stop(i)));
-    let mut stop =
-        Stop::new(dto.id.as_str(), dto.lat, dto.lng, dto.zone_id.clone()).map_err(placed)?;
+    let mut stop = Stop::new(
+        dto.id.as_str(),
+        dto.lat,
+        dto.lng,
+        dto.zone_id.clone().map(ZoneId::from),
+    )
+    .map_err(placed)?;
     if let Some(seconds) = dto.service_time_s {
         // This server's bound, as for travel times: larger ones are surely mistakes, and
         // sums of numbers near `f64::MAX` overflow the schedule.
@@ -759,8 +761,10 @@ mod tests {
         assert_eq!(valid.options.zones, crate::learn::ZoneMethod::Markov);
         assert_eq!(valid.options.seed, 7);
         // The departure is kept as the challenge keeps it: a UTC date and time of day.
-        assert_eq!(valid.instance.date.as_deref(), Some("2018-07-27"));
-        assert_eq!(valid.instance.departure_time.as_deref(), Some("12:30:00"));
+        let date = valid.instance.date().map(|d| d.to_string());
+        let time = valid.instance.departure_time_of_day();
+        assert_eq!(date.as_deref(), Some("2018-07-27"));
+        assert_eq!(time.as_deref(), Some("12:30:00"));
         assert_eq!(valid.options.time_windows, crate::learn::WindowMode::Soft);
         assert_eq!(
             valid.options.budget.iterations,

@@ -20,15 +20,18 @@
 //! notification of new tasks (PostgreSQL) wakes them at once.
 
 mod context;
+pub mod error;
 mod lease;
 pub mod model;
 pub mod plan;
 pub mod progress;
 pub mod publish;
+mod reporter;
 pub mod runner;
 pub mod spec;
 pub mod task;
 pub mod task_progress;
 
 pub use context::LiveSnapshot;
+pub use error::JobError;
 pub use runner::{JobRunner, Waker, Workers, MAX_ATTEMPTS};

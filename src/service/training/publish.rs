@@ -2,6 +2,7 @@
 //! the holdout scores the tasks computed, activated by the job's policy. Runs inside the
 //! transaction that ends the job's last task ([`crate::service::store::Store::end_task`]).
 
+use super::error::JobError;
 use super::model::describe_model;
 use super::spec::{JobModelParams, TrainJobSpec};
 use super::task_progress::{job_progress, TaskView};
@@ -13,16 +14,20 @@ use crate::service::time::now_ms;
 use serde::{Deserialize, Serialize};
 
 /// The stored plan's format. Version 2 fixes stage 2's straight-line share; version 3
-/// the rest of the job's model parameters (alpha, backoff, label weights, references). A
-/// build that reads older versions only would train its stations with its own defaults,
-/// so it must refuse these plans (its task fails, saying so) rather than mix two settings
-/// in one model.
-pub const PLAN_VERSION: u32 = 3;
+/// the rest of the job's model parameters (alpha, backoff, label weights, references);
+/// version 4 stores them once, in the spec, and the plan keeps only what planning decides
+/// (the speed, the unreadable count). A build that reads older versions only would train
+/// its stations with parameters of its own, so it must refuse these plans (its task
+/// fails, saying so) rather than mix two settings in one model.
+pub const PLAN_VERSION: u32 = 4;
 
 /// The oldest plan format this build still runs. A version-1 plan was made by a build
 /// whose stage 2 planned on driving times alone, and its remaining tasks keep that; plans
 /// before version 3 trained with the defaults of the other parameters.
 pub const OLDEST_PLAN_VERSION: u32 = 1;
+
+/// The first plan format without its own copy of the model parameters.
+const PARAMS_IN_THE_SPEC: u32 = 4;
 
 /// What planning fixed for all of a job's tasks, whichever replica runs them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -32,47 +37,58 @@ pub struct JobPlan {
     /// station trains with the same parameters.
     #[serde(alias = "speed_m_per_s")]
     pub speed_mps: f64,
-    /// The job's model parameters (`TrainJobSpec::model`), flattened. A version-2 plan
-    /// holds the share only and trains with the others' defaults; a version-1 plan holds
-    /// none and trains on driving times alone (share 0), as the builds that wrote it did.
-    #[serde(flatten)]
-    pub model: JobModelParams,
     /// Stored routes the readers could not read.
     pub routes_unreadable: usize,
+    /// A plan before version 4 kept its own copy of the job's model parameters, and its
+    /// remaining tasks keep training with it: a version-3 plan holds them all, a
+    /// version-2 plan the share only (the others their defaults), a version-1 plan none
+    /// (driving times alone: share 0), as the builds that wrote them did. Never written.
+    #[serde(skip)]
+    pub older_params: Option<JobModelParams>,
 }
 
 impl JobPlan {
-    /// A plan of this build's format: the job's model parameters at the planning
-    /// replica's speed.
-    pub fn new(speed_mps: f64, model: &JobModelParams, routes_unreadable: usize) -> Self {
+    /// A plan of this build's format at the planning replica's speed.
+    pub fn new(speed_mps: f64, routes_unreadable: usize) -> Self {
         JobPlan {
             format_version: PLAN_VERSION,
             speed_mps,
-            model: *model,
             routes_unreadable,
+            older_params: None,
         }
     }
 
-    /// The model parameters every task of the job trains with.
-    pub fn params(&self) -> ModelParams {
-        self.model.at_speed(self.speed_mps)
+    /// The model parameters every task of the job trains with: the spec's (an older
+    /// plan's own copy), at the plan's speed.
+    pub fn params(&self, spec: &TrainJobSpec) -> ModelParams {
+        self.older_params
+            .as_ref()
+            .unwrap_or(&spec.model)
+            .at_speed(self.speed_mps)
     }
 
-    pub fn from_stored(text: Option<&str>) -> Result<JobPlan, String> {
-        let text = text.ok_or("the job has no plan")?;
+    pub fn from_stored(text: Option<&str>) -> Result<JobPlan, JobError> {
+        let text = text.ok_or(JobError::NoPlan)?;
         let value: serde_json::Value =
-            serde_json::from_str(text).map_err(|e| format!("stored plan is unreadable: {e}"))?;
-        let before_the_share = value.get("straight_line_share").is_none();
+            serde_json::from_str(text).map_err(JobError::PlanUnreadable)?;
         let mut plan: JobPlan =
-            serde_json::from_value(value).map_err(|e| format!("stored plan is unreadable: {e}"))?;
+            serde_json::from_value(value.clone()).map_err(JobError::PlanUnreadable)?;
         if !(OLDEST_PLAN_VERSION..=PLAN_VERSION).contains(&plan.format_version) {
-            return Err(format!(
-                "stored plan has format_version {}; this build reads {OLDEST_PLAN_VERSION} to {PLAN_VERSION}",
-                plan.format_version
-            ));
+            return Err(JobError::PlanVersion {
+                found: plan.format_version,
+                oldest: OLDEST_PLAN_VERSION,
+                newest: PLAN_VERSION,
+            });
         }
-        if before_the_share {
-            plan.model.straight_line_share = StraightLineShare::written_before_the_share();
+        if plan.format_version < PARAMS_IN_THE_SPEC {
+            let before_the_share = value.get("straight_line_share").is_none();
+            // The copy was flattened into the plan; a missing field reads as its default.
+            let mut params: JobModelParams =
+                serde_json::from_value(value).map_err(JobError::PlanUnreadable)?;
+            if before_the_share {
+                params.straight_line_share = StraightLineShare::written_before_the_share();
+            }
+            plan.older_params = Some(params);
         }
         Ok(plan)
     }
@@ -125,18 +141,17 @@ pub fn publication(
     job: &JobRow,
     tasks: &[TaskRow],
     active: Option<ActiveArtifact<'_>>,
-) -> Result<(Publication, Model), String> {
+) -> Result<(Publication, Model), JobError> {
     let spec = TrainJobSpec::from_stored(&job.request)?;
     let plan = JobPlan::from_stored(job.plan.as_deref())?;
     let mut results = Vec::with_capacity(tasks.len());
     for task in tasks {
         let text = task.result.as_deref().unwrap_or("");
-        let result: TaskResult = serde_json::from_str(text).map_err(|e| {
-            format!(
-                "station {}: stored result is unreadable: {e}",
-                task.station_code
-            )
-        })?;
+        let result: TaskResult =
+            serde_json::from_str(text).map_err(|source| JobError::ResultUnreadable {
+                station: task.station_code.clone(),
+                source,
+            })?;
         results.push(result);
     }
     let new_score = combined(&results, |r| r.new_score);
@@ -146,23 +161,22 @@ pub fn publication(
     let holdout_routes: usize = results.iter().map(|r| r.holdout_routes).sum();
     let mut model = assemble_model(
         results.into_iter().map(|r| r.station),
-        plan.params(),
+        plan.params(&spec),
         &spec.options,
     );
     let kept = match active.filter(|_| spec.keep_other_stations) {
         Some(active) => {
-            let old = Model::from_reader(active.artifact.as_bytes()).map_err(|e| {
-                format!(
-                    "the active model (version {}) is unreadable, so its other stations cannot \
-                     be kept ({e}); train with keep_other_stations false to replace it",
-                    active.version
-                )
+            let old = Model::from_reader(active.artifact.as_bytes()).map_err(|source| {
+                JobError::ActiveModelUnreadable {
+                    version: active.version,
+                    source,
+                }
             })?;
             model.keep_stations_of(&old)
         }
         None => Vec::new(),
     };
-    let (artifact, metadata) = describe_model(&model, &spec.options).map_err(|e| e.to_string())?;
+    let (artifact, metadata) = describe_model(&model, &spec.options)?;
     let metrics = serde_json::json!({
         "training_routes": training_routes,
         "holdout_routes": holdout_routes,
@@ -185,7 +199,7 @@ pub fn publication(
         },
         activate,
         metrics,
-        progress: serde_json::to_string(&progress).unwrap_or_default(),
+        progress: serde_json::to_string(&progress).map_err(JobError::serialise("progress"))?,
     };
     Ok((publication, model))
 }
@@ -196,6 +210,13 @@ mod tests {
     use crate::learn::reference::ReferenceWeighting;
     use crate::learn::Backoff;
 
+    /// A spec whose model parameters are not the defaults.
+    fn spec_with(model: JobModelParams) -> TrainJobSpec {
+        let mut spec = TrainJobSpec::from_stored("{}").unwrap();
+        spec.model = model;
+        spec
+    }
+
     #[test]
     fn a_plan_fixes_the_parameters_and_older_plans_keep_theirs() {
         let mut model = JobModelParams::default();
@@ -204,30 +225,62 @@ mod tests {
         model.zone_model.labels.low = 0.0;
         model.reference_routes = 3;
         model.reference_weighting = ReferenceWeighting::Share;
-        let plan = JobPlan::new(8.0, &model, 2);
-        assert_eq!(plan.params(), model.at_speed(8.0));
+        let spec = spec_with(model);
+        let plan = JobPlan::new(8.0, 2);
+        assert_eq!(plan.params(&spec), model.at_speed(8.0));
         let stored = serde_json::to_string(&plan).unwrap();
         assert_eq!(JobPlan::from_stored(Some(&stored)).unwrap(), plan);
         // Plans are written with the speed's one name; older plans' name still reads.
         assert!(stored.contains(r#""speed_mps":8.0"#), "{stored}");
+        // Older plans train with their own copy, whatever the spec says.
         let v1 = r#"{"format_version":1,"speed_m_per_s":8.0,"routes_unreadable":0}"#;
         let old = JobPlan::from_stored(Some(v1)).unwrap();
-        assert_eq!(old.params().straight_line_share, StraightLineShare::NONE);
-        assert_eq!(old.params().speed_mps, 8.0);
+        assert_eq!(
+            old.params(&spec).straight_line_share,
+            StraightLineShare::NONE
+        );
+        assert_eq!(old.params(&spec).speed_mps, 8.0);
         let v2 = r#"{"format_version":2,"speed_m_per_s":8.0,"straight_line_share":0.5,"routes_unreadable":0}"#;
         let old = JobPlan::from_stored(Some(v2)).unwrap();
         assert_eq!(
-            old.params(),
+            old.params(&spec),
             ModelParams {
                 speed_mps: 8.0,
                 ..ModelParams::default()
             }
         );
-        let v4 = r#"{"format_version":4,"speed_m_per_s":8.0,"routes_unreadable":0}"#;
-        let err = JobPlan::from_stored(Some(v4)).unwrap_err();
-        assert!(err.contains("format_version 4"), "{err}");
+        let v5 = r#"{"format_version":5,"speed_m_per_s":8.0,"routes_unreadable":0}"#;
+        let err = JobPlan::from_stored(Some(v5)).unwrap_err();
+        assert!(err.to_string().contains("format_version 5"), "{err}");
         let bad = r#"{"format_version":2,"speed_m_per_s":8.0,"straight_line_share":2.0,"routes_unreadable":0}"#;
         assert!(JobPlan::from_stored(Some(bad)).is_err());
         assert!(JobPlan::from_stored(None).is_err());
+    }
+
+    #[test]
+    fn stored_plans_of_versions_3_and_4_read_as_written() {
+        // Written as the builds of each version store them.
+        let v3 = r#"{"format_version":3,"speed_m_per_s":8.0,"straight_line_share":0.25,
+            "zone_model":{"alpha":2.5,"labels":{"high":1.0,"medium":1.0,"low":0.0,"unlabeled":1.0},
+            "backoff":"none"},"reference_routes":3,"reference_weighting":"share",
+            "routes_unreadable":2}"#;
+        let spec = spec_with(JobModelParams::default());
+        let old = JobPlan::from_stored(Some(v3)).unwrap();
+        let params = old.params(&spec);
+        assert_eq!(old.routes_unreadable, 2);
+        assert_eq!(params.straight_line_share.get(), 0.25);
+        assert_eq!(params.zone_model.alpha, 2.5);
+        assert_eq!(params.zone_model.backoff, Backoff::None);
+        assert_eq!(params.zone_model.labels.low, 0.0);
+        assert_eq!(params.reference_routes, 3);
+        assert_eq!(params.reference_weighting, ReferenceWeighting::Share);
+        let v4 = r#"{"format_version":4,"speed_m_per_s":7.5,"routes_unreadable":1}"#;
+        let plan = JobPlan::from_stored(Some(v4)).unwrap();
+        assert_eq!(plan, JobPlan::new(7.5, 1));
+        assert_eq!(
+            serde_json::to_value(&plan).unwrap(),
+            serde_json::from_str::<serde_json::Value>(v4).unwrap()
+        );
+        assert_eq!(plan.params(&spec), spec.model.at_speed(7.5));
     }
 }

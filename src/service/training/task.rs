@@ -7,10 +7,12 @@
 //! stored results, and the task itself is claimed again once its lease runs out.
 
 use super::context::{lock, task_key, Context, LiveWork};
-use super::lease::{Lease, Throttle};
+use super::error::JobError;
+use super::lease::Lease;
 use super::model::{train_station_part, StationPart};
-use super::progress::{Count, Meter, Report};
+use super::progress::{Count, Counting, Report};
 use super::publish::{publication, JobPlan, TaskResult};
+use super::reporter::Claimed;
 use super::spec::TrainJobSpec;
 use super::task_progress::{TaskProgress, TaskStage};
 use crate::domain::HistoricalRoute;
@@ -27,13 +29,12 @@ use crate::service::telemetry::{
 use crate::service::time::now_ms;
 use std::sync::atomic::Ordering;
 use std::sync::Mutex;
-use std::time::Instant;
 
 const LOADING: &str = "loading history";
 const EVALUATING: &str = "evaluating holdout";
 const DONE: &str = "done";
 
-pub(super) fn run(context: &Context, claim: &TaskClaim) -> Result<(), StoreError> {
+pub(super) fn run(context: &Context, claim: &TaskClaim) -> Result<(), JobError> {
     let (store, rt) = (&context.store, &context.runtime);
     let Some(job) = rt.block_on(store.get_job(&claim.job_id))? else {
         return Ok(());
@@ -62,17 +63,23 @@ fn end(
     claim: &TaskClaim,
     live: &LiveWork,
     reporter: &Reporter<'_>,
-    outcome: Result<Option<TaskResult>, String>,
-) -> Result<(), StoreError> {
+    outcome: Result<Option<TaskResult>, JobError>,
+) -> Result<(), JobError> {
     if live.is_lost() {
         return Ok(());
     }
+    // A result that cannot be stored fails the task, as any other failure does.
+    let outcome = outcome.and_then(|result| {
+        result
+            .map(|r| serde_json::to_string(&r).map_err(JobError::serialise("task result")))
+            .transpose()
+    });
     let end = match outcome {
         Ok(Some(result)) => TaskEnd {
             status: JobStatus::Succeeded,
-            result: Some(serde_json::to_string(&result).unwrap_or_default()),
+            result: Some(result),
             error: None,
-            progress: reporter.finished().to_json(),
+            progress: reporter.finished().to_json()?,
         },
         Ok(None) => TaskEnd {
             status: if live.is_user_cancelled() {
@@ -82,16 +89,16 @@ fn end(
             },
             result: None,
             error: None,
-            progress: reporter.stopped(),
+            progress: reporter.stopped()?,
         },
         Err(reason) => TaskEnd {
             status: JobStatus::Failed,
             result: None,
-            error: Some(reason),
-            progress: reporter.stopped(),
+            error: Some(reason.message()),
+            progress: reporter.stopped()?,
         },
     };
-    end_task(context, claim, live, &end)
+    Ok(end_task(context, claim, live, &end)?)
 }
 
 /// Stores how the task ended (and, when it was the last, the job's model); serves the
@@ -104,7 +111,9 @@ fn end_task(
 ) -> Result<(), StoreError> {
     let built: Mutex<Option<Model>> = Mutex::default();
     let publish = |job: &JobRow, tasks: &[TaskRow], active: Option<ActiveArtifact<'_>>| {
-        let (publication, model): (Publication, Model) = publication(job, tasks, active)?;
+        // The store keeps a failed publication's message: the error with its causes.
+        let (publication, model): (Publication, Model) =
+            publication(job, tasks, active).map_err(|err| err.message())?;
         *lock(&built) = Some(model);
         Ok(publication)
     };
@@ -113,7 +122,7 @@ fn end_task(
         .block_on(context.store.end_task(claim, end, &publish))?;
     let job = match ended {
         TaskEnded::Lost => {
-            live.lose(&format!("job {} station {}", claim.job_id, claim.station));
+            live.lose(&claim.describe());
             return Ok(());
         }
         TaskEnded::Ended { job } => job,
@@ -143,7 +152,7 @@ fn train(
     job: &JobRow,
     claim: &TaskClaim,
     reporter: &Reporter<'_>,
-) -> Result<Option<TaskResult>, String> {
+) -> Result<Option<TaskResult>, JobError> {
     let (store, rt, code) = (&context.store, &context.runtime, claim.station.as_str());
     let stop = &reporter.live.stop;
     reporter.stage(TaskStage::Loading, LOADING);
@@ -151,10 +160,8 @@ fn train(
     let plan = JobPlan::from_stored(job.plan.as_deref())?;
     let mut filter = spec.history_filter();
     filter.stations = Some(vec![code.to_owned()]);
-    let history = rt
-        .block_on(store.load_history(&filter))
-        .map_err(|err| err.to_string())?;
-    let params = plan.params();
+    let history = rt.block_on(store.load_history(&filter))?;
+    let params = plan.params(&spec);
     let report = |p: PhaseProgress| reporter.training(p);
     let part = train_station_part(
         &*context.engine,
@@ -168,7 +175,7 @@ fn train(
     if stop.load(Ordering::SeqCst) {
         return Ok(None);
     }
-    let part = part.map_err(|err| err.to_string())?;
+    let part = part?;
     let scores = holdout_scores(context, &part, &params, &spec, reporter)?;
     if stop.load(Ordering::SeqCst) {
         return Ok(None);
@@ -196,7 +203,7 @@ fn holdout_scores(
     params: &ModelParams,
     spec: &TrainJobSpec,
     reporter: &Reporter<'_>,
-) -> Result<(Option<f64>, Option<f64>), String> {
+) -> Result<(Option<f64>, Option<f64>), JobError> {
     if part.holdout.is_empty() {
         return Ok((None, None));
     }
@@ -212,7 +219,7 @@ fn holdout_scores(
     let new_score = match score(0, &new) {
         Err(EngineError::BadInput(_)) => None,
         Ok(score) => Some(score),
-        Err(e) => return Err(format!("scoring the new model: {e}")),
+        Err(e) => return Err(JobError::Scoring(e)),
     };
     let current_score = current
         .as_deref()
@@ -220,27 +227,10 @@ fn holdout_scores(
     Ok((new_score, current_score))
 }
 
-/// Shows a task's progress, live and in the store: at once on a new phase, throttled
-/// within one.
-struct Reporter<'a> {
-    context: &'a Context,
-    claim: &'a TaskClaim,
-    live: &'a LiveWork,
-    meter: Mutex<Meter>,
-    throttle: Throttle,
-}
+/// A task's progress: its training's count, then its holdout's.
+type Reporter<'a> = super::reporter::Reporter<'a, TaskClaim>;
 
-impl<'a> Reporter<'a> {
-    fn new(context: &'a Context, claim: &'a TaskClaim, live: &'a LiveWork) -> Self {
-        Reporter {
-            context,
-            claim,
-            live,
-            meter: Mutex::default(),
-            throttle: Throttle::default(),
-        }
-    }
-
+impl Reporter<'_> {
     fn update(&self, change: impl FnOnce(&mut TaskProgress)) {
         let progress = {
             let mut progress = lock(&self.live.task);
@@ -250,9 +240,7 @@ impl<'a> Reporter<'a> {
         if progress.total > 0 {
             metrics::gauge!(TRAINING_PROGRESS).set(progress.done as f64 / progress.total as f64);
         }
-        if self.throttle.due(&progress.phase) {
-            self.persist(&progress);
-        }
+        self.persist(&progress.phase, || progress.to_json());
     }
 
     fn stage(&self, stage: TaskStage, phase: &str) {
@@ -268,11 +256,10 @@ impl<'a> Reporter<'a> {
         let report = Report {
             phase: &p.phase,
             epoch: p.epoch,
-            count: Some(Count::Training),
-            done: p.done,
-            total: p.total,
+            counting: Some(Counting::Training),
+            count: Count::new(p.done, p.total),
         };
-        let shown = lock(&self.meter).show(&report, Instant::now());
+        let shown = self.show(&report);
         self.update(|t| {
             t.stage = TaskStage::Training;
             t.phase = shown.phase;
@@ -293,28 +280,10 @@ impl<'a> Reporter<'a> {
                 t.done = t.total;
                 t.holdout_started_at_ms = Some(now_ms());
             }
-            t.holdout_total = t.holdout_total.max(total);
-            t.holdout_done = t.holdout_done.max(done.min(t.holdout_total));
+            let held = Count::new(done, t.holdout_total.max(total));
+            t.holdout_total = held.total();
+            t.holdout_done = t.holdout_done.max(held.done());
         });
-    }
-
-    /// Writes progress for other replicas to show; a refused write means the claim is gone.
-    fn persist(&self, progress: &TaskProgress) {
-        if self.live.is_lost() {
-            return;
-        }
-        let json = progress.to_json();
-        let write = self.context.store.update_task_progress(self.claim, &json);
-        match self.context.runtime.block_on(write) {
-            Ok(true) => {}
-            Ok(false) => self.live.lose(&format!(
-                "job {} station {}",
-                self.claim.job_id, self.claim.station
-            )),
-            Err(err) => {
-                tracing::warn!(job_id = %self.claim.job_id, station = %self.claim.station, error = %err, "could not persist progress")
-            }
-        }
     }
 
     /// A succeeded task's last progress, shown live from now on.
@@ -331,7 +300,7 @@ impl<'a> Reporter<'a> {
     }
 
     /// Where a stopped task was, JSON.
-    fn stopped(&self) -> String {
+    fn stopped(&self) -> Result<String, JobError> {
         lock(&self.live.task).to_json()
     }
 }
