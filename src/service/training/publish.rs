@@ -274,7 +274,7 @@ mod tests {
         assert_eq!(params.zone_model.labels.low, 0.0);
         assert_eq!(params.reference_routes, 3);
         assert_eq!(params.reference_weighting, ReferenceWeighting::Share);
-        let v4 = r#"{"format_version":4,"speed_m_per_s":7.5,"routes_unreadable":1}"#;
+        let v4 = r#"{"format_version":4,"speed_mps":7.5,"routes_unreadable":1}"#;
         let plan = JobPlan::from_stored(Some(v4)).unwrap();
         assert_eq!(plan, JobPlan::new(7.5, 1));
         assert_eq!(
