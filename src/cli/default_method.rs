@@ -41,7 +41,11 @@ pub fn held_out(test: &[HistoricalRoute], estimate_speed: Option<f64>) -> Vec<He
 }
 
 /// Scores the router's default method on held-out routes.
-pub fn score_default(model: &Model, held: &[HeldOutRoute], budget: SolveBudget) -> HeldOutScore {
+pub fn score_default(
+    model: &Model,
+    held: &[HeldOutRoute],
+    budget: SolveBudget,
+) -> Result<HeldOutScore, LearnError> {
     let options = RouteOptions {
         budget,
         ..RouteOptions::default()
@@ -49,21 +53,26 @@ pub fn score_default(model: &Model, held: &[HeldOutRoute], budget: SolveBudget) 
     score_method(model, held, &options)
 }
 
-/// Scores the method of `options` on held-out routes.
-pub fn score_method(model: &Model, held: &[HeldOutRoute], options: &RouteOptions) -> HeldOutScore {
+/// Scores the method of `options` on held-out routes; a route the router refuses is an
+/// error, not a route left out of the mean.
+pub fn score_method(
+    model: &Model,
+    held: &[HeldOutRoute],
+    options: &RouteOptions,
+) -> Result<HeldOutScore, LearnError> {
     let solver = DefaultSolver::default();
     let router = Router::new(model, &solver);
     let scores: Vec<Scored> = held
         .par_iter()
-        .filter_map(|h| route_scores(&router, h, options).ok())
-        .collect();
+        .map(|h| route_scores(&router, h, options))
+        .collect::<Result<_, _>>()?;
     let n = scores.len().max(1) as f64;
-    HeldOutScore {
+    Ok(HeldOutScore {
         routes: scores.len(),
         stop_score: scores.iter().map(|s| s.stop).sum::<f64>() / n,
         zone_score: scores.iter().map(|s| s.zone).sum::<f64>() / n,
         seconds_per_route: scores.iter().map(|s| s.seconds).sum::<f64>() / n,
-    }
+    })
 }
 
 /// One route's scores under one method, beside the plan they score.

@@ -83,7 +83,7 @@ pub fn run(
         let mut pooled = train_stations(&others, params, &options, &bar)?;
         let own = train_stations(&split.train, params, &options, &bar)?;
         bar.finish_and_clear();
-        let unseen = score_default(&pooled, &held, budget);
+        let unseen = score_default(&pooled, &held, budget)?;
         // The router's answer for an unseen station when its model has no pooled weights:
         // stage 1 by zone distance, stage 2 the fallback weights.
         let distance = RouteOptions {
@@ -91,12 +91,12 @@ pub fn run(
             zones: ZoneMethod::Distance,
             ..RouteOptions::default()
         };
-        let by_distance = score_method(&pooled, &held, &distance);
+        let by_distance = score_method(&pooled, &held, &distance)?;
         let history: Vec<&HistoricalRoute> = split.train.iter().collect();
         let station = pooled.pooled_station(&history);
         pooled.stations.insert(code.clone(), station);
-        let p = score_default(&pooled, &held, budget);
-        let o = score_default(&own, &held, budget);
+        let p = score_default(&pooled, &held, budget)?;
+        let o = score_default(&own, &held, budget)?;
         eprintln!(
             "{code}: pooled {:.4} / own {:.4} stop score ({} routes)",
             p.stop_score, o.stop_score, p.routes

@@ -52,7 +52,7 @@ pub fn run(args: TrainArgs) -> Result<(), Box<dyn Error>> {
     }
     if !split.test.is_empty() {
         let budget = super::learning::solve_budget(args.iterations, args.budget_ms);
-        let held = score_default(&model, &held_out(&split.test, None), budget);
+        let held = score_default(&model, &held_out(&split.test, None), budget)?;
         eprintln!(
             "held out: {} route(s) scored, stop score {:.4}, zone score {:.4}, {:.3} s per route",
             held.routes, held.stop_score, held.zone_score, held.seconds_per_route

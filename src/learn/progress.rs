@@ -20,6 +20,19 @@ pub enum Phase {
     Stage2,
 }
 
+impl Phase {
+    /// Its name in words, as progress reports show it: `stage 1`, `zone orders`,
+    /// `validation`, `stage 2`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Phase::Stage1 => "stage 1",
+            Phase::ZoneOrders => "zone orders",
+            Phase::Validation => "validation",
+            Phase::Stage2 => "stage 2",
+        }
+    }
+}
+
 /// One progress report of one station: `done` of `total` TSP calls of its training.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StationProgress<'a> {
@@ -97,6 +110,30 @@ fn add_up(stations: &BTreeMap<String, (usize, usize)>) -> (usize, usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The words the service has always shown: the serde name with `_` as a space and a
+    /// space before a digit (`stage1` -> `stage 1`).
+    #[test]
+    fn a_phase_label_is_its_serde_name_in_words() {
+        for phase in [
+            Phase::Stage1,
+            Phase::ZoneOrders,
+            Phase::Validation,
+            Phase::Stage2,
+        ] {
+            let name = serde_json::to_value(phase).unwrap();
+            let mut words = String::new();
+            let mut previous = ' ';
+            for c in name.as_str().unwrap().chars() {
+                if c.is_ascii_digit() && previous.is_ascii_alphabetic() {
+                    words.push(' ');
+                }
+                words.push(if c == '_' { ' ' } else { c });
+                previous = c;
+            }
+            assert_eq!(phase.label(), words);
+        }
+    }
 
     fn report(station: &str, done: usize, total: usize) -> StationProgress<'_> {
         StationProgress {

@@ -150,26 +150,6 @@ impl TspSolver for CapWatch<'_> {
     }
 }
 
-/// The service's name of a core training phase, e.g. `training DBO1: zone orders`. Taken
-/// from the core's serde name, so a phase the core adds is named without a change here.
-pub fn training_phase(station: &str, phase: learn::Phase) -> String {
-    let name = match serde_json::to_value(phase) {
-        Ok(serde_json::Value::String(name)) => name,
-        _ => format!("{phase:?}"),
-    };
-    let mut words = String::with_capacity(name.len() + 2);
-    let mut previous = ' ';
-    for c in name.chars() {
-        // `stage1` reads `stage 1`, `zone_orders` reads `zone orders`.
-        if c.is_ascii_digit() && previous.is_ascii_alphabetic() {
-            words.push(' ');
-        }
-        words.push(if c == '_' { ' ' } else { c });
-        previous = c;
-    }
-    format!("training {station}: {words}")
-}
-
 impl RouteEngine for LearnEngine {
     fn route(
         &self,

@@ -10,11 +10,16 @@ use crate::learn::{
     assemble_model, planned_totals, routes_by_station, split_routes, ModelParams, SplitSpec,
     StationProgress, StationResult, TrainOptions,
 };
-use crate::service::engine::{training_phase, Model, PhaseProgress, RouteEngine};
+use crate::service::engine::{Model, PhaseProgress, RouteEngine};
 use crate::service::store::{historical_routes, HistoryRecord};
 use serde_json::{json, Value};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
+
+/// A station's training phase as a job's progress names it, e.g. `training DBO1: zone orders`.
+fn training_phase(p: &StationProgress<'_>) -> String {
+    format!("training {}: {}", p.station, p.phase.label())
+}
 
 /// A trained model with what the store keeps beside it, and the holdout to score it on.
 #[derive(Debug, Clone)]
@@ -73,7 +78,7 @@ pub fn train_from_history(
     let report = |p: &StationProgress<'_>| {
         let (done, total) = totals.update(p);
         progress(PhaseProgress {
-            phase: training_phase(p.station, p.phase),
+            phase: training_phase(p),
             epoch: u32::try_from(p.epoch).ok(),
             done: done as u64,
             total: total as u64,
@@ -181,7 +186,7 @@ pub fn train_station_part(
     }
     let report = |p: &StationProgress<'_>| {
         progress(PhaseProgress {
-            phase: training_phase(p.station, p.phase),
+            phase: training_phase(p),
             epoch: u32::try_from(p.epoch).ok(),
             done: p.done as u64,
             total: p.total.max(p.done) as u64,
