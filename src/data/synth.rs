@@ -27,8 +27,8 @@ pub use json::{write_dataset, DatasetSummary, DatasetWriter, RouteJson, FILE_NAM
 pub use territory::{Territory, TerritoryShape, Zone};
 
 use crate::domain::{
-    DomainError, HistoricalRoute, LatLng, Quality, RouteInstance, Station, Stop, TravelMatrix,
-    ZoneId,
+    Date, DomainError, HistoricalRoute, LatLng, Quality, RouteInstance, Station, Stop,
+    TravelMatrix, ZoneId,
 };
 use crate::rng::{derive_seed, seeded, stream, Rng};
 use rand::Rng as _;
@@ -223,8 +223,7 @@ pub struct SynthRoute {
 impl SynthRoute {
     /// `YYYY-MM-DD`.
     pub fn date(&self) -> String {
-        let (y, m, d) = civil_from_days(self.day);
-        format!("{y:04}-{m:02}-{d:02}")
+        Date::of_unix(self.day * 86_400).to_string()
     }
 
     /// `hh:mm:ss`.
@@ -729,20 +728,6 @@ fn uuid(rng: &mut Rng) -> String {
         &h[16..20],
         &h[20..]
     )
-}
-
-/// Days since 1970-01-01 to (year, month, day) (Howard Hinnant's civil calendar algorithm).
-pub(crate) fn civil_from_days(days: i64) -> (i64, u32, u32) {
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z.rem_euclid(146_097);
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let day = (doy - (153 * mp + 2) / 5 + 1) as u32;
-    let month = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
-    let year = yoe + era * 400 + i64::from(month <= 2);
-    (year, month, day)
 }
 
 #[cfg(test)]

@@ -162,12 +162,7 @@ pub fn format_time_of_day(seconds: i64) -> String {
 
 /// Unix seconds -> `YYYY-MM-DD` and `hh:mm:ss` (UTC), the challenge's date and time fields.
 pub fn date_and_time_of_day(unix: i64) -> (String, String) {
-    let (days, secs) = (unix.div_euclid(86_400), unix.rem_euclid(86_400));
-    let (y, m, d) = civil_from_days(days);
-    (
-        format!("{y:04}-{m:02}-{d:02}"),
-        format!("{:02}:{:02}:{:02}", secs / 3600, secs / 60 % 60, secs % 60),
-    )
+    (Date::of_unix(unix).to_string(), format_time_of_day(unix))
 }
 
 /// Unix seconds -> `YYYY-MM-DDThh:mm:ssZ` (RFC 3339, UTC).

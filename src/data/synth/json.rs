@@ -5,7 +5,8 @@
 //! a [`DatasetWriter`] appends the fragments to large buffered files, so memory stays
 //! bounded by what the caller renders at once.
 
-use super::{civil_from_days, Synth, SynthConfig, SynthError, SynthRoute};
+use super::{Synth, SynthConfig, SynthError, SynthRoute};
+use crate::domain::time::date_and_time_of_day;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -350,14 +351,8 @@ fn push_timestamp(out: &mut Vec<u8>, unix: Option<i64>) {
         out.extend_from_slice(b"null");
         return;
     };
-    let (y, m, d) = civil_from_days(t.div_euclid(86_400));
-    let s = t.rem_euclid(86_400);
-    let text = format!(
-        "\"{y:04}-{m:02}-{d:02} {:02}:{:02}:{:02}\"",
-        s / 3600,
-        s / 60 % 60,
-        s % 60
-    );
+    let (date, time) = date_and_time_of_day(t);
+    let text = format!("\"{date} {time}\"");
     out.extend_from_slice(text.as_bytes());
 }
 

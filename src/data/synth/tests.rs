@@ -1,4 +1,5 @@
 use super::*;
+use crate::domain::time::civil_from_days;
 use serde_json::Value;
 use std::collections::{HashMap, HashSet};
 
