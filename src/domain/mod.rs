@@ -18,4 +18,4 @@ pub use route::{check_order, HistoricalRoute, Quality, RouteInstance};
 pub use stop::{Station, Stop, TimeWindow};
 pub use time::Date;
 pub use zone::{assign_zones, zone_sequence, ZoneAssignment};
-pub use zone_id::{is_station_zone, zone_ancestors, InnerId, SuperZone, ZoneId, UNZONED};
+pub use zone_id::{zone_ancestors, InnerId, SuperZone, ZoneId, UNZONED};

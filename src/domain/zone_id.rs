@@ -40,7 +40,7 @@ impl ZoneId {
 
     /// True for the station's zone node.
     pub fn is_station(&self) -> bool {
-        is_station_zone(&self.0)
+        self.0.starts_with(STATION_PREFIX)
     }
 
     /// The ancestors, nearest first: `D-16.2C` -> `D-16.2`, `D-16`, `D`.
@@ -60,14 +60,8 @@ impl ZoneId {
 
     /// The super-zone of an id with an inner id: `D-16.2C` -> (`D`, 16).
     pub fn super_zone(&self) -> Option<SuperZone<'_>> {
-        self.inner()
-            .and_then(|inner| SuperZone::parse(inner.super_zone))
+        self.inner().and_then(|inner| inner.super_zone_id())
     }
-}
-
-/// True for the station's zone node's text.
-pub fn is_station_zone(zone: &str) -> bool {
-    zone.starts_with(STATION_PREFIX)
 }
 
 /// The ancestors of a zone id's text, nearest first (see [`ZoneId::ancestors`]). Each level
@@ -141,6 +135,11 @@ impl<'a> InnerId<'a> {
             number: inner[..digits].parse().ok()?,
             letter,
         })
+    }
+
+    /// The super-zone's parts (`D-16` -> (`D`, 16)), when it has them.
+    pub fn super_zone_id(&self) -> Option<SuperZone<'a>> {
+        SuperZone::parse(self.super_zone)
     }
 
     /// Inner ids one step apart in one super-zone: the next letter in the same numbered

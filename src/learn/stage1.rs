@@ -178,7 +178,11 @@ pub fn zone_id_indicators(zones: &[ZoneId]) -> [Vec<f64>; 5] {
     let m = zones.len();
     let parts: Vec<Option<InnerId>> = zones.iter().map(ZoneId::inner).collect();
     let parents: Vec<Option<&str>> = zones.iter().map(ZoneId::parent).collect();
-    let supers: Vec<Option<SuperZone>> = zones.iter().map(ZoneId::super_zone).collect();
+    // From the inner ids already parsed, as `ZoneId::super_zone` would give them.
+    let supers: Vec<Option<SuperZone>> = parts
+        .iter()
+        .map(|p| p.as_ref().and_then(InnerId::super_zone_id))
+        .collect();
     let mut same = vec![0.0; m * m];
     let mut adjacent = vec![0.0; m * m];
     let mut same_super = vec![0.0; m * m];
