@@ -1,7 +1,7 @@
 openapi: 3.1.0
 info:
   title: routelore
-  version: 0.1.0
+  version: 0.2.0
   summary: Delivery stop sequences learned from drivers' history.
   description: |
     Every error is an RFC 9457 `application/problem+json` document; `field` names the bad
@@ -707,15 +707,21 @@ components:
         TSP on travel time, without zones.
     TimeWindowPolicy:
       type: string
-      enum: [soft, ignore]
+      enum: [soft, strict, ignore]
       description: >-
-        `soft`: the stop order keeps the stops' time windows where it can. The
-        solver minimises lateness first, measured as the tour's time warp (how far
-        the vehicle would have to go back in time to reach every late stop by its
-        window's end; zero exactly when no stop is late), and then the method's own
-        objective (travel time plus zone penalties); stage 1 (the zone order) does
-        not look at windows. `ignore`: the order is the one without windows; the
-        schedule still reports lateness.
+        How both stages treat the stops' time windows (docs/time-windows.md). Each
+        zone gets a window from its stops' windows and an estimate of the time spent
+        in it, so the zone order (stage 1) sees time too; the stop order (stage 2)
+        keeps the stops' own windows. Lateness is measured as the tour's time warp
+        (how far the vehicle would have to go back in time to reach every late stop
+        by its window's end; zero exactly when no stop is late). `soft` (default):
+        lateness is weighed against each stage's learned costs, a second late costing
+        as much as a second of travel, so a zone run is broken only when that saves
+        more lateness than it costs. `strict`: lateness first, then the learned
+        costs, in both stages (for windows that are hard). `ignore`: the order is the
+        one without windows; the schedule still reports lateness. Before version
+        0.2 of this document `soft` meant what `strict` means now, with the zone
+        order blind to windows.
     RoutesRequest:
       type: object
       additionalProperties: false

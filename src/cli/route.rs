@@ -27,9 +27,10 @@ pub struct RouteArgs {
     /// dropped); the departure is the route's date and departure_time_utc.
     #[arg(long)]
     package_data: Option<PathBuf>,
-    /// `soft`: stage 2 keeps the stops' windows where it can (lateness first, then its
-    /// objective); `ignore`: order as if there were none. Late stops are warned about.
-    #[arg(long, default_value = "soft", value_parser = parse_window_mode)]
+    /// `soft`: lateness weighed against the learned costs (zone order and stop order);
+    /// `strict`: lateness first, then the learned costs; `ignore`: order as if there were
+    /// none. Late stops are warned about (docs/time-windows.md).
+    #[arg(long, default_value = "soft")]
     time_windows: WindowMode,
     /// Where to write proposed_sequences.json.
     #[arg(long)]
@@ -100,14 +101,6 @@ pub fn run(args: RouteArgs) -> Result<(), Box<dyn Error>> {
         args.out.display()
     );
     Ok(())
-}
-
-fn parse_window_mode(text: &str) -> Result<WindowMode, String> {
-    match text {
-        "soft" => Ok(WindowMode::Soft),
-        "ignore" => Ok(WindowMode::Ignore),
-        _ => Err(format!("`{text}`: expected soft or ignore")),
-    }
 }
 
 /// The stop ids in proposed order and the warnings. A route the router fails on keeps its

@@ -1,18 +1,24 @@
-//! `routelore windows-bench`: time windows on the real routes that have package data. Trains
-//! the default model on a split's training part, then routes every route with windows
-//! twice on one thread, ignoring the windows and keeping them (`soft`), and reports for the
-//! driven order and both plans how many windows are kept, how late the rest are, the solve
-//! times, and the stop score of both plans on the split's test routes.
+//! `routelore windows-bench`: time windows on real routes, routed in every window mode.
+//! Trains the default model on a split's training part, then routes every route with
+//! windows once per mode on one thread and reports, for the driven order and each mode,
+//! how many windows are kept, how late the rest are, the solve times, and the stop score on
+//! the split's test routes.
+//!
+//! Two protocols (docs/time-windows.md): the routes' own windows from package data (the
+//! default), or `--synthetic-windows F:H:SEED`: the split's test routes with seeded windows
+//! of half-width H seconds around the driver's own arrivals on a share F of their stops
+//! ([`DriverWindows`]), reported per station and in all, beside the score without windows.
 
 use super::learning::{progress_bar, solve_budget, train_stations, training_calls, TrainFlags};
+use routelore::data::synth::DriverWindows;
 use routelore::data::{load_dataset, LoadOptions};
 use routelore::domain::HistoricalRoute;
 use routelore::learn::{
     split_routes, HeldOutRoute, Model, RouteOptions, RouteTiming, Router, SplitSpec, TravelTimes,
-    WindowMode,
+    WindowMode, LATENESS_WEIGHT,
 };
 use routelore::tsp::{DefaultSolver, Schedule};
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::error::Error;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -32,6 +38,74 @@ pub struct WindowsBenchArgs {
     /// TSP iterations per routing call (default: the router's, 1,000).
     #[arg(long)]
     iterations: Option<u64>,
+    /// Only these station codes (comma-separated).
+    #[arg(long, value_delimiter = ',')]
+    stations: Option<Vec<String>>,
+    /// `FRACTION:HALF_WIDTH_S:SEED`: instead of the routes' own windows, the test routes
+    /// with windows centred on the driver's arrivals (e.g. `0.15:1800:0`).
+    #[arg(long)]
+    synthetic_windows: Option<DriverWindows>,
+    /// The modes to route with (comma-separated): `ignore`, `soft`, `strict`, each also as
+    /// `MODE:stops` (stage 1 ignores the windows, stage 2 alone keeps them: the router
+    /// before issue 26).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "ignore,soft,strict,strict:stops"
+    )]
+    modes: Vec<BenchMode>,
+    /// The window search's farthest relocation, in positions (default: the solver's).
+    #[arg(long)]
+    max_relocation: Option<usize>,
+    /// The window search's kicks without a new best before it stops (default: the
+    /// solver's; 0: never early).
+    #[arg(long)]
+    patience: Option<u64>,
+}
+
+/// A window mode, whether stage 1 sees the windows too, and `soft`'s lateness weight
+/// (`soft@W`: W seconds of travel per second late).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct BenchMode {
+    mode: WindowMode,
+    zone_windows: bool,
+    weight: Option<f64>,
+}
+
+impl std::str::FromStr for BenchMode {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (rest, zone_windows) = match s.strip_suffix(":stops") {
+            Some(rest) => (rest, false),
+            None => (s, true),
+        };
+        let (name, weight) = match rest.split_once('@') {
+            Some((name, w)) => {
+                let w: f64 = w.parse().map_err(|_| format!("`{s}`: bad weight"))?;
+                (name, Some(w))
+            }
+            None => (rest, None),
+        };
+        Ok(BenchMode {
+            mode: name.parse()?,
+            zone_windows,
+            weight,
+        })
+    }
+}
+
+impl BenchMode {
+    fn name(&self) -> String {
+        let mut name = self.mode.name().to_owned();
+        if let Some(w) = self.weight {
+            name = format!("{name}@{w}");
+        }
+        if !self.zone_windows {
+            name.push_str(":stops");
+        }
+        name
+    }
 }
 
 /// One plan's windows: kept, late stops, routes with a late stop, lateness.
@@ -62,7 +136,13 @@ impl Tally {
 
 pub fn run(args: WindowsBenchArgs) -> Result<(), Box<dyn Error>> {
     let params = args.train.params()?;
-    let dataset = load_dataset(&args.data, &LoadOptions::all())?;
+    let load = LoadOptions {
+        stations: args.stations.clone(),
+        travel_times: true,
+        // Synthetic windows come with their own service times.
+        package_data: args.synthetic_windows.is_none(),
+    };
+    let dataset = load_dataset(&args.data, &load)?;
     let split = split_routes(dataset.routes, &args.split);
     let test_ids: BTreeSet<String> = split
         .test
@@ -75,23 +155,45 @@ pub fn run(args: WindowsBenchArgs) -> Result<(), Box<dyn Error>> {
     let model = train_stations(&split.train, params, &options, &bar)?;
     bar.finish_and_clear();
     let train_s = trained.elapsed().as_secs_f64();
-    let timed: Vec<&HistoricalRoute> = split
-        .train
-        .iter()
-        .chain(&split.test)
-        .filter(|r| r.instance().travel().is_some())
-        .filter(|r| {
-            r.instance()
-                .stops()
-                .iter()
-                .any(|s| s.time_window().is_some())
-        })
-        .filter(|r| r.instance().departure_unix().is_some())
-        .collect();
+    let timed = |r: &&HistoricalRoute| {
+        r.instance().travel().is_some() && r.instance().departure_unix().is_some()
+    };
+    let routes: Vec<HistoricalRoute> = match &args.synthetic_windows {
+        Some(spec) => split
+            .test
+            .iter()
+            .filter(timed)
+            .map(|r| spec.apply(r))
+            .collect::<Result<_, _>>()?,
+        None => split
+            .train
+            .iter()
+            .chain(&split.test)
+            .filter(timed)
+            .filter(|r| {
+                r.instance()
+                    .stops()
+                    .iter()
+                    .any(|s| s.time_window().is_some())
+            })
+            .cloned()
+            .collect(),
+    };
     let budget = solve_budget(args.iterations, None);
-    let report = measure(&model, &timed, &test_ids, budget)?;
+    let mut solver = DefaultSolver::default();
+    if let Some(reach) = args.max_relocation {
+        solver.windows.max_relocation = reach;
+    }
+    if let Some(patience) = args.patience {
+        solver.windows.patience = patience;
+    }
+    let report = measure(&model, &solver, &routes, &test_ids, budget, &args.modes)?;
+    let windows = match &args.synthetic_windows {
+        Some(spec) => format!("synthetic windows {spec} on the test routes"),
+        None => "the routes' own windows".to_owned(),
+    };
     print!(
-        "windows-bench: `{}`, split {}, seed {}, model trained in {train_s:.1} s\n\n{report}",
+        "windows-bench: `{}`, split {}, seed {}, {windows}, model trained in {train_s:.1} s\n\n{report}",
         args.data.display(),
         args.split,
         args.train.seed
@@ -99,100 +201,127 @@ pub fn run(args: WindowsBenchArgs) -> Result<(), Box<dyn Error>> {
     Ok(())
 }
 
+/// One mode's figures over a group of routes.
+#[derive(Default)]
+struct ModeFigures {
+    tally: Tally,
+    ms: Vec<f64>,
+    scores: Vec<f64>,
+}
+
+/// A group of routes (a station, or all): the driven order's windows and each mode's.
+#[derive(Default)]
+struct Group {
+    routes: usize,
+    windows: usize,
+    driven: Tally,
+    modes: Vec<ModeFigures>,
+}
+
 fn measure(
     model: &Model,
-    routes: &[&HistoricalRoute],
+    solver: &DefaultSolver,
+    routes: &[HistoricalRoute],
     test_ids: &BTreeSet<String>,
     budget: routelore::learn::SolveBudget,
+    modes: &[BenchMode],
 ) -> Result<String, Box<dyn Error>> {
-    let solver = DefaultSolver::default();
-    let router = Router::new(model, &solver);
-    let (mut driven, mut ignore, mut soft) = (Tally::default(), Tally::default(), Tally::default());
-    let (mut ms_ignore, mut ms_soft) = (Vec::new(), Vec::new());
-    let (mut score_ignore, mut score_soft) = (Vec::new(), Vec::new());
-    let mut windows = 0;
+    let router = Router::new(model, solver);
+    let mut groups: BTreeMap<String, Group> = BTreeMap::new();
     for route in routes {
         let instance = route.instance();
         let timing = RouteTiming::new(
             instance,
             &TravelTimes::new(instance, model.params.speed_mps),
         )?;
-        driven.add(route, &timing.windows.schedule(route.driven()));
-        windows += instance
+        let driven = timing.windows.schedule(route.driven());
+        let windows = instance
             .stops()
             .iter()
             .filter(|s| s.time_window().is_some())
             .count();
-        let mut plans = Vec::new();
-        for (mode, tally, ms) in [
-            (WindowMode::Ignore, &mut ignore, &mut ms_ignore),
-            (WindowMode::Soft, &mut soft, &mut ms_soft),
-        ] {
+        let held = test_ids
+            .contains(instance.route_id())
+            .then(|| HeldOutRoute::new(route))
+            .flatten();
+        let mut figures = Vec::new();
+        for &mode in modes {
             let options = RouteOptions {
                 budget,
-                time_windows: mode,
+                time_windows: mode.mode,
+                zone_windows: mode.zone_windows,
+                lateness_weight: mode.weight.unwrap_or(LATENESS_WEIGHT),
                 ..RouteOptions::default()
             };
             let started = Instant::now();
             let plan = router.route(instance, &options, None)?;
-            ms.push(started.elapsed().as_secs_f64() * 1e3);
-            tally.add(route, &plan.schedule);
-            plans.push(plan.order);
+            let ms = started.elapsed().as_secs_f64() * 1e3;
+            let score = held.as_ref().map(|h| h.stop_score(&plan.order));
+            figures.push((ms, plan.schedule, score));
         }
-        if test_ids.contains(instance.route_id()) {
-            if let Some(held) = HeldOutRoute::new(route) {
-                score_ignore.push(held.stop_score(&plans[0]));
-                score_soft.push(held.stop_score(&plans[1]));
+        for key in [instance.station().code().to_owned(), "all".to_owned()] {
+            let group = groups.entry(key).or_default();
+            group.routes += 1;
+            group.windows += windows;
+            group.driven.add(route, &driven);
+            group.modes.resize_with(modes.len(), ModeFigures::default);
+            for (m, (ms, schedule, score)) in group.modes.iter_mut().zip(&figures) {
+                m.tally.add(route, schedule);
+                m.ms.push(*ms);
+                m.scores.extend(*score);
             }
         }
     }
-    let mut out = format!(
-        "{} routes with windows, {windows} stops with a window; {} of them test routes\n\n",
-        routes.len(),
-        score_ignore.len()
+    let mut out = String::new();
+    let all = groups.remove("all").unwrap_or_default();
+    for (name, group) in groups.iter().chain([(&"all".to_owned(), &all)]) {
+        write_group(&mut out, name, group, modes);
+    }
+    Ok(out)
+}
+
+fn write_group(out: &mut String, name: &str, g: &Group, modes: &[BenchMode]) {
+    let tested = g.modes.first().map_or(0, |m| m.scores.len());
+    let _ = writeln!(
+        out,
+        "### {name}: {} routes, {} stops with a window, {tested} test routes\n",
+        g.routes, g.windows
     );
     out.push_str(
-        "| order | windows met | late stops | routes with a late stop | total lateness h |\n",
+        "| order | windows met | late stops | routes with a late stop | lateness h | stop score (test) | solve ms median | p99 |\n",
     );
-    out.push_str("| --- | ---: | ---: | ---: | ---: |\n");
-    for (name, t) in [
-        ("driven", &driven),
-        ("default, `ignore`", &ignore),
-        ("default, `soft`", &soft),
-    ] {
+    out.push_str("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
+    let met = |t: &Tally| 100.0 * t.met as f64 / g.windows.max(1) as f64;
+    let _ = writeln!(
+        out,
+        "| driven | {} ({:.1}%) | {} | {} | {:.2} | | | |",
+        g.driven.met,
+        met(&g.driven),
+        g.driven.late,
+        g.driven.late_routes,
+        g.driven.late_s / 3600.0
+    );
+    let mean = |xs: &[f64]| match xs.len() {
+        0 => "-".to_owned(),
+        n => format!("{:.4}", xs.iter().sum::<f64>() / n as f64),
+    };
+    for (mode, m) in modes.iter().zip(&g.modes) {
+        let mut ms = m.ms.clone();
         let _ = writeln!(
             out,
-            "| {name} | {} ({:.1}%) | {} | {} | {:.2} |",
-            t.met,
-            100.0 * t.met as f64 / windows.max(1) as f64,
-            t.late,
-            t.late_routes,
-            t.late_s / 3600.0
+            "| `{}` | {} ({:.1}%) | {} | {} | {:.2} | {} | {:.1} | {:.1} |",
+            mode.name(),
+            m.tally.met,
+            met(&m.tally),
+            m.tally.late,
+            m.tally.late_routes,
+            m.tally.late_s / 3600.0,
+            mean(&m.scores),
+            percentile(&mut ms, 0.5),
+            percentile(&mut ms, 0.99)
         );
     }
-    let (mi, pi) = (
-        percentile(&mut ms_ignore, 0.5),
-        percentile(&mut ms_ignore, 0.99),
-    );
-    let (ms, ps) = (
-        percentile(&mut ms_soft, 0.5),
-        percentile(&mut ms_soft, 0.99),
-    );
-    let _ = writeln!(
-        out,
-        "\nsolve ms, one thread: `ignore` median {mi:.1} / p99 {pi:.1}; `soft` median {ms:.1} / p99 {ps:.1}; ratio {:.2} / {:.2}",
-        ms / mi.max(1e-9),
-        ps / pi.max(1e-9)
-    );
-    let mean = |xs: &[f64]| xs.iter().sum::<f64>() / xs.len().max(1) as f64;
-    let _ = writeln!(
-        out,
-        "stop score on the {} test routes with windows: `ignore` {:.4}, `soft` {:.4}",
-        score_ignore.len(),
-        mean(&score_ignore),
-        mean(&score_soft)
-    );
-    Ok(out)
+    out.push('\n');
 }
 
 /// The q-quantile (nearest rank) of `xs`, sorting it.

@@ -22,9 +22,11 @@
 mod json;
 pub mod territory;
 mod travel;
+pub mod windows;
 
 pub use json::{write_dataset, DatasetSummary, DatasetWriter, RouteJson, FILE_NAMES};
 pub use territory::{Territory, TerritoryShape, Zone};
+pub use windows::{DriverWindows, DriverWindowsError};
 
 use crate::domain::{
     Date, DomainError, HistoricalRoute, LatLng, Quality, RouteInstance, Station, Stop,

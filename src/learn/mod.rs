@@ -42,6 +42,7 @@ pub mod training;
 mod validation;
 pub mod weights;
 pub mod zone_model;
+pub mod zone_timing;
 
 #[cfg(test)]
 pub(crate) mod testutil;
@@ -60,7 +61,7 @@ pub use split::{chronological_cut, split_routes, Split, SplitSpec};
 pub use stage1::ZoneMethod;
 pub use stage2::{ArcClass, ClassCounts};
 pub use stop_travel::{StopTravel, StraightLineShare};
-pub use timing::{RouteTiming, WindowMode};
+pub use timing::{RouteTiming, WindowMode, LATENESS_WEIGHT};
 pub use training::{assemble_model, planned_totals, train_model, train_station, StationResult};
 pub use validation::CHALLENGER_Z;
 pub use weights::Weights;

@@ -5,16 +5,18 @@ use super::error::LearnError;
 use super::features::zone_features;
 use super::instance::{InstanceZones, TravelTimes};
 use super::model::{Model, StationModel};
-use super::solve::{solve_timed_tour, solve_tour, SolveBudget};
+use super::solve::{solve_timed_tour, SolveBudget};
 use super::stage1::ZoneMethod;
 use super::stage2::{travel_costs, ClassCounts, ZoneOrderIndex};
 use super::stop_travel::StopTravel;
-use super::timing::{RouteTiming, WindowMode};
+use super::timing::{weighed, RouteTiming, WindowMode, LATENESS_WEIGHT};
 use super::weights::Weights;
+use super::zone_timing::zone_windows;
 use crate::domain::{RouteInstance, ZoneId};
 use crate::rng::{derive_seed, stream};
-use crate::tsp::{Schedule, TspSolver};
+use crate::tsp::{CostMatrix, Schedule, TimeWindows, TspError, TspSolver};
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
@@ -68,9 +70,25 @@ pub struct RouteOptions {
     pub seed: u64,
     #[serde(default)]
     pub direction: ZoneDirection,
-    /// Stage 2 (and `travel_time` routing) keeps the stops' windows, or ignores them.
+    /// How both stages (and `travel_time` routing) treat the stops' windows.
     #[serde(default)]
     pub time_windows: WindowMode,
+    /// Stage 1 orders the zones against their windows ([`super::zone_timing`]) when the
+    /// mode keeps windows. False gives the zone order that ignores them, as before issue 26:
+    /// only the windows bench sets it, to measure what the zone windows change.
+    #[serde(default = "yes")]
+    pub zone_windows: bool,
+    /// Under [`WindowMode::Soft`]: how many seconds of travel a second of lateness costs.
+    #[serde(default = "default_lateness_weight")]
+    pub lateness_weight: f64,
+}
+
+fn default_lateness_weight() -> f64 {
+    LATENESS_WEIGHT
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// TSP iterations (ILS kicks) per routing call by default: deterministic, about 18 ms per
@@ -96,6 +114,8 @@ impl Default for RouteOptions {
             seed: 0,
             direction: ZoneDirection::default(),
             time_windows: WindowMode::default(),
+            zone_windows: true,
+            lateness_weight: LATENESS_WEIGHT,
         }
     }
 }
@@ -214,37 +234,41 @@ impl<'a> Router<'a> {
         options: &RouteOptions,
         cancel: Option<&Arc<AtomicBool>>,
     ) -> Result<RoutePlan, LearnError> {
-        let zones = InstanceZones::new(instance);
-        let mut warnings = zone_warnings(instance, &zones);
-        let station = self.model.stations.get(instance.station().code());
-        let travel = TravelTimes::new(instance, self.model.params.speed_mps);
-        let timing = RouteTiming::new(instance, &travel)?;
-        if timing.windows_without_departure {
+        let mut route = self.prepare(instance)?;
+        let mut warnings = std::mem::take(&mut route.warnings);
+        if route.timing.windows_without_departure {
             warnings.push(RouteWarning::WindowsWithoutDeparture);
         }
-        let windows = timing.for_solver(options.time_windows);
+        let windows = route.timing.for_solver(options.time_windows);
+        let travel = &route.travel;
         let (order, zone_tour, counts) = match &options.stops {
             StopMethod::TravelTime => {
-                let costs = travel_costs(&travel)?;
+                let costs = travel_costs(travel)?;
                 let seed = derive_seed(options.seed, stream::ROUTE_STOPS);
                 let budget = &options.budget;
+                let windows = options.weigh(windows, &costs)?;
+                let windows = windows.as_deref();
                 let order =
                     solve_timed_tour(self.solver, &costs, windows, budget, cancel, seed, None)?;
                 (order, Vec::new(), None)
             }
             stops => {
-                let zone_tour =
-                    self.zone_tour(instance, &zones, station, options, cancel, &mut warnings)?;
+                let zone_tour = self.zone_tour(&route, options, cancel, &mut warnings)?;
                 let w = match stops {
                     StopMethod::Penalties(w) => *w,
-                    _ => station.map_or(self.model.fallback, |s| s.weights).stage2,
+                    _ => {
+                        route
+                            .station
+                            .map_or(self.model.fallback, |s| s.weights)
+                            .stage2
+                    }
                 };
                 let share = self.model.params.straight_line_share;
                 let stage2 = Stage2 {
                     router: self,
-                    travel: &travel,
-                    stop_travel: &StopTravel::new(instance, &travel, share),
-                    zones: &zones,
+                    travel,
+                    stop_travel: &StopTravel::new(instance, travel, share),
+                    zones: &route.zones,
                     weights: &w,
                     windows,
                     options,
@@ -254,8 +278,9 @@ impl<'a> Router<'a> {
                 (best.order, best.zone_tour, Some(best.counts))
             }
         };
+        let zones = &route.zones;
         let name = |z: usize| zones.names()[z].clone();
-        let schedule = timing.windows.schedule(&order);
+        let schedule = route.timing.windows.schedule(&order);
         late_warnings(instance, &schedule, &mut warnings);
         Ok(RoutePlan {
             travel_time_s: travel.tour_seconds(&order),
@@ -276,24 +301,43 @@ impl<'a> Router<'a> {
         options: &RouteOptions,
         cancel: Option<&Arc<AtomicBool>>,
     ) -> Result<(Vec<ZoneId>, Vec<RouteWarning>), LearnError> {
-        let zones = InstanceZones::new(instance);
-        let mut warnings = zone_warnings(instance, &zones);
-        let station = self.model.stations.get(instance.station().code());
-        let tour = self.zone_tour(instance, &zones, station, options, cancel, &mut warnings)?;
-        let names = tour.into_iter().map(|z| zones.names()[z].clone()).collect();
+        let mut route = self.prepare(instance)?;
+        let mut warnings = std::mem::take(&mut route.warnings);
+        let tour = self.zone_tour(&route, options, cancel, &mut warnings)?;
+        let names = tour
+            .into_iter()
+            .map(|z| route.zones.names()[z].clone())
+            .collect();
         Ok((names, warnings))
     }
 
-    /// Stage 1: the zone tour (local zone ids from the station's 0).
+    /// What both stages read of one route: its zones, its station's model, its travel times
+    /// and timing, and the warnings about its zones.
+    fn prepare<'r>(&self, instance: &'r RouteInstance) -> Result<Prepared<'r, 'a>, LearnError> {
+        let zones = InstanceZones::new(instance);
+        let warnings = zone_warnings(instance, &zones);
+        let travel = TravelTimes::new(instance, self.model.params.speed_mps);
+        Ok(Prepared {
+            instance,
+            station: self.model.stations.get(instance.station().code()),
+            timing: RouteTiming::new(instance, &travel)?,
+            zones,
+            travel,
+            warnings,
+        })
+    }
+    /// Stage 1: the zone tour (local zone ids from the station's 0). With the stops'
+    /// `windows`, the zone tour is solved against the zones' windows
+    /// ([`super::zone_timing`]) too.
     fn zone_tour(
         &self,
-        instance: &RouteInstance,
-        zones: &InstanceZones,
-        station: Option<&StationModel>,
+        route: &Prepared<'_, '_>,
         options: &RouteOptions,
         cancel: Option<&Arc<AtomicBool>>,
         warnings: &mut Vec<RouteWarning>,
     ) -> Result<Vec<usize>, LearnError> {
+        let (instance, zones, station) = (route.instance, &route.zones, route.station);
+        let windows = route.timing.for_solver(options.time_windows);
         if let ZoneMethod::Given(order) = &options.zones {
             return Ok(given_zone_tour(zones, order, warnings));
         }
@@ -344,14 +388,44 @@ impl<'a> Router<'a> {
             None => features.distance_costs()?,
         };
         let seed = derive_seed(options.seed, stream::ROUTE_ZONES);
-        Ok(solve_tour(
+        let zone_windows = match windows.filter(|_| options.zone_windows) {
+            Some(w) => zone_windows(w, zones)?,
+            None => None,
+        };
+        let zone_windows = options.weigh(zone_windows.as_ref(), &costs)?;
+        Ok(solve_timed_tour(
             self.solver,
             &costs,
+            zone_windows.as_deref(),
             &options.budget,
             cancel,
             seed,
             None,
         )?)
+    }
+}
+
+/// One route as both stages read it ([`Router::prepare`]).
+struct Prepared<'r, 'a> {
+    instance: &'r RouteInstance,
+    station: Option<&'a StationModel>,
+    zones: InstanceZones,
+    travel: TravelTimes,
+    timing: RouteTiming,
+    warnings: Vec<RouteWarning>,
+}
+
+impl RouteOptions {
+    /// `windows` as a search for `costs` keeps them under these options' mode
+    /// ([`weighed`]).
+    fn weigh<'w>(
+        &self,
+        windows: Option<&'w TimeWindows>,
+        costs: &CostMatrix,
+    ) -> Result<Option<Cow<'w, TimeWindows>>, TspError> {
+        windows
+            .map(|w| weighed(w, costs, self.time_windows, self.lateness_weight))
+            .transpose()
     }
 }
 
@@ -416,7 +490,16 @@ impl Stage2<'_, '_> {
         // (docs/research/2026-12-18-session-6-closer-to-the-driver.md).
         let start = index.zone_ordered_tour(&costs);
         let warm = Some(start.as_slice());
-        let order = solve_timed_tour(solver, &costs, self.windows, budget, cancel, seed, warm)?;
+        let windows = self.options.weigh(self.windows, &costs)?;
+        let order = solve_timed_tour(
+            solver,
+            &costs,
+            windows.as_deref(),
+            budget,
+            cancel,
+            seed,
+            warm,
+        )?;
         Ok(Stage2Plan {
             counts: index.class_counts(&order),
             objective: costs.tour_cost(&order),

@@ -8,17 +8,53 @@
 use super::instance::TravelTimes;
 use crate::domain::RouteInstance;
 use crate::tsp::{CostMatrix, TimeWindows, TspError};
+use std::borrow::Cow;
+
+/// How many seconds of travel a second of lateness costs under [`WindowMode::Soft`], by
+/// default (docs/time-windows.md, "Soft windows").
+pub const LATENESS_WEIGHT: f64 = 1.0;
 use serde::{Deserialize, Serialize};
 
-/// How stage 2 treats the stops' time windows.
+/// How routing treats the stops' time windows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum WindowMode {
-    /// Minimise lateness first (the tour's time warp), then stage 2's objective.
+    /// Lateness weighed against the learned costs, in the zone order and the stop order.
     #[default]
     Soft,
+    /// Lateness first (the tour's time warp), then the learned costs: for windows that are
+    /// hard. Stage 1 orders the zones the same way.
+    Strict,
     /// Order as if there were no windows; the schedule still reports lateness.
     Ignore,
+}
+
+impl WindowMode {
+    /// The names the CLI and the API accept, with what each means.
+    pub const NAMES: [(&'static str, WindowMode); 3] = [
+        ("soft", WindowMode::Soft),
+        ("strict", WindowMode::Strict),
+        ("ignore", WindowMode::Ignore),
+    ];
+
+    pub fn name(self) -> &'static str {
+        Self::NAMES
+            .iter()
+            .find(|(_, m)| *m == self)
+            .map_or("soft", |(n, _)| n)
+    }
+}
+
+impl std::str::FromStr for WindowMode {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::NAMES
+            .iter()
+            .find(|(n, _)| *n == s)
+            .map(|(_, m)| *m)
+            .ok_or_else(|| format!("unknown mode `{s}` (expected soft, strict or ignore)"))
+    }
 }
 
 /// The timing of one route.
@@ -60,9 +96,38 @@ impl RouteTiming {
     }
 
     /// The windows the solver should keep under `mode` (none when there are none to keep).
+    /// Under [`WindowMode::Soft`] the caller still weighs them ([`weighed`]).
     pub fn for_solver(&self, mode: WindowMode) -> Option<&TimeWindows> {
-        (mode == WindowMode::Soft && self.has_windows).then_some(&self.windows)
+        (mode != WindowMode::Ignore && self.has_windows).then_some(&self.windows)
     }
+}
+
+/// `windows` as the search for `costs` should keep them under `mode`: lateness first
+/// (`strict`), or weighed (`soft`) at `weight` seconds of travel per second late, turned into
+/// the cost matrix's units by the ratio of its mean arc to the mean travel time.
+pub fn weighed<'w>(
+    windows: &'w TimeWindows,
+    costs: &CostMatrix,
+    mode: WindowMode,
+    weight: f64,
+) -> Result<Cow<'w, TimeWindows>, TspError> {
+    if mode != WindowMode::Soft {
+        return Ok(Cow::Borrowed(windows));
+    }
+    let mean = |m: &CostMatrix| {
+        let n = m.n();
+        let sum: f64 = m.as_slice().iter().map(|x| x.abs()).sum();
+        let diagonal: f64 = (0..n).map(|i| m.cost(i, i).abs()).sum();
+        (sum - diagonal) / (n * n).saturating_sub(n).max(1) as f64
+    };
+    let (cost, time) = (mean(costs), mean(windows.times()));
+    if !(cost > 0.0 && time > 0.0) {
+        return Ok(Cow::Borrowed(windows));
+    }
+    let per_second = weight * cost / time;
+    Ok(Cow::Owned(
+        windows.clone().with_lateness_weight(per_second)?,
+    ))
 }
 
 #[cfg(test)]

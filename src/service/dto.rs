@@ -430,15 +430,12 @@ fn route_options(
         seed: dto.seed.unwrap_or(0),
         direction: RouteOptions::default().direction,
         time_windows: match dto.time_windows.as_deref() {
-            None | Some("soft") => WindowMode::Soft,
-            Some("ignore") => WindowMode::Ignore,
-            Some(other) => {
-                return Err(ApiError::invalid(
-                    "options.time_windows",
-                    format!("unknown mode `{other}` (expected soft or ignore)"),
-                ))
-            }
+            None => WindowMode::default(),
+            Some(name) => name
+                .parse()
+                .map_err(|e| ApiError::invalid("options.time_windows", e))?,
         },
+        ..RouteOptions::default()
     };
     Ok((method.name().to_owned(), options, warnings))
 }

@@ -215,6 +215,8 @@ pub enum TspError {
     BadWindow { node: usize },
     #[error("travel times must be non-negative")]
     NegativeTime,
+    #[error("the lateness weight must be finite and positive, got {weight}")]
+    BadLatenessWeight { weight: f64 },
 }
 
 /// The one solver interface the rest of routelore calls. Implementations are pure

@@ -148,6 +148,19 @@ async fn soft_keeps_a_window_that_ignore_breaks(backend: Backend) {
     assert_eq!(entries[1]["id"], "CC");
     assert_eq!(entries[1]["arrival"], "2018-07-27T15:05:10Z");
     assert_eq!(entries[4]["id"], "ST");
+
+    // `strict` puts lateness first: the same on-time order here.
+    let mut strict = body.clone();
+    strict["options"] = json!({"time_windows": "strict"});
+    let r = app.post_json("/route", &strict).await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let strict = r.assert_matches_spec();
+    assert_eq!(sequence_of(&strict), ["ST", "CC", "BB", "AA"]);
+    assert_eq!(strict["late_stops"], 0);
+    assert_eq!(
+        schedule_of(&strict),
+        recomputed(&body, &sequence_of(&strict))
+    );
     app.stop().await;
 }
 

@@ -5,9 +5,11 @@
 //! optimised for (stage 2's learned costs, or a TSPTW's distances). Times are seconds after
 //! the departure from the depot (node 0) at time 0.
 //!
-//! The solver's objective with windows is lexicographic: first the tour's time warp (zero
-//! exactly when every window is kept, see [`segment`]), then the cost. [`schedule`] is the
-//! rule book the answer is reported by.
+//! The solver's objective with windows is lexicographic by default: first the tour's time
+//! warp (zero exactly when every window is kept, see [`segment`]), then the cost. With a
+//! lateness weight λ ([`TimeWindows::with_lateness_weight`]) it is `cost + λ · warp`
+//! instead: lateness is traded against the cost. [`schedule`] is the rule book the answer
+//! is reported by.
 
 pub mod schedule;
 mod search;
@@ -30,6 +32,8 @@ pub struct TimeWindows {
     pub(crate) close: Vec<f64>,
     pub(crate) return_by: f64,
     windowed: usize,
+    /// Cost per second of time warp; `None`: lexicographic (warp first).
+    lateness_weight: Option<f64>,
 }
 
 impl TimeWindows {
@@ -87,7 +91,23 @@ impl TimeWindows {
             close,
             return_by,
             windowed,
+            lateness_weight: None,
         })
+    }
+
+    /// The search minimises `cost + weight · warp` instead of warp first: a second late
+    /// costs `weight` units of the cost matrix. `weight` must be finite and positive.
+    pub fn with_lateness_weight(mut self, weight: f64) -> Result<Self, TspError> {
+        if !(weight.is_finite() && weight > 0.0) {
+            return Err(TspError::BadLatenessWeight { weight });
+        }
+        self.lateness_weight = Some(weight);
+        Ok(self)
+    }
+
+    /// The cost of a second of time warp, when lateness is weighed rather than first.
+    pub fn lateness_weight(&self) -> Option<f64> {
+        self.lateness_weight
     }
 
     pub fn n(&self) -> usize {

@@ -40,6 +40,8 @@ pub struct WindowSearchConfig {
     /// windows, 100 cut the p99 solve time by about a sixth but made the held-out stop
     /// score worse (docs/research/2026-12-18-session-5-time-windows.md).
     pub patience: u64,
+    /// Farthest a relocation moves a segment, in positions.
+    pub max_relocation: usize,
 }
 
 impl Default for WindowSearchConfig {
@@ -51,6 +53,7 @@ impl Default for WindowSearchConfig {
             accept_margin: 0.3,
             default_iterations: crate::tsp::DEFAULT_ITERATIONS,
             patience: 0,
+            max_relocation: usize::MAX,
         }
     }
 }
@@ -78,18 +81,18 @@ impl TspSolver for WindowSearch<'_> {
             });
         }
         let (phase1, phase2) = split_budget(&request.budget, self.config.cost_phase_share);
+        let config = &self.config;
         let first = self.base.solve(&SolveRequest {
             windows: None,
             budget: phase1,
             ..request.clone()
         })?;
-        let max_reversal = self.config.max_reversal;
-        let mut state = State::new(request.costs, w, &first.tour, max_reversal);
+        let mut state = State::new(request.costs, w, &first.tour, config);
         if state.warp <= WARP_EPS || n <= 2 || phase2.expired() {
             return Ok(first);
         }
         let by_close = order_by_close(w);
-        let candidate = State::new(request.costs, w, &by_close, max_reversal);
+        let candidate = State::new(request.costs, w, &by_close, config);
         if candidate.better_than(state.warp, state.cost) {
             state = candidate;
         }
@@ -165,8 +168,13 @@ struct State<'a> {
     warp: f64,
     cost: f64,
     cost_eps: f64,
+    /// The cheapest and the dearest arc of the matrix (for [`Relocation::floor`]).
+    min_arc: f64,
+    max_arc: f64,
     /// [`WindowSearchConfig::max_reversal`].
     max_reversal: usize,
+    /// [`WindowSearchConfig::max_relocation`].
+    max_relocation: usize,
     queue: VecDeque<usize>,
     queued: Vec<bool>,
 }
@@ -180,6 +188,12 @@ struct Relocation {
 }
 
 impl Relocation {
+    /// A lower bound on [`Relocation::cost`] over every insertion point: one arc of the
+    /// tour removed at most the dearest, two added at least the cheapest.
+    fn floor(&self, state: &State<'_>) -> f64 {
+        self.without - state.max_arc + 2.0 * state.min_arc
+    }
+
     /// The tour's cost with the segment between x and its successor y.
     #[inline]
     fn cost(&self, state: &State<'_>, x: usize, y: usize) -> f64 {
@@ -197,7 +211,12 @@ enum Move {
 }
 
 impl<'a> State<'a> {
-    fn new(c: &'a CostMatrix, w: &'a TimeWindows, tour: &[usize], max_reversal: usize) -> Self {
+    fn new(
+        c: &'a CostMatrix,
+        w: &'a TimeWindows,
+        tour: &[usize],
+        config: &WindowSearchConfig,
+    ) -> Self {
         let n = tour.len();
         let mean = if n > 1 {
             c.as_slice().iter().map(|x| x.abs()).sum::<f64>() / (n * n) as f64
@@ -217,7 +236,10 @@ impl<'a> State<'a> {
             warp: 0.0,
             cost: 0.0,
             cost_eps: 1e-9 * mean.max(1e-9),
-            max_reversal,
+            min_arc: off_diagonal(c).fold(f64::INFINITY, f64::min),
+            max_arc: off_diagonal(c).fold(f64::NEG_INFINITY, f64::max),
+            max_reversal: config.max_reversal,
+            max_relocation: config.max_relocation,
             queue: VecDeque::with_capacity(n),
             queued: vec![false; n],
         };
@@ -266,7 +288,50 @@ impl<'a> State<'a> {
 
     #[inline]
     fn better_than(&self, warp: f64, cost: f64) -> bool {
-        lex_better(self.warp, self.cost, warp, cost, self.cost_eps)
+        self.better(self.warp, self.cost, warp, cost)
+    }
+
+    /// True if (warp, cost) is better than (best_warp, best_cost) under the windows'
+    /// objective: lexicographic, or `cost + λ · warp` with a lateness weight λ.
+    #[inline]
+    fn better(&self, warp: f64, cost: f64, best_warp: f64, best_cost: f64) -> bool {
+        match self.w.lateness_weight() {
+            None => lex_better(warp, cost, best_warp, best_cost, self.cost_eps),
+            Some(l) => cost + l * warp < best_cost + l * best_warp - self.cost_eps,
+        }
+    }
+
+    /// The record-to-record rule of the search: keep the current tour if it is no worse
+    /// than the saved one, or within `margin` of the best.
+    fn accepts(&self, saved: (f64, f64), best: (f64, f64), margin: f64) -> bool {
+        match self.w.lateness_weight() {
+            None => {
+                let keeps = !lex_better(saved.0, saved.1, self.warp, self.cost, 0.0);
+                keeps || (self.warp <= best.0 + WARP_EPS && self.cost <= best.1 + margin)
+            }
+            Some(l) => {
+                let objective = self.cost + l * self.warp;
+                objective <= saved.1 + l * saved.0 || objective <= best.1 + l * best.0 + margin
+            }
+        }
+    }
+
+    /// A lower bound on the objective of any tour whose warp is at least `warp` and whose
+    /// cost is at least `cost`; only a weighted objective has one (lexicographic pruning
+    /// compares the warps themselves).
+    #[inline]
+    fn cannot_beat(&self, warp: f64, cost: f64, best: &(f64, f64, Option<Move>)) -> bool {
+        match self.w.lateness_weight() {
+            None => warp > self.warp + WARP_EPS,
+            Some(l) => cost + l * warp >= best.1 + l * best.0 - self.cost_eps,
+        }
+    }
+
+    /// True when only a cheaper tour can beat `best`: the tour is on time and lateness is
+    /// put first.
+    #[inline]
+    fn only_cheaper(&self) -> bool {
+        self.warp <= WARP_EPS && self.w.lateness_weight().is_none()
     }
 
     fn activate(&mut self, v: usize) {
@@ -300,7 +365,7 @@ impl<'a> State<'a> {
             if i + len > self.n {
                 break;
             }
-            if self.warp <= WARP_EPS {
+            if self.only_cheaper() {
                 // On time: only cheaper tours can be better, and few are cheaper.
                 self.scan_on_time(i, len, &mut best);
             } else {
@@ -315,9 +380,28 @@ impl<'a> State<'a> {
 
     #[inline]
     fn offer(&self, best: &mut (f64, f64, Option<Move>), warp: f64, cost: f64, m: Move) {
-        if lex_better(warp, cost, best.0, best.1, self.cost_eps) {
+        if self.better(warp, cost, best.0, best.1) {
             *best = (warp, cost, Some(m));
         }
+    }
+
+    /// True when a move of this cost, whose warp is at least `warp`, cannot beat `best`, so
+    /// its exact warp need not be computed.
+    #[inline]
+    fn skip(&self, cost: f64, warp: f64, best: &(f64, f64, Option<Move>)) -> bool {
+        match self.w.lateness_weight() {
+            None => self.warp <= WARP_EPS && cost >= best.1 - self.cost_eps,
+            Some(_) => self.cannot_beat(warp, cost, best),
+        }
+    }
+
+    /// The insertion positions `lo..hi` a relocation of the segment `i..i + len` may use:
+    /// at most [`WindowSearchConfig::max_relocation`] positions away.
+    #[inline]
+    fn reach(&self, i: usize, len: usize) -> (usize, usize) {
+        let lo = i.saturating_sub(1).saturating_sub(self.max_relocation);
+        let hi = (i + len).saturating_add(self.max_relocation).min(self.n);
+        (lo, hi)
     }
 
     /// The cost of the tour without the segment `i..i + len` (its neighbours joined).
@@ -351,7 +435,8 @@ impl<'a> State<'a> {
     fn scan_on_time(&self, i: usize, len: usize, best: &mut (f64, f64, Option<Move>)) {
         let relocation = self.relocation(i, len);
         let mut cheaper: Vec<(f64, usize)> = Vec::new();
-        for j in (0..self.n).filter(|j| !(i - 1..i + len).contains(j)) {
+        let (lo, hi) = self.reach(i, len);
+        for j in (lo..hi).filter(|j| !(i - 1..i + len).contains(j)) {
             let (x, y) = (self.tour[j], self.at(j + 1));
             let cost = relocation.cost(self, x, y);
             if cost < best.1 - self.cost_eps {
@@ -398,16 +483,18 @@ impl<'a> State<'a> {
         let w = self.w;
         let seg = self.segment(i, len);
         let relocation = self.relocation(i, len);
+        let floor = relocation.floor(self);
         let mut partial = self.fwd[i - 1];
-        for j in i + len..self.n {
+        for j in i + len..self.reach(i, len).1 {
             let x = self.tour[j];
             partial = partial.join(&Segment::node(w, x), w);
-            if partial.warp > self.warp + WARP_EPS {
+            // The prefix's warp only grows with j: no later position can do better.
+            if self.cannot_beat(partial.warp, floor, best) {
                 break;
             }
             let y = self.at(j + 1);
             let cost = relocation.cost(self, x, y);
-            if self.warp <= WARP_EPS && cost >= best.1 - self.cost_eps {
+            if self.skip(cost, partial.warp, best) {
                 continue;
             }
             let warp = partial.join(&seg, w).join(&self.bwd[j + 1], w).warp;
@@ -420,16 +507,17 @@ impl<'a> State<'a> {
         let w = self.w;
         let seg = self.segment(i, len);
         let relocation = self.relocation(i, len);
+        let floor = relocation.floor(self);
         let mut tail = self.bwd[i + len];
-        for j in (0..i.saturating_sub(1)).rev() {
+        for j in (self.reach(i, len).0..i.saturating_sub(1)).rev() {
             let y = self.tour[j + 1];
             tail = Segment::node(w, y).join(&tail, w);
-            if tail.warp > self.warp + WARP_EPS {
+            if self.cannot_beat(tail.warp, floor, best) {
                 break;
             }
             let x = self.tour[j];
             let cost = relocation.cost(self, x, y);
-            if self.warp <= WARP_EPS && cost >= best.1 - self.cost_eps {
+            if self.skip(cost, tail.warp, best) {
                 continue;
             }
             let warp = self.fwd[j].join(&seg, w).join(&tail, w).warp;
@@ -445,7 +533,7 @@ impl<'a> State<'a> {
         for j in i + 1..=last {
             rev = Segment::node(w, self.tour[j]).join(&rev, w);
             let cost = self.reversal_cost(i, j);
-            if self.warp <= WARP_EPS && cost >= best.1 - self.cost_eps {
+            if self.skip(cost, 0.0, best) {
                 continue;
             }
             let warp = self.fwd[i - 1].join(&rev, w).join(&self.bwd[j + 1], w).warp;
@@ -461,7 +549,7 @@ impl<'a> State<'a> {
         for h in (first..i).rev() {
             rev = rev.join(&Segment::node(w, self.tour[h]), w);
             let cost = self.reversal_cost(h, i);
-            if self.warp <= WARP_EPS && cost >= best.1 - self.cost_eps {
+            if self.skip(cost, 0.0, best) {
                 continue;
             }
             let warp = self.fwd[h - 1].join(&rev, w).join(&self.bwd[i + 1], w).warp;
@@ -500,6 +588,15 @@ impl<'a> State<'a> {
             }
         }
     }
+}
+
+/// The matrix's entries off the diagonal.
+fn off_diagonal(c: &CostMatrix) -> impl Iterator<Item = f64> + '_ {
+    let n = c.n();
+    c.as_slice()
+        .chunks_exact(n.max(1))
+        .enumerate()
+        .flat_map(move |(i, row)| row[..i].iter().chain(&row[i + 1..]).copied())
 }
 
 /// True if (warp, cost) is lexicographically smaller than (best_warp, best_cost).
@@ -570,9 +667,7 @@ impl Run<'_> {
                 by_budget = true;
                 break;
             }
-            let keeps = !lex_better(saved_warp, saved_cost, state.warp, state.cost, 0.0);
-            let near_best = state.warp <= best_warp + WARP_EPS && state.cost <= best_cost + margin;
-            if keeps || near_best {
+            if state.accepts((saved_warp, saved_cost), (best_warp, best_cost), margin) {
                 saved.copy_from_slice(&state.tour);
                 (saved_warp, saved_cost) = (state.warp, state.cost);
             } else {
@@ -665,6 +760,65 @@ mod tests {
             let (costs, w, _) = around_hidden_order(n, seed, 60.0);
             prop_assert_eq!(solve(&costs, &w, 50, seed).tour, solve(&costs, &w, 50, seed).tour);
         }
+    }
+
+    /// `cost + weight * warp` of a tour.
+    fn weighted_objective(costs: &CostMatrix, w: &TimeWindows, tour: &[usize], weight: f64) -> f64 {
+        let state = State::new(costs, w, tour, &WindowSearchConfig::default());
+        state.cost + weight * state.warp
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(16))]
+        /// Weighed lateness never ends worse, on its own objective, than the tour that
+        /// ignores the windows (phase 1's, where the search starts).
+        #[test]
+        fn weighed_lateness_is_no_worse_than_ignoring_it(n in 5usize..50, seed in 0u64..1000, slack in 10.0f64..200.0, weight in 0.001f64..10.0) {
+            let (costs, w, _) = around_hidden_order(n, seed, slack);
+            let weighted = w.clone().with_lateness_weight(weight).unwrap();
+            let sol = solve(&costs, &weighted, 100, seed);
+            prop_assert!(is_valid_tour(&sol.tour, n));
+            let plain = DefaultSolver::default()
+                .solve(&SolveRequest::new(&costs, Budget::iterations(100), seed))
+                .unwrap();
+            let ours = weighted_objective(&costs, &w, &sol.tour, weight);
+            let theirs = weighted_objective(&costs, &w, &plain.tour, weight);
+            prop_assert!(ours <= theirs + 1e-6, "{} > {}", ours, theirs);
+        }
+    }
+
+    #[test]
+    fn the_lateness_weight_trades_lateness_for_cost() {
+        let (costs, w, hidden) = around_hidden_order(60, 5, 60.0);
+        assert_eq!(w.schedule(&hidden).late_stops, 0);
+        let strict = solve(&costs, &w, 200, 0);
+        let heavy = solve(
+            &costs,
+            &w.clone().with_lateness_weight(1e6).unwrap(),
+            200,
+            0,
+        );
+        let light = solve(
+            &costs,
+            &w.clone().with_lateness_weight(1e-4).unwrap(),
+            200,
+            0,
+        );
+        // A heavy weight keeps every window as the lexicographic search does; a light one
+        // buys a much cheaper tour with lateness.
+        assert_eq!(w.schedule(&heavy.tour).late_stops, 0);
+        assert_eq!(w.schedule(&strict.tour).late_stops, 0);
+        assert!(w.schedule(&light.tour).late_stops > 0);
+        assert!(
+            light.cost < strict.cost,
+            "{} vs {}",
+            light.cost,
+            strict.cost
+        );
+        assert!(TimeWindows::clone(&w).with_lateness_weight(0.0).is_err());
+        assert!(TimeWindows::clone(&w)
+            .with_lateness_weight(f64::NAN)
+            .is_err());
     }
 
     #[test]
