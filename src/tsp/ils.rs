@@ -5,9 +5,12 @@
 //! preserving 3-opt move, so only a few arcs change), local search from the kicked nodes
 //! only (don't-look bits), and acceptance if the new tour is no worse than the current one
 //! (ties accepted: ATSP instances have large plateaus) or within a margin of the best, a
-//! margin that grows while the search stagnates. The best tour is kept.
+//! margin that grows while the search stagnates. The best tour is kept. That loop is
+//! [`super::ils_driver`], shared with the search with time windows; this file holds the
+//! plain search's state (the local-search engine), its kick and its objective.
 
 use super::construct::{construct, Construction};
+use super::ils_driver::{Driver, Kicks, Objective, SearchState};
 use super::local_search::{Engine, MoveSet};
 use super::{
     check_request, trivial_solution, Budget, Neighbors, Solution, SolveRequest, SolveStats,
@@ -32,7 +35,7 @@ pub struct IlsConfig {
     /// costs at most best + this many mean arc costs (0 = accept ties and improvements).
     pub accept_margin: f64,
     /// After this many kicks without a new best, the acceptance margin doubles (and again
-    /// after each further such stretch, up to [`MAX_MARGIN_DOUBLINGS`] times), letting a
+    /// after each further such stretch, up to [`super::MAX_MARGIN_DOUBLINGS`] times), letting a
     /// stagnating search cross higher ridges; a new best resets it. 0 disables.
     pub stall_kicks: u64,
     /// Kicks when the budget sets no limit at all (no deadline, iterations or cancel flag).
@@ -54,8 +57,18 @@ impl Default for IlsConfig {
     }
 }
 
-/// How often a stagnating search doubles its acceptance margin (see [`IlsConfig::stall_kicks`]).
-pub const MAX_MARGIN_DOUBLINGS: u64 = 4;
+impl IlsConfig {
+    fn kicks(&self) -> Kicks {
+        Kicks {
+            max_segment: self.kick_max_segment,
+            long_every: self.long_kick_every,
+            accept_margin: self.accept_margin,
+            stall_kicks: self.stall_kicks,
+            default_iterations: self.default_iterations,
+            patience: 0,
+        }
+    }
+}
 
 /// Kicks run when a request gives no budget limit: enough to reach ~1% on 200-400 node
 /// TSPLIB instances, a few tens of milliseconds.
@@ -90,129 +103,115 @@ impl TspSolver for IteratedLocalSearch {
             }
         }
         let mut engine = Engine::new(costs, &nb, self.config.moves, &start);
-        let mut run = Run {
-            config: &self.config,
+        let mut driver = Driver {
+            kicks: self.config.kicks(),
             budget: &request.budget,
             rng: crate::rng::seeded(request.seed),
             iterations: 0,
         };
-        let stopped_by_budget = run.search(&mut engine);
+        let stopped_by_budget = search(&mut driver, &mut engine);
         Ok(finish(
             costs,
             engine.tour,
-            run.iterations,
+            driver.iterations,
             stopped_by_budget,
             started,
         ))
     }
 }
 
-struct Run<'c> {
-    config: &'c IlsConfig,
-    budget: &'c Budget,
-    rng: crate::rng::Rng,
-    iterations: u64,
+/// Descends from the start tour, then runs the loop; leaves the best tour in the engine.
+/// True if stopped by budget.
+fn search(driver: &mut Driver<'_>, engine: &mut Engine<'_>) -> bool {
+    engine.activate_all();
+    if !engine.optimize(driver.budget) {
+        return true;
+    }
+    let objective = Cost {
+        eps: 1e-9 * engine.cost.abs().max(1e-9),
+    };
+    driver.search(engine, &objective)
 }
 
-impl Run<'_> {
-    /// Runs the search, leaving the best tour in the engine. True if stopped by budget.
-    fn search(&mut self, engine: &mut Engine<'_>) -> bool {
-        engine.activate_all();
-        if !engine.optimize(self.budget) {
-            return true;
-        }
-        let limit = self.iteration_limit();
-        let mut best = engine.tour.clone();
-        let mut best_cost = engine.cost;
-        let mut saved = engine.tour.clone();
-        let mut saved_cost = engine.cost;
-        let eps = 1e-9 * best_cost.abs().max(1e-9);
-        let base_margin = self.config.accept_margin * best_cost.abs() / engine.n() as f64;
-        let mut last_best = 0;
-        while self.iterations < limit {
-            if self.budget.expired() {
-                return self.keep_best(engine, &best, best_cost, true);
-            }
-            self.iterations += 1;
-            self.kick(engine);
-            let finished = engine.optimize(self.budget);
-            if engine.cost < best_cost - eps {
-                // Resync the incremental cost with the matrix on every new best.
-                engine.cost = engine.exact_cost();
-                best.copy_from_slice(&engine.tour);
-                best_cost = engine.cost;
-                last_best = self.iterations;
-            }
-            if !finished {
-                return self.keep_best(engine, &best, best_cost, true);
-            }
-            let margin = base_margin * self.margin_factor(self.iterations - last_best);
-            if engine.cost <= saved_cost + eps || engine.cost <= best_cost + margin {
-                saved.copy_from_slice(&engine.tour);
-                saved_cost = engine.cost;
-            } else {
-                engine.restore(&saved, saved_cost);
-            }
-        }
-        self.keep_best(
-            engine,
-            &best,
-            best_cost,
-            self.budget.max_iterations.is_some(),
-        )
+/// The plain search's objective: the cost, with ties (within rounding of the first local
+/// optimum's cost) accepted.
+struct Cost {
+    eps: f64,
+}
+
+impl Objective<f64> for Cost {
+    #[inline]
+    fn improves(&self, cost: &f64, best: &f64) -> bool {
+        *cost < *best - self.eps
     }
 
-    fn keep_best(
-        &self,
-        engine: &mut Engine<'_>,
-        best: &[usize],
-        cost: f64,
-        by_budget: bool,
-    ) -> bool {
-        engine.restore(best, cost);
-        by_budget
+    #[inline]
+    fn no_worse(&self, cost: &f64, current: &f64) -> bool {
+        *cost <= *current + self.eps
     }
 
-    /// 2^(stretches of `stall_kicks` kicks without a new best), capped.
-    fn margin_factor(&self, since_best: u64) -> f64 {
-        match self.config.stall_kicks {
-            0 => 1.0,
-            stall => (1u64 << (since_best / stall).min(MAX_MARGIN_DOUBLINGS)) as f64,
-        }
+    #[inline]
+    fn within(&self, cost: &f64, best: &f64, margin: f64) -> bool {
+        *cost <= *best + margin
+    }
+}
+
+impl SearchState for Engine<'_> {
+    type Score = f64;
+
+    #[inline]
+    fn n(&self) -> usize {
+        Engine::n(self)
     }
 
-    fn iteration_limit(&self) -> u64 {
-        let b = self.budget;
-        match b.max_iterations {
-            Some(limit) => limit,
-            None if b.deadline.is_none() && b.cancel.is_none() => self.config.default_iterations,
-            None => u64::MAX,
-        }
+    #[inline]
+    fn cost(&self) -> f64 {
+        self.cost
     }
 
-    /// Swaps two adjacent random segments of 1..=kick_max_segment nodes at a random place.
-    fn kick(&mut self, engine: &mut Engine<'_>) {
-        let n = engine.n();
-        let long =
-            self.config.long_kick_every > 0 && self.iterations % self.config.long_kick_every == 0;
-        let max_seg = if long {
-            n
-        } else {
-            self.config.kick_max_segment
-        };
-        let max_seg = max_seg.clamp(1, (n - 2) / 2);
-        let start = self.rng.gen_range(0..n);
-        let l1 = self.rng.gen_range(1..=max_seg);
-        let l2 = self.rng.gen_range(1..=max_seg);
-        let a = engine.at(start);
-        let c = engine.at(start + l1);
-        let e = engine.at(start + l1 + l2);
-        let (b, d, f) = (engine.succ(a), engine.succ(c), engine.succ(e));
-        engine.exchange(a, c, e);
-        engine.cost += engine_delta(engine, [a, b, c, d, e, f]);
+    #[inline]
+    fn score(&self) -> f64 {
+        self.cost
+    }
+
+    #[inline]
+    fn tour(&self) -> &[usize] {
+        &self.tour
+    }
+
+    fn activate_all(&mut self) {
+        Engine::activate_all(self);
+    }
+
+    fn optimize(&mut self, budget: &Budget) -> bool {
+        Engine::optimize(self, budget)
+    }
+
+    fn restore(&mut self, tour: &[usize], cost: f64) {
+        Engine::restore(self, tour, cost);
+    }
+
+    /// Swaps two adjacent random segments of 1..=max_segment nodes at a random place.
+    fn kick(&mut self, rng: &mut crate::rng::Rng, max_segment: usize) {
+        let n = Engine::n(self);
+        let max_seg = max_segment.clamp(1, (n - 2) / 2);
+        let start = rng.gen_range(0..n);
+        let l1 = rng.gen_range(1..=max_seg);
+        let l2 = rng.gen_range(1..=max_seg);
+        let a = self.at(start);
+        let c = self.at(start + l1);
+        let e = self.at(start + l1 + l2);
+        let (b, d, f) = (self.succ(a), self.succ(c), self.succ(e));
+        self.exchange(a, c, e);
+        self.cost += engine_delta(self, [a, b, c, d, e, f]);
         for v in [a, b, c, d, e, f] {
-            engine.activate(v);
+            self.activate(v);
         }
+    }
+
+    /// The incremental cost drifts by rounding; a new best is priced from the matrix.
+    fn resync(&mut self) {
+        self.cost = self.exact_cost();
     }
 }
 

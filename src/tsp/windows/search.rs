@@ -12,11 +12,13 @@
 //! plus prefix sums of the arc costs in both directions. A forward relocation scan stops
 //! once the part of the tour before the insertion point has more warp than the whole
 //! current tour (warp never shrinks as a sequence grows), a backward one likewise for the
-//! part after it. Kicks are segment swaps; acceptance is the plain solver's
-//! record-to-record rule on the lexicographic objective.
+//! part after it. Kicks are segment swaps; the loop around them is the plain solver's
+//! ([`crate::tsp::ils_driver`]), its record-to-record acceptance on the lexicographic
+//! objective.
 
 use super::segment::Segment;
 use super::TimeWindows;
+use crate::tsp::ils_driver::{Driver, Kicks, Objective, SearchState};
 use crate::tsp::{Budget, CostMatrix, Solution, SolveRequest, SolveStats, TspError, TspSolver};
 use rand::Rng as _;
 use std::collections::VecDeque;
@@ -93,8 +95,8 @@ impl TspSolver for WindowSearch<'_> {
         if candidate.better_than(state.warp, state.cost) {
             state = candidate;
         }
-        let mut run = Run {
-            config: &self.config,
+        let mut driver = Driver {
+            kicks: self.config.kicks(),
             budget: &phase2,
             rng: crate::rng::seeded(crate::rng::derive_seed(
                 request.seed,
@@ -102,13 +104,13 @@ impl TspSolver for WindowSearch<'_> {
             )),
             iterations: 0,
         };
-        let stopped_by_budget = run.search(&mut state);
+        let stopped_by_budget = search(&mut driver, &mut state);
         let tour = state.tour;
         Ok(Solution {
             cost: request.costs.tour_cost(&tour),
             tour,
             stats: SolveStats {
-                iterations: first.stats.iterations + run.iterations,
+                iterations: first.stats.iterations + driver.iterations,
                 elapsed: started.elapsed(),
                 stopped_by_budget: stopped_by_budget || first.stats.stopped_by_budget,
                 proven_optimal: false,
@@ -257,11 +259,6 @@ impl<'a> State<'a> {
         }
         self.warp = self.fwd[n - 1].join(&self.bwd[n], self.w).warp;
         self.cost = self.cf[n - 1] + self.arc(self.tour[n - 1], self.tour[0]);
-    }
-
-    fn restore(&mut self, tour: &[usize]) {
-        self.tour.copy_from_slice(tour);
-        self.rebuild(1, self.n - 1);
     }
 
     #[inline]
@@ -508,95 +505,124 @@ fn lex_better(warp: f64, cost: f64, best_warp: f64, best_cost: f64, cost_eps: f6
     warp < best_warp - WARP_EPS || (warp <= best_warp + WARP_EPS && cost < best_cost - cost_eps)
 }
 
-struct Run<'c> {
-    config: &'c WindowSearchConfig,
-    budget: &'c Budget,
-    rng: crate::rng::Rng,
-    iterations: u64,
+/// Descends from the start tour, then runs the loop; leaves the best tour in `state`.
+/// True if stopped by budget.
+fn search(driver: &mut Driver<'_>, state: &mut State<'_>) -> bool {
+    state.activate_all();
+    if !state.optimize(driver.budget) {
+        return true;
+    }
+    if state.n < 5 {
+        return false;
+    }
+    let objective = Lexicographic {
+        cost_eps: state.cost_eps,
+    };
+    driver.search(state, &objective)
 }
 
-impl Run<'_> {
-    /// Iterated local search; leaves the best tour in `state`. True if stopped by budget.
-    fn search(&mut self, state: &mut State<'_>) -> bool {
-        for k in 1..state.n {
-            state.activate(state.tour[k]);
+/// A tour's time warp and cost, the two parts of its score.
+#[derive(Debug, Clone, Copy)]
+struct WarpCost {
+    warp: f64,
+    cost: f64,
+}
+
+/// Less warp first, then less cost; acceptance keeps exact ties in cost.
+struct Lexicographic {
+    cost_eps: f64,
+}
+
+impl Objective<WarpCost> for Lexicographic {
+    #[inline]
+    fn improves(&self, score: &WarpCost, best: &WarpCost) -> bool {
+        lex_better(score.warp, score.cost, best.warp, best.cost, self.cost_eps)
+    }
+
+    #[inline]
+    fn no_worse(&self, score: &WarpCost, current: &WarpCost) -> bool {
+        !lex_better(current.warp, current.cost, score.warp, score.cost, 0.0)
+    }
+
+    #[inline]
+    fn within(&self, score: &WarpCost, best: &WarpCost, margin: f64) -> bool {
+        score.warp <= best.warp + WARP_EPS && score.cost <= best.cost + margin
+    }
+}
+
+impl SearchState for State<'_> {
+    type Score = WarpCost;
+
+    #[inline]
+    fn n(&self) -> usize {
+        self.n
+    }
+
+    #[inline]
+    fn cost(&self) -> f64 {
+        self.cost
+    }
+
+    #[inline]
+    fn score(&self) -> WarpCost {
+        WarpCost {
+            warp: self.warp,
+            cost: self.cost,
         }
-        if !state.optimize(self.budget) {
-            return true;
+    }
+
+    #[inline]
+    fn tour(&self) -> &[usize] {
+        &self.tour
+    }
+
+    /// Every node but the depot, which stays at position 0.
+    fn activate_all(&mut self) {
+        for k in 1..self.n {
+            self.activate(self.tour[k]);
         }
-        let n = state.n;
-        if n < 5 {
-            return false;
-        }
-        let limit = match self.budget.max_iterations {
-            Some(limit) => limit,
-            None if self.budget.deadline.is_none() && self.budget.cancel.is_none() => {
-                self.config.default_iterations
-            }
-            None => u64::MAX,
-        };
-        let margin = self.config.accept_margin * state.cost.abs() / n as f64;
-        let mut best = state.tour.clone();
-        let (mut best_warp, mut best_cost) = (state.warp, state.cost);
-        let mut saved = state.tour.clone();
-        let (mut saved_warp, mut saved_cost) = (state.warp, state.cost);
-        let mut by_budget = self.budget.max_iterations.is_some();
-        // A deadline alone asks for the best tour in that time; an iteration budget (with or
-        // without a time cap) for a reproducible answer, which patience does not change.
-        let counted = self.budget.max_iterations.is_some() || self.budget.deadline.is_none();
-        let patience = match self.config.patience {
-            p if p > 0 && counted => p,
-            _ => u64::MAX,
-        };
-        let mut last_best = 0;
-        while self.iterations < limit {
-            if self.iterations - last_best >= patience {
-                by_budget = false;
-                break;
-            }
-            if self.budget.expired() {
-                by_budget = true;
-                break;
-            }
-            self.iterations += 1;
-            self.kick(state);
-            let finished = state.optimize(self.budget);
-            if state.better_than(best_warp, best_cost) {
-                best.copy_from_slice(&state.tour);
-                (best_warp, best_cost) = (state.warp, state.cost);
-                last_best = self.iterations;
-            }
-            if !finished {
-                by_budget = true;
-                break;
-            }
-            let keeps = !lex_better(saved_warp, saved_cost, state.warp, state.cost, 0.0);
-            let near_best = state.warp <= best_warp + WARP_EPS && state.cost <= best_cost + margin;
-            if keeps || near_best {
-                saved.copy_from_slice(&state.tour);
-                (saved_warp, saved_cost) = (state.warp, state.cost);
-            } else {
-                state.restore(&saved);
-            }
-        }
-        state.restore(&best);
-        by_budget
+    }
+
+    fn optimize(&mut self, budget: &Budget) -> bool {
+        State::optimize(self, budget)
+    }
+
+    /// The summaries are rebuilt from the tour, which gives its score.
+    fn restore(&mut self, tour: &[usize], _score: WarpCost) {
+        self.tour.copy_from_slice(tour);
+        self.rebuild(1, self.n - 1);
     }
 
     /// Swaps two adjacent segments of the path (positions 1..n).
-    fn kick(&mut self, state: &mut State<'_>) {
-        let n = state.n;
-        let max_seg = self.config.kick_max_segment.clamp(1, (n - 1) / 2);
-        let l1 = self.rng.gen_range(1..=max_seg);
-        let l2 = self.rng.gen_range(1..=max_seg);
-        let start = self.rng.gen_range(1..=n - l1 - l2);
-        state.tour[start..start + l1 + l2].rotate_left(l1);
+    fn kick(&mut self, rng: &mut crate::rng::Rng, max_segment: usize) {
+        let n = self.n;
+        let max_seg = max_segment.clamp(1, (n - 1) / 2);
+        let l1 = rng.gen_range(1..=max_seg);
+        let l2 = rng.gen_range(1..=max_seg);
+        let start = rng.gen_range(1..=n - l1 - l2);
+        self.tour[start..start + l1 + l2].rotate_left(l1);
         let hi = start + l1 + l2 - 1;
-        state.rebuild(start, hi);
+        self.rebuild(start, hi);
         for k in [start - 1, start, start + l2 - 1, start + l2, hi, hi + 1] {
             if k < n {
-                state.activate(state.tour[k]);
+                self.activate(self.tour[k]);
             }
+        }
+    }
+
+    /// Every move rebuilds the summaries it changes, so nothing drifts.
+    fn resync(&mut self) {}
+}
+
+impl WindowSearchConfig {
+    fn kicks(&self) -> Kicks {
+        Kicks {
+            max_segment: self.kick_max_segment,
+            long_every: 0,
+            accept_margin: self.accept_margin,
+            stall_kicks: 0,
+            default_iterations: self.default_iterations,
+            patience: self.patience,
         }
     }
 }
