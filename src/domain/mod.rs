@@ -17,5 +17,5 @@ pub use matrix::TravelMatrix;
 pub use route::{check_order, HistoricalRoute, Quality, RouteInstance};
 pub use stop::{Station, Stop, TimeWindow};
 pub use time::Date;
-pub use zone::{assign_zones, zone_sequence, ZoneAssignment};
+pub use zone::{assign_zones, zone_sequence, RouteZones, ZoneAssignment};
 pub use zone_id::{zone_ancestors, InnerId, SuperZone, ZoneId, UNZONED};

@@ -1,12 +1,12 @@
 //! Stage 1's inputs for one route instance from a station's model: what routing and
 //! training both build (training with the route's own counts and reference left out).
 
-use super::instance::InstanceZones;
+use super::instance::zone_distances;
 use super::model::StationModel;
 use super::reference::{reference_features, ReferenceFeatures, ReferenceParams};
 use super::stage1::{zone_id_indicators, ZoneFeatures};
 use super::zone_model::{RouteTransitions, ZoneModelParams};
-use crate::domain::RouteInstance;
+use crate::domain::{RouteInstance, RouteZones};
 
 /// What leave-one-out removes when a training route is the example: its own transition
 /// counts and its own zone order among the references.
@@ -24,7 +24,7 @@ pub(crate) fn zone_features(
     params: &ZoneModelParams,
     references: ReferenceParams,
     instance: &RouteInstance,
-    zones: &InstanceZones,
+    zones: &RouteZones,
     station: Option<&StationModel>,
     left_out: Option<&LeftOut>,
 ) -> ZoneFeatures {
@@ -32,7 +32,7 @@ pub(crate) fn zone_features(
     let [same_parent, neighbour, same_super, adjacent_super, block_step] =
         zone_id_indicators(zones.names());
     let none = || vec![0.0; m * m];
-    let distances = zones.distances(instance);
+    let distances = zone_distances(zones, instance);
     let (log_p, parent_p, reference) = match station {
         None => {
             let reference = ReferenceFeatures {

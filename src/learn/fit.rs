@@ -4,8 +4,8 @@
 
 use super::error::LearnError;
 use super::features::{zone_features, LeftOut};
-use super::instance::{InstanceZones, TravelTimes};
-use super::model::{driven_zone_cycle, ModelParams, StationModel};
+use super::instance::TravelTimes;
+use super::model::{ModelParams, StationModel};
 use super::options::{Stage1Setting, Stage2Setting, TrainOptions};
 use super::perceptron::{Direction, Perceptron};
 use super::progress::{Phase, Progress, StationProgress};
@@ -14,7 +14,7 @@ use super::stage1::{ZoneFeatures, STAGE1_FEATURES};
 use super::stage2::ZoneOrderIndex;
 use super::stop_travel::StopTravel;
 use super::zone_model::ZoneModelParams;
-use crate::domain::HistoricalRoute;
+use crate::domain::{HistoricalRoute, RouteZones};
 use crate::rng::{derive_seed, seeded, stream};
 use crate::tsp::{CostMatrix, TspError, TspSolver};
 use rand::seq::SliceRandom;
@@ -24,7 +24,7 @@ use std::sync::Arc;
 /// One training example of stage 1.
 pub(super) struct ZoneExample<'r> {
     pub(super) route: &'r HistoricalRoute,
-    pub(super) zones: InstanceZones,
+    pub(super) zones: RouteZones,
     pub(super) features: ZoneFeatures,
     pub(super) truth: Vec<usize>,
 }
@@ -74,13 +74,13 @@ impl Trainer<'_> {
         leave_one_out: bool,
         params: &ZoneModelParams,
     ) -> ZoneExample<'r> {
-        let zones = InstanceZones::new(route.instance());
+        let zones = RouteZones::of(route.instance());
         let left_out = leave_one_out.then(|| {
             let weight = params.labels.weight(route.label());
             LeftOut {
                 transitions: station
                     .zone_model
-                    .transitions(&driven_zone_cycle(route), weight),
+                    .transitions(&zones.sequence_names(route.driven()), weight),
                 route_id: route.instance().route_id(),
             }
         });

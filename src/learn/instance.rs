@@ -1,163 +1,58 @@
-//! One route instance seen by the learning code: its zones interned to small integers
-//! (local ids, the station's zone node first), zone centroids and travel times. Built once
-//! per route, so no inner loop hashes a zone string.
+//! What the learning code derives from one route instance beyond its zones
+//! ([`RouteZones`]): zone centroids, zone distances and travel times. Built once per route.
 
-use crate::domain::{assign_zones, haversine_m, LatLng, RouteInstance, TravelMatrix, ZoneId};
+use crate::domain::{haversine_m, LatLng, RouteInstance, RouteZones, TravelMatrix};
 use std::borrow::Cow;
-use std::collections::HashMap;
 
 /// Zone distances below this (metres or seconds) count as this, so that `1/d` stays finite.
 pub const MIN_ZONE_DISTANCE: f64 = 1.0;
 
-/// The zones of one route instance. Local zone 0 is the station's zone node
-/// (`station:<code>`); the others are numbered in order of their first node.
-#[derive(Debug, Clone, PartialEq)]
-pub struct InstanceZones {
-    names: Vec<ZoneId>,
-    node_zone: Vec<usize>,
-    members: Vec<Vec<usize>>,
-    filled: Vec<usize>,
+/// Zone centroids: the mean lat/lng of the zone's stops (flat-earth mean, as in the paper);
+/// the station's own coordinates for the station's zone node.
+pub fn zone_centroids(zones: &RouteZones, instance: &RouteInstance) -> Vec<LatLng> {
+    let nodes = instance.nodes();
+    let mut out: Vec<LatLng> = zones
+        .members()
+        .iter()
+        .map(|members| {
+            let k = members.len().max(1) as f64;
+            let (lat, lng) = members.iter().fold((0.0, 0.0), |(la, ln), &i| {
+                (la + nodes[i].location().lat, ln + nodes[i].location().lng)
+            });
+            LatLng {
+                lat: lat / k,
+                lng: lng / k,
+            }
+        })
+        .collect();
+    if let Some(first) = out.first_mut() {
+        *first = instance.station().location();
+    }
+    out
 }
 
-impl InstanceZones {
-    /// Applies the nearest-zone rule ([`assign_zones`]) and interns the zones.
-    pub fn new(instance: &RouteInstance) -> Self {
-        let assignment = assign_zones(instance);
-        let mut index: HashMap<&str, usize> = HashMap::new();
-        let mut names: Vec<ZoneId> = Vec::new();
-        let mut members: Vec<Vec<usize>> = Vec::new();
-        let mut node_zone = Vec::with_capacity(assignment.zones.len());
-        for (node, zone) in assignment.zones.iter().enumerate() {
-            let fresh = names.len();
-            let z = *index.entry(zone.as_str()).or_insert(fresh);
-            if z == fresh {
-                names.push(zone.clone());
-                members.push(Vec::new());
-            }
-            members[z].push(node);
-            node_zone.push(z);
+/// The m x m zone distance `d_ab` (row-major, diagonal 0): the mean travel time from a's
+/// nodes to b's nodes when the route has a matrix, else the great-circle distance between
+/// centroids in metres. Floored at [`MIN_ZONE_DISTANCE`] off the diagonal.
+pub fn zone_distances(zones: &RouteZones, instance: &RouteInstance) -> Vec<f64> {
+    let m = zones.len();
+    let mut d = match instance.travel() {
+        Some(matrix) => zones.mean_times(|i, j| matrix.get(i, j)),
+        None => {
+            let c = zone_centroids(zones, instance);
+            (0..m * m)
+                .map(|k| haversine_m(c[k / m], c[k % m]))
+                .collect()
         }
-        InstanceZones {
-            names,
-            node_zone,
-            members,
-            filled: assignment.filled,
-        }
-    }
-
-    /// Number of zones, the station's zone node included.
-    pub fn len(&self) -> usize {
-        self.names.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.names.is_empty()
-    }
-
-    /// Zone names by local id (index 0 is the station's zone node).
-    pub fn names(&self) -> &[ZoneId] {
-        &self.names
-    }
-
-    /// Local zone id of every node (node 0, the station, has zone 0).
-    pub fn node_zone(&self) -> &[usize] {
-        &self.node_zone
-    }
-
-    /// Nodes of each zone.
-    pub fn members(&self) -> &[Vec<usize>] {
-        &self.members
-    }
-
-    /// Nodes that had no zone and took the nearest zoned stop's zone.
-    pub fn filled(&self) -> &[usize] {
-        &self.filled
-    }
-
-    /// Local zone ids in order of first visit along a node order (starting at the station).
-    pub fn sequence(&self, order: &[usize]) -> Vec<usize> {
-        let mut seen = vec![false; self.names.len()];
-        order
-            .iter()
-            .map(|&node| self.node_zone[node])
-            .filter(|&z| !std::mem::replace(&mut seen[z], true))
-            .collect()
-    }
-
-    /// Local zone id of a zone name.
-    pub fn local_id(&self, name: &str) -> Option<usize> {
-        self.names.iter().position(|n| n == name)
-    }
-
-    /// Zone centroids: the mean lat/lng of the zone's stops (flat-earth mean, as in the
-    /// paper); the station's own coordinates for the station's zone node.
-    pub fn centroids(&self, instance: &RouteInstance) -> Vec<LatLng> {
-        let nodes = instance.nodes();
-        let mut out: Vec<LatLng> = self
-            .members
-            .iter()
-            .map(|members| {
-                let k = members.len().max(1) as f64;
-                let (lat, lng) = members.iter().fold((0.0, 0.0), |(la, ln), &i| {
-                    (la + nodes[i].location().lat, ln + nodes[i].location().lng)
-                });
-                LatLng {
-                    lat: lat / k,
-                    lng: lng / k,
-                }
-            })
-            .collect();
-        if let Some(first) = out.first_mut() {
-            *first = instance.station().location();
-        }
-        out
-    }
-
-    /// The m x m zone distance `d_ab` (row-major, diagonal 0): the mean travel time from
-    /// a's nodes to b's nodes when the route has a matrix, else the great-circle distance
-    /// between centroids in metres. Floored at [`MIN_ZONE_DISTANCE`] off the diagonal.
-    pub fn distances(&self, instance: &RouteInstance) -> Vec<f64> {
-        let m = self.len();
-        let mut d = match instance.travel() {
-            Some(matrix) => self.mean_zone_travel(|i, j| matrix.get(i, j)),
-            None => {
-                let c = self.centroids(instance);
-                (0..m * m)
-                    .map(|k| haversine_m(c[k / m], c[k % m]))
-                    .collect()
-            }
+    };
+    for (k, v) in d.iter_mut().enumerate() {
+        *v = if k / m == k % m {
+            0.0
+        } else {
+            v.max(MIN_ZONE_DISTANCE)
         };
-        for (k, v) in d.iter_mut().enumerate() {
-            *v = if k / m == k % m {
-                0.0
-            } else {
-                v.max(MIN_ZONE_DISTANCE)
-            };
-        }
-        d
     }
-
-    /// Mean of `t(i, j)` over node pairs of distinct zones, per zone pair (m x m).
-    pub fn mean_zone_travel(&self, t: impl Fn(usize, usize) -> f64) -> Vec<f64> {
-        let m = self.len();
-        let n = self.node_zone.len();
-        let mut sum = vec![0.0; m * m];
-        let mut count = vec![0u32; m * m];
-        for i in 0..n {
-            let zi = self.node_zone[i];
-            for j in 0..n {
-                let zj = self.node_zone[j];
-                if zi != zj {
-                    sum[zi * m + zj] += t(i, j);
-                    count[zi * m + zj] += 1;
-                }
-            }
-        }
-        sum.iter()
-            .zip(&count)
-            .map(|(&s, &c)| if c == 0 { 0.0 } else { s / f64::from(c) })
-            .collect()
-    }
+    d
 }
 
 /// Travel times between the nodes of a route in seconds: the route's matrix, or the
@@ -261,33 +156,12 @@ mod tests {
     use crate::domain::route::tests::three_stop_instance;
 
     #[test]
-    fn zones_are_interned_with_the_station_first_and_the_nearest_zone_rule_applied() {
-        let r = three_stop_instance();
-        let z = InstanceZones::new(&r);
-        assert_eq!(z.names(), ["station:DXX1", "A-1.1A", "A-1.2A"]);
-        // NA (node 2) had no zone and took AA's (the nearer stop, ties to the lower index).
-        assert_eq!(z.node_zone(), [0, 1, 1, 2]);
-        assert_eq!(z.filled(), [2]);
-        assert_eq!(z.sequence(&[0, 3, 1, 2]), vec![0, 2, 1]);
-    }
-
-    #[test]
     fn centroid_is_the_mean_of_the_zone_stops_and_the_station_keeps_its_own() {
         let r = three_stop_instance();
-        let c = InstanceZones::new(&r).centroids(&r);
+        let c = zone_centroids(&RouteZones::of(&r), &r);
         assert_eq!(c[0], r.station().location());
         assert!((c[1].lat - 47.015).abs() < 1e-12);
         assert!((c[2].lat - 47.03).abs() < 1e-12);
-    }
-
-    #[test]
-    fn zone_distance_is_the_mean_travel_time_between_their_nodes_with_a_matrix() {
-        let z = InstanceZones::new(&three_stop_instance());
-        let t = |i: usize, j: usize| (10 * i + j) as f64;
-        let d = z.mean_zone_travel(t);
-        // zone 1 = nodes {1, 2}, zone 2 = node {3}: (13 + 23) / 2.
-        assert_eq!(d[3 + 2], 18.0);
-        assert_eq!(d[2 * 3 + 1], (31.0 + 32.0) / 2.0);
     }
 
     #[test]

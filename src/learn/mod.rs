@@ -2,7 +2,8 @@
 //!
 //! - [`zone_model`]: label-weighted zone transition counts per station, smoothed
 //!   probabilities with optional backoff through the zone-id hierarchy, leave-one-out;
-//! - [`instance`]: a route's zones interned to small integers, centroids, travel times;
+//! - [`instance`]: a route's zone centroids, zone distances and travel times (its zones
+//!   interned are [`crate::domain::RouteZones`]);
 //! - [`stage1`], [`features`]: the zone order (distance, markov, markov+distance, sop) and
 //!   its features from a station's model;
 //! - [`reference`]: a station's driven zone orders and the features of the most similar;
@@ -47,7 +48,7 @@ pub mod zone_model;
 pub(crate) mod testutil;
 
 pub use error::LearnError;
-pub use instance::{InstanceZones, TravelTimes};
+pub use instance::TravelTimes;
 pub use model::{routes_by_station, Model, ModelError, ModelParams, StationModel, TrainingSummary};
 pub use options::{Stage1Setting, Stage2Setting, TrainOptions, Validation, TRAIN_ITERATIONS};
 pub use progress::{NoProgress, Phase, Progress, StationProgress, Totals};

@@ -1,7 +1,7 @@
 //! The model artifact: one versioned JSON document with the per-station zone models and
 //! weights, every parameter, a summary of the training data and held-out metrics.
 
-use super::instance::{InstanceZones, DEFAULT_SPEED_MPS};
+use super::instance::DEFAULT_SPEED_MPS;
 use super::options::{Stage1Setting, Stage2Setting, TrainOptions};
 use super::reference::{
     ReferenceParams, ReferenceRoute, ReferenceWeighting, DEFAULT_REFERENCES, MAX_REFERENCES,
@@ -11,7 +11,7 @@ use super::stage1::{EXTRA_FEATURES, STAGE1_FEATURES};
 use super::stop_travel::StraightLineShare;
 use super::weights::Weights;
 use super::zone_model::{LabelWeights, ZoneModel, ZoneModelParams};
-use crate::domain::{HistoricalRoute, ZoneId};
+use crate::domain::{HistoricalRoute, RouteZones, ZoneId};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::io::{Read, Write};
@@ -260,12 +260,7 @@ pub fn routes_by_station(routes: &[HistoricalRoute]) -> BTreeMap<&str, Vec<&Hist
 /// The zone cycle of a driven route: the station's zone node, then the zones in order of
 /// first visit (the return to the station is implied).
 pub fn driven_zone_cycle(route: &HistoricalRoute) -> Vec<ZoneId> {
-    let zones = InstanceZones::new(route.instance());
-    zones
-        .sequence(route.driven())
-        .into_iter()
-        .map(|z| zones.names()[z].clone())
-        .collect()
+    RouteZones::of(route.instance()).sequence_names(route.driven())
 }
 
 impl Model {

@@ -2,12 +2,12 @@
 //! the stage-2 weight rows and training-label sets of the paper's tables, and the
 //! challenge score of one held-out route.
 
-use super::instance::{InstanceZones, TravelTimes};
+use super::instance::TravelTimes;
 use super::model::driven_zone_cycle;
 use super::router::StopMethod;
 use super::stage1::ZoneMethod;
 use super::stage2::{PAPER_PENALTIES, PAPER_PENALTIES_MILD};
-use crate::domain::{HistoricalRoute, Quality, TravelMatrix, ZoneId};
+use crate::domain::{HistoricalRoute, Quality, RouteZones, TravelMatrix, ZoneId};
 use crate::score::{route_score, ZoneTimes};
 use std::borrow::Cow;
 use std::fmt;
@@ -170,13 +170,7 @@ impl TrainingLabels {
 /// The zone score's inputs of a route on `matrix` (its nodes' zones, stops without one
 /// assigned as routing assigns them).
 pub(crate) fn route_zone_times(route: &HistoricalRoute, matrix: &TravelMatrix) -> ZoneTimes {
-    let zones = InstanceZones::new(route.instance());
-    let node_zones: Vec<ZoneId> = zones
-        .node_zone()
-        .iter()
-        .map(|&z| zones.names()[z].clone())
-        .collect();
-    ZoneTimes::new(&node_zones, matrix)
+    ZoneTimes::of(RouteZones::of(route.instance()), matrix)
 }
 
 /// Scores proposals for one held-out route: on its travel matrix, or (built with

@@ -3,7 +3,7 @@
 
 use super::error::LearnError;
 use super::features::zone_features;
-use super::instance::{InstanceZones, TravelTimes};
+use super::instance::TravelTimes;
 use super::model::{Model, StationModel};
 use super::solve::{solve_timed_tour, solve_tour, SolveBudget};
 use super::stage1::ZoneMethod;
@@ -11,7 +11,7 @@ use super::stage2::{travel_costs, ClassCounts, ZoneOrderIndex};
 use super::stop_travel::StopTravel;
 use super::timing::{RouteTiming, WindowMode};
 use super::weights::Weights;
-use crate::domain::{RouteInstance, ZoneId};
+use crate::domain::{RouteInstance, RouteZones, ZoneId};
 use crate::rng::{derive_seed, stream};
 use crate::tsp::{Schedule, TspSolver};
 use serde::{Deserialize, Serialize};
@@ -214,7 +214,7 @@ impl<'a> Router<'a> {
         options: &RouteOptions,
         cancel: Option<&Arc<AtomicBool>>,
     ) -> Result<RoutePlan, LearnError> {
-        let zones = InstanceZones::new(instance);
+        let zones = RouteZones::of(instance);
         let mut warnings = zone_warnings(instance, &zones);
         let station = self.model.stations.get(instance.station().code());
         let travel = TravelTimes::new(instance, self.model.params.speed_mps);
@@ -260,7 +260,7 @@ impl<'a> Router<'a> {
         Ok(RoutePlan {
             travel_time_s: travel.tour_seconds(&order),
             schedule,
-            zone_sequence: zones.sequence(&order).into_iter().map(name).collect(),
+            zone_sequence: zones.sequence_names(&order),
             zone_order: zone_tour.into_iter().map(name).collect(),
             class_counts: counts,
             order,
@@ -276,7 +276,7 @@ impl<'a> Router<'a> {
         options: &RouteOptions,
         cancel: Option<&Arc<AtomicBool>>,
     ) -> Result<(Vec<ZoneId>, Vec<RouteWarning>), LearnError> {
-        let zones = InstanceZones::new(instance);
+        let zones = RouteZones::of(instance);
         let mut warnings = zone_warnings(instance, &zones);
         let station = self.model.stations.get(instance.station().code());
         let tour = self.zone_tour(instance, &zones, station, options, cancel, &mut warnings)?;
@@ -288,7 +288,7 @@ impl<'a> Router<'a> {
     fn zone_tour(
         &self,
         instance: &RouteInstance,
-        zones: &InstanceZones,
+        zones: &RouteZones,
         station: Option<&StationModel>,
         options: &RouteOptions,
         cancel: Option<&Arc<AtomicBool>>,
@@ -361,7 +361,7 @@ struct Stage2<'r, 'a> {
     travel: &'r TravelTimes,
     /// The travel term stage 2 plans with (`travel` stays in driving seconds).
     stop_travel: &'r StopTravel,
-    zones: &'r InstanceZones,
+    zones: &'r RouteZones,
     weights: &'r [f64; 7],
     windows: Option<&'r crate::tsp::TimeWindows>,
     options: &'r RouteOptions,
@@ -443,7 +443,7 @@ fn late_warnings(instance: &RouteInstance, schedule: &Schedule, warnings: &mut V
     }
 }
 
-fn zone_warnings(instance: &RouteInstance, zones: &InstanceZones) -> Vec<RouteWarning> {
+fn zone_warnings(instance: &RouteInstance, zones: &RouteZones) -> Vec<RouteWarning> {
     let mut warnings = Vec::new();
     if instance.stops().iter().all(|s| s.zone().is_none()) && !instance.is_empty() {
         warnings.push(RouteWarning::NoZones);
@@ -461,7 +461,7 @@ fn zone_warnings(instance: &RouteInstance, zones: &InstanceZones) -> Vec<RouteWa
 
 /// The local zone tour of a given zone order; zones it misses are appended in id order.
 fn given_zone_tour(
-    zones: &InstanceZones,
+    zones: &RouteZones,
     order: &[ZoneId],
     warnings: &mut Vec<RouteWarning>,
 ) -> Vec<usize> {

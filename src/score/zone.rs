@@ -3,17 +3,14 @@
 
 use super::erp::{score_normalised, NormalisedTimes};
 use super::validate::{validate_proposal, InvalidReason};
-use crate::domain::{TravelMatrix, ZoneId};
-use std::collections::HashMap;
+use crate::domain::{RouteZones, TravelMatrix, ZoneId};
 
 /// A route's zone-level travel times, built once and reused for every proposal.
 #[derive(Debug, Clone)]
 pub struct ZoneTimes {
-    /// The route's zones in order of first appearance by node index (the station's first).
-    zones: Vec<ZoneId>,
-    index: HashMap<ZoneId, usize>,
-    /// The zone of each node, as an index into `zones`.
-    node_zone: Vec<usize>,
+    /// The route's zones (local ids in order of first appearance by node index, the
+    /// station's first).
+    zones: RouteZones,
     matrix: TravelMatrix,
     normalised: NormalisedTimes,
 }
@@ -27,24 +24,28 @@ impl ZoneTimes {
     /// # Panics
     /// When `zones` and `t` differ in length.
     pub fn new(zones: &[ZoneId], t: &TravelMatrix) -> Self {
-        assert_eq!(zones.len(), t.len(), "one zone per node of the matrix");
-        let mut index: HashMap<ZoneId, usize> = HashMap::new();
-        let mut distinct = Vec::new();
-        let node_zone: Vec<usize> = zones
-            .iter()
-            .map(|zone| {
-                *index.entry(zone.clone()).or_insert_with(|| {
-                    distinct.push(zone.clone());
-                    distinct.len() - 1
-                })
-            })
-            .collect();
-        let matrix = mean_zone_times(&node_zone, distinct.len(), t);
+        Self::of(RouteZones::new(zones), t)
+    }
+
+    /// As [`ZoneTimes::new`], from zones already interned.
+    ///
+    /// # Panics
+    /// When `zones` and `t` differ in length.
+    pub fn of(zones: RouteZones, t: &TravelMatrix) -> Self {
+        assert_eq!(
+            zones.node_zone().len(),
+            t.len(),
+            "one zone per node of the matrix"
+        );
+        let means = zones.mean_times(|i, j| t.get(i, j));
+        // Means of finite non-negative times are finite and non-negative: always a valid matrix.
+        let matrix = match TravelMatrix::from_flat(zones.len(), means) {
+            Ok(matrix) => matrix,
+            Err(err) => unreachable!("mean travel times form a valid matrix: {err}"),
+        };
         let normalised = NormalisedTimes::new(&matrix);
         ZoneTimes {
-            zones: distinct,
-            index,
-            node_zone,
+            zones,
             matrix,
             normalised,
         }
@@ -52,7 +53,7 @@ impl ZoneTimes {
 
     /// The route's zones; row/column k of [`Self::matrix`] is `zones()[k]`.
     pub fn zones(&self) -> &[ZoneId] {
-        &self.zones
+        self.zones.names()
     }
 
     /// The zone-level mean travel times.
@@ -66,8 +67,8 @@ impl ZoneTimes {
     /// # Panics
     /// When an order names a node outside the route.
     pub fn score_orders(&self, actual_order: &[usize], proposed_order: &[usize]) -> f64 {
-        let actual = self.zone_indices(actual_order);
-        let proposed = self.zone_indices(proposed_order);
+        let actual = self.zones.sequence(actual_order);
+        let proposed = self.zones.sequence(proposed_order);
         score_normalised(&actual, &proposed, &self.normalised)
     }
 
@@ -82,9 +83,8 @@ impl ZoneTimes {
         let actual_index = actual
             .iter()
             .map(|zone| {
-                self.index
-                    .get(zone.as_ref())
-                    .copied()
+                self.zones
+                    .local_id(zone.as_ref())
                     .ok_or_else(|| InvalidReason::UnknownStop {
                         stop: zone.as_ref().to_owned(),
                     })
@@ -97,17 +97,6 @@ impl ZoneTimes {
             &self.normalised,
         ))
     }
-
-    /// Zone indices in order of first visit (as [`crate::domain::zone_sequence`], on
-    /// indices so that scoring needs no string work).
-    fn zone_indices(&self, order: &[usize]) -> Vec<usize> {
-        let mut seen = vec![false; self.zones.len()];
-        order
-            .iter()
-            .map(|&node| self.node_zone[node])
-            .filter(|&zone| !std::mem::replace(&mut seen[zone], true))
-            .collect()
-    }
 }
 
 /// The zone score of two node orders with the route's zones per node and travel matrix.
@@ -119,29 +108,6 @@ pub fn zone_score(
     t: &TravelMatrix,
 ) -> f64 {
     ZoneTimes::new(zones, t).score_orders(actual_order, proposed_order)
-}
-
-fn mean_zone_times(node_zone: &[usize], zone_count: usize, t: &TravelMatrix) -> TravelMatrix {
-    let mut sum = vec![0.0; zone_count * zone_count];
-    let mut pairs = vec![0usize; zone_count * zone_count];
-    for (i, &a) in node_zone.iter().enumerate() {
-        for (j, &b) in node_zone.iter().enumerate() {
-            if i != j {
-                sum[a * zone_count + b] += t.get(i, j);
-                pairs[a * zone_count + b] += 1;
-            }
-        }
-    }
-    let means = sum
-        .iter()
-        .zip(&pairs)
-        .map(|(&s, &p)| if p == 0 { 0.0 } else { s / p as f64 })
-        .collect();
-    // Means of finite non-negative times are finite and non-negative: always a valid matrix.
-    match TravelMatrix::from_flat(zone_count, means) {
-        Ok(matrix) => matrix,
-        Err(err) => unreachable!("mean travel times form a valid matrix: {err}"),
-    }
 }
 
 #[cfg(test)]

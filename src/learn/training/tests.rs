@@ -2,7 +2,6 @@
 
 use super::*;
 use crate::learn::features::zone_features;
-use crate::learn::instance::InstanceZones;
 use crate::learn::options::{Stage1Setting, Stage2Setting, Validation};
 use crate::learn::progress::{NoProgress, Phase, StationProgress};
 use crate::learn::solve::{solve_tour, SolveBudget};
@@ -85,7 +84,7 @@ fn the_perceptron_moves_towards_the_markov_weight_when_distance_misleads() {
     let w = m.stations["DTS1"].weights.stage1;
     assert!(w[1] > 0.0, "{w:?}");
     // With the learned weights, stage 1 reproduces the driven zone order.
-    let ex_zones = InstanceZones::new(routes[1].instance());
+    let ex_zones = crate::domain::RouteZones::of(routes[1].instance());
     let station = &m.stations["DTS1"];
     let params = station.zone_params(&m.params.zone_model);
     let f = zone_features(
