@@ -3,7 +3,7 @@
 
 use super::error::LearnError;
 use super::features::zone_features;
-use super::instance::{InstanceZones, TravelTimes};
+use super::instance::TravelTimes;
 use super::model::{Model, StationModel};
 use super::solve::{solve_timed_tour, SolveBudget};
 use super::stage1::ZoneMethod;
@@ -12,7 +12,7 @@ use super::stop_travel::StopTravel;
 use super::timing::{weighed, RouteTiming, WindowMode, LATENESS_WEIGHT};
 use super::weights::Weights;
 use super::zone_timing::zone_windows;
-use crate::domain::{RouteInstance, ZoneId};
+use crate::domain::{RouteInstance, RouteZones, ZoneId};
 use crate::rng::{derive_seed, stream};
 use crate::tsp::{CostMatrix, Schedule, TimeWindows, TspError, TspSolver};
 use serde::{Deserialize, Serialize};
@@ -285,7 +285,7 @@ impl<'a> Router<'a> {
         Ok(RoutePlan {
             travel_time_s: travel.tour_seconds(&order),
             schedule,
-            zone_sequence: zones.sequence(&order).into_iter().map(name).collect(),
+            zone_sequence: zones.sequence_names(&order),
             zone_order: zone_tour.into_iter().map(name).collect(),
             class_counts: counts,
             order,
@@ -314,7 +314,7 @@ impl<'a> Router<'a> {
     /// What both stages read of one route: its zones, its station's model, its travel times
     /// and timing, and the warnings about its zones.
     fn prepare<'r>(&self, instance: &'r RouteInstance) -> Result<Prepared<'r, 'a>, LearnError> {
-        let zones = InstanceZones::new(instance);
+        let zones = RouteZones::of(instance);
         let warnings = zone_warnings(instance, &zones);
         let travel = TravelTimes::new(instance, self.model.params.speed_mps);
         Ok(Prepared {
@@ -409,7 +409,7 @@ impl<'a> Router<'a> {
 struct Prepared<'r, 'a> {
     instance: &'r RouteInstance,
     station: Option<&'a StationModel>,
-    zones: InstanceZones,
+    zones: RouteZones,
     travel: TravelTimes,
     timing: RouteTiming,
     warnings: Vec<RouteWarning>,
@@ -435,7 +435,7 @@ struct Stage2<'r, 'a> {
     travel: &'r TravelTimes,
     /// The travel term stage 2 plans with (`travel` stays in driving seconds).
     stop_travel: &'r StopTravel,
-    zones: &'r InstanceZones,
+    zones: &'r RouteZones,
     weights: &'r [f64; 7],
     windows: Option<&'r crate::tsp::TimeWindows>,
     options: &'r RouteOptions,
@@ -526,7 +526,7 @@ fn late_warnings(instance: &RouteInstance, schedule: &Schedule, warnings: &mut V
     }
 }
 
-fn zone_warnings(instance: &RouteInstance, zones: &InstanceZones) -> Vec<RouteWarning> {
+fn zone_warnings(instance: &RouteInstance, zones: &RouteZones) -> Vec<RouteWarning> {
     let mut warnings = Vec::new();
     if instance.stops().iter().all(|s| s.zone().is_none()) && !instance.is_empty() {
         warnings.push(RouteWarning::NoZones);
@@ -544,7 +544,7 @@ fn zone_warnings(instance: &RouteInstance, zones: &InstanceZones) -> Vec<RouteWa
 
 /// The local zone tour of a given zone order; zones it misses are appended in id order.
 fn given_zone_tour(
-    zones: &InstanceZones,
+    zones: &RouteZones,
     order: &[ZoneId],
     warnings: &mut Vec<RouteWarning>,
 ) -> Vec<usize> {

@@ -13,13 +13,13 @@
 //!   served half-way through its zone). When the stops' windows do not overlap, the window
 //!   is the earliest end alone: being late for that stop is what the tour is charged.
 
-use super::instance::InstanceZones;
+use crate::domain::RouteZones;
 use crate::tsp::{CostMatrix, TimeWindows, TspError};
 
 /// The zone-level timing of a route: `None` when no zone has a window.
 pub fn zone_windows(
     stop_windows: &TimeWindows,
-    zones: &InstanceZones,
+    zones: &RouteZones,
 ) -> Result<Option<TimeWindows>, TspError> {
     let m = zones.len();
     let times = stop_windows.times();
@@ -61,7 +61,7 @@ pub fn zone_windows(
     if !any {
         return Ok(None);
     }
-    let travel = zones.mean_zone_travel(|i, j| times.cost(i, j));
+    let travel = zones.mean_times(|i, j| times.cost(i, j));
     let zone_times = CostMatrix::from_fn(m, |a, b| if a == b { 0.0 } else { travel[a * m + b] })?;
     TimeWindows::new(zone_times, inside, windows, None).map(Some)
 }
@@ -131,7 +131,7 @@ mod tests {
     #[test]
     fn zone_times_windows_and_travel_by_hand() {
         let r = instance();
-        let zones = InstanceZones::new(&r);
+        let zones = RouteZones::of(&r);
         // b in X has [1000, 2000]; c and d in Y have [3000, 5000] and [4000, 4500].
         let w = stop_windows(vec![
             None,
@@ -157,7 +157,7 @@ mod tests {
     #[test]
     fn disjoint_windows_keep_the_earliest_end_and_no_window_no_timing() {
         let r = instance();
-        let zones = InstanceZones::new(&r);
+        let zones = RouteZones::of(&r);
         let w = stop_windows(vec![
             None,
             Some((0.0, 500.0)),

@@ -12,11 +12,13 @@
 //! plus prefix sums of the arc costs in both directions. A forward relocation scan stops
 //! once the part of the tour before the insertion point has more warp than the whole
 //! current tour (warp never shrinks as a sequence grows), a backward one likewise for the
-//! part after it. Kicks are segment swaps; acceptance is the plain solver's
-//! record-to-record rule on the lexicographic objective.
+//! part after it. Kicks are segment swaps; the loop around them is the plain solver's
+//! ([`crate::tsp::ils_driver`]), its record-to-record acceptance on the lexicographic
+//! objective.
 
 use super::segment::Segment;
 use super::TimeWindows;
+use crate::tsp::ils_driver::{Driver, Kicks, Objective, SearchState};
 use crate::tsp::{Budget, CostMatrix, Solution, SolveRequest, SolveStats, TspError, TspSolver};
 use rand::Rng as _;
 use std::collections::VecDeque;
@@ -40,7 +42,12 @@ pub struct WindowSearchConfig {
     /// windows, 100 cut the p99 solve time by about a sixth but made the held-out stop
     /// score worse (docs/research/2026-12-18-session-5-time-windows.md).
     pub patience: u64,
-    /// Farthest a relocation moves a segment, in positions.
+    /// The same for a weighed objective ([`TimeWindows::with_lateness_weight`]): 100, where
+    /// the held-out stop score moved by 0.0001 and the p99 solve time fell to about a third
+    /// of never stopping early (docs/research/2026-12-25-issue-26-zone-windows.md).
+    pub weighed_patience: u64,
+    /// Farthest a relocation moves a segment, in positions (unlimited by default: a cap of
+    /// 15 or 40 made `strict` clearly less like the drivers, same record).
     pub max_relocation: usize,
 }
 
@@ -53,6 +60,7 @@ impl Default for WindowSearchConfig {
             accept_margin: 0.3,
             default_iterations: crate::tsp::DEFAULT_ITERATIONS,
             patience: 0,
+            weighed_patience: 100,
             max_relocation: usize::MAX,
         }
     }
@@ -96,8 +104,8 @@ impl TspSolver for WindowSearch<'_> {
         if candidate.better_than(state.warp, state.cost) {
             state = candidate;
         }
-        let mut run = Run {
-            config: &self.config,
+        let mut driver = Driver {
+            kicks: self.config.kicks(w.lateness_weight().is_some()),
             budget: &phase2,
             rng: crate::rng::seeded(crate::rng::derive_seed(
                 request.seed,
@@ -105,13 +113,13 @@ impl TspSolver for WindowSearch<'_> {
             )),
             iterations: 0,
         };
-        let stopped_by_budget = run.search(&mut state);
+        let stopped_by_budget = search(&mut driver, &mut state);
         let tour = state.tour;
         Ok(Solution {
             cost: request.costs.tour_cost(&tour),
             tour,
             stats: SolveStats {
-                iterations: first.stats.iterations + run.iterations,
+                iterations: first.stats.iterations + driver.iterations,
                 elapsed: started.elapsed(),
                 stopped_by_budget: stopped_by_budget || first.stats.stopped_by_budget,
                 proven_optimal: false,
@@ -281,11 +289,6 @@ impl<'a> State<'a> {
         self.cost = self.cf[n - 1] + self.arc(self.tour[n - 1], self.tour[0]);
     }
 
-    fn restore(&mut self, tour: &[usize]) {
-        self.tour.copy_from_slice(tour);
-        self.rebuild(1, self.n - 1);
-    }
-
     #[inline]
     fn better_than(&self, warp: f64, cost: f64) -> bool {
         self.better(self.warp, self.cost, warp, cost)
@@ -298,21 +301,6 @@ impl<'a> State<'a> {
         match self.w.lateness_weight() {
             None => lex_better(warp, cost, best_warp, best_cost, self.cost_eps),
             Some(l) => cost + l * warp < best_cost + l * best_warp - self.cost_eps,
-        }
-    }
-
-    /// The record-to-record rule of the search: keep the current tour if it is no worse
-    /// than the saved one, or within `margin` of the best.
-    fn accepts(&self, saved: (f64, f64), best: (f64, f64), margin: f64) -> bool {
-        match self.w.lateness_weight() {
-            None => {
-                let keeps = !lex_better(saved.0, saved.1, self.warp, self.cost, 0.0);
-                keeps || (self.warp <= best.0 + WARP_EPS && self.cost <= best.1 + margin)
-            }
-            Some(l) => {
-                let objective = self.cost + l * self.warp;
-                objective <= saved.1 + l * saved.0 || objective <= best.1 + l * best.0 + margin
-            }
         }
     }
 
@@ -605,93 +593,159 @@ fn lex_better(warp: f64, cost: f64, best_warp: f64, best_cost: f64, cost_eps: f6
     warp < best_warp - WARP_EPS || (warp <= best_warp + WARP_EPS && cost < best_cost - cost_eps)
 }
 
-struct Run<'c> {
-    config: &'c WindowSearchConfig,
-    budget: &'c Budget,
-    rng: crate::rng::Rng,
-    iterations: u64,
+/// Descends from the start tour, then runs the loop; leaves the best tour in `state`.
+/// True if stopped by budget.
+fn search(driver: &mut Driver<'_>, state: &mut State<'_>) -> bool {
+    state.activate_all();
+    if !state.optimize(driver.budget) {
+        return true;
+    }
+    if state.n < 5 {
+        return false;
+    }
+    let cost_eps = state.cost_eps;
+    match state.w.lateness_weight() {
+        None => driver.search(state, &Lexicographic { cost_eps }),
+        Some(weight) => driver.search(state, &Weighed { weight, cost_eps }),
+    }
 }
 
-impl Run<'_> {
-    /// Iterated local search; leaves the best tour in `state`. True if stopped by budget.
-    fn search(&mut self, state: &mut State<'_>) -> bool {
-        for k in 1..state.n {
-            state.activate(state.tour[k]);
+/// A tour's time warp and cost, the two parts of its score.
+#[derive(Debug, Clone, Copy)]
+struct WarpCost {
+    warp: f64,
+    cost: f64,
+}
+
+/// Less warp first, then less cost; acceptance keeps exact ties in cost.
+struct Lexicographic {
+    cost_eps: f64,
+}
+
+impl Objective<WarpCost> for Lexicographic {
+    #[inline]
+    fn improves(&self, score: &WarpCost, best: &WarpCost) -> bool {
+        lex_better(score.warp, score.cost, best.warp, best.cost, self.cost_eps)
+    }
+
+    #[inline]
+    fn no_worse(&self, score: &WarpCost, current: &WarpCost) -> bool {
+        !lex_better(current.warp, current.cost, score.warp, score.cost, 0.0)
+    }
+
+    #[inline]
+    fn within(&self, score: &WarpCost, best: &WarpCost, margin: f64) -> bool {
+        score.warp <= best.warp + WARP_EPS && score.cost <= best.cost + margin
+    }
+}
+
+/// `cost + weight · warp`, one number.
+struct Weighed {
+    weight: f64,
+    cost_eps: f64,
+}
+
+impl Weighed {
+    #[inline]
+    fn of(&self, s: &WarpCost) -> f64 {
+        s.cost + self.weight * s.warp
+    }
+}
+
+impl Objective<WarpCost> for Weighed {
+    #[inline]
+    fn improves(&self, score: &WarpCost, best: &WarpCost) -> bool {
+        self.of(score) < self.of(best) - self.cost_eps
+    }
+
+    #[inline]
+    fn no_worse(&self, score: &WarpCost, current: &WarpCost) -> bool {
+        self.of(score) <= self.of(current)
+    }
+
+    #[inline]
+    fn within(&self, score: &WarpCost, best: &WarpCost, margin: f64) -> bool {
+        self.of(score) <= self.of(best) + margin
+    }
+}
+
+impl SearchState for State<'_> {
+    type Score = WarpCost;
+
+    #[inline]
+    fn n(&self) -> usize {
+        self.n
+    }
+
+    #[inline]
+    fn cost(&self) -> f64 {
+        self.cost
+    }
+
+    #[inline]
+    fn score(&self) -> WarpCost {
+        WarpCost {
+            warp: self.warp,
+            cost: self.cost,
         }
-        if !state.optimize(self.budget) {
-            return true;
+    }
+
+    #[inline]
+    fn tour(&self) -> &[usize] {
+        &self.tour
+    }
+
+    /// Every node but the depot, which stays at position 0.
+    fn activate_all(&mut self) {
+        for k in 1..self.n {
+            self.activate(self.tour[k]);
         }
-        let n = state.n;
-        if n < 5 {
-            return false;
-        }
-        let limit = match self.budget.max_iterations {
-            Some(limit) => limit,
-            None if self.budget.deadline.is_none() && self.budget.cancel.is_none() => {
-                self.config.default_iterations
-            }
-            None => u64::MAX,
-        };
-        let margin = self.config.accept_margin * state.cost.abs() / n as f64;
-        let mut best = state.tour.clone();
-        let (mut best_warp, mut best_cost) = (state.warp, state.cost);
-        let mut saved = state.tour.clone();
-        let (mut saved_warp, mut saved_cost) = (state.warp, state.cost);
-        let mut by_budget = self.budget.max_iterations.is_some();
-        // A deadline alone asks for the best tour in that time; an iteration budget (with or
-        // without a time cap) for a reproducible answer, which patience does not change.
-        let counted = self.budget.max_iterations.is_some() || self.budget.deadline.is_none();
-        let patience = match self.config.patience {
-            p if p > 0 && counted => p,
-            _ => u64::MAX,
-        };
-        let mut last_best = 0;
-        while self.iterations < limit {
-            if self.iterations - last_best >= patience {
-                by_budget = false;
-                break;
-            }
-            if self.budget.expired() {
-                by_budget = true;
-                break;
-            }
-            self.iterations += 1;
-            self.kick(state);
-            let finished = state.optimize(self.budget);
-            if state.better_than(best_warp, best_cost) {
-                best.copy_from_slice(&state.tour);
-                (best_warp, best_cost) = (state.warp, state.cost);
-                last_best = self.iterations;
-            }
-            if !finished {
-                by_budget = true;
-                break;
-            }
-            if state.accepts((saved_warp, saved_cost), (best_warp, best_cost), margin) {
-                saved.copy_from_slice(&state.tour);
-                (saved_warp, saved_cost) = (state.warp, state.cost);
-            } else {
-                state.restore(&saved);
-            }
-        }
-        state.restore(&best);
-        by_budget
+    }
+
+    fn optimize(&mut self, budget: &Budget) -> bool {
+        State::optimize(self, budget)
+    }
+
+    /// The summaries are rebuilt from the tour, which gives its score.
+    fn restore(&mut self, tour: &[usize], _score: WarpCost) {
+        self.tour.copy_from_slice(tour);
+        self.rebuild(1, self.n - 1);
     }
 
     /// Swaps two adjacent segments of the path (positions 1..n).
-    fn kick(&mut self, state: &mut State<'_>) {
-        let n = state.n;
-        let max_seg = self.config.kick_max_segment.clamp(1, (n - 1) / 2);
-        let l1 = self.rng.gen_range(1..=max_seg);
-        let l2 = self.rng.gen_range(1..=max_seg);
-        let start = self.rng.gen_range(1..=n - l1 - l2);
-        state.tour[start..start + l1 + l2].rotate_left(l1);
+    fn kick(&mut self, rng: &mut crate::rng::Rng, max_segment: usize) {
+        let n = self.n;
+        let max_seg = max_segment.clamp(1, (n - 1) / 2);
+        let l1 = rng.gen_range(1..=max_seg);
+        let l2 = rng.gen_range(1..=max_seg);
+        let start = rng.gen_range(1..=n - l1 - l2);
+        self.tour[start..start + l1 + l2].rotate_left(l1);
         let hi = start + l1 + l2 - 1;
-        state.rebuild(start, hi);
+        self.rebuild(start, hi);
         for k in [start - 1, start, start + l2 - 1, start + l2, hi, hi + 1] {
             if k < n {
-                state.activate(state.tour[k]);
+                self.activate(self.tour[k]);
             }
+        }
+    }
+
+    /// Every move rebuilds the summaries it changes, so nothing drifts.
+    fn resync(&mut self) {}
+}
+
+impl WindowSearchConfig {
+    /// The loop's knobs; a weighed objective has its own patience.
+    fn kicks(&self, weighed: bool) -> Kicks {
+        Kicks {
+            max_segment: self.kick_max_segment,
+            long_every: 0,
+            accept_margin: self.accept_margin,
+            stall_kicks: 0,
+            default_iterations: self.default_iterations,
+            patience: match weighed {
+                true => self.weighed_patience,
+                false => self.patience,
+            },
         }
     }
 }
