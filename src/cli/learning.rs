@@ -27,7 +27,7 @@ pub struct DataArgs {
     #[arg(long, value_delimiter = ',')]
     pub stations: Option<Vec<String>>,
     /// Also read package_data.json (plain or .gz) from `--data`: stops' service times and
-    /// time windows, which routing keeps (`soft`, the router's default) where a route has
+    /// time windows, which routing weighs (`soft`, the router's default) where a route has
     /// them; training does not use them.
     #[arg(long)]
     pub package_data: bool,

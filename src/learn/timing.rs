@@ -174,6 +174,7 @@ mod schedule_properties {
     use crate::learn::{Model, ModelParams, RouteOptions, Router, WindowMode};
     use crate::tsp::DefaultSolver;
     use proptest::prelude::*;
+    use rand::seq::SliceRandom as _;
     use rand::Rng as _;
 
     /// A random route of `n` stops in two zones with a matrix, service times and windows
@@ -256,11 +257,11 @@ mod schedule_properties {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(16))]
         #[test]
-        fn the_plans_schedule_is_the_rules_applied_to_its_order(n in 1usize..30, seed in 0u64..1000, soft: bool) {
+        fn the_plans_schedule_is_the_rules_applied_to_its_order(n in 1usize..30, seed in 0u64..1000, mode in 0usize..3) {
             let r = random_route(n, seed);
             let model = Model::empty(ModelParams::default());
             let options = RouteOptions {
-                time_windows: if soft { WindowMode::Soft } else { WindowMode::Ignore },
+                time_windows: WindowMode::NAMES[mode].1,
                 ..RouteOptions::default()
             };
             let plan = Router::new(&model, &DefaultSolver::default()).route(&r, &options, None).unwrap();
@@ -284,6 +285,37 @@ mod schedule_properties {
             }
             let late = expected[..expected.len() - 1].iter().filter(|e| e.3 > 0.0).count();
             prop_assert_eq!(plan.schedule.late_stops, late);
+        }
+
+        /// `strict` leaves no stop late where some order keeps every window: windows are put
+        /// around a hidden random order's own arrivals, as the driver-centred protocol does.
+        #[test]
+        fn strict_keeps_every_window_when_an_order_does(n in 3usize..40, seed in 0u64..1000, slack in 60i64..900) {
+            let r = random_route(n, seed);
+            let mut rng = crate::rng::seeded(seed ^ 0x5eed);
+            let mut hidden: Vec<usize> = (1..=n).collect();
+            hidden.shuffle(&mut rng);
+            hidden.insert(0, 0);
+            let m = r.travel().unwrap();
+            let t0 = r.departure_unix().unwrap();
+            let (mut clock, mut arrival) = (0.0, vec![0.0; n + 1]);
+            for pair in hidden.windows(2) {
+                let service = r.nodes()[pair[0]].service_time_s().unwrap_or(0.0);
+                clock += if pair[0] == 0 { 0.0 } else { service } + m.get(pair[0], pair[1]);
+                arrival[pair[1]] = clock;
+            }
+            let stops: Vec<Stop> = r.stops().iter().enumerate().map(|(k, s)| {
+                let at = t0 + arrival[k + 1].round() as i64;
+                let fresh = Stop::new(s.id(), s.location().lat, s.location().lng, s.zone().cloned()).unwrap()
+                    .with_service_time(s.service_time_s().unwrap_or(0.0)).unwrap();
+                if k % 3 == 0 { fresh.with_time_window(at - slack, at + slack).unwrap() } else { fresh }
+            }).collect();
+            let mut windowed = RouteInstance::new("R", r.station().clone(), stops, Some(m.clone())).unwrap();
+            windowed.set_departure(t0);
+            let model = Model::empty(ModelParams::default());
+            let options = RouteOptions { time_windows: WindowMode::Strict, ..RouteOptions::default() };
+            let plan = Router::new(&model, &DefaultSolver::default()).route(&windowed, &options, None).unwrap();
+            prop_assert_eq!(plan.schedule.late_stops, 0, "late {} s", plan.schedule.total_late_s);
         }
     }
 }
