@@ -242,7 +242,7 @@ impl DefaultOnly<'_> {
             "\nStage-1 weights (w_d, w_p, {}):",
             EXTRA_FEATURE_NAMES.join(", ")
         );
-        for (code, s) in &model.stations {
+        for (code, s) in model.stations() {
             let w: Vec<String> = s
                 .weights
                 .stage1_all()

@@ -406,7 +406,7 @@ fn print_weights(models: &[(TrainingLabels, Model)]) {
     println!("| labels | station | training routes | stage 1 (w_d, w_p) | stage 2 (w0, same, next, next2, prev, prev2, far) | validation chose |");
     println!("| --- | --- | --- | --- | --- | --- |");
     for (labels, model) in models {
-        for (code, s) in &model.stations {
+        for (code, s) in model.stations() {
             let w = s.weights;
             let stage2: Vec<String> = w.stage2.iter().map(|v| format!("{v:.3}")).collect();
             let stage2 = if *labels == TrainingLabels::All {
@@ -474,7 +474,7 @@ fn weights_json(models: &[(TrainingLabels, Model)]) -> Value {
     let mut out = Map::new();
     for (labels, model) in models {
         let stations: Map<String, Value> = model
-            .stations
+            .stations()
             .iter()
             .map(|(code, s)| (code.clone(), json!(s.weights)))
             .collect();

@@ -93,8 +93,7 @@ pub fn run(
         };
         let by_distance = score_method(&pooled, &held, &distance)?;
         let history: Vec<&HistoricalRoute> = split.train.iter().collect();
-        let station = pooled.pooled_station(&history);
-        pooled.stations.insert(code.clone(), station);
+        pooled.add_pooled_station(code.clone(), &history);
         let p = score_default(&pooled, &held, budget)?;
         let o = score_default(&own, &held, budget)?;
         eprintln!(
@@ -105,7 +104,7 @@ pub fn run(
             "- {code}: pooled stage-1 weights (w_d, w_p, {}): {}",
             EXTRA_FEATURE_NAMES.join(", "),
             pooled
-                .fallback
+                .fallback()
                 .stage1_all()
                 .map(|w| format!("{w:.4}"))
                 .join(", ")

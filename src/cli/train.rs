@@ -46,7 +46,7 @@ pub fn run(args: TrainArgs) -> Result<(), Box<dyn Error>> {
     bar.finish_and_clear();
     let seconds = started.elapsed().as_secs_f64();
     eprintln!("trained in {seconds:.1} s");
-    for (code, station) in &model.stations {
+    for (code, station) in model.stations() {
         let w = station.weights;
         eprintln!("  {code}: stage1 {:?} stage2 {:?}", w.stage1, w.stage2);
     }
@@ -57,15 +57,9 @@ pub fn run(args: TrainArgs) -> Result<(), Box<dyn Error>> {
             "held out: {} route(s) scored, stop score {:.4}, zone score {:.4}, {:.3} s per route",
             held.routes, held.stop_score, held.zone_score, held.seconds_per_route
         );
-        model
-            .metrics
-            .insert("default.stop_score".into(), held.stop_score);
-        model
-            .metrics
-            .insert("default.zone_score".into(), held.zone_score);
-        model
-            .metrics
-            .insert("default.routes_scored".into(), held.routes as f64);
+        model.set_metric("default.stop_score", held.stop_score);
+        model.set_metric("default.zone_score", held.zone_score);
+        model.set_metric("default.routes_scored", held.routes as f64);
     }
     let file =
         std::fs::File::create(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;

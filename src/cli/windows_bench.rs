@@ -232,7 +232,7 @@ fn measure(
         let instance = route.instance();
         let timing = RouteTiming::new(
             instance,
-            &TravelTimes::new(instance, model.params.speed_mps),
+            &TravelTimes::new(instance, model.params().speed_mps),
         )?;
         let driven = timing.windows.schedule(route.driven());
         let windows = instance

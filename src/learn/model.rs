@@ -232,18 +232,34 @@ impl TrainingSummary {
     }
 }
 
+/// The model artifact: per-station models, the parameters they were built with, and the
+/// weights for a station never seen. Its fields are read through accessors and changed only
+/// through the constructors and methods below, which keep the fallback the route-weighted
+/// mean of the trained stations' weights (a station added by
+/// [`Model::add_pooled_station`] borrows that mean rather than joining it).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Model {
-    pub format_version: u32,
-    pub params: ModelParams,
-    pub stations: BTreeMap<String, StationModel>,
+    format_version: u32,
+    params: ModelParams,
+    stations: BTreeMap<String, StationModel>,
     /// Weights for a station the model has never seen (route-weighted mean of stations').
-    pub fallback: Weights,
-    pub training: TrainingSummary,
+    fallback: Weights,
+    training: TrainingSummary,
     /// The options training ran with (`None` for a counts-only model).
-    pub train_options: Option<TrainOptions>,
+    train_options: Option<TrainOptions>,
     /// Held-out metrics, filled by `evaluate` (e.g. `sop.stop_score`).
-    pub metrics: BTreeMap<String, f64>,
+    metrics: BTreeMap<String, f64>,
+}
+
+#[cfg(test)]
+impl Model {
+    /// The model as if trained with `options`, its fallback weights set by hand (for tests
+    /// of what routing makes of them: they need not agree with the stations).
+    pub(crate) fn trained_by_hand(mut self, options: TrainOptions, fallback: Weights) -> Self {
+        self.train_options = Some(options);
+        self.fallback = fallback;
+        self
+    }
 }
 
 /// The routes of each station, by code.
@@ -264,7 +280,7 @@ pub fn driven_zone_cycle(route: &HistoricalRoute) -> Vec<ZoneId> {
 }
 
 impl Model {
-    /// No stations yet: what [`super::assemble_model`] fills.
+    /// No stations yet (what the constructors fill).
     pub fn empty(params: ModelParams) -> Self {
         Model {
             format_version: FORMAT_VERSION,
@@ -288,8 +304,72 @@ impl Model {
         model
     }
 
+    /// A trained model of the given stations (code, model, summary of its routes): the
+    /// fallback weights their route-weighted mean, the summaries merged, and the options
+    /// training ran with. The order of `stations` does not matter.
+    pub fn trained(
+        params: ModelParams,
+        stations: impl IntoIterator<Item = (String, StationModel, TrainingSummary)>,
+        options: &TrainOptions,
+    ) -> Self {
+        let mut model = Model::empty(params);
+        for (code, station, summary) in stations {
+            model.training.merge(&summary);
+            model.stations.insert(code, station);
+        }
+        model.update_fallback();
+        model.train_options = Some(options.clone());
+        model
+    }
+
+    pub fn format_version(&self) -> u32 {
+        self.format_version
+    }
+
+    pub fn params(&self) -> &ModelParams {
+        &self.params
+    }
+
+    /// The stations' models, by code.
+    pub fn stations(&self) -> &BTreeMap<String, StationModel> {
+        &self.stations
+    }
+
+    /// Weights for a station the model has never seen: the route-weighted mean of the
+    /// trained stations' weights (the defaults for a counts-only model).
+    pub fn fallback(&self) -> &Weights {
+        &self.fallback
+    }
+
+    pub fn training(&self) -> &TrainingSummary {
+        &self.training
+    }
+
+    /// The options training ran with (`None` for a counts-only model).
+    pub fn train_options(&self) -> Option<&TrainOptions> {
+        self.train_options.as_ref()
+    }
+
+    /// Held-out metrics, filled by `evaluate` and `train` (e.g. `sop.stop_score`).
+    pub fn metrics(&self) -> &BTreeMap<String, f64> {
+        &self.metrics
+    }
+
+    /// Records a held-out metric (replacing one of the same name).
+    pub fn set_metric(&mut self, name: impl Into<String>, value: f64) {
+        self.metrics.insert(name.into(), value);
+    }
+
+    /// Adds a station the model has not trained, from its own routes
+    /// ([`Model::pooled_station`]). Its weights are the fallback, which stays the mean of
+    /// the trained stations.
+    pub fn add_pooled_station(&mut self, code: impl Into<String>, routes: &[&HistoricalRoute]) {
+        let station = self.pooled_station(routes);
+        self.stations.insert(code.into(), station);
+    }
+
     /// Sets the fallback weights to the route-weighted mean of the stations' weights.
-    pub fn update_fallback(&mut self) {
+    fn update_fallback(&mut self) {
         let total: usize = self.stations.values().map(|s| s.routes).sum();
         if total == 0 {
             return;

@@ -259,11 +259,11 @@ impl<'a> Router<'a> {
                     _ => {
                         route
                             .station
-                            .map_or(self.model.fallback, |s| s.weights)
+                            .map_or(*self.model.fallback(), |s| s.weights)
                             .stage2
                     }
                 };
-                let share = self.model.params.straight_line_share;
+                let share = self.model.params().straight_line_share;
                 let stage2 = Stage2 {
                     router: self,
                     travel,
@@ -316,10 +316,10 @@ impl<'a> Router<'a> {
     fn prepare<'r>(&self, instance: &'r RouteInstance) -> Result<Prepared<'r, 'a>, LearnError> {
         let zones = RouteZones::of(instance);
         let warnings = zone_warnings(instance, &zones);
-        let travel = TravelTimes::new(instance, self.model.params.speed_mps);
+        let travel = TravelTimes::new(instance, self.model.params().speed_mps);
         Ok(Prepared {
             instance,
-            station: self.model.stations.get(instance.station().code()),
+            station: self.model.stations().get(instance.station().code()),
             timing: RouteTiming::new(instance, &travel)?,
             zones,
             travel,
@@ -376,12 +376,12 @@ impl<'a> Router<'a> {
         // The learned weights route with the pseudo-count they were learned with; the
         // fixed-weight methods keep the model's, as the paper compares them (docs/method.md,
         // "Methods").
-        let base = self.model.params.zone_model;
+        let base = self.model.params().zone_model;
         let params = match (&options.zones, station) {
             (ZoneMethod::Sop, Some(s)) => s.zone_params(&base),
             _ => base,
         };
-        let references = self.model.params.references();
+        let references = self.model.params().references();
         let features = zone_features(&params, references, instance, zones, station, None);
         let costs = match weights {
             Some(w) => features.costs_all(&w)?,
@@ -667,14 +667,14 @@ mod tests {
         let tt = plan(&model, 2, ZoneMethod::Sop, StopMethod::TravelTime);
         assert!(tt.zone_order.is_empty() && tt.class_counts.is_none());
         assert!(tt.travel_time_s <= p.travel_time_s + 1e-9);
-        let travel = TravelTimes::new(route(2).instance(), model.params.speed_mps);
+        let travel = TravelTimes::new(route(2).instance(), model.params().speed_mps);
         assert!((tt.travel_time_s - travel.tour_seconds(&tt.order)).abs() < 1e-9);
     }
 
     #[test]
     fn stage_2_mixes_in_the_straight_line_but_reports_driving_seconds() {
         let model = Model::from_history(&history(), ModelParams::default());
-        assert!(model.params.straight_line_share.get() > 0.0);
+        assert!(model.params().straight_line_share.get() > 0.0);
         // The same route with a driving matrix: great-circle seconds, and every arc into
         // stop 1 a long way round.
         let route2 = route(2);
@@ -702,7 +702,7 @@ mod tests {
         let p = Router::new(&model, &BruteForce)
             .route(&with, &options, None)
             .unwrap();
-        let travel = TravelTimes::new(&with, model.params.speed_mps);
+        let travel = TravelTimes::new(&with, model.params().speed_mps);
         assert!((p.travel_time_s - travel.tour_seconds(&p.order)).abs() < 1e-9);
         assert!(p.travel_time_s > 600.0);
     }
@@ -741,7 +741,7 @@ mod tests {
             }]
         );
         let partial = Model::from_history(&routes[..0], ModelParams::default());
-        assert!(partial.stations.is_empty());
+        assert!(partial.stations().is_empty());
         let given = ZoneMethod::Given(vec!["A-1.2B".into(), "Z-9".into()]);
         let p = plan(&model, 1, given, StopMethod::Sop);
         assert!(matches!(
@@ -812,12 +812,14 @@ mod tests {
         );
         // A trained model whose stations learned to keep super-zones together: the new
         // station's zone order does too, with no history of its own.
-        let mut trained = counts.clone();
-        trained.train_options = Some(crate::learn::TrainOptions::default());
         let mut w = [0.0; STAGE1_FEATURES];
         w[0] = 1.0;
         w[2 + 3] = 10.0; // same_super
-        trained.fallback.set_stage1_all(w);
+        let mut fallback = *counts.fallback();
+        fallback.set_stage1_all(w);
+        let trained = counts
+            .clone()
+            .trained_by_hand(crate::learn::TrainOptions::default(), fallback);
         assert_eq!(trained.pooled_stage1(), Some(w));
         let pooled = route(&trained, &sop);
         let together = supers(&pooled);

@@ -89,14 +89,10 @@ pub fn assemble_model(
     params: ModelParams,
     options: &TrainOptions,
 ) -> Model {
-    let mut model = Model::empty(params);
-    for result in stations {
-        model.training.merge(&result.summary);
-        model.stations.insert(result.code, result.model);
-    }
-    model.update_fallback();
-    model.train_options = Some(options.clone());
-    model
+    let stations = stations
+        .into_iter()
+        .map(|result| (result.code, result.model, result.summary));
+    Model::trained(params, stations, options)
 }
 
 /// Trains every station of `routes`, one after another, and assembles the model: the same

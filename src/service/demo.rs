@@ -147,7 +147,7 @@ pub async fn prepare(
     .map_err(|e| DemoError::Failed(format!("training task: {e}")))?
     .map_err(|e| DemoError::Failed(format!("training: {}", e.message())))?;
     let model = NewModel {
-        format_version: i64::from(trained.model.format_version),
+        format_version: i64::from(trained.model.format_version()),
         job_id: None,
         metadata: trained.metadata.to_string(),
         metrics: json!({"activated": true, "demo": true, "training": trained.metrics}).to_string(),

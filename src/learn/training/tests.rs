@@ -51,14 +51,14 @@ fn training_is_deterministic_and_reports_every_call() {
     let calls = calls.into_inner();
     assert_eq!(calls.len(), 4 * 5);
     assert_eq!(calls.last(), Some(&(Phase::Stage2, 20, 20)));
-    assert_eq!(a.train_options, Some(options()));
-    let w = a.stations["DTS1"].weights;
+    assert_eq!(a.train_options(), Some(&options()));
+    let w = a.stations()["DTS1"].weights;
     assert!(w.stage1.iter().all(|&v| v >= 0.0));
     assert_eq!(w.stage2[0], options().initial.stage2[0]);
     // The fallback mixes the stations' stage-1 directions (unit L1 norm).
-    assert_eq!(a.fallback.stage2, w.stage2);
+    assert_eq!(a.fallback().stage2, w.stage2);
     let norm: f64 = w.stage1_all().iter().sum();
-    for (f, v) in a.fallback.stage1_all().iter().zip(w.stage1_all()) {
+    for (f, v) in a.fallback().stage1_all().iter().zip(w.stage1_all()) {
         assert!((f - v / norm).abs() < 1e-12);
     }
 }
@@ -81,15 +81,15 @@ fn the_perceptron_moves_towards_the_markov_weight_when_distance_misleads() {
         None,
     )
     .unwrap();
-    let w = m.stations["DTS1"].weights.stage1;
+    let w = m.stations()["DTS1"].weights.stage1;
     assert!(w[1] > 0.0, "{w:?}");
     // With the learned weights, stage 1 reproduces the driven zone order.
     let ex_zones = crate::domain::RouteZones::of(routes[1].instance());
-    let station = &m.stations["DTS1"];
-    let params = station.zone_params(&m.params.zone_model);
+    let station = &m.stations()["DTS1"];
+    let params = station.zone_params(&m.params().zone_model);
     let f = zone_features(
         &params,
-        m.params.references(),
+        m.params().references(),
         routes[1].instance(),
         &ex_zones,
         Some(station),
@@ -152,7 +152,7 @@ fn extra_stage1_features_are_learned_only_when_enabled_and_stay_non_negative() {
             None,
         )
         .unwrap()
-        .stations["DTS1"]
+        .stations()["DTS1"]
             .weights
     };
     assert_eq!(
@@ -190,7 +190,7 @@ fn validation_chooses_the_rate_that_predicts_the_later_routes() {
             None,
         )
         .unwrap();
-        let chosen = m.stations["DTS1"].stage1_setting;
+        let chosen = m.stations()["DTS1"].stage1_setting;
         let expected = Stage1Setting {
             rate: 0.5,
             epochs: 2,
@@ -198,7 +198,7 @@ fn validation_chooses_the_rate_that_predicts_the_later_routes() {
             alpha: None,
         };
         assert_eq!(chosen, Some(expected), "all_counts {all_counts}");
-        assert!(m.stations["DTS1"].weights.stage1[1] > 0.0);
+        assert!(m.stations()["DTS1"].weights.stage1[1] > 0.0);
     }
     let opts = opts(false);
     // Without travel times stage 1 still validates (the zone score on great-circle
@@ -216,7 +216,7 @@ fn validation_chooses_the_rate_that_predicts_the_later_routes() {
         .unwrap()
     };
     let m = train(&opts);
-    let station = &m.stations["DTS1"];
+    let station = &m.stations()["DTS1"];
     assert_eq!(station.stage1_setting.map(|s| s.rate), Some(0.5));
     let grid = opts.validation.as_ref().unwrap();
     let kept = Stage2Setting {
@@ -233,7 +233,10 @@ fn validation_chooses_the_rate_that_predicts_the_later_routes() {
     if let Some(v) = training_only.validation.as_mut() {
         v.stage2_rates = vec![1e-3];
     }
-    assert_eq!(train(&training_only).stations["DTS1"].stage2_setting, None);
+    assert_eq!(
+        train(&training_only).stations()["DTS1"].stage2_setting,
+        None
+    );
 }
 
 #[test]
@@ -265,9 +268,9 @@ fn validation_chooses_the_pseudo_count_and_routing_uses_it() {
         let mut params = ModelParams::default();
         params.zone_model.backoff = crate::learn::Backoff::None;
         let m = train_model(&routes, params, &opts, &BruteForce, &NoProgress, None).unwrap();
-        let station = &m.stations["DTS1"];
+        let station = &m.stations()["DTS1"];
         assert_eq!(station.stage1_setting.and_then(|s| s.alpha), Some(0.1));
-        assert_eq!(station.zone_params(&m.params.zone_model).alpha, 0.1);
+        assert_eq!(station.zone_params(&m.params().zone_model).alpha, 0.1);
     }
     // The chosen alpha replaces the model parameters' when the station routes.
     let mut station = StationModel {
@@ -322,7 +325,7 @@ fn validation_chooses_stage_two_and_progress_never_passes_its_total() {
         None,
     )
     .unwrap();
-    let station = &m.stations["DTS1"];
+    let station = &m.stations()["DTS1"];
     let chosen = station
         .stage2_setting
         .expect("validation chose a stage-2 setting");
@@ -505,7 +508,7 @@ fn golden_weights_pin_the_generator_the_seeds_and_the_loops() {
     )
     .unwrap();
     let got: Vec<(String, Weights)> = model
-        .stations
+        .stations()
         .iter()
         .map(|(code, s)| (code.clone(), s.weights))
         .collect();
@@ -536,8 +539,8 @@ fn a_station_trained_alone_in_any_order_equals_the_same_station_among_others() {
         let alone: Vec<HistoricalRoute> = station_routes.iter().map(|&r| r.clone()).collect();
         let only = train_model(&alone, params, &options, &solver, &NoProgress, None).unwrap();
         let bytes = |s: &StationModel| serde_json::to_string(s).unwrap();
-        assert_eq!(bytes(&only.stations[&result.code]), bytes(&result.model));
-        assert_eq!(bytes(&both.stations[&result.code]), bytes(&result.model));
+        assert_eq!(bytes(&only.stations()[&result.code]), bytes(&result.model));
+        assert_eq!(bytes(&both.stations()[&result.code]), bytes(&result.model));
         results.push(result);
     }
     assert_eq!(assemble_model(results, params, &options), both);
@@ -589,13 +592,13 @@ fn pooled_weights_are_deterministic_for_a_seed_and_independent_of_station_order(
     let forward = train(&mut by_station.values());
     let backward = train(&mut by_station.values().rev());
     let again = train(&mut by_station.values());
-    let json = |m: &Model| serde_json::to_string(&m.fallback).unwrap();
+    let json = |m: &Model| serde_json::to_string(&m.fallback()).unwrap();
     assert_eq!(json(&forward), json(&backward));
     assert_eq!(json(&forward), json(&again));
     // A new station borrows them: its own counts and references, the pooled weights.
     let newcomer: Vec<&HistoricalRoute> = by_station.values().next().unwrap().clone();
     let pooled = forward.pooled_station(&newcomer);
-    assert_eq!(pooled.weights, forward.fallback);
+    assert_eq!(pooled.weights, *forward.fallback());
     assert_eq!(pooled.references.len(), newcomer.len());
     assert_eq!(pooled, backward.pooled_station(&newcomer));
 }

@@ -107,7 +107,7 @@ pub fn describe_model(model: &Model, options: &TrainOptions) -> Result<(String, 
     model.to_writer(&mut artifact).map_err(JobError::Artifact)?;
     let artifact_json = String::from_utf8(artifact).map_err(JobError::ArtifactText)?;
     let weights: serde_json::Map<String, Value> = model
-        .stations
+        .stations()
         .iter()
         .map(|(code, station)| {
             let weights = serde_json::to_value(station.weights).unwrap_or_default();
@@ -115,10 +115,10 @@ pub fn describe_model(model: &Model, options: &TrainOptions) -> Result<(String, 
         })
         .collect();
     let metadata = json!({
-        "training": serde_json::to_value(&model.training).unwrap_or_default(),
+        "training": serde_json::to_value(model.training()).unwrap_or_default(),
         "weights": weights,
         "options": serde_json::to_value(options).unwrap_or_default(),
-        "params": serde_json::to_value(model.params).unwrap_or_default(),
+        "params": serde_json::to_value(model.params()).unwrap_or_default(),
     });
     Ok((artifact_json, metadata))
 }

@@ -191,7 +191,7 @@ pub fn publication(
     let progress = job_progress(&views, JobStatus::Succeeded, now_ms());
     let publication = Publication {
         model: NewModel {
-            format_version: i64::from(model.format_version),
+            format_version: i64::from(model.format_version()),
             job_id: Some(job.id.clone()),
             metadata: metadata.to_string(),
             metrics: metrics.clone(),
