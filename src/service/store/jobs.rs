@@ -35,32 +35,17 @@ pub(super) const JOB_COLUMNS: &str = "id, status, request, progress, metrics, mo
      error, attempts, cancel_requested, created_at_ms, started_at_ms, finished_at_ms, \
      updated_at_ms, lease_owner, lease_expires_at_ms, plan";
 
-/// `$sql` bound to a claim as `$1` (job id), `$2` (owner) and `$3` (attempt); its `WHERE`
-/// ends in [`CLAIMED`].
-macro_rules! claimed_query {
-    ($sql:expr, $claim:expr) => {
-        sqlx::query($sql)
-            .bind(&$claim.job_id)
-            .bind(&$claim.owner)
-            .bind($claim.attempt)
-    };
+/// A running job being planned whose lease is over, or that has none, with the current
+/// time as `$2`. (A planned job has no lease: its tasks do.)
+fn lease_over() -> String {
+    format!(
+        "status = 'running' AND plan IS NULL AND {}",
+        lease::lease_over(2)
+    )
 }
-
-/// The `WHERE` of a write by the runner holding a claim (see [`claimed_query!`]).
-const CLAIMED: &str = "id = $1 AND status = 'running' AND lease_owner = $2 AND attempts = $3";
-
-/// A running job being planned whose lease is over, or that has none (a row from before
-/// leases), with the current time as `$2`. (A planned job has no lease: its tasks do.)
-const LEASE_OVER: &str = "status = 'running' AND plan IS NULL \
-     AND (lease_expires_at_ms IS NULL OR lease_expires_at_ms <= $2)";
 
 /// Job ids as queried.
 type IdRows = Vec<(String,)>;
-
-/// `now` plus `lease`, in Unix ms.
-pub(super) fn expiry(now: i64, lease: Duration) -> i64 {
-    now.saturating_add(i64::try_from(lease.as_millis()).unwrap_or(i64::MAX))
-}
 
 impl Store {
     /// Creates a queued job; with an idempotency key, a repeat of the same request returns
@@ -141,21 +126,8 @@ impl Store {
         owner: &str,
         lease: Duration,
     ) -> Result<Option<JobClaim>, StoreError> {
-        let now = now_ms();
-        let row: Option<(i64,)> = with_pool!(self, pool => {
-            sqlx::query_as(
-                "UPDATE training_jobs SET status = 'running', attempts = attempts + 1, \
-                 started_at_ms = $3, updated_at_ms = $3, lease_owner = $2, \
-                 lease_expires_at_ms = $4 WHERE id = $1 AND status = 'queued' RETURNING attempts",
-            )
-            .bind(id)
-            .bind(owner)
-            .bind(now)
-            .bind(expiry(now, lease))
-            .fetch_optional(pool)
-            .await
-        })?;
-        Ok(row.map(|(attempt,)| JobClaim {
+        let attempt = self.claim_row(&lease::JOBS, &[id], owner, lease).await?;
+        Ok(attempt.map(|attempt| JobClaim {
             job_id: id.to_owned(),
             owner: owner.to_owned(),
             attempt,
@@ -165,15 +137,7 @@ impl Store {
     /// Extends a claim's lease to `lease` from now; false when the claim is no longer the
     /// job's (another replica took it over, or the job ended).
     pub async fn renew_lease(&self, claim: &JobClaim, lease: Duration) -> Result<bool, StoreError> {
-        let sql = format!("UPDATE training_jobs SET lease_expires_at_ms = $4 WHERE {CLAIMED}");
-        let done = with_pool!(self, pool => {
-            claimed_query!(&sql, claim)
-                .bind(expiry(now_ms(), lease))
-                .execute(pool)
-                .await
-                .map(|r| r.rows_affected())
-        })?;
-        Ok(done == 1)
+        self.renew_claim(claim, lease).await
     }
 
     /// Whether a user asked the job to stop (on any replica); false for an unknown job.
@@ -193,17 +157,7 @@ impl Store {
         claim: &JobClaim,
         progress: &str,
     ) -> Result<bool, StoreError> {
-        let sql =
-            format!("UPDATE training_jobs SET progress = $4, updated_at_ms = $5 WHERE {CLAIMED}");
-        let done = with_pool!(self, pool => {
-            claimed_query!(&sql, claim)
-                .bind(progress)
-                .bind(now_ms())
-                .execute(pool)
-                .await
-                .map(|r| r.rows_affected())
-        })?;
-        Ok(done == 1)
+        self.claimed_progress(claim, progress).await
     }
 
     /// Ends a job without a model (failed or cancelled) or puts it back in the queue,
@@ -214,23 +168,18 @@ impl Store {
     /// rolling restarts never fail a job. The next claim then has the same attempt number
     /// but another owner, so the claim it replaces still cannot write.
     pub async fn end_job(&self, claim: &JobClaim, end: &JobEnd) -> Result<bool, StoreError> {
-        let now = now_ms();
-        let requeued = end.status == JobStatus::Queued;
-        let finished = (!requeued).then_some(now);
-        let sql = format!(
-            "UPDATE training_jobs SET status = $4, error = $5, metrics = $6, \
-             finished_at_ms = $7, updated_at_ms = $8, progress = $9, lease_owner = NULL, \
-             lease_expires_at_ms = NULL, attempts = attempts - $10 WHERE {CLAIMED}"
-        );
+        let sql = lease::JOBS.end_sql();
+        let end = lease::LeaseEnd {
+            status: end.status,
+            outputs: [
+                end.error.as_deref(),
+                end.metrics.as_deref(),
+                Some(&end.progress),
+            ],
+            now: now_ms(),
+        };
         let done = with_pool!(self, pool => {
-            claimed_query!(&sql, claim)
-                .bind(end.status.as_str())
-                .bind(&end.error)
-                .bind(&end.metrics)
-                .bind(finished)
-                .bind(now)
-                .bind(&end.progress)
-                .bind(i64::from(requeued))
+            lease::ended_query(&sql, claim, &end)
                 .execute(pool)
                 .await
                 .map(|r| r.rows_affected())
@@ -254,12 +203,14 @@ impl Store {
         let sql = format!(
             "UPDATE training_jobs SET status = 'succeeded', model_version = $4, \
              metrics = $5, error = NULL, finished_at_ms = $6, updated_at_ms = $6, \
-             progress = $7, lease_owner = NULL, lease_expires_at_ms = NULL WHERE {CLAIMED}"
+             progress = $7, {} WHERE {}",
+            lease::RELEASE,
+            lease::JOBS.claimed()
         );
         let version = with_pool!(self, pool => {
             let mut tx = pool.begin().await?;
             let version = insert_model!(self, &mut tx, model, activate, now);
-            let done = claimed_query!(&sql, claim)
+            let done = lease::claimed_query(&sql, claim)
                 .bind(version)
                 .bind(job_metrics)
                 .bind(now)
@@ -322,19 +273,20 @@ impl Store {
     /// replicas recovering at the same time take no locks in conflicting orders.
     pub async fn recover_jobs(&self, max_attempts: i64) -> Result<Recovery, StoreError> {
         let now = now_ms();
+        let (release, over) = (lease::RELEASE, lease_over());
         let fail = format!(
             "UPDATE training_jobs SET status = 'failed', finished_at_ms = $2, updated_at_ms = $2, \
-             lease_owner = NULL, lease_expires_at_ms = NULL, \
+             {release}, \
              error = 'interrupted on attempt ' || CAST(attempts AS TEXT) \
              || ', the last allowed: the replica running it stopped and its lease ran out' \
-             WHERE {LEASE_OVER} AND attempts >= $1 RETURNING id"
+             WHERE {over} AND attempts >= $1 RETURNING id"
         );
         let requeue = format!(
             "UPDATE training_jobs SET status = CASE WHEN cancel_requested THEN 'cancelled' \
              ELSE 'queued' END, progress = CASE WHEN cancel_requested THEN progress \
              ELSE $3 END, finished_at_ms = CASE WHEN cancel_requested THEN $2 END, \
-             updated_at_ms = $2, lease_owner = NULL, lease_expires_at_ms = NULL \
-             WHERE {LEASE_OVER} AND attempts < $1 RETURNING id"
+             updated_at_ms = $2, {release} \
+             WHERE {over} AND attempts < $1 RETURNING id"
         );
         let (failed, requeued, queued): (IdRows, IdRows, IdRows) = with_pool!(self, pool => {
             let failed = sqlx::query_as(&fail)
@@ -370,27 +322,9 @@ impl Store {
     /// stable id calls it before it claims anything, so these can only be its previous
     /// run's. Returns how many.
     pub async fn end_leases_of(&self, owner: &str) -> Result<u64, StoreError> {
-        let tasks = with_pool!(self, pool => {
-            sqlx::query(
-                "UPDATE training_tasks SET lease_expires_at_ms = 0 \
-                 WHERE status = 'running' AND lease_owner = $1",
-            )
-            .bind(owner)
-            .execute(pool)
-            .await
-            .map(|r| r.rows_affected())
-        })?;
-        let done = with_pool!(self, pool => {
-            sqlx::query(
-                "UPDATE training_jobs SET lease_expires_at_ms = 0 \
-                 WHERE status = 'running' AND lease_owner = $1",
-            )
-            .bind(owner)
-            .execute(pool)
-            .await
-            .map(|r| r.rows_affected())
-        })?;
-        Ok(done + tasks)
+        let tasks = self.end_leases_in(&lease::TASKS, owner).await?;
+        let jobs = self.end_leases_in(&lease::JOBS, owner).await?;
+        Ok(jobs + tasks)
     }
 
     /// Inserts a job row as given (tests of recovery write `running` jobs, with or without

@@ -2,8 +2,8 @@
 //!
 //! The SQL is shared (both accept `$n` placeholders, `ON CONFLICT`, `RETURNING`); only the
 //! DDL differs, in `migrations/sqlite` and `migrations/postgres`. Each method that writes
-//! more than one row as one change does so in one transaction. The training-job queries
-//! and their leases are in `jobs`.
+//! more than one row as one change does so in one transaction. The training jobs' queries
+//! are in `jobs`, their tasks' in `tasks`, and the leases both hold in `lease`.
 
 mod migrations;
 mod types;
@@ -184,6 +184,7 @@ const CANCEL_QUEUED_TASKS: &str = "UPDATE training_tasks SET status = 'cancelled
 // Declared after the macros above, which they use.
 mod history_pages;
 mod jobs;
+mod lease;
 mod notify;
 mod tasks;
 

@@ -1,8 +1,8 @@
 //! Training tasks: one per station of a planned job, shared by every replica's training
 //! threads.
 //!
-//! A task is claimed, leased and fenced like a job ([`crate::service::training`]): one conditional
-//! `UPDATE` claims it, its runner renews the lease, and every write matches the claim
+//! A task is claimed, leased and fenced like a job, by the same statements (`lease`): one
+//! conditional `UPDATE` claims it, its runner renews the lease, and every write matches the claim
 //! (owner and attempt). Every transaction that ends a task, or may end its job, writes the
 //! job's row first: on PostgreSQL that row lock makes two replicas ending a job's last two
 //! tasks at the same moment take turns (the second then sees the first's task ended, and
@@ -15,21 +15,6 @@ use super::*;
 pub(super) const TASK_COLUMNS: &str = "job_id, station_code, status, planned_calls, attempts, \
      lease_owner, lease_expires_at_ms, replica, progress, result, error, created_at_ms, \
      started_at_ms, finished_at_ms, updated_at_ms";
-
-/// The `WHERE` of a write by the runner holding a task claim (see [`task_claimed!`]).
-const TASK_CLAIMED: &str = "job_id = $1 AND station_code = $2 AND status = 'running' \
-     AND lease_owner = $3 AND attempts = $4";
-
-/// `$sql` bound to a task claim as `$1` to `$4`; its `WHERE` ends in [`TASK_CLAIMED`].
-macro_rules! task_claimed {
-    ($sql:expr, $claim:expr) => {
-        sqlx::query($sql)
-            .bind(&$claim.job_id)
-            .bind(&$claim.station)
-            .bind(&$claim.owner)
-            .bind($claim.attempt)
-    };
-}
 
 /// Locks job `$1`'s row for the rest of the transaction (`$2` now): the first statement
 /// of every transaction that ends a task.
@@ -101,16 +86,15 @@ impl Store {
     ) -> Result<bool, StoreError> {
         let now = now_ms();
         let initial = r#"{"stage":"queued","phase":"queued","epoch":null,"done":0,"total":0}"#;
+        let sql = format!(
+            "UPDATE training_jobs SET plan = $4, progress = $5, updated_at_ms = $6, {} \
+             WHERE {} AND plan IS NULL",
+            lease::RELEASE,
+            lease::JOBS.claimed()
+        );
         let planned = with_pool!(self, pool => {
             let mut tx = pool.begin().await?;
-            let done = sqlx::query(
-                "UPDATE training_jobs SET plan = $4, progress = $5, updated_at_ms = $6, \
-                 lease_owner = NULL, lease_expires_at_ms = NULL WHERE id = $1 \
-                 AND status = 'running' AND lease_owner = $2 AND attempts = $3 AND plan IS NULL",
-            )
-            .bind(&claim.job_id)
-            .bind(&claim.owner)
-            .bind(claim.attempt)
+            let done = lease::claimed_query(&sql, claim)
             .bind(plan)
             .bind(progress)
             .bind(now)
@@ -163,23 +147,10 @@ impl Store {
         owner: &str,
         lease: Duration,
     ) -> Result<Option<TaskClaim>, StoreError> {
-        let now = now_ms();
-        let row: Option<(i64,)> = with_pool!(self, pool => {
-            sqlx::query_as(
-                "UPDATE training_tasks SET status = 'running', attempts = attempts + 1, \
-                 started_at_ms = $4, updated_at_ms = $4, lease_owner = $3, replica = $3, \
-                 lease_expires_at_ms = $5 WHERE job_id = $1 AND station_code = $2 \
-                 AND status = 'queued' RETURNING attempts",
-            )
-            .bind(job_id)
-            .bind(station)
-            .bind(owner)
-            .bind(now)
-            .bind(jobs::expiry(now, lease))
-            .fetch_optional(pool)
-            .await
-        })?;
-        Ok(row.map(|(attempt,)| TaskClaim {
+        let attempt = self
+            .claim_row(&lease::TASKS, &[job_id, station], owner, lease)
+            .await?;
+        Ok(attempt.map(|attempt| TaskClaim {
             job_id: job_id.to_owned(),
             station: station.to_owned(),
             owner: owner.to_owned(),
@@ -193,16 +164,7 @@ impl Store {
         claim: &TaskClaim,
         lease: Duration,
     ) -> Result<bool, StoreError> {
-        let sql =
-            format!("UPDATE training_tasks SET lease_expires_at_ms = $5 WHERE {TASK_CLAIMED}");
-        let done = with_pool!(self, pool => {
-            task_claimed!(&sql, claim)
-                .bind(jobs::expiry(now_ms(), lease))
-                .execute(pool)
-                .await
-                .map(|r| r.rows_affected())
-        })?;
-        Ok(done == 1)
+        self.renew_claim(claim, lease).await
     }
 
     /// Writes a running task's progress; false when the claim is no longer the task's.
@@ -211,18 +173,7 @@ impl Store {
         claim: &TaskClaim,
         progress: &str,
     ) -> Result<bool, StoreError> {
-        let sql = format!(
-            "UPDATE training_tasks SET progress = $5, updated_at_ms = $6 WHERE {TASK_CLAIMED}"
-        );
-        let done = with_pool!(self, pool => {
-            task_claimed!(&sql, claim)
-                .bind(progress)
-                .bind(now_ms())
-                .execute(pool)
-                .await
-                .map(|r| r.rows_affected())
-        })?;
-        Ok(done == 1)
+        self.claimed_progress(claim, progress).await
     }
 
     /// Whether a job's runners should stop: a user asked, or the job has ended (another
@@ -248,11 +199,7 @@ impl Store {
         publish: Publish<'_>,
     ) -> Result<TaskEnded, StoreError> {
         let now = now_ms();
-        let sql = format!(
-            "UPDATE training_tasks SET status = $5, result = $6, error = $7, progress = $8, \
-             finished_at_ms = $9, updated_at_ms = $10, lease_owner = NULL, \
-             lease_expires_at_ms = NULL, attempts = attempts - $11 WHERE {TASK_CLAIMED}"
-        );
+        let sql = lease::TASKS.end_sql();
         let ended = with_pool!(self, pool => {
             let mut tx = pool.begin().await?;
             sqlx::query(LOCK_JOB).bind(&claim.job_id).bind(now).execute(&mut *tx).await?;
@@ -264,14 +211,12 @@ impl Store {
             .await?;
             let status = effective(end.status, job.as_ref());
             let requeued = status == JobStatus::Queued;
-            let done = task_claimed!(&sql, claim)
-                .bind(status.as_str())
-                .bind(&end.result)
-                .bind(&end.error)
-                .bind(&end.progress)
-                .bind((!requeued).then_some(now))
-                .bind(now)
-                .bind(i64::from(requeued))
+            let ended = lease::LeaseEnd {
+                status,
+                outputs: [end.result.as_deref(), end.error.as_deref(), Some(&end.progress)],
+                now,
+            };
+            let done = lease::ended_query(&sql, claim, &ended)
                 .execute(&mut *tx)
                 .await?;
             if done.rows_affected() == 0 {
@@ -297,16 +242,26 @@ impl Store {
     /// every queued task of a running job.
     pub async fn recover_tasks(&self, max_attempts: i64) -> Result<TaskRecovery, StoreError> {
         let now = now_ms();
+        let sql = format!(
+            "SELECT job_id, station_code, lease_owner, attempts FROM training_tasks \
+             WHERE status = 'running' AND {}",
+            lease::lease_over(1)
+        );
         let expired: Vec<(String, String, Option<String>, i64)> = with_pool!(self, pool => {
-            sqlx::query_as(
-                "SELECT job_id, station_code, lease_owner, attempts FROM training_tasks \
-                 WHERE status = 'running' \
-                 AND (lease_expires_at_ms IS NULL OR lease_expires_at_ms <= $1)",
-            )
+            sqlx::query_as(&sql)
             .bind(now)
             .fetch_all(pool)
             .await
         })?;
+        // The expired task as read, matched again: another replica may have recovered it.
+        let recover = format!(
+            "UPDATE training_tasks SET status = $5, error = $6, finished_at_ms = $7, \
+             updated_at_ms = $8, {} WHERE job_id = $1 AND station_code = $2 \
+             AND status = 'running' AND COALESCE(lease_owner, '') = COALESCE($3, '') \
+             AND attempts = $4 AND {}",
+            lease::RELEASE,
+            lease::lease_over(8)
+        );
         let mut recovery = TaskRecovery::default();
         for (job_id, station, owner, attempts) in expired {
             let last = attempts >= max_attempts;
@@ -326,13 +281,7 @@ impl Store {
                 let wanted = if last { JobStatus::Failed } else { JobStatus::Queued };
                 let status = effective(wanted, job.as_ref());
                 let requeued = status == JobStatus::Queued;
-                let done = sqlx::query(
-                    "UPDATE training_tasks SET status = $5, error = $6, finished_at_ms = $7, \
-                     updated_at_ms = $8, lease_owner = NULL, lease_expires_at_ms = NULL \
-                     WHERE job_id = $1 AND station_code = $2 AND status = 'running' \
-                     AND COALESCE(lease_owner, '') = COALESCE($3, '') AND attempts = $4 \
-                     AND (lease_expires_at_ms IS NULL OR lease_expires_at_ms <= $8)",
-                )
+                let done = sqlx::query(&recover)
                 .bind(&job_id)
                 .bind(&station)
                 .bind(&owner)
