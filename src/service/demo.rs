@@ -7,7 +7,7 @@ use super::engine::RouteEngine;
 use super::http::history::split_routes;
 use super::store::{NewModel, Store};
 use super::training::publish::JobPlan;
-use super::training::spec::{JobModelParams, TrainJobSpec, JOB_SPEC_VERSION};
+use super::training::spec::{Activation, JobModelParams, TrainJobSpec, JOB_SPEC_VERSION};
 use crate::data::synth::{RouteJson, Synth, SynthConfig, SynthError};
 use crate::learn::{SolveBudget, TrainOptions};
 use serde_json::{json, Value};
@@ -126,7 +126,7 @@ pub async fn prepare(
             ..TrainOptions::default()
         },
         holdout_fraction: 0.0,
-        activate: super::dto::Activation::Always,
+        activate: Activation::Always,
         model: JobModelParams::default(),
     };
     // The parameters a job's plan would fix (one mapping from a job to its parameters).

@@ -573,14 +573,7 @@ pub struct HistoryStatsResponse {
 
 // ---------- POST /train ----------
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Activation {
-    #[default]
-    IfBetter,
-    Always,
-    Never,
-}
+pub use super::training::spec::Activation;
 
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -655,16 +648,13 @@ pub struct LabelWeightsRequest {
     pub unlabeled: Option<f64>,
 }
 
-/// Default share of the selected history kept out of training to compare models.
-pub const DEFAULT_HOLDOUT: f64 = 0.2;
-
 #[derive(Debug, Clone, Serialize)]
 pub struct JobAccepted {
     pub job_id: String,
     pub status: crate::service::store::JobStatus,
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct ProgressDto {
     pub phase: String,
     pub epoch: Option<u32>,

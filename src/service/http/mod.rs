@@ -8,6 +8,7 @@ mod page;
 mod route;
 mod score;
 mod train;
+mod train_spec;
 
 use super::error::ApiError;
 use super::extract::{BodyLimit, BodyTimeout};

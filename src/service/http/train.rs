@@ -1,12 +1,12 @@
 //! `POST /train`, `GET /train/{id}`, `DELETE /train/{id}`.
 
-use crate::service::dto::{JobAccepted, JobResponse, ProgressDto, TrainRequest};
+use crate::service::dto::{JobAccepted, JobResponse, ProgressDto, StationTaskDto, TrainRequest};
 use crate::service::error::ApiError;
 use crate::service::extract::ApiJson;
 use crate::service::state::AppState;
 use crate::service::store::{CreateJob, JobRow, JobStatus, TaskRow};
 use crate::service::time::{format_rfc3339_ms, now_ms};
-use crate::service::training::progress::Count;
+use crate::service::training::progress::{Count, JobProgress};
 use crate::service::training::spec::TrainJobSpec;
 use crate::service::training::task_progress::{job_progress, TaskView};
 use crate::service::training::LiveSnapshot;
@@ -151,23 +151,17 @@ fn response(mut live: LiveSnapshot, job: JobRow, tasks: &[TaskRow]) -> JobRespon
             TaskView::new(t, progress)
         })
         .collect();
-    let stored: Option<ProgressDto> = serde_json::from_str(&job.progress).ok();
-    let mut progress = if job.plan.is_some() && job.status != JobStatus::Succeeded {
+    // Read through its count: rows written by other (e.g. older) replicas are not trusted
+    // to keep done <= total.
+    let stored: Option<JobProgress> = serde_json::from_str(&job.progress).ok();
+    let progress = if job.plan.is_some() && job.status != JobStatus::Succeeded {
         job_progress(&views, job.status, now_ms())
     } else {
         live.progress
             .filter(|_| running)
             .or(stored)
-            .unwrap_or(ProgressDto {
-                phase: job.status.as_str().into(),
-                epoch: None,
-                done: 0,
-                total: 0,
-                eta_s: None,
-            })
+            .unwrap_or_else(|| JobProgress::new(job.status.as_str(), None, Count::default(), None))
     };
-    // Rows written by other (e.g. older) replicas are not trusted to keep done <= total.
-    progress.done = Count::new(progress.done, progress.total).done();
     // The job's attempts: its planning's, or its most interrupted station's.
     let attempts = tasks
         .iter()
@@ -177,8 +171,8 @@ fn response(mut live: LiveSnapshot, job: JobRow, tasks: &[TaskRow]) -> JobRespon
     JobResponse {
         job_id: job.id,
         status: job.status,
-        progress,
-        stations: views.iter().map(TaskView::station).collect(),
+        progress: progress_dto(progress),
+        stations: views.iter().map(station_dto).collect(),
         metrics: job.metrics.as_deref().map(json),
         model_version: job.model_version,
         error: job.error,
@@ -187,10 +181,32 @@ fn response(mut live: LiveSnapshot, job: JobRow, tasks: &[TaskRow]) -> JobRespon
         // As the job runs it, every parameter resolved.
         request: TrainJobSpec::from_stored(&job.request)
             .ok()
-            .and_then(|spec| serde_json::to_value(spec.to_request()).ok())
+            .and_then(|spec| serde_json::to_value(TrainRequest::from(&spec)).ok())
             .unwrap_or_else(|| json(&job.request)),
         created_at: format_rfc3339_ms(job.created_at_ms),
         started_at: job.started_at_ms.map(format_rfc3339_ms),
         finished_at: job.finished_at_ms.map(format_rfc3339_ms),
+    }
+}
+
+fn progress_dto(progress: JobProgress) -> ProgressDto {
+    ProgressDto {
+        phase: progress.phase,
+        epoch: progress.epoch,
+        done: progress.count.done(),
+        total: progress.count.total(),
+        eta_s: progress.eta_s,
+    }
+}
+
+fn station_dto(view: &TaskView<'_>) -> StationTaskDto {
+    StationTaskDto {
+        code: view.row.station_code.clone(),
+        status: view.row.status,
+        phase: view.progress.phase.clone(),
+        done: view.progress.done,
+        total: view.progress.total,
+        attempts: view.row.attempts,
+        replica: view.row.replica.clone(),
     }
 }

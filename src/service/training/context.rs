@@ -1,10 +1,9 @@
 //! What a training thread works with: the shared [`Context`], and the in-memory state of
 //! the work it runs ([`LiveWork`]), kept in the live map that `GET /train/{id}` reads.
 
-use super::progress::{progress, Count};
+use super::progress::{Count, JobProgress};
 use super::task_progress::TaskProgress;
 use crate::service::config::JobLeases;
-use crate::service::dto::ProgressDto;
 use crate::service::engine::RouteEngine;
 use crate::service::model_sync::ModelSync;
 use crate::service::store::Store;
@@ -23,7 +22,7 @@ pub struct LiveWork {
     /// run stops and writes nothing more (its results would overwrite the newer run's).
     lost: AtomicBool,
     /// Planning: the job's progress.
-    pub(super) progress: Mutex<ProgressDto>,
+    pub(super) progress: Mutex<JobProgress>,
     /// A task: its progress.
     pub(super) task: Mutex<TaskProgress>,
 }
@@ -34,7 +33,12 @@ impl LiveWork {
             stop: Arc::new(AtomicBool::new(cancelled)),
             user_cancelled: AtomicBool::new(cancelled),
             lost: AtomicBool::new(false),
-            progress: Mutex::new(progress("loading history", None, Count::default(), None)),
+            progress: Mutex::new(JobProgress::new(
+                "loading history",
+                None,
+                Count::default(),
+                None,
+            )),
             task: Mutex::default(),
         }
     }
@@ -73,7 +77,7 @@ pub(super) type LiveMap = Arc<Mutex<HashMap<String, Arc<LiveWork>>>>;
 #[derive(Debug, Clone, Default)]
 pub struct LiveSnapshot {
     /// Its planning's, when this replica plans it.
-    pub progress: Option<ProgressDto>,
+    pub progress: Option<JobProgress>,
     /// Its tasks running here, by station code.
     pub tasks: HashMap<String, TaskProgress>,
 }

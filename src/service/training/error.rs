@@ -1,12 +1,30 @@
-//! Why a training job (its planning, a task, or its publication) failed. Each variant says
-//! what the job was doing; its cause stays attached as the error's source, so the stored
-//! message and the log line name it ([`JobError::message`]).
+//! Why a training job (its planning, a task, or its publication) failed, and why its
+//! request was refused ([`SpecError`]). Each [`JobError`] variant says what the job was
+//! doing; its cause stays attached as the error's source, so the stored message and the
+//! log line name it ([`JobError::message`]).
 
 use crate::data::stored::StoredRouteError;
 use crate::learn::ModelError;
 use crate::service::engine::EngineError;
-use crate::service::error::ApiError;
 use crate::service::store::StoreError;
+
+/// Why a job's request is refused: the field it names (its path in the request) and
+/// what is wrong with it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field}: {detail}")]
+pub struct SpecError {
+    pub field: String,
+    pub detail: String,
+}
+
+impl SpecError {
+    pub(super) fn new(field: impl Into<String>, detail: impl Into<String>) -> SpecError {
+        SpecError {
+            field: field.into(),
+            detail: detail.into(),
+        }
+    }
+}
 
 #[derive(Debug, thiserror::Error)]
 pub enum JobError {
@@ -18,9 +36,10 @@ pub enum JobError {
     SpecVersion { found: u64, reads: u32 },
     #[error("stored request is unreadable")]
     RequestUnreadable(#[source] serde_json::Error),
-    /// The request body an older build stored fails today's checks.
+    /// The request body an older build stored fails today's checks (the message is the
+    /// field's, as `POST /train` would refuse it).
     #[error(transparent)]
-    RequestInvalid(#[from] ApiError),
+    RequestInvalid(#[from] SpecError),
     #[error("the job has no plan")]
     NoPlan,
     #[error("stored plan is unreadable")]

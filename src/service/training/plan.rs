@@ -8,11 +8,10 @@ use super::context::{lock, Context};
 use super::error::JobError;
 use super::lease::Lease;
 use super::model::plan_stations;
-use super::progress::{Count, Report};
+use super::progress::{Count, JobProgress, Report};
 use super::publish::JobPlan;
 use super::reporter::Claimed;
 use super::spec::TrainJobSpec;
-use crate::service::dto::ProgressDto;
 use crate::service::store::{JobClaim, JobEnd, JobStatus, NewTask, StoreError, INITIAL_PROGRESS};
 use crate::service::telemetry::{TRAINING_JOBS_FINISHED, TRAINING_JOBS_RUNNING};
 use std::sync::atomic::Ordering;
@@ -87,13 +86,7 @@ fn plan(context: &Context, stored: &str, reporter: &Reporter<'_>) -> Result<Plan
         })
         .collect();
     let total: usize = planned.stations.iter().map(|(_, calls)| calls).sum();
-    let progress = ProgressDto {
-        phase: TRAINING.into(),
-        epoch: None,
-        done: 0,
-        total: total as u64,
-        eta_s: None,
-    };
+    let progress = JobProgress::new(TRAINING, None, Count::new(0, total as u64), None);
     let plan_json = serde_json::to_string(&plan).map_err(JobError::serialise("plan"))?;
     let progress = serde_json::to_string(&progress).map_err(JobError::serialise("progress"))?;
     if !rt.block_on(store.plan_job(reporter.claim, &plan_json, &tasks, &progress))? {
@@ -171,10 +164,10 @@ impl Reporter<'_> {
             counting: None,
             count: Count::default(),
         };
-        let dto = self.show(&report);
-        *lock(&self.live.progress) = dto.clone();
-        self.persist(&dto.phase, || {
-            serde_json::to_string(&dto).map_err(JobError::serialise("progress"))
+        let shown = self.show(&report);
+        *lock(&self.live.progress) = shown.clone();
+        self.persist(&shown.phase, || {
+            serde_json::to_string(&shown).map_err(JobError::serialise("progress"))
         });
     }
 

@@ -2,15 +2,29 @@
 //! goes back within its count nor past `total`, and an ETA only once the observed rate
 //! means something.
 
-use crate::service::dto::ProgressDto;
+use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
 
 /// `done` of `total`, never more: the one place progress keeps `done <= total` (stored
 /// rows of other replicas, the core's reports and the holdout's all come through it).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(from = "CountFields")]
 pub struct Count {
     done: u64,
     total: u64,
+}
+
+/// A [`Count`] as stored, before its check.
+#[derive(Deserialize)]
+struct CountFields {
+    done: u64,
+    total: u64,
+}
+
+impl From<CountFields> for Count {
+    fn from(stored: CountFields) -> Count {
+        Count::new(stored.done, stored.total)
+    }
 }
 
 impl Count {
@@ -27,6 +41,29 @@ impl Count {
 
     pub fn total(&self) -> u64 {
         self.total
+    }
+}
+
+/// A job's progress as shown, and as its row stores it (the same JSON fields as the
+/// rows of the builds before this type: `phase`, `epoch`, `done`, `total`, `eta_s`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JobProgress {
+    pub phase: String,
+    pub epoch: Option<u32>,
+    #[serde(flatten)]
+    pub count: Count,
+    /// Seconds left, once the observed rate says.
+    pub eta_s: Option<f64>,
+}
+
+impl JobProgress {
+    pub fn new(phase: &str, epoch: Option<u32>, count: Count, eta_s: Option<f64>) -> JobProgress {
+        JobProgress {
+            phase: phase.to_owned(),
+            epoch,
+            count,
+            eta_s,
+        }
     }
 }
 
@@ -65,9 +102,9 @@ pub struct Report<'a> {
 impl Meter {
     /// The progress to show for `report` at `now`. A phase that counts nothing shows the last
     /// count's figures (the work finished so far); a new count starts from its own.
-    pub fn show(&mut self, report: &Report<'_>, now: Instant) -> ProgressDto {
+    pub fn show(&mut self, report: &Report<'_>, now: Instant) -> JobProgress {
         let Some(counting) = report.counting else {
-            return progress(report.phase, None, self.count, None);
+            return JobProgress::new(report.phase, None, self.count, None);
         };
         if self.counting != Some(counting) {
             *self = Meter {
@@ -82,7 +119,7 @@ impl Meter {
         if self.start.is_none() && self.count.total > 0 {
             self.start = Some((now, self.count.done));
         }
-        progress(report.phase, report.epoch, self.count, self.eta_s(now))
+        JobProgress::new(report.phase, report.epoch, self.count, self.eta_s(now))
     }
 
     /// Seconds left at the rate observed since the count's work was announced.
@@ -95,16 +132,6 @@ impl Meter {
             && observed > 0
             && observed as f64 >= ETA_MIN_FRACTION * total as f64;
         enough.then(|| elapsed.as_secs_f64() / observed as f64 * (total - done) as f64)
-    }
-}
-
-pub fn progress(phase: &str, epoch: Option<u32>, count: Count, eta_s: Option<f64>) -> ProgressDto {
-    ProgressDto {
-        phase: phase.to_owned(),
-        epoch,
-        done: count.done,
-        total: count.total,
-        eta_s,
     }
 }
 
@@ -134,13 +161,13 @@ mod tests {
         let mut meter = Meter::default();
         let t = Instant::now();
         let shown = meter.show(&training(12, 10), t);
-        assert_eq!((shown.done, shown.total), (10, 10));
+        assert_eq!((shown.count.done(), shown.count.total()), (10, 10));
         // A larger total re-announced: done continues from where it was.
         let shown = meter.show(&training(11, 20), t);
-        assert_eq!((shown.done, shown.total), (11, 20));
+        assert_eq!((shown.count.done(), shown.count.total()), (11, 20));
         // A report with less done (or a total shrinking below it) does not move done back.
         let shown = meter.show(&training(5, 8), t);
-        assert_eq!((shown.done, shown.total), (11, 11));
+        assert_eq!((shown.count.done(), shown.count.total()), (11, 11));
     }
 
     #[test]
@@ -173,7 +200,10 @@ mod tests {
             count: Count::new(0, 4),
         };
         let shown = meter.show(&holdout, t + Duration::from_secs(60));
-        assert_eq!((shown.done, shown.total, shown.eta_s), (0, 4, None));
+        assert_eq!(
+            (shown.count.done(), shown.count.total(), shown.eta_s),
+            (0, 4, None)
+        );
         let storing = Report {
             phase: "storing model",
             epoch: Some(3),
@@ -187,11 +217,33 @@ mod tests {
             },
             t,
         );
-        assert_eq!(shown.done, 4);
+        assert_eq!(shown.count.done(), 4);
         let shown = meter.show(&storing, t);
         assert_eq!(
-            (shown.phase.as_str(), shown.epoch, shown.done, shown.total),
+            (
+                shown.phase.as_str(),
+                shown.epoch,
+                shown.count.done(),
+                shown.count.total()
+            ),
             ("storing model", None, 4, 4)
         );
+    }
+
+    #[test]
+    fn a_stored_job_progress_reads_and_writes_the_same_bytes() {
+        // A row as the builds before this type wrote it, and the initial one.
+        let stored =
+            r#"{"phase":"training DLA3: stage 1","epoch":2,"done":7,"total":40,"eta_s":12.5}"#;
+        let progress: JobProgress = serde_json::from_str(stored).unwrap();
+        assert_eq!(progress.count, Count::new(7, 40));
+        assert_eq!(serde_json::to_string(&progress).unwrap(), stored);
+        let initial = crate::service::store::INITIAL_PROGRESS;
+        let progress: JobProgress = serde_json::from_str(initial).unwrap();
+        assert_eq!(serde_json::to_string(&progress).unwrap(), initial);
+        // A row that breaks done <= total (another build's) reads clamped.
+        let over = r#"{"phase":"x","epoch":null,"done":9,"total":4,"eta_s":null}"#;
+        let progress: JobProgress = serde_json::from_str(over).unwrap();
+        assert_eq!(progress.count, Count::new(4, 4));
     }
 }

@@ -4,10 +4,9 @@
 
 use super::error::JobError;
 use super::model::describe_model;
-use super::spec::{JobModelParams, TrainJobSpec};
+use super::spec::{Activation, JobModelParams, TrainJobSpec};
 use super::task_progress::{job_progress, TaskView};
 use crate::learn::{assemble_model, ModelParams, StationResult, StraightLineShare};
-use crate::service::dto::Activation;
 use crate::service::engine::Model;
 use crate::service::store::{ActiveArtifact, JobRow, JobStatus, NewModel, Publication, TaskRow};
 use crate::service::time::now_ms;

@@ -4,8 +4,7 @@
 
 use super::context::{lock, Context, LiveWork};
 use super::error::JobError;
-use super::progress::{Meter, Report};
-use crate::service::dto::ProgressDto;
+use super::progress::{JobProgress, Meter, Report};
 use crate::service::store::{JobClaim, StoreError, TaskClaim};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
@@ -75,7 +74,7 @@ impl<'a, C: Claimed> Reporter<'a, C> {
     }
 
     /// The progress to show for a raw report: its count's figures and ETA.
-    pub(super) fn show(&self, report: &Report<'_>) -> ProgressDto {
+    pub(super) fn show(&self, report: &Report<'_>) -> JobProgress {
         lock(&self.meter).show(report, Instant::now())
     }
 

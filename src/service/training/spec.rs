@@ -1,16 +1,19 @@
-//! A training job's specification: the `POST /train` body checked once, at the edge, and
-//! turned into what the job runs ([`TrainJobSpec`]: the learning core's [`TrainOptions`]
-//! with the seed resolved, the history filter, the holdout and the activation policy).
-//! The spec is what the job row stores (versioned); the job runner reads it back and hands
-//! the options to the core as they are, without checking them again.
+//! A training job's specification: what a job is asked ([`JobRequest`], which the HTTP
+//! layer builds from the `POST /train` body) checked once and turned into what the job
+//! runs ([`TrainJobSpec`]: the learning core's [`TrainOptions`] with the seed resolved,
+//! the history filter, the holdout and the activation policy). The spec is what the job
+//! row stores (versioned); the job runner reads it back and hands the options to the core
+//! as they are, without checking them again. Its formats are its own: the wire's types
+//! may change without changing what a queued job reads.
 
-use super::error::JobError;
+use super::error::{JobError, SpecError};
 use crate::domain::time::parse_date;
 use crate::learn::instance::DEFAULT_SPEED_MPS;
 use crate::learn::reference::ReferenceWeighting;
-use crate::learn::{LearnError, ModelParams, StraightLineShare, TrainOptions, ZoneModelParams};
-use crate::service::dto::{Activation, LabelWeightsRequest, TrainRequest, DEFAULT_HOLDOUT};
-use crate::service::error::ApiError;
+use crate::learn::{
+    Backoff, LearnError, ModelParams, StraightLineShare, TrainOptions, ZoneModelParams,
+};
+use crate::service::extract::{named, whole_numbers, whole_u64};
 use crate::service::store::HistoryFilter;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -18,6 +21,68 @@ use serde_json::Value;
 /// The stored spec's format. Version 1: this struct's fields. A stored row without
 /// `format_version` is a request body of the builds before specs, read as one.
 pub const JOB_SPEC_VERSION: u32 = 1;
+
+/// When a job's model becomes the active one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Activation {
+    #[default]
+    IfBetter,
+    Always,
+    Never,
+}
+
+/// Default share of the selected history kept out of training to compare models.
+pub const DEFAULT_HOLDOUT: f64 = 0.2;
+
+/// A job as asked, every choice optional and not yet checked. Also what the builds
+/// before specs stored: their request body, a row without `format_version`, read by
+/// these field names (so they stay as they are) with the model parameters' defaults.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JobRequest {
+    #[serde(default)]
+    pub stations: Option<Vec<String>>,
+    #[serde(skip)]
+    pub keep_other_stations: Option<bool>,
+    #[serde(default)]
+    pub from_date: Option<String>,
+    #[serde(default)]
+    pub to_date: Option<String>,
+    /// The core's training options, as JSON (whole numbers written `2.0` read as `2`).
+    #[serde(default, deserialize_with = "whole_numbers")]
+    pub params: Option<Value>,
+    #[serde(default)]
+    pub holdout_fraction: Option<f64>,
+    #[serde(default, deserialize_with = "named")]
+    pub activate: Option<Activation>,
+    #[serde(default, deserialize_with = "whole_u64")]
+    pub seed: Option<u64>,
+    #[serde(skip)]
+    pub model: ModelRequest,
+}
+
+/// The model parameters asked for ([`JobModelParams`]), each optional: a missing one is
+/// the core's default.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ModelRequest {
+    pub straight_line_share: Option<f64>,
+    pub alpha: Option<f64>,
+    pub backoff: Option<Backoff>,
+    /// Each label's weight (high, medium, low, unlabeled).
+    pub label_weights: LabelWeights,
+    pub reference_routes: Option<u64>,
+    pub reference_weighting: Option<ReferenceWeighting>,
+}
+
+/// Each label's weight in the zone counts, when asked.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LabelWeights {
+    pub high: Option<f64>,
+    pub medium: Option<f64>,
+    pub low: Option<f64>,
+    pub unlabeled: Option<f64>,
+}
 
 /// What a training job runs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -83,13 +148,13 @@ impl JobModelParams {
         }
     }
 
-    /// The request's model parameters, a missing one the default, checked as
+    /// The requested model parameters, a missing one the default, checked as
     /// `routelore train` checks them ([`ModelParams::check`]); errors name the field.
-    fn from_request(request: &TrainRequest) -> Result<Self, ApiError> {
+    fn from_request(request: &ModelRequest) -> Result<Self, SpecError> {
         let mut params = JobModelParams::default();
         if let Some(share) = request.straight_line_share {
             params.straight_line_share = StraightLineShare::try_from(share)
-                .map_err(|_| ApiError::invalid("straight_line_share", "must be in [0, 1]"))?;
+                .map_err(|_| SpecError::new("straight_line_share", "must be in [0, 1]"))?;
         }
         if let Some(alpha) = request.alpha {
             params.zone_model.alpha = alpha;
@@ -97,17 +162,15 @@ impl JobModelParams {
         if let Some(backoff) = request.backoff {
             params.zone_model.backoff = backoff;
         }
-        if let Some(given) = request.label_weights {
-            let labels = &mut params.zone_model.labels;
-            for (value, slot) in [
-                (given.high, &mut labels.high),
-                (given.medium, &mut labels.medium),
-                (given.low, &mut labels.low),
-                (given.unlabeled, &mut labels.unlabeled),
-            ] {
-                if let Some(value) = value {
-                    *slot = value;
-                }
+        let (given, labels) = (request.label_weights, &mut params.zone_model.labels);
+        for (value, slot) in [
+            (given.high, &mut labels.high),
+            (given.medium, &mut labels.medium),
+            (given.low, &mut labels.low),
+            (given.unlabeled, &mut labels.unlabeled),
+        ] {
+            if let Some(value) = value {
+                *slot = value;
             }
         }
         if let Some(count) = request.reference_routes {
@@ -121,24 +184,24 @@ impl JobModelParams {
             .at_speed(DEFAULT_SPEED_MPS)
             .check()
             .map_err(|err| match err {
-                LearnError::InvalidOption { field, reason } => ApiError::invalid(field, reason),
-                other => ApiError::invalid("params", other.to_string()),
+                LearnError::InvalidOption { field, reason } => SpecError::new(field, reason),
+                other => SpecError::new("params", other.to_string()),
             })?;
         Ok(params)
     }
 }
 
-impl TryFrom<TrainRequest> for TrainJobSpec {
-    type Error = ApiError;
+impl TryFrom<JobRequest> for TrainJobSpec {
+    type Error = SpecError;
 
-    fn try_from(request: TrainRequest) -> Result<Self, ApiError> {
+    fn try_from(request: JobRequest) -> Result<Self, SpecError> {
         for (field, date) in [
             ("from_date", &request.from_date),
             ("to_date", &request.to_date),
         ] {
             if let Some(date) = date {
                 if parse_date(date).is_err() {
-                    return Err(ApiError::invalid(
+                    return Err(SpecError::new(
                         field,
                         format!("`{date}` is not a YYYY-MM-DD date"),
                     ));
@@ -147,20 +210,20 @@ impl TryFrom<TrainRequest> for TrainJobSpec {
         }
         if let (Some(from), Some(to)) = (&request.from_date, &request.to_date) {
             if from > to {
-                return Err(ApiError::invalid("to_date", "is before from_date"));
+                return Err(SpecError::new("to_date", "is before from_date"));
             }
         }
         let holdout_fraction = request.holdout_fraction.unwrap_or(DEFAULT_HOLDOUT);
         if !(0.0..0.9).contains(&holdout_fraction) {
-            return Err(ApiError::invalid("holdout_fraction", "must be in [0, 0.9)"));
+            return Err(SpecError::new("holdout_fraction", "must be in [0, 0.9)"));
         }
         if request.stations.as_ref().is_some_and(Vec::is_empty) {
-            return Err(ApiError::invalid(
+            return Err(SpecError::new(
                 "stations",
                 "name at least one station, or leave it out",
             ));
         }
-        let model = JobModelParams::from_request(&request)?;
+        let model = JobModelParams::from_request(&request.model)?;
         let mut options = match &request.params {
             Some(params) => parse_params(params)?,
             None => TrainOptions::default(),
@@ -201,37 +264,10 @@ impl TrainJobSpec {
                 reads: JOB_SPEC_VERSION,
             }),
             None => {
-                let request: TrainRequest =
+                let request: JobRequest =
                     serde_json::from_value(value).map_err(JobError::RequestUnreadable)?;
                 Ok(TrainJobSpec::try_from(request)?)
             }
-        }
-    }
-
-    /// The request as the job runs it, every parameter resolved: `GET /train/{id}`'s
-    /// `request`.
-    pub fn to_request(&self) -> TrainRequest {
-        let labels = self.model.zone_model.labels;
-        TrainRequest {
-            stations: self.stations.clone(),
-            keep_other_stations: Some(self.keep_other_stations),
-            from_date: self.from_date.clone(),
-            to_date: self.to_date.clone(),
-            params: serde_json::to_value(&self.options).ok(),
-            holdout_fraction: Some(self.holdout_fraction),
-            activate: Some(self.activate),
-            seed: Some(self.options.seed),
-            straight_line_share: Some(self.model.straight_line_share.get()),
-            alpha: Some(self.model.zone_model.alpha),
-            backoff: Some(self.model.zone_model.backoff),
-            label_weights: Some(LabelWeightsRequest {
-                high: Some(labels.high),
-                medium: Some(labels.medium),
-                low: Some(labels.low),
-                unlabeled: Some(labels.unlabeled),
-            }),
-            reference_routes: u64::try_from(self.model.reference_routes).ok(),
-            reference_weighting: Some(self.model.reference_weighting),
         }
     }
 
@@ -251,24 +287,25 @@ fn keep_by_default() -> bool {
 
 /// `params` are the learning core's training options: known names, right types, within
 /// the core's bounds (epochs, grid sizes, budgets), each error naming `params.<field>`.
-fn parse_params(params: &Value) -> Result<TrainOptions, ApiError> {
+fn parse_params(params: &Value) -> Result<TrainOptions, SpecError> {
     // Checked here so that the problem names `params`, not `params.body`.
     if !params.is_object() {
-        return Err(ApiError::invalid("params", "must be an object"));
+        return Err(SpecError::new("params", "must be an object"));
     }
-    let options = crate::service::extract::from_value::<TrainOptions>(params.clone()).map_err(
-        |err| match err {
-            ApiError::InvalidField { field, detail } => {
-                ApiError::invalid(format!("params.{field}"), detail)
-            }
-            other => other,
-        },
-    )?;
+    let options =
+        crate::service::extract::from_value::<TrainOptions>(params.clone()).map_err(|err| {
+            // A JSON value has no syntax to break: the problem names a field.
+            let problem = err.problem();
+            let field = problem
+                .field
+                .map_or_else(|| "params".to_owned(), |field| format!("params.{field}"));
+            SpecError::new(field, problem.detail)
+        })?;
     options.check().map_err(|err| match err {
         LearnError::InvalidOption { field, reason } => {
-            ApiError::invalid(format!("params.{field}"), reason)
+            SpecError::new(format!("params.{field}"), reason)
         }
-        other => ApiError::invalid("params", other.to_string()),
+        other => SpecError::new("params", other.to_string()),
     })?;
     Ok(options)
 }
@@ -276,167 +313,6 @@ fn parse_params(params: &Value) -> Result<TrainOptions, ApiError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::service::extract::parse_json;
-
-    fn spec(body: &[u8]) -> Result<TrainJobSpec, ApiError> {
-        TrainJobSpec::try_from(parse_json::<TrainRequest>(body)?)
-    }
-
-    fn field(body: &[u8]) -> Option<String> {
-        spec(body).unwrap_err().problem().field
-    }
-
-    #[test]
-    fn the_request_is_checked_once_into_a_spec() {
-        assert_eq!(
-            field(br#"{"from_date":"2018-13-01"}"#).as_deref(),
-            Some("from_date")
-        );
-        assert_eq!(
-            field(br#"{"holdout_fraction":1.5}"#).as_deref(),
-            Some("holdout_fraction")
-        );
-        assert_eq!(
-            field(br#"{"activate":"sometimes"}"#).as_deref(),
-            Some("activate")
-        );
-        assert_eq!(
-            field(br#"{"params":{"stage1_epochs":"two"}}"#).as_deref(),
-            Some("params.stage1_epochs")
-        );
-        assert_eq!(
-            field(br#"{"params":{"epochs":2}}"#).as_deref(),
-            Some("params.epochs")
-        );
-        // serde's refusal (`deny_unknown_fields`) lists the known names.
-        let unknown = spec(br#"{"params":{"epochs":2}}"#)
-            .unwrap_err()
-            .problem()
-            .detail;
-        assert!(
-            unknown.contains("unknown field `epochs`") && unknown.contains("`stage1_epochs`"),
-            "{unknown}"
-        );
-        assert_eq!(
-            field(br#"{"params":{"stage1_epochs":1000}}"#).as_deref(),
-            Some("params.stage1_epochs")
-        );
-        let ok =
-            spec(br#"{"stations":["DLA3"],"from_date":"2018-07-01","activate":"never"}"#).unwrap();
-        assert_eq!(ok.activate, Activation::Never);
-        assert_eq!(ok.holdout_fraction, DEFAULT_HOLDOUT);
-        assert_eq!(ok.options, TrainOptions::default());
-        assert!(ok.keep_other_stations);
-        assert!(
-            !spec(br#"{"keep_other_stations":false}"#)
-                .unwrap()
-                .keep_other_stations
-        );
-        assert_eq!(
-            field(br#"{"keep_other_stations":"yes"}"#).as_deref(),
-            Some("keep_other_stations")
-        );
-    }
-
-    #[test]
-    fn the_model_parameters_are_checked_and_kept() {
-        for (body, name) in [
-            (&br#"{"alpha":-1}"#[..], "alpha"),
-            (br#"{"alpha":2000000}"#, "alpha"),
-            (br#"{"alpha":"small"}"#, "alpha"),
-            (br#"{"backoff":"parents"}"#, "backoff"),
-            (br#"{"label_weights":{"low":-0.5}}"#, "label_weights.low"),
-            (br#"{"label_weights":{"poor":0}}"#, "label_weights"),
-            (br#"{"label_weights":[1,1,0]}"#, "label_weights"),
-            (br#"{"reference_routes":1001}"#, "reference_routes"),
-            (br#"{"reference_routes":2.5}"#, "reference_routes"),
-            (br#"{"reference_routes":-1}"#, "reference_routes"),
-            (
-                br#"{"reference_weighting":"overlap"}"#,
-                "reference_weighting",
-            ),
-            (br#"{"straight_line_share":1.5}"#, "straight_line_share"),
-        ] {
-            let got = field(body);
-            assert!(
-                got.as_deref().is_some_and(|f| f.starts_with(name)),
-                "{}: {got:?}",
-                String::from_utf8_lossy(body)
-            );
-        }
-        let defaults = spec(b"{}").unwrap();
-        assert_eq!(defaults.model, JobModelParams::default());
-        assert_eq!(
-            defaults.model.at_speed(8.0),
-            ModelParams {
-                speed_mps: 8.0,
-                ..ModelParams::default()
-            }
-        );
-        let s = spec(
-            br#"{"alpha":0,"backoff":"none","label_weights":{"medium":0.5,"low":0},
-                "reference_routes":3.0,"reference_weighting":"share","straight_line_share":0.25}"#,
-        )
-        .unwrap();
-        let labels = s.model.zone_model.labels;
-        assert_eq!(s.model.zone_model.alpha, 0.0);
-        assert_eq!(s.model.zone_model.backoff, crate::learn::Backoff::None);
-        assert_eq!(
-            (labels.high, labels.medium, labels.low, labels.unlabeled),
-            (1.0, 0.5, 0.0, 1.0)
-        );
-        assert_eq!(s.model.reference_routes, 3);
-        assert_eq!(s.model.reference_weighting, ReferenceWeighting::Share);
-        assert_eq!(s.model.straight_line_share.get(), 0.25);
-        assert_eq!(TrainJobSpec::from_stored(&s.to_json().unwrap()).unwrap(), s);
-        assert_eq!(TrainJobSpec::try_from(s.to_request()).unwrap(), s);
-        // A version-1 spec stored before these parameters trains with the defaults.
-        let mut stored: Value = serde_json::from_str(&s.to_json().unwrap()).unwrap();
-        for key in [
-            "zone_model",
-            "reference_routes",
-            "reference_weighting",
-            "straight_line_share",
-        ] {
-            stored.as_object_mut().unwrap().remove(key);
-        }
-        assert_eq!(
-            TrainJobSpec::from_stored(&stored.to_string())
-                .unwrap()
-                .model,
-            JobModelParams::default()
-        );
-    }
-
-    #[test]
-    fn the_request_seed_wins_and_the_stored_spec_reads_back() {
-        let s = spec(br#"{"seed":7,"params":{"seed":3,"stage1_epochs":2}}"#).unwrap();
-        assert_eq!((s.options.seed, s.options.stage1_epochs), (7, 2));
-        let s = spec(br#"{"params":{"seed":3}}"#).unwrap();
-        assert_eq!(s.options.seed, 3);
-        assert_eq!(TrainJobSpec::from_stored(&s.to_json().unwrap()).unwrap(), s);
-        // What an older build stored: the request body itself.
-        let old = TrainJobSpec::from_stored(r#"{"seed":5,"activate":"always"}"#).unwrap();
-        assert_eq!((old.options.seed, old.activate), (5, Activation::Always));
-        // A version-1 spec stored before `keep_other_stations` existed keeps them.
-        let mut stored: Value = serde_json::from_str(&s.to_json().unwrap()).unwrap();
-        stored
-            .as_object_mut()
-            .unwrap()
-            .remove("keep_other_stations");
-        assert!(
-            TrainJobSpec::from_stored(&stored.to_string())
-                .unwrap()
-                .keep_other_stations
-        );
-        assert!(TrainJobSpec::from_stored(r#"{"format_version":99}"#)
-            .unwrap_err()
-            .to_string()
-            .contains("format_version 99"));
-        // The resolved request is itself a valid request for the same spec.
-        let again = TrainJobSpec::try_from(s.to_request()).unwrap();
-        assert_eq!(again, s);
-    }
 
     #[test]
     fn a_stored_spec_of_this_version_reads_as_written() {

@@ -264,8 +264,8 @@ impl Reporter<'_> {
             t.stage = TaskStage::Training;
             t.phase = shown.phase;
             t.epoch = shown.epoch;
-            t.done = shown.done;
-            t.total = shown.total;
+            t.done = shown.count.done();
+            t.total = shown.count.total();
         });
     }
 

@@ -4,8 +4,7 @@
 //! observed since its tasks were created (any replica computes the same from the rows).
 
 use super::error::JobError;
-use super::progress::Count;
-use crate::service::dto::{ProgressDto, StationTaskDto};
+use super::progress::{Count, JobProgress};
 use crate::service::store::{JobStatus, TaskRow};
 use serde::{Deserialize, Serialize};
 
@@ -78,18 +77,6 @@ impl<'a> TaskView<'a> {
         progress.holdout_done = Count::new(progress.holdout_done, progress.holdout_total).done();
         TaskView { row, progress }
     }
-
-    pub fn station(&self) -> StationTaskDto {
-        StationTaskDto {
-            code: self.row.station_code.clone(),
-            status: self.row.status,
-            phase: self.progress.phase.clone(),
-            done: self.progress.done,
-            total: self.progress.total,
-            attempts: self.row.attempts,
-            replica: self.row.replica.clone(),
-        }
-    }
 }
 
 /// An ETA needs this share of the count's work observed, over at least this long (as
@@ -107,7 +94,7 @@ fn eta_s(done: u64, total: u64, since_ms: Option<i64>, now_ms: i64) -> Option<f6
 /// The job's progress: training's calls summed over its stations until every station is
 /// trained, then the holdout routes scored (when there are any); the phase is the one
 /// station's when one is training, else `training`; `done` once succeeded.
-pub fn job_progress(tasks: &[TaskView<'_>], status: JobStatus, now_ms: i64) -> ProgressDto {
+pub fn job_progress(tasks: &[TaskView<'_>], status: JobStatus, now_ms: i64) -> JobProgress {
     let sum = |f: fn(&TaskProgress) -> u64| tasks.iter().map(|t| f(&t.progress)).sum::<u64>();
     let (done, total) = (sum(|p| p.done), sum(|p| p.total));
     let (held_done, held_total) = (sum(|p| p.holdout_done), sum(|p| p.holdout_total));
@@ -119,30 +106,25 @@ pub fn job_progress(tasks: &[TaskView<'_>], status: JobStatus, now_ms: i64) -> P
             .iter()
             .filter_map(|t| t.progress.holdout_started_at_ms)
             .min();
-        ProgressDto {
-            phase: "evaluating holdout".into(),
-            epoch: None,
-            done: held_done,
-            total: held_total,
-            eta_s: eta_s(held_done, held_total, since, now_ms),
-        }
+        let eta = eta_s(held_done, held_total, since, now_ms);
+        JobProgress::new(
+            "evaluating holdout",
+            None,
+            Count::new(held_done, held_total),
+            eta,
+        )
     } else {
         let training: Vec<&TaskView<'_>> = tasks
             .iter()
             .filter(|t| t.progress.stage == TaskStage::Training)
             .collect();
         let (phase, epoch) = match training.as_slice() {
-            [one] => (one.progress.phase.clone(), one.progress.epoch),
-            _ => ("training".to_owned(), None),
+            [one] => (one.progress.phase.as_str(), one.progress.epoch),
+            _ => ("training", None),
         };
         let since = tasks.iter().map(|t| t.row.created_at_ms).min();
-        ProgressDto {
-            phase,
-            epoch,
-            done,
-            total,
-            eta_s: eta_s(done, total, since, now_ms),
-        }
+        let eta = eta_s(done, total, since, now_ms);
+        JobProgress::new(phase, epoch, Count::new(done, total), eta)
     };
     if status == JobStatus::Succeeded {
         shown.phase = "done".into();
@@ -196,7 +178,7 @@ mod tests {
         let views = [TaskView::new(&a, None), TaskView::new(&b, None)];
         let p = job_progress(&views, JobStatus::Running, 10_000);
         assert_eq!(
-            (p.phase.as_str(), p.done, p.total),
+            (p.phase.as_str(), p.count.done(), p.count.total()),
             ("training A: stage 1", 5, 30)
         );
         // 5 calls in 10 s, 25 left: 50 s.
@@ -205,7 +187,7 @@ mod tests {
         let views = [TaskView::new(&a, None), TaskView::new(&b, None)];
         let p = job_progress(&views, JobStatus::Running, 1_000);
         assert_eq!(
-            (p.phase.as_str(), p.done, p.total, p.eta_s),
+            (p.phase.as_str(), p.count.done(), p.count.total(), p.eta_s),
             ("training", 6, 30, None)
         );
     }
@@ -233,7 +215,7 @@ mod tests {
         let views = [TaskView::new(&a, None), TaskView::new(&b, None)];
         let p = job_progress(&views, JobStatus::Running, 1_000);
         assert_eq!(
-            (p.phase.as_str(), p.done, p.total),
+            (p.phase.as_str(), p.count.done(), p.count.total()),
             ("evaluating holdout", 3, 6)
         );
         let p = job_progress(&views, JobStatus::Succeeded, 1_000);
