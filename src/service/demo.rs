@@ -5,11 +5,13 @@
 use super::dto::{HistoryRequest, RawRoutes};
 use super::engine::RouteEngine;
 use super::http::history::split_routes;
-use super::store::{NewModel, Store};
+use super::store::{HistoryRecord, NewModel, Store};
+use super::training::error::JobError;
+use super::training::model::{describe_model, plan_stations, train_station_part};
 use super::training::publish::JobPlan;
 use super::training::spec::{Activation, JobModelParams, TrainJobSpec, JOB_SPEC_VERSION};
 use crate::data::synth::{RouteJson, Synth, SynthConfig, SynthError};
-use crate::learn::{SolveBudget, TrainOptions};
+use crate::learn::{assemble_model, ModelParams, SolveBudget, TrainOptions};
 use serde_json::{json, Value};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -88,6 +90,36 @@ pub fn demo_route_request() -> Result<Value, DemoError> {
     }))
 }
 
+/// The demo's model, trained as a job's are: its stations planned ([`plan_stations`]),
+/// each trained as its task trains it ([`train_station_part`]), and assembled and
+/// described as the job's publication does it.
+fn train(
+    engine: &dyn RouteEngine,
+    spec: &TrainJobSpec,
+    params: ModelParams,
+    history: &[HistoryRecord],
+) -> Result<NewModel, JobError> {
+    let planned = plan_stations(spec, history)?;
+    let cancel = Arc::new(AtomicBool::new(false));
+    let mut stations = Vec::with_capacity(planned.stations.len());
+    let mut training_routes = 0;
+    for (code, _) in &planned.stations {
+        let part = train_station_part(engine, spec, &params, code, history, &|_| {}, &cancel)?;
+        training_routes += part.training_routes;
+        stations.push(part.result);
+    }
+    let model = assemble_model(stations, params, &spec.options);
+    let (artifact, metadata) = describe_model(&model, &spec.options)?;
+    let training = json!({"routes_used": training_routes, "routes_unreadable": planned.rejected});
+    Ok(NewModel {
+        format_version: i64::from(model.format_version),
+        job_id: None,
+        metadata: metadata.to_string(),
+        metrics: json!({"activated": true, "demo": true, "training": training}).to_string(),
+        artifact,
+    })
+}
+
 /// On an empty database: stores the demo history, trains on it and activates the model
 /// (returning its version). Otherwise does nothing and returns `None`.
 pub async fn prepare(
@@ -132,27 +164,10 @@ pub async fn prepare(
     // The parameters a job's plan would fix (one mapping from a job to its parameters).
     let params = JobPlan::new(speed_mps, 0).params(&spec);
     let engine = engine.clone();
-    let trained = tokio::task::spawn_blocking(move || {
-        let cancel = Arc::new(AtomicBool::new(false));
-        super::training::model::train_from_history(
-            &*engine,
-            &spec,
-            params,
-            &records,
-            &|_| {},
-            &cancel,
-        )
-    })
-    .await
-    .map_err(|e| DemoError::Failed(format!("training task: {e}")))?
-    .map_err(|e| DemoError::Failed(format!("training: {}", e.message())))?;
-    let model = NewModel {
-        format_version: i64::from(trained.model.format_version),
-        job_id: None,
-        metadata: trained.metadata.to_string(),
-        metrics: json!({"activated": true, "demo": true, "training": trained.metrics}).to_string(),
-        artifact: trained.artifact_json,
-    };
+    let model = tokio::task::spawn_blocking(move || train(&*engine, &spec, params, &records))
+        .await
+        .map_err(|e| DemoError::Failed(format!("training task: {e}")))?
+        .map_err(|e| DemoError::Failed(format!("training: {}", e.message())))?;
     let version = store.insert_model(&model, true).await.map_err(failed)?;
     tracing::info!(
         version,

@@ -64,18 +64,6 @@ pub struct PhaseProgress {
     pub total: u64,
 }
 
-impl PhaseProgress {
-    /// A phase that counts nothing (yet).
-    pub fn uncounted(phase: &str) -> PhaseProgress {
-        PhaseProgress {
-            phase: phase.to_owned(),
-            epoch: None,
-            done: 0,
-            total: 0,
-        }
-    }
-}
-
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum EngineError {
     #[error("{0}")]

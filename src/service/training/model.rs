@@ -1,14 +1,16 @@
-//! A training job's work between loading the history and storing the model: the stored
-//! routes read back, each station's chronological holdout cut off, each station trained by
-//! the engine (the library's one-station training), the model assembled by the library and
-//! serialised once. The same path `routelore train` takes, so both give the same stations.
+//! The pieces of a training job's work: the stations it plans ([`plan_stations`]), one
+//! station trained from its stored routes with its chronological holdout cut off
+//! ([`train_station_part`]: the engine runs the library's one-station training), and a
+//! model's artifact and metadata, serialised once ([`describe_model`]). Jobs and the demo
+//! train through them; `routelore train` takes the same core path, so both give the same
+//! stations.
 
 use super::error::JobError;
 use super::spec::TrainJobSpec;
 use crate::domain::HistoricalRoute;
 use crate::learn::{
-    assemble_model, planned_totals, routes_by_station, split_routes, ModelParams, SplitSpec,
-    StationProgress, StationResult, TrainOptions,
+    routes_by_station, split_routes, ModelParams, SplitSpec, StationProgress, StationResult,
+    TrainOptions,
 };
 use crate::service::engine::{Model, PhaseProgress, RouteEngine};
 use crate::service::store::{historical_routes, HistoryRecord};
@@ -19,21 +21,6 @@ use std::sync::Arc;
 /// A station's training phase as a job's progress names it, e.g. `training DBO1: zone orders`.
 fn training_phase(p: &StationProgress<'_>) -> String {
     format!("training {}: {}", p.station, p.phase.label())
-}
-
-/// A trained model with what the store keeps beside it, and the holdout to score it on.
-#[derive(Debug, Clone)]
-pub struct TrainedModel {
-    pub model: Model,
-    /// The model artifact, serialised once.
-    pub artifact_json: String,
-    /// Training summary, weights per station, the options.
-    pub metadata: Value,
-    /// Routes used, routes the readers could not read.
-    pub metrics: Value,
-    pub training_routes: usize,
-    /// Per station, the chronologically last `holdout_fraction` of its routes.
-    pub holdout: Vec<HistoricalRoute>,
 }
 
 /// The training and holdout parts: per station, the holdout is the chronologically last
@@ -49,55 +36,6 @@ pub fn holdout_split(
     };
     let split = split_routes(routes, &spec);
     (split.train, split.test)
-}
-
-/// Reads, splits and trains; `progress` gets the phases and the summed station counts.
-pub fn train_from_history(
-    engine: &dyn RouteEngine,
-    spec: &TrainJobSpec,
-    params: ModelParams,
-    history: &[HistoryRecord],
-    progress: &dyn Fn(PhaseProgress),
-    cancel: &Arc<AtomicBool>,
-) -> Result<TrainedModel, JobError> {
-    progress(PhaseProgress::uncounted("reading routes"));
-    let (routes, rejected) = historical_routes(history)?;
-    if routes.is_empty() {
-        return Err(JobError::NoReadableRoutes {
-            stored: history.len(),
-        });
-    }
-    let (training, holdout) = holdout_split(routes, spec.holdout_fraction);
-    if training.is_empty() {
-        return Err(JobError::NoStops);
-    }
-    let options = &spec.options;
-    // Counting zones and preparing the first station come before the first report.
-    progress(PhaseProgress::uncounted("training"));
-    let totals = planned_totals(&training, options);
-    let report = |p: &StationProgress<'_>| {
-        let (done, total) = totals.update(p);
-        progress(PhaseProgress {
-            phase: training_phase(p),
-            epoch: u32::try_from(p.epoch).ok(),
-            done: done as u64,
-            total: total as u64,
-        })
-    };
-    let mut stations = Vec::new();
-    for station_routes in routes_by_station(&training).values() {
-        stations.push(engine.train_station(station_routes, &params, options, &report, cancel)?);
-    }
-    let model = assemble_model(stations, params, options);
-    let (artifact_json, metadata) = describe_model(&model, options)?;
-    Ok(TrainedModel {
-        metadata,
-        metrics: json!({"routes_used": training.len(), "routes_unreadable": rejected}),
-        training_routes: training.len(),
-        model,
-        artifact_json,
-        holdout,
-    })
 }
 
 /// A model's artifact, serialised once, and the metadata the store keeps beside it
@@ -132,7 +70,8 @@ pub struct Planned {
     pub rejected: usize,
 }
 
-/// The stations a job trains: its history read and split as [`train_from_history`] does.
+/// The stations a job trains: its history read and split ([`holdout_split`] cuts each
+/// station's holdout from its own routes, so the tasks' splits agree).
 pub fn plan_stations(spec: &TrainJobSpec, history: &[HistoryRecord]) -> Result<Planned, JobError> {
     let (routes, rejected) = historical_routes(history)?;
     if routes.is_empty() {
