@@ -55,15 +55,6 @@ pub struct RouteOutcome {
     pub warnings: Vec<String>,
 }
 
-/// Where a training job is: a named phase and, when the phase counts, `done` of `total`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PhaseProgress {
-    pub phase: String,
-    pub epoch: Option<u32>,
-    pub done: u64,
-    pub total: u64,
-}
-
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum EngineError {
     #[error("{0}")]

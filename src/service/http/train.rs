@@ -204,8 +204,8 @@ fn station_dto(view: &TaskView<'_>) -> StationTaskDto {
         code: view.row.station_code.clone(),
         status: view.row.status,
         phase: view.progress.phase.clone(),
-        done: view.progress.done,
-        total: view.progress.total,
+        done: view.progress.training.done(),
+        total: view.progress.training.total(),
         attempts: view.row.attempts,
         replica: view.row.replica.clone(),
     }

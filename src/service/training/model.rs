@@ -6,13 +6,14 @@
 //! stations.
 
 use super::error::JobError;
+use super::progress::{Count, Counting, Report};
 use super::spec::TrainJobSpec;
 use crate::domain::HistoricalRoute;
 use crate::learn::{
     routes_by_station, split_routes, ModelParams, SplitSpec, StationProgress, StationResult,
     TrainOptions,
 };
-use crate::service::engine::{Model, PhaseProgress, RouteEngine};
+use crate::service::engine::{Model, RouteEngine};
 use crate::service::store::{historical_routes, HistoryRecord};
 use serde_json::{json, Value};
 use std::sync::atomic::AtomicBool;
@@ -108,7 +109,7 @@ pub fn train_station_part(
     params: &ModelParams,
     code: &str,
     history: &[HistoryRecord],
-    progress: &dyn Fn(PhaseProgress),
+    progress: &dyn Fn(&Report<'_>),
     cancel: &Arc<AtomicBool>,
 ) -> Result<StationPart, JobError> {
     let (routes, _) = historical_routes(history)?;
@@ -124,11 +125,11 @@ pub fn train_station_part(
         });
     }
     let report = |p: &StationProgress<'_>| {
-        progress(PhaseProgress {
-            phase: training_phase(p),
+        progress(&Report {
+            phase: &training_phase(p),
             epoch: u32::try_from(p.epoch).ok(),
-            done: p.done as u64,
-            total: p.total.max(p.done) as u64,
+            counting: Some(Counting::Training),
+            count: Count::raised(p.done as u64, p.total as u64),
         })
     };
     let result = engine.train_station(&refs, params, &spec.options, &report, cancel)?;

@@ -35,6 +35,20 @@ impl Count {
         }
     }
 
+    /// `done` of a total announced as `total`, raised to `done` when below it: a count
+    /// whose work is re-estimated as it goes (the core's validation) keeps what is done.
+    pub fn raised(done: u64, total: u64) -> Count {
+        Count {
+            done,
+            total: total.max(done),
+        }
+    }
+
+    /// All of the count done: its work is over.
+    pub fn completed(self) -> Count {
+        Count::new(self.total, self.total)
+    }
+
     pub fn done(&self) -> u64 {
         self.done
     }
@@ -115,7 +129,7 @@ impl Meter {
         // The core may re-announce a larger total as it learns more (validation); a total
         // shrinking below what was shown never moves done back (the total keeps it).
         let done = self.count.done.max(report.count.done);
-        self.count = Count::new(done, report.count.total.max(done));
+        self.count = Count::raised(done, report.count.total);
         if self.start.is_none() && self.count.total > 0 {
             self.start = Some((now, self.count.done));
         }

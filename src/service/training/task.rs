@@ -10,14 +10,14 @@ use super::context::{lock, task_key, Context, LiveWork};
 use super::error::JobError;
 use super::lease::Lease;
 use super::model::{train_station_part, StationPart};
-use super::progress::{Count, Counting, Report};
+use super::progress::{Count, Report};
 use super::publish::{publication, JobPlan, TaskResult};
 use super::reporter::Claimed;
 use super::spec::TrainJobSpec;
 use super::task_progress::{TaskProgress, TaskStage};
 use crate::domain::HistoricalRoute;
 use crate::learn::{assemble_model, ModelParams};
-use crate::service::engine::{EngineError, Model, PhaseProgress};
+use crate::service::engine::{EngineError, Model};
 use crate::service::served::ServedModel;
 use crate::service::store::{
     ActiveArtifact, JobEnded, JobRow, JobStatus, Publication, StoreError, TaskClaim, TaskEnd,
@@ -162,7 +162,7 @@ fn train(
     filter.stations = Some(vec![code.to_owned()]);
     let history = rt.block_on(store.load_history(&filter))?;
     let params = plan.params(&spec);
-    let report = |p: PhaseProgress| reporter.training(p);
+    let report = |r: &Report<'_>| reporter.training(r);
     let part = train_station_part(
         &*context.engine,
         &spec,
@@ -237,8 +237,10 @@ impl Reporter<'_> {
             change(&mut progress);
             progress.clone()
         };
-        if progress.total > 0 {
-            metrics::gauge!(TRAINING_PROGRESS).set(progress.done as f64 / progress.total as f64);
+        let training = progress.training;
+        if training.total() > 0 {
+            let share = training.done() as f64 / training.total() as f64;
+            metrics::gauge!(TRAINING_PROGRESS).set(share);
         }
         self.persist(&progress.phase, || progress.to_json());
     }
@@ -252,20 +254,13 @@ impl Reporter<'_> {
     }
 
     /// A training report (the engine's, with this station's counts).
-    fn training(&self, p: PhaseProgress) {
-        let report = Report {
-            phase: &p.phase,
-            epoch: p.epoch,
-            counting: Some(Counting::Training),
-            count: Count::new(p.done, p.total),
-        };
-        let shown = self.show(&report);
+    fn training(&self, report: &Report<'_>) {
+        let shown = self.show(report);
         self.update(|t| {
             t.stage = TaskStage::Training;
             t.phase = shown.phase;
             t.epoch = shown.epoch;
-            t.done = shown.count.done();
-            t.total = shown.count.total();
+            t.training = shown.count;
         });
     }
 
@@ -277,12 +272,12 @@ impl Reporter<'_> {
                 t.stage = TaskStage::Evaluating;
                 t.phase = EVALUATING.into();
                 t.epoch = None;
-                t.done = t.total;
+                t.training = t.training.completed();
                 t.holdout_started_at_ms = Some(now_ms());
             }
-            let held = Count::new(done, t.holdout_total.max(total));
-            t.holdout_total = held.total();
-            t.holdout_done = t.holdout_done.max(held.done());
+            // Never back: the larger total so far, the most done so far.
+            let held = Count::new(done, t.holdout.total().max(total));
+            t.holdout = Count::new(t.holdout.done().max(held.done()), held.total());
         });
     }
 
@@ -291,7 +286,7 @@ impl Reporter<'_> {
         let mut last = lock(&self.live.task);
         if last.stage != TaskStage::Evaluating {
             // No holdout: training's count is the last.
-            last.done = last.total;
+            last.training = last.training.completed();
         }
         last.stage = TaskStage::Done;
         last.phase = DONE.into();

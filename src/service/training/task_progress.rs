@@ -22,23 +22,54 @@ pub enum TaskStage {
     Done,
 }
 
-/// A task's progress as its runner writes it.
+/// A task's progress as its runner writes it. Stored with flat fields: `done` and
+/// `total` (training's count), then `holdout_done` and `holdout_total` (missing in rows
+/// from before the holdout was counted: nothing).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct TaskProgress {
     pub stage: TaskStage,
     pub phase: String,
     pub epoch: Option<u32>,
     /// Training's TSP calls.
-    pub done: u64,
-    pub total: u64,
+    #[serde(flatten)]
+    pub training: Count,
     /// Holdout routes scored (per model) of those to score, once training is over.
-    #[serde(default)]
-    pub holdout_done: u64,
-    #[serde(default)]
-    pub holdout_total: u64,
+    #[serde(flatten, with = "holdout_fields")]
+    pub holdout: Count,
     /// When scoring began, Unix ms.
     #[serde(default)]
     pub holdout_started_at_ms: Option<i64>,
+}
+
+/// The holdout's [`Count`] under its stored names.
+mod holdout_fields {
+    use super::Count;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    #[derive(Serialize, Deserialize, Default)]
+    #[serde(default)]
+    struct Fields {
+        holdout_done: u64,
+        holdout_total: u64,
+    }
+
+    pub(super) fn serialize<S: Serializer>(
+        count: &Count,
+        serializer: S,
+    ) -> Result<S::Ok, S::Error> {
+        let fields = Fields {
+            holdout_done: count.done(),
+            holdout_total: count.total(),
+        };
+        fields.serialize(serializer)
+    }
+
+    pub(super) fn deserialize<'de, D: Deserializer<'de>>(
+        deserializer: D,
+    ) -> Result<Count, D::Error> {
+        let fields = Fields::deserialize(deserializer)?;
+        Ok(Count::new(fields.holdout_done, fields.holdout_total))
+    }
 }
 
 impl TaskProgress {
@@ -68,13 +99,12 @@ impl<'a> TaskView<'a> {
             // What a re-queued task did is lost: it starts over from its planned calls.
             progress = TaskProgress {
                 phase: "queued".into(),
-                total: u64::try_from(row.planned_calls).unwrap_or(0),
+                training: Count::new(0, u64::try_from(row.planned_calls).unwrap_or(0)),
                 ..TaskProgress::default()
             };
         }
-        // Rows written by other (e.g. older) replicas are not trusted to keep done <= total.
-        progress.done = Count::new(progress.done, progress.total).done();
-        progress.holdout_done = Count::new(progress.holdout_done, progress.holdout_total).done();
+        // A stored row was read through its counts: one written by another (e.g. older)
+        // replica that breaks done <= total reads clamped.
         TaskView { row, progress }
     }
 }
@@ -96,8 +126,8 @@ fn eta_s(done: u64, total: u64, since_ms: Option<i64>, now_ms: i64) -> Option<f6
 /// station's when one is training, else `training`; `done` once succeeded.
 pub fn job_progress(tasks: &[TaskView<'_>], status: JobStatus, now_ms: i64) -> JobProgress {
     let sum = |f: fn(&TaskProgress) -> u64| tasks.iter().map(|t| f(&t.progress)).sum::<u64>();
-    let (done, total) = (sum(|p| p.done), sum(|p| p.total));
-    let (held_done, held_total) = (sum(|p| p.holdout_done), sum(|p| p.holdout_total));
+    let (done, total) = (sum(|p| p.training.done()), sum(|p| p.training.total()));
+    let (held_done, held_total) = (sum(|p| p.holdout.done()), sum(|p| p.holdout.total()));
     let all_trained = tasks.iter().all(|t| t.progress.trained());
     let holdout = all_trained && held_total > 0;
     let finished = status.is_finished();
@@ -165,8 +195,7 @@ mod tests {
             stage: TaskStage::Training,
             phase: format!("training {code}: stage 1"),
             epoch: Some(0),
-            done,
-            total,
+            training: Count::new(done, total),
             ..TaskProgress::default()
         }
     }
@@ -197,17 +226,14 @@ mod tests {
         let evaluating = TaskProgress {
             stage: TaskStage::Evaluating,
             phase: "evaluating holdout".into(),
-            done: 10,
-            total: 10,
-            holdout_done: 1,
-            holdout_total: 4,
+            training: Count::new(10, 10),
+            holdout: Count::new(1, 4),
             holdout_started_at_ms: Some(0),
             ..TaskProgress::default()
         };
         let done = TaskProgress {
             stage: TaskStage::Done,
-            holdout_done: 2,
-            holdout_total: 2,
+            holdout: Count::new(2, 2),
             ..evaluating.clone()
         };
         let a = row("A", JobStatus::Running, 10, &evaluating);
@@ -223,6 +249,43 @@ mod tests {
         // A re-queued task starts over: its planned calls, nothing done.
         let c = row("C", JobStatus::Queued, 7, &training("C", 5, 9));
         let view = TaskView::new(&c, None);
-        assert_eq!((view.progress.done, view.progress.total), (0, 7));
+        assert_eq!(
+            (
+                view.progress.training.done(),
+                view.progress.training.total()
+            ),
+            (0, 7)
+        );
+    }
+
+    #[test]
+    fn a_stored_task_progress_reads_and_writes_the_same_bytes() {
+        // Rows as the builds before Count wrote them: training's, then the holdout's.
+        let stored = r#"{"stage":"evaluating","phase":"evaluating holdout","epoch":null,"done":40,"total":40,"holdout_done":3,"holdout_total":8,"holdout_started_at_ms":1700000000000}"#;
+        let progress: TaskProgress = serde_json::from_str(stored).unwrap();
+        assert_eq!(
+            (progress.training, progress.holdout),
+            (Count::new(40, 40), Count::new(3, 8))
+        );
+        assert_eq!(progress.to_json().unwrap(), stored);
+        // What planning writes for a new task, without the holdout's fields.
+        let initial = r#"{"stage":"queued","phase":"queued","epoch":null,"done":0,"total":0}"#;
+        let progress: TaskProgress = serde_json::from_str(initial).unwrap();
+        assert_eq!(
+            progress,
+            TaskProgress {
+                phase: "queued".into(),
+                ..TaskProgress::default()
+            }
+        );
+        let written = r#"{"stage":"queued","phase":"queued","epoch":null,"done":0,"total":0,"holdout_done":0,"holdout_total":0,"holdout_started_at_ms":null}"#;
+        assert_eq!(progress.to_json().unwrap(), written);
+        // Another build's row that breaks done <= total reads clamped.
+        let over = r#"{"stage":"training","phase":"t","epoch":1,"done":9,"total":5,"holdout_done":4,"holdout_total":2}"#;
+        let progress: TaskProgress = serde_json::from_str(over).unwrap();
+        assert_eq!(
+            (progress.training, progress.holdout),
+            (Count::new(5, 5), Count::new(2, 2))
+        );
     }
 }
