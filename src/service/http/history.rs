@@ -1,6 +1,8 @@
 //! `POST /history` (driven routes, in the challenge's own file shapes) and its statistics.
 
+use crate::data::stored::read_stored_route;
 use crate::domain::time::{parse_date, parse_time_of_day, TimeError};
+use crate::domain::Quality;
 use crate::service::dto::{
     HistoryRequest, HistoryResponse, HistoryStatsResponse, RawRoutes, Rejected,
 };
@@ -131,7 +133,7 @@ impl<'de> serde::de::Visitor<'de> for SkipVisitor {
 
 /// One record per route, or the reason it cannot be stored. A route is stored as its own
 /// slice of each file and only when the challenge's readers accept it as training will
-/// read it back ([`HistoryRecord::historical_route`]): a route training would drop is rejected here, not
+/// read it back ([`read_stored_route`]): a route training would drop is rejected here, not
 /// left to fail or shrink a later job. The request is consumed route by route, so each
 /// route's text is freed as its record is made.
 ///
@@ -228,6 +230,9 @@ fn record(route_id: &str, parts: RouteParts) -> Result<Result<HistoryRecord, Str
     Ok(checked_record(route_id, entry, actual, travel, packages))
 }
 
+/// The route's record: its entry checked, its slices stored as one text, and its columns
+/// (station, date, label, stop count, travel flag) those of the route the core's reader
+/// reads back from that text, as training will.
 fn checked_record(
     route_id: &str,
     entry: Value,
@@ -235,62 +240,66 @@ fn checked_record(
     travel: Option<Value>,
     packages: Option<Value>,
 ) -> Result<HistoryRecord, String> {
-    let entry_map = entry
-        .as_object()
-        .ok_or("route_data entry is not an object")?;
-    let station_code = entry_map
-        .get("station_code")
-        .and_then(Value::as_str)
-        .filter(|s| !s.is_empty())
-        .ok_or("route_data.station_code is missing")?
-        .to_owned();
-    let date = optional_str(entry_map, "date_YYYY_MM_DD")?;
-    // The readers keep these as text, so an impossible one would be stored, counted in
-    // `/history/stats` and matched by date filters: check them with the core's parser.
-    if let Some(date) = &date {
-        check_date(date)?;
-    }
-    if let Some(time) = optional_str(entry_map, "departure_time_utc")? {
-        check_departure_time(&time)?;
-    }
-    let label = optional_str(entry_map, "route_score")?;
-    if let Some(label) = &label {
-        label.parse::<crate::domain::Quality>()?;
-    }
-    let stop_count = entry_map
-        .get("stops")
-        .and_then(Value::as_object)
-        .filter(|s| !s.is_empty())
-        .ok_or("route_data.stops is missing or empty")?
-        .len();
+    check_entry(&entry)?;
     let actual =
         actual.ok_or("no actual_sequences entry (the driven order is needed for training)")?;
     // The stored content is the same text as when the whole body was one `Value` (keys in
     // order, no whitespace), so a route sent again is `unchanged` whichever way it was read.
-    let mut content = json!({
-        "route_data": {route_id: entry},
-        "actual_sequences": {route_id: actual},
-    });
-    if let Some(travel) = travel {
-        content["travel_times"] = json!({route_id: travel});
-    }
-    if let Some(packages) = packages {
-        content["package_data"] = json!({route_id: packages});
-    }
-    let mut record = HistoryRecord {
-        route_id: route_id.to_owned(),
-        station_code,
-        date,
-        label,
-        stop_count: i64::try_from(stop_count).unwrap_or(i64::MAX),
-        has_travel_times: false,
-        content: content.to_string(),
+    let content = {
+        let mut content = json!({
+            "route_data": {route_id: entry},
+            "actual_sequences": {route_id: actual},
+        });
+        if let Some(travel) = travel {
+            content["travel_times"] = json!({route_id: travel});
+        }
+        if let Some(packages) = packages {
+            content["package_data"] = json!({route_id: packages});
+        }
+        content.to_string()
     };
-    drop(content);
-    let route = record.historical_route().map_err(|e| e.to_string())?;
-    // A matrix the readers drop (e.g. other stops) leaves a route training uses without one.
-    record.has_travel_times = route.instance().travel().is_some();
-    Ok(record)
+    let route = read_stored_route(route_id, &content).map_err(|e| e.to_string())?;
+    let instance = route.instance();
+    Ok(HistoryRecord {
+        route_id: route_id.to_owned(),
+        station_code: instance.station().code().to_owned(),
+        date: instance.date().map(|date| date.to_string()),
+        label: route.label().map(|label| label.as_str().to_owned()),
+        stop_count: i64::try_from(instance.len()).unwrap_or(i64::MAX),
+        // A matrix the readers drop (e.g. other stops) leaves a route training uses without one.
+        has_travel_times: instance.travel().is_some(),
+        content,
+    })
+}
+
+/// What the readers take but no stored route may have, refused in words that name the
+/// field: an entry without a station or stops, and text fields the readers keep or drop
+/// quietly (an impossible date would be stored without its day, and an impossible
+/// departure without its time), checked with the core's parsers.
+fn check_entry(entry: &Value) -> Result<(), String> {
+    let entry = entry
+        .as_object()
+        .ok_or("route_data entry is not an object")?;
+    entry
+        .get("station_code")
+        .and_then(Value::as_str)
+        .filter(|s| !s.is_empty())
+        .ok_or("route_data.station_code is missing")?;
+    if let Some(date) = optional_str(entry, "date_YYYY_MM_DD")? {
+        check_date(date)?;
+    }
+    if let Some(time) = optional_str(entry, "departure_time_utc")? {
+        check_departure_time(time)?;
+    }
+    if let Some(label) = optional_str(entry, "route_score")? {
+        label.parse::<Quality>()?;
+    }
+    entry
+        .get("stops")
+        .and_then(Value::as_object)
+        .filter(|s| !s.is_empty())
+        .ok_or("route_data.stops is missing or empty")?;
+    Ok(())
 }
 
 /// `YYYY-MM-DD`, a day of the calendar: the date part of the core's challenge timestamp.
@@ -319,10 +328,10 @@ fn check_departure_time(time: &str) -> Result<(), String> {
     }
 }
 
-fn optional_str(map: &Map<String, Value>, key: &str) -> Result<Option<String>, String> {
+fn optional_str<'a>(map: &'a Map<String, Value>, key: &str) -> Result<Option<&'a str>, String> {
     match map.get(key) {
         None | Some(Value::Null) => Ok(None),
-        Some(Value::String(s)) => Ok(Some(s.clone())),
+        Some(Value::String(s)) => Ok(Some(s)),
         Some(_) => Err(format!("route_data.{key} is not a string")),
     }
 }
