@@ -14,6 +14,7 @@
 
 use super::config::Connections;
 use super::error::{ApiError, PROBLEM_JSON};
+use super::sync;
 use super::telemetry::{CONNECTIONS_OPEN, CONNECTIONS_REFUSED, CONNECTIONS_TIMED_OUT};
 use axum::Router;
 use hyper::body::Incoming;
@@ -22,7 +23,7 @@ use hyper_util::service::TowerToHyperService;
 use std::future::Future;
 use std::io;
 use std::pin::{pin, Pin};
-use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
+use std::sync::{Arc, Mutex, MutexGuard};
 use std::task::{Context, Poll};
 use std::time::Duration;
 use tokio::io::{AsyncRead, AsyncWrite, ReadBuf};
@@ -222,7 +223,7 @@ impl Activity {
 
     fn lock(&self) -> MutexGuard<'_, State> {
         // The state is a few plain fields, valid after any panic.
-        self.state.lock().unwrap_or_else(PoisonError::into_inner)
+        sync::lock(&self.state)
     }
 
     /// When the connection must be closed if nothing changes, and why; none while a

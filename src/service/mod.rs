@@ -20,6 +20,7 @@ pub mod served;
 pub mod startup;
 pub mod state;
 pub mod store;
+pub mod sync;
 pub mod telemetry;
 pub mod time;
 pub mod training;

@@ -14,9 +14,10 @@ use super::config::ModelSyncConfig;
 use super::engine::parse_model;
 use super::served::{serve_model, ModelSlot, ServedModel};
 use super::store::{Notice, Store};
+use super::sync::lock;
 use super::telemetry::{MODEL_BEHIND, MODEL_LOAD_FAILURES};
 use serde::Serialize;
-use std::sync::{Arc, Mutex, PoisonError};
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use tokio::task::JoinHandle;
 
@@ -56,10 +57,6 @@ pub struct ModelSync {
     /// Held while a model is loaded from the database or served after a local activation.
     serving: tokio::sync::Mutex<()>,
     status: Mutex<SyncStatus>,
-}
-
-fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
 impl ModelSync {

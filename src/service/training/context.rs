@@ -9,7 +9,7 @@ use crate::service::model_sync::ModelSync;
 use crate::service::store::Store;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex, PoisonError};
+use std::sync::{Arc, Mutex};
 use tokio::runtime::Handle;
 
 /// Running work's in-memory state: a job being planned, or one station's task.
@@ -109,10 +109,6 @@ pub(super) struct Context {
     /// this id's leases, which can only be a previous life's (this process has claimed
     /// nothing yet, and no other live process has its id).
     pub(super) reclaim_own: Arc<AtomicBool>,
-}
-
-pub(super) fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
 pub(super) fn is_shutting_down(context: &Context) -> bool {

@@ -1,9 +1,10 @@
 //! Keeping claimed work's lease: the watch that renews it and polls the store for a
 //! cancel.
 
-use super::context::{is_shutting_down, lock, Context, LiveWork};
+use super::context::{is_shutting_down, Context, LiveWork};
 use crate::service::config::JobLeases;
 use crate::service::store::{JobClaim, Store, TaskClaim};
+use crate::service::sync::lock;
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::Duration;

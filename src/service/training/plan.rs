@@ -4,7 +4,7 @@
 //! user's cancel leaves it `cancelled`, shutdown puts it back in the queue (`queued`), and
 //! a lost lease writes nothing (the claim is gone).
 
-use super::context::{lock, Context};
+use super::context::Context;
 use super::error::JobError;
 use super::lease::Lease;
 use super::model::plan_stations;
@@ -13,6 +13,7 @@ use super::publish::JobPlan;
 use super::reporter::Claimed;
 use super::spec::TrainJobSpec;
 use crate::service::store::{JobClaim, JobEnd, JobStatus, NewTask, StoreError, INITIAL_PROGRESS};
+use crate::service::sync::lock;
 use crate::service::telemetry::{TRAINING_JOBS_FINISHED, TRAINING_JOBS_RUNNING};
 use std::sync::atomic::Ordering;
 

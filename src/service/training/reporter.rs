@@ -2,10 +2,11 @@
 //! for the other replicas. One [`Reporter`] for a job's planning and for a station's task,
 //! generic over the claim whose row it writes.
 
-use super::context::{lock, Context, LiveWork};
+use super::context::{Context, LiveWork};
 use super::error::JobError;
 use super::progress::{JobProgress, Meter, Report};
 use crate::service::store::{JobClaim, StoreError, TaskClaim};
+use crate::service::sync::lock;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 

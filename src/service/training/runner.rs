@@ -3,11 +3,12 @@
 //! to plan), the [`Waker`] that starts idle ones at once, and the shutdown that hands
 //! running work back to the queue.
 
-use super::context::{is_shutting_down, lock, task_station, Context, LiveMap, LiveSnapshot};
+use super::context::{is_shutting_down, task_station, Context, LiveMap, LiveSnapshot};
 use crate::service::config::JobLeases;
 use crate::service::engine::RouteEngine;
 use crate::service::model_sync::ModelSync;
 use crate::service::store::{JobClaim, Store, StoreError, TaskClaim};
+use crate::service::sync::lock;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError, SyncSender};
 use std::sync::{Arc, Mutex};

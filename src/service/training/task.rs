@@ -6,7 +6,7 @@
 //! A replica killed mid-task loses that task's progress only: the others keep their
 //! stored results, and the task itself is claimed again once its lease runs out.
 
-use super::context::{lock, task_key, Context, LiveWork};
+use super::context::{task_key, Context, LiveWork};
 use super::error::JobError;
 use super::lease::Lease;
 use super::model::{train_station_part, StationPart};
@@ -23,6 +23,7 @@ use crate::service::store::{
     ActiveArtifact, JobEnded, JobRow, JobStatus, Publication, StoreError, TaskClaim, TaskEnd,
     TaskEnded, TaskRow,
 };
+use crate::service::sync::lock;
 use crate::service::telemetry::{
     TRAINING_JOBS_FINISHED, TRAINING_JOBS_RUNNING, TRAINING_PROGRESS, TRAINING_TASKS_FINISHED,
 };
