@@ -4,7 +4,7 @@
 
 use super::dto::{HistoryRequest, RawRoutes};
 use super::engine::RouteEngine;
-use super::http::history::split_routes;
+use super::http::history::route_records;
 use super::store::{HistoryRecord, NewModel, Store};
 use super::training::error::JobError;
 use super::training::model::{describe_model, plan_stations, train_station_part};
@@ -134,7 +134,7 @@ pub async fn prepare(
         return Ok(None);
     }
     let (records, rejected) =
-        split_routes(demo_history()?).map_err(|err| DemoError::Failed(err.to_string()))?;
+        route_records(demo_history()?).map_err(|err| DemoError::Failed(err.to_string()))?;
     if let Some(r) = rejected.first() {
         return Err(DemoError::Failed(format!(
             "route {}: {}",
@@ -201,7 +201,7 @@ mod tests {
     fn demo_history_is_one_station_s_storable_routes() {
         let history = demo_history().unwrap();
         assert_eq!(history.route_data.len(), DEMO_HISTORY_ROUTES);
-        let (records, rejected) = split_routes(history).unwrap();
+        let (records, rejected) = route_records(history).unwrap();
         assert!(rejected.is_empty(), "{rejected:?}");
         assert!(records.iter().all(|r| r.station_code == "DSY1"));
         let stops = demo_route_request().unwrap()["stops"]

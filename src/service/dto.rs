@@ -523,7 +523,7 @@ pub struct BatchResponse {
 /// The four challenge files of a `POST /history` body, each route's entry kept as its own
 /// JSON text. A `Value` tree of the whole body takes about ten times its size; a route's
 /// text is read into a tree only when its record is built, one route at a time
-/// (`http::history::split_routes`). The derived visitor reads each map entry by entry, so
+/// (`http::history::route_records`). The derived visitor reads each map entry by entry, so
 /// the errors (field paths, missing and unknown fields) are those of serde's derive, as
 /// they were when the maps held `Value`s. Maps by route id in id order (`Map` without
 /// `preserve_order` is one too); a route id given twice keeps its last value, as before.

@@ -39,13 +39,13 @@ pub async fn store(
     // Reading every route as training will (travel matrices included) is CPU work.
     // The slot goes into the task and comes back with its records: a client that hangs up
     // drops this handler, not the task, so the slot is freed only with the task's memory.
-    let split = tokio::task::spawn_blocking(move || {
+    let checked = tokio::task::spawn_blocking(move || {
         let request = read_request(&bytes)?;
         // Each route's text is its own copy now: the body is no longer needed.
         drop(bytes);
-        split_routes(request).map(|split| (split, slot))
+        route_records(request).map(|records| (records, slot))
     });
-    let ((records, rejected), _slot) = split
+    let ((records, rejected), _slot) = checked
         .await
         .map_err(|err| ApiError::Internal(format!("history task: {err}")))??;
     let outcomes = state.store.put_history(&records).await?;
@@ -139,7 +139,7 @@ impl<'de> serde::de::Visitor<'de> for SkipVisitor {
 ///
 /// A route's text the whole body's parse would have refused (nested past serde_json's
 /// limit, which skipping a raw value does not count) fails the request, as it did then.
-pub(crate) fn split_routes(
+pub(crate) fn route_records(
     request: HistoryRequest,
 ) -> Result<(Vec<HistoryRecord>, Vec<Rejected>), ApiError> {
     let HistoryRequest {
@@ -351,7 +351,7 @@ mod tests {
 
     #[test]
     fn a_complete_route_becomes_one_record() {
-        let (records, rejected) = split_routes(request(r#"{"ST":0,"AA":1}"#)).unwrap();
+        let (records, rejected) = route_records(request(r#"{"ST":0,"AA":1}"#)).unwrap();
         assert!(rejected.is_empty(), "{rejected:?}");
         assert_eq!(records[0].station_code, "DXX1");
         assert_eq!(records[0].label.as_deref(), Some("High"));
@@ -361,13 +361,13 @@ mod tests {
 
     #[test]
     fn a_bad_driven_order_is_rejected_with_its_reason() {
-        let (records, rejected) = split_routes(request(r#"{"ST":0,"AA":0}"#)).unwrap();
+        let (records, rejected) = route_records(request(r#"{"ST":0,"AA":0}"#)).unwrap();
         assert!(records.is_empty());
         assert!(
             rejected[0].reason.contains("position 0 is given to both"),
             "{rejected:?}"
         );
-        let (_, rejected) = split_routes(request(r#"{"ST":0}"#)).unwrap();
+        let (_, rejected) = route_records(request(r#"{"ST":0}"#)).unwrap();
         assert!(
             rejected[0].reason.contains(r#"missing ["AA"]"#),
             "{rejected:?}"
@@ -409,7 +409,7 @@ mod tests {
                 .unwrap_err()
                 .problem();
             let new = read_request(json.as_bytes())
-                .and_then(split_routes)
+                .and_then(route_records)
                 .unwrap_err()
                 .problem();
             assert_eq!(
@@ -477,7 +477,7 @@ mod tests {
             "package_data": {"R1": whole["package_data"]["R1"]},
         })
         .to_string();
-        let (records, rejected) = split_routes(parse_json(json.as_bytes()).unwrap()).unwrap();
+        let (records, rejected) = route_records(parse_json(json.as_bytes()).unwrap()).unwrap();
         assert_eq!(records.len(), 1, "{rejected:?}");
         assert_eq!(records[0].content, expected);
         assert!(records[0].has_travel_times);
@@ -495,7 +495,7 @@ mod tests {
     fn a_route_without_a_stored_reason_keeps_its_driven_order_out_of_the_orphans() {
         let json = r#"{"route_data":{"R1":[1,2],"R2":{"stops":{}}},
             "actual_sequences":{"R1":{"actual":{}},"R2":{"actual":{}}}}"#;
-        let (records, rejected) = split_routes(parse_json(json.as_bytes()).unwrap()).unwrap();
+        let (records, rejected) = route_records(parse_json(json.as_bytes()).unwrap()).unwrap();
         assert!(records.is_empty());
         let reasons: Vec<(&str, &str)> = rejected
             .iter()
