@@ -520,7 +520,7 @@ pub struct BatchResponse {
 /// The four challenge files of a `POST /history` body, each route's entry kept as its own
 /// JSON text. A `Value` tree of the whole body takes about ten times its size; a route's
 /// text is read into a tree only when its record is built, one route at a time
-/// (`http::history::split_routes`). The derived visitor reads each map entry by entry, so
+/// (`http::history::route_records`). The derived visitor reads each map entry by entry, so
 /// the errors (field paths, missing and unknown fields) are those of serde's derive, as
 /// they were when the maps held `Value`s. Maps by route id in id order (`Map` without
 /// `preserve_order` is one too); a route id given twice keeps its last value, as before.
@@ -570,14 +570,7 @@ pub struct HistoryStatsResponse {
 
 // ---------- POST /train ----------
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Activation {
-    #[default]
-    IfBetter,
-    Always,
-    Never,
-}
+pub use super::training::spec::Activation;
 
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -652,16 +645,13 @@ pub struct LabelWeightsRequest {
     pub unlabeled: Option<f64>,
 }
 
-/// Default share of the selected history kept out of training to compare models.
-pub const DEFAULT_HOLDOUT: f64 = 0.2;
-
 #[derive(Debug, Clone, Serialize)]
 pub struct JobAccepted {
     pub job_id: String,
     pub status: crate::service::store::JobStatus,
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct ProgressDto {
     pub phase: String,
     pub epoch: Option<u32>,

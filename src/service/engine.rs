@@ -55,27 +55,6 @@ pub struct RouteOutcome {
     pub warnings: Vec<String>,
 }
 
-/// Where a training job is: a named phase and, when the phase counts, `done` of `total`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PhaseProgress {
-    pub phase: String,
-    pub epoch: Option<u32>,
-    pub done: u64,
-    pub total: u64,
-}
-
-impl PhaseProgress {
-    /// A phase that counts nothing (yet).
-    pub fn uncounted(phase: &str) -> PhaseProgress {
-        PhaseProgress {
-            phase: phase.to_owned(),
-            epoch: None,
-            done: 0,
-            total: 0,
-        }
-    }
-}
-
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum EngineError {
     #[error("{0}")]

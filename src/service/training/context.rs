@@ -1,16 +1,15 @@
 //! What a training thread works with: the shared [`Context`], and the in-memory state of
 //! the work it runs ([`LiveWork`]), kept in the live map that `GET /train/{id}` reads.
 
-use super::progress::{progress, Count};
+use super::progress::{Count, JobProgress};
 use super::task_progress::TaskProgress;
 use crate::service::config::JobLeases;
-use crate::service::dto::ProgressDto;
 use crate::service::engine::RouteEngine;
 use crate::service::model_sync::ModelSync;
 use crate::service::store::Store;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex, PoisonError};
+use std::sync::{Arc, Mutex};
 use tokio::runtime::Handle;
 
 /// Running work's in-memory state: a job being planned, or one station's task.
@@ -23,7 +22,7 @@ pub struct LiveWork {
     /// run stops and writes nothing more (its results would overwrite the newer run's).
     lost: AtomicBool,
     /// Planning: the job's progress.
-    pub(super) progress: Mutex<ProgressDto>,
+    pub(super) progress: Mutex<JobProgress>,
     /// A task: its progress.
     pub(super) task: Mutex<TaskProgress>,
 }
@@ -34,7 +33,12 @@ impl LiveWork {
             stop: Arc::new(AtomicBool::new(cancelled)),
             user_cancelled: AtomicBool::new(cancelled),
             lost: AtomicBool::new(false),
-            progress: Mutex::new(progress("loading history", None, Count::default(), None)),
+            progress: Mutex::new(JobProgress::new(
+                "loading history",
+                None,
+                Count::default(),
+                None,
+            )),
             task: Mutex::default(),
         }
     }
@@ -73,7 +77,7 @@ pub(super) type LiveMap = Arc<Mutex<HashMap<String, Arc<LiveWork>>>>;
 #[derive(Debug, Clone, Default)]
 pub struct LiveSnapshot {
     /// Its planning's, when this replica plans it.
-    pub progress: Option<ProgressDto>,
+    pub progress: Option<JobProgress>,
     /// Its tasks running here, by station code.
     pub tasks: HashMap<String, TaskProgress>,
 }
@@ -105,10 +109,6 @@ pub(super) struct Context {
     /// this id's leases, which can only be a previous life's (this process has claimed
     /// nothing yet, and no other live process has its id).
     pub(super) reclaim_own: Arc<AtomicBool>,
-}
-
-pub(super) fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
 pub(super) fn is_shutting_down(context: &Context) -> bool {
