@@ -1,20 +1,24 @@
-//! The search with time windows: lexicographic (time warp, then cost) iterated local search.
+//! The search with time windows: iterated local search on the windows' objective, either
+//! lexicographic (time warp, then cost) or weighed (`cost + λ · warp`,
+//! [`TimeWindows::with_lateness_weight`]).
 //!
 //! Phase 1 is the plain solver on the cost alone (so a route whose cost-best tour already
 //! keeps every window is answered exactly as without windows). When that tour has time
-//! warp, phase 2 starts from the better (lexicographically) of that tour and the stops in
+//! warp, phase 2 starts from the better (under the objective) of that tour and the stops in
 //! order of their windows' ends, and improves it with
-//! - relocation: a segment of 1..=3 nodes moved to any other place, forward or backward;
+//! - relocation: a segment of 1..=3 nodes moved to any other place (at most
+//!   [`WindowSearchConfig::max_relocation`] positions away), forward or backward;
 //! - 2-opt: a path of up to [`WindowSearchConfig::max_reversal`] nodes reversed;
 //!
 //! each move priced in O(1) from prefix and suffix time-warp summaries per position
 //! ([`super::segment`]) and pieces grown one node at a time while scanning the positions,
 //! plus prefix sums of the arc costs in both directions. A forward relocation scan stops
-//! once the part of the tour before the insertion point has more warp than the whole
-//! current tour (warp never shrinks as a sequence grows), a backward one likewise for the
-//! part after it. Kicks are segment swaps; the loop around them is the plain solver's
-//! ([`crate::tsp::ils_driver`]), its record-to-record acceptance on the lexicographic
-//! objective.
+//! once no later insertion point can win: lexicographically, once the part of the tour
+//! before it has more warp than the whole current tour (warp never shrinks as a sequence
+//! grows); weighed, once that warp, weighed, plus the cheapest cost the move could have
+//! reaches the best objective found. A backward scan likewise for the part after it. Kicks
+//! are segment swaps; the loop around them is the plain solver's
+//! ([`crate::tsp::ils_driver`]), its record-to-record acceptance on the objective.
 
 use super::segment::Segment;
 use super::TimeWindows;
