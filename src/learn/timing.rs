@@ -125,6 +125,11 @@ pub fn weighed<'w>(
         return Ok(Cow::Borrowed(windows));
     }
     let per_second = weight * cost / time;
+    // Travel times near zero (stops all but on top of each other) make the ratio overflow:
+    // a second late then outweighs any cost, which is the lexicographic objective.
+    if !(per_second.is_finite() && per_second > 0.0) {
+        return Ok(Cow::Borrowed(windows));
+    }
     Ok(Cow::Owned(
         windows.clone().with_lateness_weight(per_second)?,
     ))
@@ -135,6 +140,23 @@ mod tests {
     use super::*;
     use crate::domain::route::tests::three_stop_instance;
     use crate::domain::Date;
+
+    #[test]
+    fn soft_weighs_lateness_in_the_costs_units_and_falls_back_to_lateness_first() {
+        let window = vec![None, Some((0.0, 50.0)), None];
+        let flat = |v: f64| CostMatrix::from_fn(3, |i, j| if i == j { 0.0 } else { v }).unwrap();
+        let windows = TimeWindows::new(flat(100.0), vec![0.0; 3], window.clone(), None).unwrap();
+        // A mean arc of 2 cost units per 100 s: a second late at weight 1 costs 0.02.
+        let soft = weighed(&windows, &flat(2.0), WindowMode::Soft, 1.0).unwrap();
+        assert_eq!(soft.lateness_weight(), Some(0.02));
+        let strict = weighed(&windows, &flat(2.0), WindowMode::Strict, 1.0).unwrap();
+        assert_eq!(strict.lateness_weight(), None);
+        // Travel times that make the ratio overflow (found by schemathesis: stops a few
+        // 1e-150 degrees apart) give the lexicographic objective, not an error.
+        let tiny = TimeWindows::new(flat(1e-320), vec![0.0; 3], window, None).unwrap();
+        let overflow = weighed(&tiny, &flat(1e300), WindowMode::Soft, 1.0).unwrap();
+        assert_eq!(overflow.lateness_weight(), None);
+    }
 
     #[test]
     fn windows_are_placed_relative_to_the_departure() {
