@@ -1,7 +1,7 @@
 openapi: 3.1.0
 info:
   title: routelore
-  version: 0.2.0
+  version: 0.3.0
   summary: Delivery stop sequences learned from drivers' history.
   description: |
     Every error is an RFC 9457 `application/problem+json` document; `field` names the bad
@@ -696,6 +696,17 @@ components:
           oneOf:
             - {$ref: "#/components/schemas/TimeWindowPolicy"}
             - {type: "null"}
+        lateness_weight:
+          type: [number, "null"]
+          exclusiveMinimum: 0
+          maximum: 1000000
+          default: 1
+          description: >-
+            Under `time_windows: soft`, how many seconds of travel a second of lateness
+            costs, in both stages (turned into each stage's cost units by the ratio of
+            its mean arc to the mean travel time). Smaller keeps more zone runs and
+            misses more windows; from about 10 up it behaves like `strict`
+            (docs/time-windows.md, "Soft windows").
     RouteMethod:
       type: string
       enum: [sop, markov_distance, markov, distance, travel_time]
@@ -1235,6 +1246,23 @@ components:
           oneOf:
             - {$ref: "#/components/schemas/ValidationSettings"}
             - {type: "null"}
+        time_windows:
+          allOf: [{$ref: "#/components/schemas/TimeWindowPolicy"}]
+          default: soft
+          description: >-
+            How the perceptron's predicted tours keep the windows of history routes that
+            have them (a departure time and stops with windows): as routing does under
+            the same policy, so both stages' weights are learned under the constraints
+            the router applies. `ignore` trains as if no route had windows. Routes
+            without windows train the same under every policy.
+        lateness_weight:
+          type: number
+          exclusiveMinimum: 0
+          maximum: 1000000
+          default: 1
+          description: >-
+            Under `time_windows: soft`, how many seconds of travel a second of lateness
+            costs in the predicted tours.
     InitialWeights:
       type: object
       description: Starting weights of both stages.

@@ -5,12 +5,14 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use routelore::data::{load_dataset, LoadOptions};
 use routelore::domain::{HistoricalRoute, Quality};
+use routelore::learn::bounds::check_lateness_weight;
 use routelore::learn::reference::{ReferenceWeighting, DEFAULT_REFERENCES};
 use routelore::learn::stage1::{EXTRA_FEATURES, EXTRA_FEATURE_NAMES};
 use routelore::learn::{
     assemble_model, planned_totals, routes_by_station, split_routes, train_station, Backoff,
     LabelWeights, LearnError, Model, ModelParams, RouteOptions, SolveBudget, Split, SplitSpec,
-    StationProgress, StationResult, StraightLineShare, TrainOptions, TRAIN_ITERATIONS,
+    StationProgress, StationResult, StraightLineShare, TrainOptions, WindowMode, LATENESS_WEIGHT,
+    TRAIN_ITERATIONS,
 };
 use routelore::tsp::DefaultSolver;
 use std::error::Error;
@@ -112,6 +114,14 @@ pub struct TrainFlags {
     /// Cap in milliseconds per training TSP call (makes training depend on the machine).
     #[arg(long)]
     pub train_budget_ms: Option<u64>,
+    /// How the predicted tours of training keep the routes' time windows (routes with a
+    /// departure and windows, from `--package-data`): `soft`, `strict` or `ignore`, as
+    /// routing's `--time-windows` (docs/time-windows.md, "Training under windows").
+    #[arg(long, default_value = "soft")]
+    pub train_windows: WindowMode,
+    /// Under `--train-windows soft`: seconds of travel a second of lateness costs.
+    #[arg(long, default_value_t = LATENESS_WEIGHT, value_parser = parse_lateness_weight)]
+    pub train_lateness_weight: f64,
 }
 
 impl TrainFlags {
@@ -145,6 +155,8 @@ impl TrainFlags {
                 iterations: Some(self.train_iterations),
                 millis: self.train_budget_ms,
             },
+            time_windows: self.train_windows,
+            lateness_weight: self.train_lateness_weight,
             ..self.feature_and_validation_defaults()
         }
     }
@@ -168,6 +180,17 @@ impl TrainFlags {
         }
         defaults
     }
+}
+
+/// A lateness weight, checked as the API checks `options.lateness_weight`.
+pub fn parse_lateness_weight(text: &str) -> Result<f64, String> {
+    let weight: f64 = text.trim().parse().map_err(|e| format!("`{text}`: {e}"))?;
+    check_lateness_weight("lateness_weight", weight)
+        .map(|()| weight)
+        .map_err(|e| match e {
+            LearnError::InvalidOption { reason, .. } => reason,
+            other => other.to_string(),
+        })
 }
 
 /// A name of [`EXTRA_FEATURE_NAMES`], as its index.

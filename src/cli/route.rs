@@ -1,11 +1,11 @@
 //! `routelore route`: the challenge's model-apply step. Every route of `new_route_data`
 //! gets a valid proposal in `proposed_sequences.json`, routed on all cores.
 
-use super::learning::{progress_bar, solve_budget};
+use super::learning::{parse_lateness_weight, progress_bar, solve_budget};
 use rayon::prelude::*;
 use routelore::data::{load_instances_from_files, write_proposed_sequences_file, Sequences};
 use routelore::domain::RouteInstance;
-use routelore::learn::{MethodSpec, Model, RouteOptions, Router, WindowMode};
+use routelore::learn::{MethodSpec, Model, RouteOptions, Router, WindowMode, LATENESS_WEIGHT};
 use routelore::tsp::DefaultSolver;
 use std::error::Error;
 use std::path::PathBuf;
@@ -32,6 +32,10 @@ pub struct RouteArgs {
     /// none. Late stops are warned about (docs/time-windows.md).
     #[arg(long, default_value = "soft")]
     time_windows: WindowMode,
+    /// Under `--time-windows soft`: seconds of travel a second of lateness costs (as the
+    /// API's `options.lateness_weight`).
+    #[arg(long, default_value_t = LATENESS_WEIGHT, value_parser = parse_lateness_weight)]
+    lateness_weight: f64,
     /// Where to write proposed_sequences.json.
     #[arg(long)]
     out: PathBuf,
@@ -66,6 +70,7 @@ pub fn run(args: RouteArgs) -> Result<(), Box<dyn Error>> {
         budget: solve_budget(args.iterations, args.budget_ms),
         seed: args.seed,
         time_windows: args.time_windows,
+        lateness_weight: args.lateness_weight,
         ..RouteOptions::default()
     };
     if let Some(method) = &args.method {

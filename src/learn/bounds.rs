@@ -128,10 +128,28 @@ impl TrainOptions {
                 format!("more than {MAX_TRAIN_MILLIS}"),
             ));
         }
+        check_lateness_weight("lateness_weight", self.lateness_weight)?;
         match &self.validation {
             Some(v) => v.check(),
             None => Ok(()),
         }
+    }
+}
+
+/// The largest lateness weight accepted: a second late costing a million seconds of travel
+/// already puts lateness first; larger ones only risk overflow in the cost's units.
+pub const MAX_LATENESS_WEIGHT: f64 = 1e6;
+
+/// A lateness weight (seconds of travel per second late): positive and at most
+/// [`MAX_LATENESS_WEIGHT`].
+pub fn check_lateness_weight(field: &'static str, weight: f64) -> Result<(), LearnError> {
+    if weight > 0.0 && weight <= MAX_LATENESS_WEIGHT {
+        Ok(())
+    } else {
+        Err(invalid(
+            field,
+            format!("must be a number in (0, {MAX_LATENESS_WEIGHT}]"),
+        ))
     }
 }
 

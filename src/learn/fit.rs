@@ -9,14 +9,17 @@ use super::model::{ModelParams, StationModel};
 use super::options::{Stage1Setting, Stage2Setting, TrainOptions};
 use super::perceptron::{Direction, Perceptron};
 use super::progress::{Phase, Progress, StationProgress};
-use super::solve::solve_tour;
+use super::solve::solve_timed_tour;
 use super::stage1::{ZoneFeatures, STAGE1_FEATURES};
 use super::stage2::ZoneOrderIndex;
 use super::stop_travel::StopTravel;
+use super::timing::{weighed, RouteTiming, WindowMode};
+use super::zone_timing::zone_windows;
 use super::zone_model::ZoneModelParams;
 use crate::domain::{HistoricalRoute, RouteZones};
 use crate::rng::{derive_seed, seeded, stream};
-use crate::tsp::{CostMatrix, TspError, TspSolver};
+use crate::tsp::{CostMatrix, TimeWindows, TspError, TspSolver};
+use std::borrow::Cow;
 use rand::seq::SliceRandom;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -27,7 +30,66 @@ pub(super) struct ZoneExample<'r> {
     pub(super) zones: RouteZones,
     pub(super) features: ZoneFeatures,
     pub(super) truth: Vec<usize>,
+    /// The windows its predicted tours keep (`None`: the route has none, or training
+    /// ignores them).
+    pub(super) windows: Option<ExampleWindows>,
 }
+
+/// A training route's windows as routing keeps them: its stops' (stage 2) and its zones'
+/// ([`zone_windows`], stage 1), before they are weighed against a step's costs.
+pub(super) struct ExampleWindows {
+    stops: TimeWindows,
+    zones: Option<TimeWindows>,
+}
+
+impl ExampleWindows {
+    /// The stops' windows (stage 2).
+    pub(super) fn stops(&self) -> &TimeWindows {
+        &self.stops
+    }
+
+    /// The route's windows under `mode`, `None` when it has none to keep.
+    fn of(
+        route: &HistoricalRoute,
+        zones: &RouteZones,
+        speed_mps: f64,
+        mode: WindowMode,
+    ) -> Result<Option<Self>, TspError> {
+        if mode == WindowMode::Ignore {
+            return Ok(None);
+        }
+        let instance = route.instance();
+        let timing = RouteTiming::new(instance, &TravelTimes::new(instance, speed_mps))?;
+        let Some(stops) = timing.for_solver(mode) else {
+            return Ok(None);
+        };
+        Ok(Some(ExampleWindows {
+            zones: zone_windows(stops, zones)?,
+            stops: timing.windows,
+        }))
+    }
+}
+
+/// One example's windows of one stage (zones or stops) weighed against a step's `costs`
+/// as routing weighs them.
+pub(super) fn weigh<'w>(
+    options: &TrainOptions,
+    windows: Option<&'w TimeWindows>,
+    costs: &CostMatrix,
+) -> Result<Option<Cow<'w, TimeWindows>>, TspError> {
+    windows
+        .map(|w| weighed(w, costs, options.time_windows, options.lateness_weight))
+        .transpose()
+}
+
+/// What `prepare` gives one perceptron step ([`Trainer::run_perceptron`]): a context for
+/// the features, the costs, a start tour and the windows the prediction keeps.
+pub(super) type Prepared<'w, C> = (
+    C,
+    CostMatrix,
+    Option<Vec<usize>>,
+    Option<Cow<'w, TimeWindows>>,
+);
 
 /// What one perceptron run iterates over.
 pub(super) struct Epochs<'a> {
@@ -73,8 +135,10 @@ impl Trainer<'_> {
         route: &'r HistoricalRoute,
         leave_one_out: bool,
         params: &ZoneModelParams,
-    ) -> ZoneExample<'r> {
+    ) -> Result<ZoneExample<'r>, TspError> {
         let zones = RouteZones::of(route.instance());
+        let o = self.options;
+        let windows = ExampleWindows::of(route, &zones, self.params.speed_mps, o.time_windows)?;
         let left_out = leave_one_out.then(|| {
             let weight = params.labels.weight(route.label());
             LeftOut {
@@ -93,12 +157,13 @@ impl Trainer<'_> {
             left_out.as_ref(),
         );
         let truth = zones.sequence(route.driven());
-        ZoneExample {
+        Ok(ZoneExample {
             route,
             zones,
             features,
             truth,
-        }
+            windows,
+        })
     }
 
     pub(super) fn stage1(
@@ -132,7 +197,13 @@ impl Trainer<'_> {
         self.run_perceptron(
             &epochs,
             perceptron,
-            |r, w| Ok(((), examples[r].features.costs_all(w)?, None)),
+            |r, w| {
+                let ex = examples[r];
+                let costs = ex.features.costs_all(w)?;
+                let windows = ex.windows.as_ref().and_then(|w| w.zones.as_ref());
+                let windows = weigh(o, windows, &costs)?;
+                Ok(((), costs, None, windows))
+            },
             |_, r, tour| {
                 let ex = examples[r];
                 (
@@ -156,7 +227,10 @@ impl Trainer<'_> {
         let mut tours = Vec::with_capacity(examples.len());
         for (r, ex) in examples.iter().enumerate() {
             let costs = ex.features.costs_all(&w)?;
-            tours.push(self.solve(&costs, derive_seed(seed, r as u64), None)?);
+            let windows = ex.windows.as_ref().and_then(|w| w.zones.as_ref());
+            let windows = weigh(self.options, windows, &costs)?;
+            let seed = derive_seed(seed, r as u64);
+            tours.push(self.solve(&costs, windows.as_deref(), seed, None)?);
             self.tick(code, phase, 0, 0)?;
         }
         Ok(tours)
@@ -197,7 +271,9 @@ impl Trainer<'_> {
                     ZoneOrderIndex::new(&zone_tours[r], ex.zones.node_zone(), ex.zones.len());
                 let costs = index.costs(&travel, w)?;
                 let start = index.zone_ordered_tour(&costs);
-                Ok(((travel, index), costs, Some(start)))
+                let windows = ex.windows.as_ref().map(ExampleWindows::stops);
+                let windows = weigh(o, windows, &costs)?;
+                Ok(((travel, index), costs, Some(start), windows))
             },
             |(travel, index), r, tour| {
                 let truth = examples[r].route.driven();
@@ -208,15 +284,15 @@ impl Trainer<'_> {
     }
 
     /// The perceptron's epochs over one station's examples. `prepare` builds the costs of
-    /// example r for weights w (and a context, and a start tour for the solver when the
+    /// example r for weights w (and a context, a start tour for the solver when the
     /// example has no previous prediction yet: stage 2 starts from the zone order, as
-    /// routing does), `features` returns Phi of the truth and of the prediction and
-    /// whether they differ.
-    pub(super) fn run_perceptron<const N: usize, C>(
+    /// routing does, and the windows the prediction keeps), `features` returns Phi of the
+    /// truth and of the prediction and whether they differ.
+    pub(super) fn run_perceptron<'w, const N: usize, C>(
         &mut self,
         epochs: &Epochs<'_>,
         mut perceptron: Perceptron<N>,
-        prepare: impl Fn(usize, &[f64; N]) -> Result<(C, CostMatrix, Option<Vec<usize>>), TspError>,
+        prepare: impl Fn(usize, &[f64; N]) -> Result<Prepared<'w, C>, TspError>,
         features: impl Fn(&C, usize, &[usize]) -> ([f64; N], [f64; N], bool),
     ) -> Result<[f64; N], LearnError> {
         let n = epochs.examples;
@@ -228,10 +304,11 @@ impl Trainer<'_> {
                 .into_iter()
                 .enumerate()
             {
-                let (context, costs, start) = prepare(r, &perceptron.current())?;
+                let (context, costs, start, windows) = prepare(r, &perceptron.current())?;
                 let call_seed = derive_seed(epochs.seed, (epoch * n + step) as u64);
                 let previous = warm[r].as_deref().filter(|_| self.options.warm_start);
-                let tour = self.solve_from(&costs, call_seed, previous.or(start.as_deref()))?;
+                let from = previous.or(start.as_deref());
+                let tour = self.solve_from(&costs, windows.as_deref(), call_seed, from)?;
                 let (phi_true, phi_pred, wrong) = features(&context, r, &tour);
                 perceptron.step(wrong, &phi_true, &phi_pred);
                 mistakes += usize::from(wrong);
@@ -258,10 +335,11 @@ impl Trainer<'_> {
     pub(super) fn solve(
         &self,
         costs: &CostMatrix,
+        windows: Option<&TimeWindows>,
         seed: u64,
         warm: Option<&[usize]>,
     ) -> Result<Vec<usize>, LearnError> {
-        self.solve_from(costs, seed, warm.filter(|_| self.options.warm_start))
+        self.solve_from(costs, windows, seed, warm.filter(|_| self.options.warm_start))
     }
 
     /// One TSP call from a given start (not a previous prediction: `warm_start` does not
@@ -269,13 +347,15 @@ impl Trainer<'_> {
     pub(super) fn solve_from(
         &self,
         costs: &CostMatrix,
+        windows: Option<&TimeWindows>,
         seed: u64,
         start: Option<&[usize]>,
     ) -> Result<Vec<usize>, LearnError> {
         self.check_cancel()?;
-        let tour = solve_tour(
+        let tour = solve_timed_tour(
             self.solver,
             costs,
+            windows,
             &self.options.budget,
             self.cancel,
             seed,

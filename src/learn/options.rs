@@ -6,6 +6,7 @@ use super::solve::SolveBudget;
 use super::split::chronological_cut;
 use super::stage1::EXTRA_FEATURES;
 use super::stage2::{PAPER_PENALTIES, PAPER_PENALTIES_MILD};
+use super::timing::{WindowMode, LATENESS_WEIGHT};
 use super::weights::Weights;
 use crate::domain::HistoricalRoute;
 use serde::{Deserialize, Serialize};
@@ -48,6 +49,14 @@ pub struct TrainOptions {
     /// Choose stage 1's rate, epochs and averaging per station on a validation part of the
     /// training routes (never the test part), then retrain on all of them.
     pub validation: Option<Validation>,
+    /// How the perceptron's predicted tours treat the training routes' windows (routes
+    /// with a departure and windowed stops, from package data): as routing will, so the
+    /// weights are learned under the constraints the router applies
+    /// (docs/time-windows.md, "Training under windows"). `ignore` trains as before.
+    pub time_windows: WindowMode,
+    /// Under [`WindowMode::Soft`]: seconds of travel a second of lateness costs in the
+    /// predicted tours (routing's default unless set).
+    pub lateness_weight: f64,
 }
 
 /// The stage-1 settings tried on the validation part, and how it is cut.
@@ -272,6 +281,8 @@ impl Default for TrainOptions {
             },
             stage1_features: [true; EXTRA_FEATURES],
             validation: Some(Validation::default()),
+            time_windows: WindowMode::default(),
+            lateness_weight: LATENESS_WEIGHT,
         }
     }
 }

@@ -30,19 +30,8 @@ impl SolveBudget {
 }
 
 /// One TSP call with the learning code's conventions: tours of one or two nodes need no
-/// solver, a warm start is passed through only when it fits the matrix.
-pub(crate) fn solve_tour(
-    solver: &dyn TspSolver,
-    costs: &CostMatrix,
-    budget: &SolveBudget,
-    cancel: Option<&Arc<AtomicBool>>,
-    seed: u64,
-    warm: Option<&[usize]>,
-) -> Result<Vec<usize>, TspError> {
-    solve_timed_tour(solver, costs, None, budget, cancel, seed, warm)
-}
-
-/// [`solve_tour`] keeping time windows (see [`crate::tsp::windows`]) when given.
+/// solver, a warm start is passed through only when it fits the matrix, time windows (see
+/// [`crate::tsp::windows`]) are kept when given.
 pub(crate) fn solve_timed_tour(
     solver: &dyn TspSolver,
     costs: &CostMatrix,

@@ -153,7 +153,7 @@ impl Trainer<'_> {
         let examples: Vec<ZoneExample> = routes
             .iter()
             .map(|route| self.zone_example(station, route, o.leave_one_out, &params))
-            .collect();
+            .collect::<Result<_, _>>()?;
         let refs: Vec<&ZoneExample> = examples.iter().collect();
         let stage1 = self.stage1(
             code,

@@ -5,7 +5,7 @@
 //! zone score uses estimated times) and not for stage 2 (a stop score needs real ones).
 
 use super::error::LearnError;
-use super::fit::{Trainer, ZoneExample};
+use super::fit::{weigh, ExampleWindows, Trainer, ZoneExample};
 use super::instance::TravelTimes;
 use super::model::StationModel;
 use super::options::{Stage1Setting, Stage2Setting, Validation};
@@ -19,6 +19,7 @@ use super::zone_model::ZoneModelParams;
 use crate::domain::HistoricalRoute;
 use crate::rng::{derive_seed, stream};
 use crate::score::{route_score, ZoneTimes};
+use crate::tsp::TspError;
 
 /// How many standard errors a stage-2 challenger must gain over the incumbent: a one-sided
 /// test at 1% per challenger, 5% over the default five (Bonferroni). At one standard error,
@@ -115,7 +116,7 @@ impl Trainer<'_> {
         let mut parts = Vec::new();
         for alpha in validation.alpha_candidates() {
             let params = self.zone_params(alpha);
-            let Some(part) = self.validation_part(&cut, validation, &params) else {
+            let Some(part) = self.validation_part(&cut, validation, &params)? else {
                 return Ok(Chosen::default());
             };
             parts.push((alpha, part));
@@ -151,7 +152,7 @@ impl Trainer<'_> {
             Some((_, part)) => part,
             // No setting was tried (an empty grid): the options' own, with the model's alpha.
             None => {
-                fallback = self.validation_part(&cut, validation, &self.zone_params(None));
+                fallback = self.validation_part(&cut, validation, &self.zone_params(None))?;
                 match &fallback {
                     Some(part) => part,
                     None => return Ok(Chosen::default()),
@@ -195,27 +196,29 @@ impl Trainer<'_> {
         cut: &ValidationCut<'_, 'r>,
         validation: &Validation,
         params: &ZoneModelParams,
-    ) -> Option<ValidationPart<'r>> {
+    ) -> Result<Option<ValidationPart<'r>>, TspError> {
         let loo = self.options.leave_one_out;
         let fit: Vec<ZoneExample> = cut
             .fit
             .iter()
             .map(|r| self.zone_example(cut.counts, r, loo, params))
-            .collect();
-        let (held, held_zone_times): (Vec<ZoneExample>, Vec<ZoneTimes>) = cut
-            .held
-            .iter()
-            .filter_map(|r| {
-                let times = zone_times(r, self.params.speed_mps)?;
-                let example = self.zone_example(cut.counts, r, validation.all_counts, params);
-                Some((example, times))
-            })
-            .unzip();
-        (!fit.is_empty() && !held.is_empty()).then_some(ValidationPart {
-            fit,
-            held,
-            held_zone_times,
-        })
+            .collect::<Result<_, _>>()?;
+        let mut held = Vec::new();
+        let mut held_zone_times = Vec::new();
+        for r in &cut.held {
+            let Some(times) = zone_times(r, self.params.speed_mps) else {
+                continue;
+            };
+            held.push(self.zone_example(cut.counts, r, validation.all_counts, params)?);
+            held_zone_times.push(times);
+        }
+        Ok(
+            (!fit.is_empty() && !held.is_empty()).then_some(ValidationPart {
+                fit,
+                held,
+                held_zone_times,
+            }),
+        )
     }
 
     /// The stage-1 setting with the best mean validation zone score, and its weights; each
@@ -283,7 +286,10 @@ impl Trainer<'_> {
                 let index = ZoneOrderIndex::new(zone_tour, ex.zones.node_zone(), ex.zones.len());
                 let costs = index.costs(&travel, &w)?;
                 let start = index.zone_ordered_tour(&costs);
-                let tour = self.solve_from(&costs, derive_seed(seed, r as u64), Some(&start))?;
+                let windows = ex.windows.as_ref().map(ExampleWindows::stops);
+                let windows = weigh(self.options, windows, &costs)?;
+                let seed = derive_seed(seed, r as u64);
+                let tour = self.solve_from(&costs, windows.as_deref(), seed, Some(&start))?;
                 self.tick(code, phase, 0, 0)?;
                 scores.push(route_score(ex.route.driven(), &tour, matrix));
             }

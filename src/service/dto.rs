@@ -9,7 +9,11 @@ use crate::domain::error::Place;
 use crate::domain::time::{format_rfc3339, parse_rfc3339};
 use crate::domain::{DomainError, RouteInstance, Station, Stop, TravelMatrix, ZoneId};
 use crate::learn::reference::ReferenceWeighting;
-use crate::learn::{Backoff, MethodSpec, RouteOptions, SolveBudget, WindowMode, METHOD_ALIASES};
+use crate::learn::bounds::check_lateness_weight;
+use crate::learn::{
+    Backoff, LearnError, MethodSpec, RouteOptions, SolveBudget, WindowMode, LATENESS_WEIGHT,
+    METHOD_ALIASES,
+};
 use crate::tsp::Visit;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
@@ -79,6 +83,8 @@ pub struct RouteOptionsDto {
     pub seed: Option<u64>,
     #[serde(default)]
     pub time_windows: Option<String>,
+    #[serde(default)]
+    pub lateness_weight: Option<f64>,
 }
 
 /// Most solver iterations a request may ask for; the time cap bounds the work anyway, this
@@ -434,6 +440,17 @@ fn route_options(
             Some(name) => name
                 .parse()
                 .map_err(|e| ApiError::invalid("options.time_windows", e))?,
+        },
+        lateness_weight: match dto.lateness_weight {
+            None => LATENESS_WEIGHT,
+            Some(weight) => {
+                let field = "options.lateness_weight";
+                check_lateness_weight(field, weight).map_err(|e| match e {
+                    LearnError::InvalidOption { reason, .. } => ApiError::invalid(field, reason),
+                    other => ApiError::invalid(field, other.to_string()),
+                })?;
+                weight
+            }
         },
         ..RouteOptions::default()
     };

@@ -4,7 +4,7 @@ use super::*;
 use crate::learn::features::zone_features;
 use crate::learn::options::{Stage1Setting, Stage2Setting, Validation};
 use crate::learn::progress::{NoProgress, Phase, StationProgress};
-use crate::learn::solve::{solve_tour, SolveBudget};
+use crate::learn::solve::{solve_timed_tour, SolveBudget};
 use crate::learn::stage1::EXTRA_FEATURES;
 use crate::learn::testutil::{history, BruteForce};
 use crate::learn::zone_model::{ZoneModel, ZoneModelParams};
@@ -95,9 +95,10 @@ fn the_perceptron_moves_towards_the_markov_weight_when_distance_misleads() {
         Some(station),
         None,
     );
-    let tour = solve_tour(
+    let tour = solve_timed_tour(
         &BruteForce,
         &f.costs(w).unwrap(),
+        None,
         &SolveBudget::default(),
         None,
         0,
