@@ -700,13 +700,13 @@ components:
           type: [number, "null"]
           exclusiveMinimum: 0
           maximum: 1000000
-          default: 1
           description: >-
             Under `time_windows: soft`, how many seconds of travel a second of lateness
             costs, in both stages (turned into each stage's cost units by the ratio of
-            its mean arc to the mean travel time). Smaller keeps more zone runs and
-            misses more windows; from about 10 up it behaves like `strict`
-            (docs/time-windows.md, "Soft windows").
+            its mean arc to the mean travel time). Default: the weight training chose on
+            the station's history with windows (`params.validation.lateness_weights`),
+            else 1. Smaller keeps more zone runs and misses more windows; from about 10
+            up it behaves like `strict` (docs/time-windows.md, "The modes").
     RouteMethod:
       type: string
       enum: [sop, markov_distance, markov, distance, travel_time]
@@ -1314,6 +1314,17 @@ components:
             epochs x averaged (default [0.1, 1, 10]); the chosen one is stored with the
             station and used when routing. Empty: the model parameters' alpha only.
           items: {type: number, minimum: 0, maximum: 1000000}
+          maxItems: 4
+        lateness_weights:
+          type: array
+          description: >-
+            Under `time_windows: soft`, the lateness weights tried on the validation
+            routes that have windows and travel times (default [1, 0.1, 0.01]); the
+            station keeps the one whose plans are closest to its drivers' (lowest mean
+            stop score, ties keep the earlier) and routes with it unless a request sets
+            `options.lateness_weight`. Empty, or no windowed validation route: routing
+            weighs lateness at 1.
+          items: {type: number, exclusiveMinimum: 0, maximum: 1000000}
           maxItems: 4
     JobStatus:
       type: string

@@ -44,6 +44,8 @@ pub mod stream {
     pub const TRAIN_VALIDATION: u64 = 4;
     /// Validation (of its own seed): the choice of stage 2's setting.
     pub const VALIDATION_STAGE2: u64 = 5;
+    /// Validation (of its own seed): the choice of the lateness weight.
+    pub const VALIDATION_LATENESS: u64 = 8;
     /// The time-window search's perturbations (of the TSP call's seed), after its seeded
     /// construction.
     pub const WINDOWS_SEARCH: u64 = 7;
@@ -102,7 +104,10 @@ mod tests {
             ],
             [1, 2, 3, 4]
         );
-        assert_eq!([VALIDATION_STAGE2, WINDOWS_SEARCH], [5, 7]);
+        assert_eq!(
+            [VALIDATION_STAGE2, WINDOWS_SEARCH, VALIDATION_LATENESS],
+            [5, 7, 8]
+        );
         assert_eq!([EPOCH_SHUFFLE, SYNTH_STATION_ROUTES], [u64::MAX, 1_000_003]);
     }
 

@@ -5,7 +5,7 @@ use super::learning::{parse_lateness_weight, progress_bar, solve_budget};
 use rayon::prelude::*;
 use routelore::data::{load_instances_from_files, write_proposed_sequences_file, Sequences};
 use routelore::domain::RouteInstance;
-use routelore::learn::{MethodSpec, Model, RouteOptions, Router, WindowMode, LATENESS_WEIGHT};
+use routelore::learn::{MethodSpec, Model, RouteOptions, Router, WindowMode};
 use routelore::tsp::DefaultSolver;
 use std::error::Error;
 use std::path::PathBuf;
@@ -33,9 +33,10 @@ pub struct RouteArgs {
     #[arg(long, default_value = "soft")]
     time_windows: WindowMode,
     /// Under `--time-windows soft`: seconds of travel a second of lateness costs (as the
-    /// API's `options.lateness_weight`).
-    #[arg(long, default_value_t = LATENESS_WEIGHT, value_parser = parse_lateness_weight)]
-    lateness_weight: f64,
+    /// API's `options.lateness_weight`; default: the weight the model chose for the
+    /// station, else 1).
+    #[arg(long, value_parser = parse_lateness_weight)]
+    lateness_weight: Option<f64>,
     /// Where to write proposed_sequences.json.
     #[arg(long)]
     out: PathBuf,

@@ -15,7 +15,7 @@ use routelore::data::{load_dataset, LoadOptions};
 use routelore::domain::HistoricalRoute;
 use routelore::learn::{
     split_routes, HeldOutRoute, Model, RouteOptions, RouteTiming, Router, SplitSpec, TravelTimes,
-    WindowMode, LATENESS_WEIGHT,
+    WindowMode,
 };
 use routelore::tsp::{DefaultSolver, Schedule};
 use std::collections::{BTreeMap, BTreeSet};
@@ -45,6 +45,11 @@ pub struct WindowsBenchArgs {
     /// with windows centred on the driver's arrivals (e.g. `0.15:1800:0`).
     #[arg(long)]
     synthetic_windows: Option<DriverWindows>,
+    /// With `--synthetic-windows`: give the training routes the same kind of windows (each
+    /// route's own draws), so that training and validation see windows as the test routes
+    /// do; otherwise the history has none.
+    #[arg(long, requires = "synthetic_windows")]
+    synthetic_history: bool,
     /// The modes to route with (comma-separated): `ignore`, `soft`, `strict`, each also as
     /// `MODE:stops` (stage 1 ignores the windows, stage 2 alone keeps them: the router
     /// before issue 26).
@@ -61,6 +66,11 @@ pub struct WindowsBenchArgs {
     /// solver's; 0: never early).
     #[arg(long)]
     patience: Option<u64>,
+    /// Also write one JSON line per route here: its station, whether it is a test route,
+    /// the driven order and its late stops, and per mode the order, late stops, lateness
+    /// and stop score (for analyses beyond the tables).
+    #[arg(long)]
+    per_route: Option<PathBuf>,
 }
 
 /// A window mode, whether stage 1 sees the windows too, and `soft`'s lateness weight
@@ -143,7 +153,18 @@ pub fn run(args: WindowsBenchArgs) -> Result<(), Box<dyn Error>> {
         package_data: args.synthetic_windows.is_none(),
     };
     let dataset = load_dataset(&args.data, &load)?;
-    let split = split_routes(dataset.routes, &args.split);
+    let mut split = split_routes(dataset.routes, &args.split);
+    if let Some(spec) = args
+        .synthetic_windows
+        .as_ref()
+        .filter(|_| args.synthetic_history)
+    {
+        for route in &mut split.train {
+            if route.instance().travel().is_some() && route.instance().departure_unix().is_some() {
+                *route = spec.apply(route)?;
+            }
+        }
+    }
     let test_ids: BTreeSet<String> = split
         .test
         .iter()
@@ -187,13 +208,43 @@ pub fn run(args: WindowsBenchArgs) -> Result<(), Box<dyn Error>> {
     if let Some(patience) = args.patience {
         solver.windows.patience = patience;
     }
-    let report = measure(&model, &solver, &routes, &test_ids, budget, &args.modes)?;
+    let mut per_route = match &args.per_route {
+        Some(path) => Some(std::io::BufWriter::new(
+            std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?,
+        )),
+        None => None,
+    };
+    let report = measure(
+        &model,
+        &solver,
+        &routes,
+        &test_ids,
+        budget,
+        &args.modes,
+        per_route.as_mut().map(|w| w as &mut dyn std::io::Write),
+    )?;
+    if let Some(mut w) = per_route {
+        std::io::Write::flush(&mut w)?;
+    }
     let windows = match &args.synthetic_windows {
+        Some(spec) if args.synthetic_history => {
+            format!("synthetic windows {spec} on the training and test routes")
+        }
         Some(spec) => format!("synthetic windows {spec} on the test routes"),
         None => "the routes' own windows".to_owned(),
     };
+    let chosen: Vec<String> = model
+        .stations()
+        .iter()
+        .filter_map(|(code, s)| s.lateness_weight.map(|w| format!("{code} {w}")))
+        .collect();
+    let chosen = if chosen.is_empty() {
+        "none (no windowed validation routes)".to_owned()
+    } else {
+        chosen.join(", ")
+    };
     print!(
-        "windows-bench: `{}`, split {}, seed {}, {windows}, model trained in {train_s:.1} s\n\n{report}",
+        "windows-bench: `{}`, split {}, seed {}, {windows}, model trained in {train_s:.1} s\nlateness weights validation chose: {chosen}\n\n{report}",
         args.data.display(),
         args.split,
         args.train.seed
@@ -225,6 +276,7 @@ fn measure(
     test_ids: &BTreeSet<String>,
     budget: routelore::learn::SolveBudget,
     modes: &[BenchMode],
+    mut per_route: Option<&mut dyn std::io::Write>,
 ) -> Result<String, Box<dyn Error>> {
     let router = Router::new(model, solver);
     let mut groups: BTreeMap<String, Group> = BTreeMap::new();
@@ -250,14 +302,18 @@ fn measure(
                 budget,
                 time_windows: mode.mode,
                 zone_windows: mode.zone_windows,
-                lateness_weight: mode.weight.unwrap_or(LATENESS_WEIGHT),
+                lateness_weight: mode.weight,
                 ..RouteOptions::default()
             };
             let started = Instant::now();
             let plan = router.route(instance, &options, None)?;
             let ms = started.elapsed().as_secs_f64() * 1e3;
             let score = held.as_ref().map(|h| h.stop_score(&plan.order));
-            figures.push((ms, plan.schedule, score));
+            figures.push((ms, plan.schedule, score, plan.order));
+        }
+        if let Some(out) = per_route.as_mut() {
+            let line = route_line(route, &driven, test_ids, modes, &figures);
+            writeln!(out, "{line}")?;
         }
         for key in [instance.station().code().to_owned(), "all".to_owned()] {
             let group = groups.entry(key).or_default();
@@ -265,7 +321,7 @@ fn measure(
             group.windows += windows;
             group.driven.add(route, &driven);
             group.modes.resize_with(modes.len(), ModeFigures::default);
-            for (m, (ms, schedule, score)) in group.modes.iter_mut().zip(&figures) {
+            for (m, (ms, schedule, score, _)) in group.modes.iter_mut().zip(&figures) {
                 m.tally.add(route, schedule);
                 m.ms.push(*ms);
                 m.scores.extend(*score);
@@ -278,6 +334,43 @@ fn measure(
         write_group(&mut out, name, group, modes);
     }
     Ok(out)
+}
+
+/// The `--per-route` line of one route.
+fn route_line(
+    route: &HistoricalRoute,
+    driven: &Schedule,
+    test_ids: &BTreeSet<String>,
+    modes: &[BenchMode],
+    figures: &[(f64, Schedule, Option<f64>, Vec<usize>)],
+) -> serde_json::Value {
+    let instance = route.instance();
+    let late = |s: &Schedule| -> Vec<usize> {
+        s.visits
+            .iter()
+            .filter(|v| v.late_s > 0.0 && v.node > 0)
+            .map(|v| v.node)
+            .collect()
+    };
+    let windowed: Vec<usize> = (1..instance.len())
+        .filter(|&v| instance.nodes()[v].time_window().is_some())
+        .collect();
+    serde_json::json!({
+        "route_id": instance.route_id(),
+        "station": instance.station().code(),
+        "test": test_ids.contains(instance.route_id()),
+        "windowed": windowed,
+        "driven": route.driven(),
+        "driven_late": late(driven),
+        "modes": modes.iter().zip(figures).map(|(m, (ms, schedule, score, order))| serde_json::json!({
+            "mode": m.name(),
+            "order": order,
+            "late": late(schedule),
+            "late_s": schedule.total_late_s,
+            "score": score,
+            "ms": ms,
+        })).collect::<Vec<_>>(),
+    })
 }
 
 fn write_group(out: &mut String, name: &str, g: &Group, modes: &[BenchMode]) {

@@ -5,7 +5,7 @@
 //! API's 422 detail gives, and the API names the same fields.
 
 use super::error::LearnError;
-use super::model::ModelParams;
+use super::model::{ModelParams, StationModel};
 use super::options::{TrainOptions, Validation};
 use super::reference::MAX_REFERENCES;
 
@@ -136,6 +136,17 @@ impl TrainOptions {
     }
 }
 
+impl StationModel {
+    /// What training chose for the station is what training may choose: its lateness
+    /// weight, when it has one, passes [`check_lateness_weight`].
+    pub fn check(&self) -> Result<(), LearnError> {
+        match self.lateness_weight {
+            Some(weight) => check_lateness_weight("lateness_weight", weight),
+            None => Ok(()),
+        }
+    }
+}
+
 /// The largest lateness weight accepted: a second late costing a million seconds of travel
 /// already puts lateness first; larger ones only risk overflow in the cost's units.
 pub const MAX_LATENESS_WEIGHT: f64 = 1e6;
@@ -170,6 +181,9 @@ impl Validation {
         for start in &self.stage2_starts {
             check_weights("validation.stage2_starts", start)?;
         }
+        for &weight in &self.lateness_weights {
+            check_lateness_weight("validation.lateness_weights", weight)?;
+        }
         for &alpha in &self.alphas {
             if !(0.0..=MAX_ALPHA).contains(&alpha) {
                 return Err(invalid(
@@ -193,6 +207,11 @@ impl Validation {
                 MAX_GRID_VALUES,
             ),
             ("validation.alphas", self.alphas.len(), MAX_GRID_ALPHAS),
+            (
+                "validation.lateness_weights",
+                self.lateness_weights.len(),
+                MAX_GRID_ALPHAS,
+            ),
         ];
         for (field, len, max) in lengths {
             if len > max {

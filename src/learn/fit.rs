@@ -13,14 +13,14 @@ use super::solve::solve_timed_tour;
 use super::stage1::{ZoneFeatures, STAGE1_FEATURES};
 use super::stage2::ZoneOrderIndex;
 use super::stop_travel::StopTravel;
-use super::timing::{weighed, RouteTiming, WindowMode};
-use super::zone_timing::zone_windows;
+use super::timing::{weigh, RouteTiming, WindowMode};
 use super::zone_model::ZoneModelParams;
+use super::zone_timing::zone_windows;
 use crate::domain::{HistoricalRoute, RouteZones};
 use crate::rng::{derive_seed, seeded, stream};
 use crate::tsp::{CostMatrix, TimeWindows, TspError, TspSolver};
-use std::borrow::Cow;
 use rand::seq::SliceRandom;
+use std::borrow::Cow;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
@@ -30,9 +30,29 @@ pub(super) struct ZoneExample<'r> {
     pub(super) zones: RouteZones,
     pub(super) features: ZoneFeatures,
     pub(super) truth: Vec<usize>,
-    /// The windows its predicted tours keep (`None`: the route has none, or training
-    /// ignores them).
+    /// Its windows (`None`: the route has none). Kept even when training ignores them:
+    /// validation chooses the lateness weight routing uses on them.
     pub(super) windows: Option<ExampleWindows>,
+}
+
+impl ZoneExample<'_> {
+    /// The zones' windows a stage-1 prediction keeps under `mode` (none under `ignore`).
+    pub(super) fn zone_windows(&self, mode: WindowMode) -> Option<&TimeWindows> {
+        let windows = self
+            .windows
+            .as_ref()
+            .filter(|_| mode != WindowMode::Ignore)?;
+        windows.zones.as_ref()
+    }
+
+    /// The stops' windows a stage-2 prediction keeps under `mode` (none under `ignore`).
+    pub(super) fn stop_windows(&self, mode: WindowMode) -> Option<&TimeWindows> {
+        let windows = self
+            .windows
+            .as_ref()
+            .filter(|_| mode != WindowMode::Ignore)?;
+        Some(&windows.stops)
+    }
 }
 
 /// A training route's windows as routing keeps them: its stops' (stage 2) and its zones'
@@ -43,24 +63,15 @@ pub(super) struct ExampleWindows {
 }
 
 impl ExampleWindows {
-    /// The stops' windows (stage 2).
-    pub(super) fn stops(&self) -> &TimeWindows {
-        &self.stops
-    }
-
-    /// The route's windows under `mode`, `None` when it has none to keep.
+    /// The route's windows, `None` when it has none to keep (no window, or no departure).
     fn of(
         route: &HistoricalRoute,
         zones: &RouteZones,
         speed_mps: f64,
-        mode: WindowMode,
     ) -> Result<Option<Self>, TspError> {
-        if mode == WindowMode::Ignore {
-            return Ok(None);
-        }
         let instance = route.instance();
         let timing = RouteTiming::new(instance, &TravelTimes::new(instance, speed_mps))?;
-        let Some(stops) = timing.for_solver(mode) else {
+        let Some(stops) = timing.for_solver(WindowMode::Soft) else {
             return Ok(None);
         };
         Ok(Some(ExampleWindows {
@@ -68,18 +79,6 @@ impl ExampleWindows {
             stops: timing.windows,
         }))
     }
-}
-
-/// One example's windows of one stage (zones or stops) weighed against a step's `costs`
-/// as routing weighs them.
-pub(super) fn weigh<'w>(
-    options: &TrainOptions,
-    windows: Option<&'w TimeWindows>,
-    costs: &CostMatrix,
-) -> Result<Option<Cow<'w, TimeWindows>>, TspError> {
-    windows
-        .map(|w| weighed(w, costs, options.time_windows, options.lateness_weight))
-        .transpose()
 }
 
 /// What `prepare` gives one perceptron step ([`Trainer::run_perceptron`]): a context for
@@ -137,8 +136,7 @@ impl Trainer<'_> {
         params: &ZoneModelParams,
     ) -> Result<ZoneExample<'r>, TspError> {
         let zones = RouteZones::of(route.instance());
-        let o = self.options;
-        let windows = ExampleWindows::of(route, &zones, self.params.speed_mps, o.time_windows)?;
+        let windows = ExampleWindows::of(route, &zones, self.params.speed_mps)?;
         let left_out = leave_one_out.then(|| {
             let weight = params.labels.weight(route.label());
             LeftOut {
@@ -200,8 +198,8 @@ impl Trainer<'_> {
             |r, w| {
                 let ex = examples[r];
                 let costs = ex.features.costs_all(w)?;
-                let windows = ex.windows.as_ref().and_then(|w| w.zones.as_ref());
-                let windows = weigh(o, windows, &costs)?;
+                let windows = ex.zone_windows(o.time_windows);
+                let windows = weigh(windows, &costs, o.time_windows, o.lateness_weight)?;
                 Ok(((), costs, None, windows))
             },
             |_, r, tour| {
@@ -224,11 +222,26 @@ impl Trainer<'_> {
         w: [f64; STAGE1_FEATURES],
         seed: u64,
     ) -> Result<Vec<Vec<usize>>, LearnError> {
+        let (mode, lateness) = (self.options.time_windows, self.options.lateness_weight);
+        let examples: Vec<&ZoneExample> = examples.iter().collect();
+        self.predict_zone_orders_at(code, phase, &examples, w, (mode, lateness), seed)
+    }
+
+    /// [`Trainer::predict_zone_orders`] with windows kept under `mode`, weighed at
+    /// `lateness` seconds of travel per second late (under `soft`).
+    pub(super) fn predict_zone_orders_at(
+        &mut self,
+        code: &str,
+        phase: Phase,
+        examples: &[&ZoneExample],
+        w: [f64; STAGE1_FEATURES],
+        (mode, lateness): (WindowMode, f64),
+        seed: u64,
+    ) -> Result<Vec<Vec<usize>>, LearnError> {
         let mut tours = Vec::with_capacity(examples.len());
         for (r, ex) in examples.iter().enumerate() {
             let costs = ex.features.costs_all(&w)?;
-            let windows = ex.windows.as_ref().and_then(|w| w.zones.as_ref());
-            let windows = weigh(self.options, windows, &costs)?;
+            let windows = weigh(ex.zone_windows(mode), &costs, mode, lateness)?;
             let seed = derive_seed(seed, r as u64);
             tours.push(self.solve(&costs, windows.as_deref(), seed, None)?);
             self.tick(code, phase, 0, 0)?;
@@ -271,8 +284,8 @@ impl Trainer<'_> {
                     ZoneOrderIndex::new(&zone_tours[r], ex.zones.node_zone(), ex.zones.len());
                 let costs = index.costs(&travel, w)?;
                 let start = index.zone_ordered_tour(&costs);
-                let windows = ex.windows.as_ref().map(ExampleWindows::stops);
-                let windows = weigh(o, windows, &costs)?;
+                let windows = ex.stop_windows(o.time_windows);
+                let windows = weigh(windows, &costs, o.time_windows, o.lateness_weight)?;
                 Ok(((travel, index), costs, Some(start), windows))
             },
             |(travel, index), r, tour| {
@@ -339,7 +352,12 @@ impl Trainer<'_> {
         seed: u64,
         warm: Option<&[usize]>,
     ) -> Result<Vec<usize>, LearnError> {
-        self.solve_from(costs, windows, seed, warm.filter(|_| self.options.warm_start))
+        self.solve_from(
+            costs,
+            windows,
+            seed,
+            warm.filter(|_| self.options.warm_start),
+        )
     }
 
     /// One TSP call from a given start (not a previous prediction: `warm_start` does not

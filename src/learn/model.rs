@@ -19,6 +19,10 @@ use thiserror::Error;
 
 /// The format this build writes. Bump it on any incompatible change.
 ///
+/// Version 6: a station may carry the lateness weight validation chose on its history with
+/// windows (`lateness_weight`); a version-5 reader would ignore it and weigh lateness at the
+/// default.
+///
 /// Version 5: stage 2's travel term mixes in the straight line (`params.straight_line_share`,
 /// [`super::stop_travel`]); a version-4 reader would ignore it and plan the stops on
 /// driving times alone, with weights validated on the mix. Version-4 files read with the
@@ -36,7 +40,7 @@ use thiserror::Error;
 /// Version 2: a station's stage-1 setting may carry the pseudo-count its weights were
 /// learned with, which routing must use; a build that read version 1 only would ignore it
 /// and route with the wrong alpha, so it must refuse these files.
-pub const FORMAT_VERSION: u32 = 5;
+pub const FORMAT_VERSION: u32 = 6;
 
 /// The oldest format this build still reads. A version-1 file has no per-station alpha
 /// and routes exactly as it did.
@@ -124,6 +128,12 @@ pub struct StationModel {
     /// id: the reference routes of stage 1 (empty in models written before them).
     #[serde(default)]
     pub references: Vec<ReferenceRoute>,
+    /// Under `soft` windows, seconds of travel a second of lateness costs on this
+    /// station's routes: the weight validation chose on its history with windows
+    /// (`None`: no windowed history, and routing uses
+    /// [`super::timing::LATENESS_WEIGHT`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lateness_weight: Option<f64>,
 }
 
 impl StationModel {
@@ -160,6 +170,7 @@ impl StationModel {
             stage1_setting: None,
             stage2_setting: None,
             references,
+            lateness_weight: None,
         }
     }
 
@@ -497,6 +508,7 @@ impl Model {
             let mut chosen = self.params;
             chosen.zone_model = params;
             chosen.check().map_err(ModelError::Params)?;
+            station.check().map_err(ModelError::Params)?;
         }
         Ok(())
     }
@@ -703,11 +715,30 @@ mod tests {
     }
 
     #[test]
+    fn a_station_lateness_weight_is_read_back_and_checked() {
+        let model = Model::from_history(&history(), ModelParams::default());
+        let mut value = serde_json::to_value(&model).unwrap();
+        // Without one, a station writes no field (and reads back as none).
+        assert!(value["stations"]["DTS1"].get("lateness_weight").is_none());
+        value["stations"]["DTS1"]["lateness_weight"] = serde_json::json!(0.1);
+        let read = Model::from_reader(value.to_string().as_bytes()).unwrap();
+        assert_eq!(read.stations["DTS1"].lateness_weight, Some(0.1));
+        for bad in [
+            serde_json::json!(0.0),
+            serde_json::json!(-1.0),
+            serde_json::json!(1e7),
+        ] {
+            value["stations"]["DTS1"]["lateness_weight"] = bad;
+            assert!(Model::from_reader(value.to_string().as_bytes()).is_err());
+        }
+    }
+
+    #[test]
     fn a_version_4_file_reads_with_stage_2_on_driving_times_alone() {
         let model = Model::from_history(&history(), ModelParams::default());
         let mut value = serde_json::to_value(&model).unwrap();
         assert_eq!(value["params"]["straight_line_share"], 0.5);
-        assert_eq!(value["format_version"], 5);
+        assert_eq!(value["format_version"], FORMAT_VERSION);
         value["format_version"] = serde_json::json!(4);
         value["params"]
             .as_object_mut()

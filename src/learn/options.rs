@@ -82,6 +82,11 @@ pub struct Validation {
     /// Stage 1's candidate transition pseudo-counts `alpha` (each tried with every rate x
     /// epochs x averaged); empty: the model parameters' alpha only.
     pub alphas: Vec<f64>,
+    /// The lateness weights tried (with `soft` windows, whatever `time_windows` training
+    /// keeps) on the validation routes that have windows; the station keeps the one whose
+    /// plans are closest to its drivers' (ties keep the earlier) and routes `soft` with
+    /// it. Empty, or no windowed history: routing's default.
+    pub lateness_weights: Vec<f64>,
 }
 
 impl Default for Validation {
@@ -108,6 +113,11 @@ impl Default for Validation {
             // trusted against distance; on the three shared stations a larger one helped
             // every station (docs/research/2026-12-13-session-3-validated-alpha.md).
             alphas: vec![0.1, 1.0, 10.0],
+            // Log-spaced below routing's default 1, first so that ties keep it. On the
+            // shared stations' real windows (opening hours) every step down brought plans
+            // closer to the drivers'; on windows that tell where the driver was, 1 is best
+            // (docs/research/2026-12-25-issue-26-training-under-windows.md).
+            lateness_weights: vec![LATENESS_WEIGHT, 0.1, 0.01],
         }
     }
 }
@@ -215,8 +225,15 @@ impl TrainOptions {
 
     /// The TSP calls validation makes for a station of `fit` and `held` routes, `scored` of
     /// the held ones with travel times (stage 2 is chosen on those only; with none, not at
-    /// all).
-    pub(super) fn validation_calls(&self, fit: usize, held: usize, scored: usize) -> usize {
+    /// all), `windowed` of those with windows too (the lateness weight is chosen on them,
+    /// two calls per route and candidate).
+    pub(super) fn validation_calls(
+        &self,
+        fit: usize,
+        held: usize,
+        scored: usize,
+        windowed: usize,
+    ) -> usize {
         let Some(v) = &self.validation else {
             return 0;
         };
@@ -233,24 +250,37 @@ impl TrainOptions {
             .iter()
             .map(|s| if s.trains(epochs) { epochs * fit } else { 0 } + scored)
             .sum();
-        stage1 + fit + held + stage2
+        let lateness = 2 * windowed * v.lateness_weights.len();
+        stage1 + fit + held + stage2 + lateness
     }
 
     /// The TSP calls training a station on `routes` is expected to make before validation
     /// has chosen (its first progress report's `total`; the total is re-announced as
     /// validation chooses settings, and never falls below `done`).
     pub fn planned_calls(&self, routes: &[&HistoricalRoute]) -> usize {
-        let (fit, held, scored) = match &self.validation {
+        let (fit, held, scored, windowed) = match &self.validation {
             Some(v) => {
                 let (fit, held) = chronological_cut(routes, v.fraction);
-                let scored = held.iter().filter(|r| r.instance().travel().is_some());
-                (fit.len(), held.len(), scored.count())
+                let scored: Vec<_> = held
+                    .iter()
+                    .filter(|r| r.instance().travel().is_some())
+                    .collect();
+                let windowed = scored.iter().filter(|r| has_windows(r)).count();
+                (fit.len(), held.len(), scored.len(), windowed)
             }
-            None => (0, 0, 0),
+            None => (0, 0, 0, 0),
         };
-        self.validation_calls(fit, held, scored)
+        self.validation_calls(fit, held, scored, windowed)
             + self.final_calls(routes.len(), &self.stage1_default(), &self.stage2_default())
     }
+}
+
+/// Whether a route's windows reach the solver: it has a departure and a windowed stop
+/// (as [`super::timing::RouteTiming`] decides).
+fn has_windows(route: &HistoricalRoute) -> bool {
+    let instance = route.instance();
+    instance.departure_unix().is_some()
+        && instance.stops().iter().any(|s| s.time_window().is_some())
 }
 
 impl Default for TrainOptions {

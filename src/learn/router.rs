@@ -9,14 +9,13 @@ use super::solve::{solve_timed_tour, SolveBudget};
 use super::stage1::ZoneMethod;
 use super::stage2::{travel_costs, ClassCounts, ZoneOrderIndex};
 use super::stop_travel::StopTravel;
-use super::timing::{weighed, RouteTiming, WindowMode, LATENESS_WEIGHT};
+use super::timing::{weigh, RouteTiming, WindowMode, LATENESS_WEIGHT};
 use super::weights::Weights;
 use super::zone_timing::zone_windows;
 use crate::domain::{RouteInstance, RouteZones, ZoneId};
 use crate::rng::{derive_seed, stream};
-use crate::tsp::{CostMatrix, Schedule, TimeWindows, TspError, TspSolver};
+use crate::tsp::{Schedule, TspSolver};
 use serde::{Deserialize, Serialize};
-use std::borrow::Cow;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
@@ -79,12 +78,10 @@ pub struct RouteOptions {
     #[serde(default = "yes")]
     pub zone_windows: bool,
     /// Under [`WindowMode::Soft`]: how many seconds of travel a second of lateness costs.
-    #[serde(default = "default_lateness_weight")]
-    pub lateness_weight: f64,
-}
-
-fn default_lateness_weight() -> f64 {
-    LATENESS_WEIGHT
+    /// `None`: the weight training validated for the route's station
+    /// ([`StationModel::lateness_weight`]), else [`LATENESS_WEIGHT`].
+    #[serde(default)]
+    pub lateness_weight: Option<f64>,
 }
 
 fn yes() -> bool {
@@ -115,7 +112,7 @@ impl Default for RouteOptions {
             direction: ZoneDirection::default(),
             time_windows: WindowMode::default(),
             zone_windows: true,
-            lateness_weight: LATENESS_WEIGHT,
+            lateness_weight: None,
         }
     }
 }
@@ -246,7 +243,8 @@ impl<'a> Router<'a> {
                 let costs = travel_costs(travel)?;
                 let seed = derive_seed(options.seed, stream::ROUTE_STOPS);
                 let budget = &options.budget;
-                let windows = options.weigh(windows, &costs)?;
+                let weight = options.lateness_weight_for(route.station);
+                let windows = weigh(windows, &costs, options.time_windows, weight)?;
                 let windows = windows.as_deref();
                 let order =
                     solve_timed_tour(self.solver, &costs, windows, budget, cancel, seed, None)?;
@@ -271,6 +269,7 @@ impl<'a> Router<'a> {
                     zones: &route.zones,
                     weights: &w,
                     windows,
+                    lateness_weight: options.lateness_weight_for(route.station),
                     options,
                     cancel,
                 };
@@ -392,7 +391,8 @@ impl<'a> Router<'a> {
             Some(w) => zone_windows(w, zones)?,
             None => None,
         };
-        let zone_windows = options.weigh(zone_windows.as_ref(), &costs)?;
+        let weight = options.lateness_weight_for(station);
+        let zone_windows = weigh(zone_windows.as_ref(), &costs, options.time_windows, weight)?;
         Ok(solve_timed_tour(
             self.solver,
             &costs,
@@ -416,16 +416,12 @@ struct Prepared<'r, 'a> {
 }
 
 impl RouteOptions {
-    /// `windows` as a search for `costs` keeps them under these options' mode
-    /// ([`weighed`]).
-    fn weigh<'w>(
-        &self,
-        windows: Option<&'w TimeWindows>,
-        costs: &CostMatrix,
-    ) -> Result<Option<Cow<'w, TimeWindows>>, TspError> {
-        windows
-            .map(|w| weighed(w, costs, self.time_windows, self.lateness_weight))
-            .transpose()
+    /// The lateness weight for a route of `station`: the options' own, else the one
+    /// training validated for the station, else [`LATENESS_WEIGHT`].
+    pub fn lateness_weight_for(&self, station: Option<&StationModel>) -> f64 {
+        self.lateness_weight
+            .or_else(|| station.and_then(|s| s.lateness_weight))
+            .unwrap_or(LATENESS_WEIGHT)
     }
 }
 
@@ -438,6 +434,8 @@ struct Stage2<'r, 'a> {
     zones: &'r RouteZones,
     weights: &'r [f64; 7],
     windows: Option<&'r crate::tsp::TimeWindows>,
+    /// Seconds of travel a second late costs under `soft` ([`RouteOptions::lateness_weight_for`]).
+    lateness_weight: f64,
     options: &'r RouteOptions,
     cancel: Option<&'r Arc<AtomicBool>>,
 }
@@ -490,7 +488,8 @@ impl Stage2<'_, '_> {
         // (docs/research/2026-12-18-session-6-closer-to-the-driver.md).
         let start = index.zone_ordered_tour(&costs);
         let warm = Some(start.as_slice());
-        let windows = self.options.weigh(self.windows, &costs)?;
+        let mode = self.options.time_windows;
+        let windows = weigh(self.windows, &costs, mode, self.lateness_weight)?;
         let order = solve_timed_tour(
             solver,
             &costs,

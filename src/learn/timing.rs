@@ -102,6 +102,16 @@ impl RouteTiming {
     }
 }
 
+/// [`weighed`] of windows that may be absent.
+pub fn weigh<'w>(
+    windows: Option<&'w TimeWindows>,
+    costs: &CostMatrix,
+    mode: WindowMode,
+    weight: f64,
+) -> Result<Option<Cow<'w, TimeWindows>>, TspError> {
+    windows.map(|w| weighed(w, costs, mode, weight)).transpose()
+}
+
 /// `windows` as the search for `costs` should keep them under `mode`: lateness first
 /// (`strict`), or weighed (`soft`) at `weight` seconds of travel per second late, turned into
 /// the cost matrix's units by the ratio of its mean arc to the mean travel time.

@@ -74,6 +74,7 @@ pub fn train_station(
     station.weights = weights;
     station.stage1_setting = chosen.stage1;
     station.stage2_setting = chosen.stage2;
+    station.lateness_weight = chosen.lateness_weight;
     Ok(StationResult {
         code: code.to_owned(),
         model: station,

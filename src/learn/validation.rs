@@ -5,7 +5,7 @@
 //! zone score uses estimated times) and not for stage 2 (a stop score needs real ones).
 
 use super::error::LearnError;
-use super::fit::{weigh, ExampleWindows, Trainer, ZoneExample};
+use super::fit::{Trainer, ZoneExample};
 use super::instance::TravelTimes;
 use super::model::StationModel;
 use super::options::{Stage1Setting, Stage2Setting, Validation};
@@ -15,6 +15,7 @@ use super::split::chronological_cut;
 use super::stage1::STAGE1_FEATURES;
 use super::stage2::ZoneOrderIndex;
 use super::stop_travel::StopTravel;
+use super::timing::{weigh, WindowMode};
 use super::zone_model::ZoneModelParams;
 use crate::domain::HistoricalRoute;
 use crate::rng::{derive_seed, stream};
@@ -86,11 +87,16 @@ impl ValidationPart<'_> {
     }
 }
 
+/// A stage-2 setting and the weights it gives (learned on the fitting part, or its start).
+type Stage2Choice = (Stage2Setting, [f64; 7]);
+
 /// What validation chose for one station (`None`: nothing to validate on).
 #[derive(Default)]
 pub(super) struct Chosen {
     pub(super) stage1: Option<Stage1Setting>,
     pub(super) stage2: Option<Stage2Setting>,
+    /// The lateness weight its windowed history chose ([`Trainer::choose_lateness_weight`]).
+    pub(super) lateness_weight: Option<f64>,
 }
 
 impl Trainer<'_> {
@@ -121,10 +127,11 @@ impl Trainer<'_> {
             };
             parts.push((alpha, part));
         }
-        let (fit, held, scored) = parts
-            .first()
-            .map_or((0, 0, 0), |(_, p)| (p.fit.len(), p.held.len(), p.scored()));
-        let remaining = self.options.validation_calls(fit, held, scored);
+        let (fit, held, scored, windowed) = parts.first().map_or((0, 0, 0, 0), |(_, p)| {
+            let windowed = p.held.iter().filter(|ex| windowed(ex)).count();
+            (p.fit.len(), p.held.len(), p.scored(), windowed)
+        });
+        let remaining = self.options.validation_calls(fit, held, scored, windowed);
         let o = self.options;
         let planned_final =
             self.options
@@ -145,6 +152,7 @@ impl Trainer<'_> {
             return Ok(Chosen {
                 stage1: Some(setting1),
                 stage2: kept,
+                lateness_weight: None,
             });
         }
         let fallback;
@@ -159,16 +167,25 @@ impl Trainer<'_> {
                 }
             }
         };
-        let setting2 = self.choose_stage2(
+        let (setting2, w2) = self.choose_stage2(
             code,
             part,
             w1,
             validation,
             derive_seed(seed, stream::VALIDATION_STAGE2),
         )?;
+        let lateness_weight = self.choose_lateness_weight(
+            code,
+            part,
+            w1,
+            &w2,
+            validation,
+            derive_seed(seed, stream::VALIDATION_LATENESS),
+        )?;
         Ok(Chosen {
             stage1: Some(setting1),
             stage2: Some(setting2),
+            lateness_weight,
         })
     }
 
@@ -263,49 +280,107 @@ impl Trainer<'_> {
         stage1: [f64; STAGE1_FEATURES],
         validation: &Validation,
         seed: u64,
-    ) -> Result<Stage2Setting, LearnError> {
+    ) -> Result<Stage2Choice, LearnError> {
         let phase = Phase::Validation;
         let fit_tours = self.predict_zone_orders(code, phase, &part.fit, stage1, seed)?;
         let held_tours = self.predict_zone_orders(code, phase, &part.held, stage1, seed)?;
-        let (speed, share) = (self.params.speed_mps, self.params.straight_line_share);
-        let mut incumbent: Option<(Vec<f64>, Stage2Setting)> = None;
-        let mut best: Option<(f64, Stage2Setting)> = None;
+        let held: Vec<&ZoneExample> = part.held.iter().collect();
+        let mut incumbent: Option<(Vec<f64>, Stage2Choice)> = None;
+        let mut best: Option<(f64, Stage2Choice)> = None;
         for setting in validation.stage2_settings() {
             let w = if setting.trains(self.options.stage2_epochs) {
                 self.stage2(code, phase, &part.fit, &fit_tours, &setting, seed)?
             } else {
                 setting.start
             };
-            let mut scores = Vec::with_capacity(part.held.len());
-            for (r, (ex, zone_tour)) in part.held.iter().zip(&held_tours).enumerate() {
-                let instance = ex.route.instance();
-                let Some(matrix) = instance.travel() else {
-                    continue; // its zone score used estimated times; a stop score cannot
-                };
-                let travel = StopTravel::new(instance, &TravelTimes::new(instance, speed), share);
-                let index = ZoneOrderIndex::new(zone_tour, ex.zones.node_zone(), ex.zones.len());
-                let costs = index.costs(&travel, &w)?;
-                let start = index.zone_ordered_tour(&costs);
-                let windows = ex.windows.as_ref().map(ExampleWindows::stops);
-                let windows = weigh(self.options, windows, &costs)?;
-                let seed = derive_seed(seed, r as u64);
-                let tour = self.solve_from(&costs, windows.as_deref(), seed, Some(&start))?;
-                self.tick(code, phase, 0, 0)?;
-                scores.push(route_score(ex.route.driven(), &tour, matrix));
-            }
+            let windows = (self.options.time_windows, self.options.lateness_weight);
+            let scores = self.held_stop_scores(code, &held, &held_tours, &w, windows, seed)?;
             let Some((base, _)) = &incumbent else {
-                incumbent = Some((scores, setting));
+                incumbent = Some((scores, (setting, w)));
                 continue;
             };
             let (gain, standard_error) = paired_gain(base, &scores);
             if gain > CHALLENGER_Z * standard_error && best.is_none_or(|(b, _)| gain > b) {
-                best = Some((gain, setting));
+                best = Some((gain, (setting, w)));
             }
         }
-        let incumbent = incumbent.map(|(_, setting)| setting);
+        let incumbent = incumbent.map(|(_, chosen)| chosen);
         Ok(best
-            .map(|(_, setting)| setting)
+            .map(|(_, chosen)| chosen)
             .or(incumbent)
-            .unwrap_or_else(|| self.options.stage2_default()))
+            .unwrap_or_else(|| {
+                let setting = self.options.stage2_default();
+                (setting, setting.start)
+            }))
     }
+
+    /// The stop scores of the `held` examples with real travel times, each solved from its
+    /// zone tour in `zone_tours` with stage-2 weights `w` and its windows kept under
+    /// `mode`, weighed at `lateness` (under `soft`).
+    fn held_stop_scores(
+        &mut self,
+        code: &str,
+        held: &[&ZoneExample],
+        zone_tours: &[Vec<usize>],
+        w: &[f64; 7],
+        (mode, lateness): (WindowMode, f64),
+        seed: u64,
+    ) -> Result<Vec<f64>, LearnError> {
+        let (speed, share) = (self.params.speed_mps, self.params.straight_line_share);
+        let mut scores = Vec::with_capacity(held.len());
+        for (r, (ex, zone_tour)) in held.iter().zip(zone_tours).enumerate() {
+            let instance = ex.route.instance();
+            let Some(matrix) = instance.travel() else {
+                continue; // its zone score used estimated times; a stop score cannot
+            };
+            let travel = StopTravel::new(instance, &TravelTimes::new(instance, speed), share);
+            let index = ZoneOrderIndex::new(zone_tour, ex.zones.node_zone(), ex.zones.len());
+            let costs = index.costs(&travel, w)?;
+            let start = index.zone_ordered_tour(&costs);
+            let windows = weigh(ex.stop_windows(mode), &costs, mode, lateness)?;
+            let seed = derive_seed(seed, r as u64);
+            let tour = self.solve_from(&costs, windows.as_deref(), seed, Some(&start))?;
+            self.tick(code, Phase::Validation, 0, 0)?;
+            scores.push(route_score(ex.route.driven(), &tour, matrix));
+        }
+        Ok(scores)
+    }
+
+    /// The lateness weight of [`Validation::lateness_weights`] whose `soft` plans of the
+    /// held routes with windows (and travel times) are closest to the drivers' (lowest mean
+    /// stop score; ties keep the earlier candidate), with the stage weights already chosen,
+    /// whatever windows training itself kept. `None` when no held route has windows or
+    /// the grid is empty: routing then uses [`super::timing::LATENESS_WEIGHT`].
+    fn choose_lateness_weight(
+        &mut self,
+        code: &str,
+        part: &ValidationPart<'_>,
+        stage1: [f64; STAGE1_FEATURES],
+        stage2: &[f64; 7],
+        validation: &Validation,
+        seed: u64,
+    ) -> Result<Option<f64>, LearnError> {
+        let windowed: Vec<&ZoneExample> = part.held.iter().filter(|ex| windowed(ex)).collect();
+        if windowed.is_empty() {
+            return Ok(None);
+        }
+        let mut best: Option<(f64, f64)> = None;
+        for &weight in &validation.lateness_weights {
+            let phase = Phase::Validation;
+            let soft = (WindowMode::Soft, weight);
+            let tours = self.predict_zone_orders_at(code, phase, &windowed, stage1, soft, seed)?;
+            let scores = self.held_stop_scores(code, &windowed, &tours, stage2, soft, seed)?;
+            let mean = scores.iter().sum::<f64>() / scores.len().max(1) as f64;
+            if best.is_none_or(|(b, _)| mean < b) {
+                best = Some((mean, weight));
+            }
+        }
+        Ok(best.map(|(_, weight)| weight))
+    }
+}
+
+/// Whether a validation example's plans can show what its windows change: it has windows
+/// to keep and real travel times to score with.
+pub(super) fn windowed(ex: &ZoneExample) -> bool {
+    ex.windows.is_some() && ex.route.instance().travel().is_some()
 }

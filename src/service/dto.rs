@@ -8,11 +8,10 @@ use super::extract::{named, whole_numbers, whole_u64};
 use crate::domain::error::Place;
 use crate::domain::time::{format_rfc3339, parse_rfc3339};
 use crate::domain::{DomainError, RouteInstance, Station, Stop, TravelMatrix, ZoneId};
-use crate::learn::reference::ReferenceWeighting;
 use crate::learn::bounds::check_lateness_weight;
+use crate::learn::reference::ReferenceWeighting;
 use crate::learn::{
-    Backoff, LearnError, MethodSpec, RouteOptions, SolveBudget, WindowMode, LATENESS_WEIGHT,
-    METHOD_ALIASES,
+    Backoff, LearnError, MethodSpec, RouteOptions, SolveBudget, WindowMode, METHOD_ALIASES,
 };
 use crate::tsp::Visit;
 use serde::{Deserialize, Serialize};
@@ -442,14 +441,14 @@ fn route_options(
                 .map_err(|e| ApiError::invalid("options.time_windows", e))?,
         },
         lateness_weight: match dto.lateness_weight {
-            None => LATENESS_WEIGHT,
+            None => None,
             Some(weight) => {
                 let field = "options.lateness_weight";
                 check_lateness_weight(field, weight).map_err(|e| match e {
                     LearnError::InvalidOption { reason, .. } => ApiError::invalid(field, reason),
                     other => ApiError::invalid(field, other.to_string()),
                 })?;
-                weight
+                Some(weight)
             }
         },
         ..RouteOptions::default()

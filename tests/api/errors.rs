@@ -180,6 +180,18 @@ async fn bad_path_and_train_values(backend: Backend) {
         .await
         .assert_problem(422, Some("params.validation.alphas"));
     }
+    for (params, field) in [
+        (json!({"time_windows": "hard"}), "params.time_windows"),
+        (json!({"lateness_weight": 0}), "params.lateness_weight"),
+        (
+            json!({"validation": {"lateness_weights": [1, -0.1]}}),
+            "params.validation.lateness_weights",
+        ),
+    ] {
+        app.post_json("/train", &json!({ "params": params }))
+            .await
+            .assert_problem(422, Some(field));
+    }
     app.post_json("/history", &json!({"route_data": {}}))
         .await
         .assert_problem(422, Some("actual_sequences"));

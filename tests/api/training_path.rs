@@ -196,6 +196,9 @@ async fn same_model(backend: Backend, cli_extra: &[&str], body_extra: Value) -> 
         .args(["train", "--data"])
         .arg(&data)
         .args(["--stations", "DSY1,DSY2", "--split", "chronological:0.8"])
+        // The service keeps the uploaded package data, so its jobs train under the
+        // routes' windows (issue 26): the CLI reads the same file.
+        .arg("--package-data")
         .args(["--seed", &SEED.to_string()])
         .args(["--train-iterations", &ITERATIONS.to_string(), "--out"])
         .arg(&out)
@@ -240,6 +243,8 @@ async fn same_model(backend: Backend, cli_extra: &[&str], body_extra: Value) -> 
     for code in ["DSY1", "DSY2"] {
         let (a, b) = (&cli["stations"][code], &served["stations"][code]);
         assert!(a["stage1_setting"].is_object(), "validation chose: {a}");
+        // The history has windows: validation chose the station's lateness weight too.
+        assert!(a["lateness_weight"].is_number(), "validation chose: {a}");
         // Counts, weights and both chosen settings, exactly.
         assert_eq!(a, b, "station {code}");
     }

@@ -9,6 +9,7 @@ use serde_json::{json, Value};
 
 backend_tests!(
     soft_keeps_a_window_that_ignore_breaks,
+    a_small_lateness_weight_keeps_the_cheaper_late_order,
     a_window_without_a_departure_is_refused_naming_it,
     batch_entries_carry_their_schedules
 );
@@ -161,6 +162,35 @@ async fn soft_keeps_a_window_that_ignore_breaks(backend: Backend) {
         schedule_of(&strict),
         recomputed(&body, &sequence_of(&strict))
     );
+    app.stop().await;
+}
+
+async fn a_small_lateness_weight_keeps_the_cheaper_late_order(backend: Backend) {
+    let (_db, app) = app_with_model(backend).await;
+    let with = |weight: Value| {
+        let mut body = line_route(true, true);
+        body["options"] = json!({"lateness_weight": weight});
+        body
+    };
+    // 70 s late for CC at a millionth of a second of travel each is cheaper than the
+    // 80 s longer on-time order: `soft` then keeps the outward order and reports CC late.
+    let r = app.post_json("/route", &with(json!(1e-6))).await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let route = r.assert_matches_spec();
+    assert_eq!(sequence_of(&route), ["ST", "AA", "BB", "CC"]);
+    assert_eq!(route["late_stops"], 1);
+    // A heavy weight keeps the window, as the default does here.
+    let r = app.post_json("/route", &with(json!(1000))).await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    assert_eq!(
+        sequence_of(&r.assert_matches_spec()),
+        ["ST", "CC", "BB", "AA"]
+    );
+    for bad in [json!(0), json!(-1), json!(2e6), json!("1")] {
+        app.post_json("/route", &with(bad))
+            .await
+            .assert_problem(422, Some("options.lateness_weight"));
+    }
     app.stop().await;
 }
 

@@ -3,11 +3,12 @@
 use super::*;
 use crate::learn::features::zone_features;
 use crate::learn::options::{Stage1Setting, Stage2Setting, Validation};
-use crate::learn::progress::{NoProgress, Phase, StationProgress};
+use crate::learn::progress::{NoProgress, Phase, Progress, StationProgress};
 use crate::learn::solve::{solve_timed_tour, SolveBudget};
 use crate::learn::stage1::EXTRA_FEATURES;
 use crate::learn::testutil::{history, BruteForce};
 use crate::learn::zone_model::{ZoneModel, ZoneModelParams};
+use crate::learn::WindowMode;
 use std::cell::RefCell;
 use std::sync::atomic::AtomicBool;
 
@@ -281,6 +282,7 @@ fn validation_chooses_the_pseudo_count_and_routing_uses_it() {
         stage1_setting: None,
         stage2_setting: None,
         references: Vec::new(),
+        lateness_weight: None,
     };
     let base = ZoneModelParams::default();
     assert_eq!(station.zone_params(&base), base);
@@ -602,4 +604,178 @@ fn pooled_weights_are_deterministic_for_a_seed_and_independent_of_station_order(
     assert_eq!(pooled.weights, *forward.fallback());
     assert_eq!(pooled.references.len(), newcomer.len());
     assert_eq!(pooled, backward.pooled_station(&newcomer));
+}
+
+/// The model of `routes` with default parameters, no progress reports.
+fn quietly_trained(
+    routes: &[HistoricalRoute],
+    opts: &TrainOptions,
+    solver: &dyn TspSolver,
+) -> Model {
+    train_model(
+        routes,
+        ModelParams::default(),
+        opts,
+        solver,
+        &NoProgress,
+        None,
+    )
+    .unwrap()
+}
+
+/// A solver that records, per call, the size of the instance and whether it carried
+/// windows, and solves with the default solver.
+struct Recording {
+    calls: std::sync::Mutex<Vec<(usize, bool)>>,
+    inner: crate::tsp::DefaultSolver,
+}
+
+impl crate::tsp::TspSolver for Recording {
+    fn solve(
+        &self,
+        request: &crate::tsp::SolveRequest<'_>,
+    ) -> Result<crate::tsp::Solution, crate::tsp::TspError> {
+        let windowed = request.windows.is_some_and(|w| w.constrains());
+        if let Ok(mut calls) = self.calls.lock() {
+            calls.push((request.costs.n(), windowed));
+        }
+        self.inner.solve(request)
+    }
+}
+
+#[test]
+fn predicted_tours_keep_the_windows_of_the_routes_that_have_them() {
+    use crate::data::dataset::{load_dataset, LoadOptions};
+    let dir = crate::testdata::shared("data/lmrrc/sample");
+    let routes = load_dataset(&dir, &LoadOptions::all()).unwrap().routes;
+    let windowed_routes = routes
+        .iter()
+        .filter(|r| {
+            r.instance().departure_unix().is_some()
+                && r.instance()
+                    .stops()
+                    .iter()
+                    .any(|s| s.time_window().is_some())
+        })
+        .count();
+    assert!(windowed_routes > 0, "the sample has windows");
+    let train = |mode: WindowMode| {
+        let solver = Recording {
+            calls: std::sync::Mutex::new(Vec::new()),
+            inner: crate::tsp::DefaultSolver::default(),
+        };
+        let opts = TrainOptions {
+            budget: SolveBudget {
+                iterations: Some(30),
+                millis: None,
+            },
+            time_windows: mode,
+            ..options()
+        };
+        let model = quietly_trained(&routes, &opts, &solver);
+        (model, solver.calls.into_inner().unwrap())
+    };
+    let (_, calls) = train(WindowMode::Ignore);
+    assert!(calls.iter().all(|&(_, windowed)| !windowed));
+    for mode in [WindowMode::Soft, WindowMode::Strict] {
+        let (model, calls) = train(mode);
+        // Both stages' calls (zone tours and stop tours) carry windows.
+        let stops = routes[0].instance().len();
+        assert!(calls.iter().any(|&(n, w)| w && n == stops), "{mode:?}");
+        assert!(calls.iter().any(|&(n, w)| w && n < stops), "{mode:?}");
+        assert_eq!(model, train(mode).0, "deterministic under {mode:?}");
+        assert_eq!(model.train_options().map(|o| o.time_windows), Some(mode));
+    }
+}
+
+#[test]
+fn a_history_without_windows_trains_the_same_under_every_window_mode() {
+    let routes = history();
+    assert!(routes.iter().all(|r| r
+        .instance()
+        .stops()
+        .iter()
+        .all(|s| s.time_window().is_none())));
+    let solver = crate::tsp::DefaultSolver::default();
+    let weights = |mode: WindowMode| {
+        let opts = TrainOptions {
+            time_windows: mode,
+            ..options()
+        };
+        let model = quietly_trained(&routes, &opts, &solver);
+        model
+            .stations()
+            .iter()
+            .map(|(code, s)| (code.clone(), s.weights))
+            .collect::<Vec<_>>()
+    };
+    let ignore = weights(WindowMode::Ignore);
+    assert_eq!(weights(WindowMode::Soft), ignore);
+    assert_eq!(weights(WindowMode::Strict), ignore);
+}
+
+#[test]
+fn validation_chooses_a_lateness_weight_from_windowed_history_only() {
+    use crate::data::dataset::{load_dataset, LoadOptions};
+    let dir = crate::testdata::shared("data/lmrrc/sample");
+    let routes = load_dataset(&dir, &LoadOptions::all()).unwrap().routes;
+    let solver = crate::tsp::DefaultSolver::default();
+    let grid = vec![1.0, 0.1, 0.01];
+    let opts = |mode: WindowMode| TrainOptions {
+        budget: SolveBudget {
+            iterations: Some(30),
+            millis: None,
+        },
+        time_windows: mode,
+        validation: Some(Validation {
+            epochs: vec![1],
+            alphas: vec![],
+            stage2_rates: vec![0.0],
+            lateness_weights: grid.clone(),
+            ..Validation::default()
+        }),
+        ..options()
+    };
+    let calls = RefCell::new(Vec::new());
+    let record = |p: &StationProgress<'_>| calls.borrow_mut().push((p.done, p.total));
+    let train = |mode: WindowMode, progress: &dyn Progress| {
+        train_model(
+            &routes,
+            ModelParams::default(),
+            &opts(mode),
+            &solver,
+            progress,
+            None,
+        )
+        .unwrap()
+    };
+    let model = train(WindowMode::Soft, &record);
+    let weight = model.stations()["DBO1"].lateness_weight;
+    assert!(weight.is_some_and(|w| grid.contains(&w)), "{weight:?}");
+    // Deterministic, and every call was planned (the total covers the weight's calls).
+    assert_eq!(train(WindowMode::Soft, &NoProgress), model);
+    assert!(calls.borrow().iter().all(|&(done, total)| done <= total));
+    assert_eq!(calls.borrow().last().map(|&(d, t)| d == t), Some(true));
+    // The weight is chosen on `soft` plans whatever windows training keeps.
+    for mode in [WindowMode::Strict, WindowMode::Ignore] {
+        let other = train(mode, &NoProgress).stations()["DBO1"].lateness_weight;
+        assert!(
+            other.is_some_and(|w| grid.contains(&w)),
+            "{mode:?}: {other:?}"
+        );
+    }
+    // A history without windows chooses none, and routes at the default.
+    let plain = train_model(
+        &history(),
+        ModelParams::default(),
+        &opts(WindowMode::Soft),
+        &BruteForce,
+        &NoProgress,
+        None,
+    )
+    .unwrap();
+    assert!(plain
+        .stations()
+        .values()
+        .all(|s| s.lateness_weight.is_none()));
 }

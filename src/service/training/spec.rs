@@ -329,7 +329,8 @@ mod tests {
                 "validation":{"fraction":0.2,"all_counts":false,"rates":[0.001],"epochs":[1,3],
                 "averaged":[true],"stage2_starts":[[2.0,1.0,2.0,4.0,2.0,4.0,6.0],
                 [2.0,1.0,1.5,2.0,1.5,2.0,2.0]],"stage2_rates":[0.0,0.001,0.01],
-                "alphas":[0.1,1.0,10.0]}},
+                "alphas":[0.1,1.0,10.0],"lateness_weights":[1.0,0.1,0.01]},
+                "time_windows":"strict","lateness_weight":0.5},
             "holdout_fraction":0.25,"activate":"never","straight_line_share":0.25,
             "zone_model":{"alpha":2.5,"labels":{"high":1.0,"medium":0.5,"low":0.0,
                 "unlabeled":1.0},"backoff":"none"},
@@ -351,8 +352,27 @@ mod tests {
         assert_eq!(spec.model.zone_model.labels.medium, 0.5);
         assert_eq!(spec.model.reference_routes, 3);
         assert_eq!(spec.model.reference_weighting, ReferenceWeighting::Share);
+        assert_eq!(
+            (spec.options.time_windows, spec.options.lateness_weight),
+            (crate::learn::WindowMode::Strict, 0.5)
+        );
         // And this build writes the same fields back.
         let written: Value = serde_json::from_str(&spec.to_json().unwrap()).unwrap();
         assert_eq!(written, serde_json::from_str::<Value>(stored).unwrap());
+        // A spec stored before training kept windows (issue 26) trains with the defaults.
+        let mut older: Value = serde_json::from_str(stored).unwrap();
+        let options = older["options"].as_object_mut().unwrap();
+        options.remove("time_windows");
+        options.remove("lateness_weight");
+        options["validation"]
+            .as_object_mut()
+            .unwrap()
+            .remove("lateness_weights");
+        let spec = TrainJobSpec::from_stored(&older.to_string()).unwrap();
+        let defaults = TrainOptions::default();
+        assert_eq!(spec.options.time_windows, defaults.time_windows);
+        assert_eq!(spec.options.lateness_weight, defaults.lateness_weight);
+        let lateness = |o: &TrainOptions| o.validation.clone().map(|v| v.lateness_weights);
+        assert_eq!(lateness(&spec.options), lateness(&defaults));
     }
 }
