@@ -6,7 +6,12 @@ pub mod healthcheck;
 pub mod inspect;
 pub mod learning;
 pub mod leave_station_out;
+// The engine client lives in src/service (tokio, hyper): its flags need `service` too.
+#[cfg(feature = "service")]
+pub mod osrm_args;
 pub mod render;
+#[cfg(feature = "service")]
+pub mod road_times;
 pub mod route;
 pub mod score;
 // `serve` runs src/service: a CLI built without `service` offers the core's commands only.

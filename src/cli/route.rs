@@ -19,7 +19,8 @@ pub struct RouteArgs {
     /// new_route_data.json (the challenge's format, plain or .gz).
     #[arg(long)]
     route_data: PathBuf,
-    /// new_travel_times.json; without it, great-circle times at the model's speed.
+    /// new_travel_times.json; without it, the engine's times (`--osrm-url`) or
+    /// great-circle times at the model's speed.
     #[arg(long)]
     travel_times: Option<PathBuf>,
     /// new_package_data.json: a stop's service time is the sum of its packages' planned
@@ -51,6 +52,10 @@ pub struct RouteArgs {
     budget_ms: Option<u64>,
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// `--osrm-url` and its settings: routes without travel times get the engine's.
+    #[cfg(feature = "service")]
+    #[command(flatten)]
+    osrm: super::osrm_args::OsrmArgs,
 }
 
 pub fn run(args: RouteArgs) -> Result<(), Box<dyn Error>> {
@@ -58,7 +63,8 @@ pub fn run(args: RouteArgs) -> Result<(), Box<dyn Error>> {
         std::fs::File::open(&args.model).map_err(|e| format!("{}: {e}", args.model.display()))?,
     ))
     .map_err(|e| format!("{}: {e}", args.model.display()))?;
-    let loaded = load_instances_from_files(
+    #[cfg_attr(not(feature = "service"), allow(unused_mut))]
+    let mut loaded = load_instances_from_files(
         &args.route_data,
         args.travel_times.as_deref(),
         args.package_data.as_deref(),
@@ -66,6 +72,8 @@ pub fn run(args: RouteArgs) -> Result<(), Box<dyn Error>> {
     for issue in &loaded.issues {
         eprintln!("warning: {issue}");
     }
+    #[cfg(feature = "service")]
+    super::road_times::fill(&args.osrm, &mut loaded.instances, model.params().speed_mps)?;
     let mut options = RouteOptions {
         budget: solve_budget(args.iterations, args.budget_ms),
         seed: args.seed,

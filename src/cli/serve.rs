@@ -1,5 +1,6 @@
 //! `routelore serve`: the HTTP service.
 
+use super::osrm_args::OsrmArgs;
 use routelore::service::map_tiles::MapTiles;
 use routelore::service::{
     telemetry, Application, Connections, JobLeases, Limits, ModelSyncConfig, ServiceConfig,
@@ -105,6 +106,8 @@ pub struct ServeArgs {
     /// loads nothing from anywhere but this server.
     #[arg(long, env = "ROUTELORE_MAP_TILES")]
     pub map_tiles: Option<MapTiles>,
+    #[command(flatten)]
+    pub osrm: OsrmArgs,
 }
 
 impl ServeArgs {
@@ -147,6 +150,7 @@ impl ServeArgs {
             shutdown_grace: Duration::from_secs(self.shutdown_grace_s),
             demo: self.demo,
             map_tiles: self.map_tiles.clone(),
+            osrm: self.osrm.config(),
         }
     }
 }

@@ -1,6 +1,7 @@
 //! What the service is started with: where it listens, its database, and its limits.
 
 use super::map_tiles::MapTiles;
+use super::travel::OsrmConfig;
 use crate::learn::instance::DEFAULT_SPEED_MPS;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -197,6 +198,9 @@ pub struct ServiceConfig {
     pub demo: bool,
     /// The web page's map tiles; `None` draws the map without tiles.
     pub map_tiles: Option<MapTiles>,
+    /// The road-routing engine for routes without travel times; `None`: great-circle
+    /// times ([`crate::service::travel`]).
+    pub osrm: Option<OsrmConfig>,
 }
 
 impl Default for ServiceConfig {
@@ -214,6 +218,7 @@ impl Default for ServiceConfig {
             shutdown_grace: Duration::from_secs(30),
             demo: false,
             map_tiles: None,
+            osrm: None,
         }
     }
 }

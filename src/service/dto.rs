@@ -5,11 +5,12 @@ use super::config::Limits;
 use super::engine::Transitions;
 use super::error::ApiError;
 use super::extract::{named, whole_numbers, whole_u64};
+use super::travel::TravelTimeSource;
 use crate::domain::error::Place;
 use crate::domain::time::{format_rfc3339, parse_rfc3339};
 use crate::domain::{DomainError, RouteInstance, Station, Stop, TravelMatrix, ZoneId};
-use crate::learn::reference::ReferenceWeighting;
 use crate::learn::bounds::check_lateness_weight;
+use crate::learn::reference::ReferenceWeighting;
 use crate::learn::{
     Backoff, LearnError, MethodSpec, RouteOptions, SolveBudget, WindowMode, LATENESS_WEIGHT,
     METHOD_ALIASES,
@@ -102,6 +103,9 @@ pub struct ValidRoute {
     pub method: String,
     /// Adjustments the server made (e.g. a capped time budget).
     pub warnings: Vec<String>,
+    /// `request` when the request has a matrix, else `great_circle` until an engine's
+    /// times are added ([`crate::service::travel::source_times`]).
+    pub travel_time_source: TravelTimeSource,
 }
 
 impl TryFrom<RouteRequest> for RouteInstance {
@@ -187,11 +191,17 @@ impl RouteRequest {
         let (method, options, warnings) =
             route_options(self.options.clone().unwrap_or_default(), limits)?;
         let instance = RouteInstance::try_from(self)?;
+        let travel_time_source = if instance.travel().is_some() {
+            TravelTimeSource::Request
+        } else {
+            TravelTimeSource::GreatCircle
+        };
         Ok(ValidRoute {
             instance,
             options,
             method,
             warnings,
+            travel_time_source,
         })
     }
 }
@@ -471,6 +481,7 @@ pub struct RouteResponse {
     pub duration_s: f64,
     pub late_stops: usize,
     pub total_late_s: f64,
+    pub travel_time_source: TravelTimeSource,
 }
 
 /// 9999-12-31T23:59:59Z, the last second RFC 3339 can write.

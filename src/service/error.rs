@@ -39,6 +39,9 @@ pub enum ApiError {
     /// Too much work in flight; the client should retry after the given seconds.
     #[error("{detail}")]
     Overloaded { detail: String, retry_after_s: u32 },
+    /// The road-routing engine gave no travel times under `--engine-fallback error`.
+    #[error("{detail}")]
+    EngineUnavailable { detail: String, retry_after_s: u32 },
     /// The service cannot do this now (no model loaded, engine missing, draining).
     #[error("{0}")]
     Unavailable(String),
@@ -80,9 +83,9 @@ impl ApiError {
             ApiError::NotFound(_) => StatusCode::NOT_FOUND,
             ApiError::MethodNotAllowed => StatusCode::METHOD_NOT_ALLOWED,
             ApiError::Conflict(_) => StatusCode::CONFLICT,
-            ApiError::Overloaded { .. } | ApiError::Unavailable(_) => {
-                StatusCode::SERVICE_UNAVAILABLE
-            }
+            ApiError::Overloaded { .. }
+            | ApiError::EngineUnavailable { .. }
+            | ApiError::Unavailable(_) => StatusCode::SERVICE_UNAVAILABLE,
             ApiError::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
         }
     }
@@ -100,6 +103,10 @@ impl ApiError {
             ApiError::MethodNotAllowed => ("method-not-allowed", "Method not allowed"),
             ApiError::Conflict(_) => ("conflict", "Conflict"),
             ApiError::Overloaded { .. } => ("overloaded", "Too many requests in flight"),
+            ApiError::EngineUnavailable { .. } => (
+                "travel-times-unavailable",
+                "The road-routing engine is unavailable",
+            ),
             ApiError::Unavailable(_) => ("unavailable", "Service unavailable"),
             ApiError::Internal(_) => ("internal", "Internal server error"),
         }
@@ -138,7 +145,9 @@ impl IntoResponse for ApiError {
         let mut response = (status, body).into_response();
         let headers = response.headers_mut();
         headers.insert(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON));
-        if let ApiError::Overloaded { retry_after_s, .. } = self {
+        if let ApiError::Overloaded { retry_after_s, .. }
+        | ApiError::EngineUnavailable { retry_after_s, .. } = self
+        {
             headers.insert(header::RETRY_AFTER, HeaderValue::from(retry_after_s));
         }
         response

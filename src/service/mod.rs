@@ -24,6 +24,7 @@ pub mod sync;
 pub mod telemetry;
 pub mod time;
 pub mod training;
+pub mod travel;
 
 pub use config::{Connections, JobLeases, Limits, ModelSyncConfig, ServiceConfig};
 pub use engine::{default_engine, RouteEngine};

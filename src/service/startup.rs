@@ -38,6 +38,8 @@ pub enum StartupError {
     Connections(String),
     #[error("{0}")]
     ModelSync(String),
+    #[error("{0}")]
+    Osrm(String),
 }
 
 /// Stops a running [`Application`] gracefully, from anywhere.
@@ -80,6 +82,15 @@ impl Application {
         if let Some(problem) = config.model_sync.problem() {
             return Err(StartupError::ModelSync(problem));
         }
+        if let Some(problem) = config.osrm.as_ref().and_then(|o| o.problem()) {
+            return Err(StartupError::Osrm(problem));
+        }
+        // Not asked at start-up: an engine that starts after this server (or restarts) is
+        // used from its first answer, and until then routes fall back as configured.
+        let osrm = config
+            .osrm
+            .clone()
+            .map(|o| Arc::new(super::travel::OsrmSource::new(o)));
         let store = Store::connect(&config.database_url).await?;
         // Damaged pages pass the migrations (they read a few pages) and would otherwise
         // surface as 500s on whichever request reads them. Coming up not ready, rather
@@ -156,6 +167,7 @@ impl Application {
             jobs,
             draining: AtomicBool::new(false),
             metrics: metrics_handle(),
+            osrm,
         }));
         Ok(Application {
             listener,

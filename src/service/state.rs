@@ -7,6 +7,7 @@ use super::model_sync::ModelSync;
 use super::served::ModelSlot;
 use super::store::Store;
 use super::training::JobRunner;
+use super::travel::OsrmSource;
 use metrics_exporter_prometheus::PrometheusHandle;
 use std::sync::atomic::{AtomicBool, AtomicI64, AtomicU64, Ordering};
 use std::sync::Arc;
@@ -35,6 +36,8 @@ pub struct Inner {
     pub jobs: JobRunner,
     pub draining: AtomicBool,
     pub metrics: PrometheusHandle,
+    /// The road-routing engine's client (`--osrm-url`), shared by every request.
+    pub osrm: Option<Arc<OsrmSource>>,
 }
 
 /// Cheap to clone; axum hands one to every handler.

@@ -28,6 +28,12 @@ pub const TRAINING_TASKS_FINISHED: &str = "routelore_training_tasks_finished_tot
 pub const CONNECTIONS_OPEN: &str = "routelore_connections_open";
 pub const CONNECTIONS_REFUSED: &str = "routelore_connections_refused_total";
 pub const CONNECTIONS_TIMED_OUT: &str = "routelore_connections_timed_out_total";
+pub const TRAVEL_TIME_SOURCE: &str = "routelore_travel_time_source_total";
+pub const OSRM_REQUESTS: &str = "routelore_osrm_requests_total";
+pub const OSRM_REQUEST_DURATION: &str = "routelore_osrm_request_duration_seconds";
+pub const OSRM_CACHE: &str = "routelore_osrm_cache_total";
+pub const OSRM_CACHE_BYTES: &str = "routelore_osrm_cache_bytes";
+pub const OSRM_BREAKER_OPEN: &str = "routelore_osrm_breaker_open";
 
 /// JSON lines on stdout, filtered by `RUST_LOG` (default `info`). Idempotent.
 pub fn init_logging() {
@@ -116,6 +122,30 @@ fn describe() {
     metrics::describe_counter!(
         MODEL_LOAD_FAILURES,
         "Failed loads of the database's active model (each check retries)"
+    );
+    metrics::describe_counter!(
+        TRAVEL_TIME_SOURCE,
+        "Routes answered, by where their travel times came from (request, osrm, great_circle)"
+    );
+    metrics::describe_counter!(
+        OSRM_REQUESTS,
+        "OSRM /table requests by outcome (ok, failed: timeout, no connection or 5xx; refused: 4xx or an unreadable answer; breaker_open: not sent)"
+    );
+    metrics::describe_histogram!(
+        OSRM_REQUEST_DURATION,
+        "One OSRM /table request, answered or not"
+    );
+    metrics::describe_counter!(
+        OSRM_CACHE,
+        "OSRM table blocks looked up in the in-memory cache, by result (hit, miss)"
+    );
+    metrics::describe_gauge!(
+        OSRM_CACHE_BYTES,
+        "Bytes the OSRM block cache holds (bounded by --osrm-cache-mb)"
+    );
+    metrics::describe_gauge!(
+        OSRM_BREAKER_OPEN,
+        "1 while the OSRM circuit breaker refuses requests (open or probing)"
     );
     metrics::describe_counter!(
         TRAINING_TASKS_FINISHED,

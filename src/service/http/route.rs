@@ -9,7 +9,10 @@ use crate::service::error::ApiError;
 use crate::service::extract::{from_value, ApiJson};
 use crate::service::served::ServedModel;
 use crate::service::state::AppState;
-use crate::service::telemetry::{SOLVES_ABANDONED, SOLVES_REJECTED, SOLVE_DURATION};
+use crate::service::telemetry::{
+    SOLVES_ABANDONED, SOLVES_REJECTED, SOLVE_DURATION, TRAVEL_TIME_SOURCE,
+};
+use crate::service::travel::source_times;
 use axum::extract::State;
 use axum::Json;
 use std::sync::atomic::{AtomicBool, AtomicI64, Ordering};
@@ -27,6 +30,7 @@ pub async fn route_one(
 ) -> Result<Json<RouteResponse>, ApiError> {
     let valid = request.validate(&state.config.limits)?;
     let served = served_model(&state)?;
+    let valid = with_travel_times(&state, &served, valid).await?;
     // Counted while waiting and while solving, released however this future ends.
     let _queued = Place::take(&state.queue_depth);
     let permit = acquire_slot(&state).await?;
@@ -141,6 +145,7 @@ async fn batch_entry(
 ) -> Result<RouteResponse, ApiError> {
     let request: RouteRequest = from_value(value)?;
     let valid = request.validate(&state.config.limits)?;
+    let valid = with_travel_times(state, &served, valid).await?;
     let _queued = Place::take(&state.queue_depth);
     let permit = state.solves.clone().acquire_owned().await;
     let permit = permit.map_err(|_| ApiError::Unavailable("the server is shutting down".into()))?;
@@ -199,6 +204,23 @@ fn prefixed(err: ApiError, i: usize) -> ApiError {
     }
 }
 
+/// The engine's travel times for a route that brought none, fetched before a solve slot is
+/// taken (waiting on the network holds no core).
+async fn with_travel_times(
+    state: &AppState,
+    served: &ServedModel,
+    mut valid: ValidRoute,
+) -> Result<ValidRoute, ApiError> {
+    valid.travel_time_source = source_times(
+        state.osrm.as_ref(),
+        &mut valid.instance,
+        served.model.params().speed_mps,
+        &mut valid.warnings,
+    )
+    .await?;
+    Ok(valid)
+}
+
 fn served_model(state: &AppState) -> Result<Arc<ServedModel>, ApiError> {
     state.model.load_full().ok_or_else(|| {
         ApiError::Unavailable(
@@ -225,6 +247,7 @@ async fn solve(
         options,
         method,
         warnings,
+        travel_time_source,
     } = valid;
     let version = served.version;
     let joined = tokio::task::spawn_blocking(move || {
@@ -247,9 +270,11 @@ async fn solve(
         stops = instance.len().saturating_sub(1),
         solve_ms = elapsed.as_secs_f64() * 1e3,
         ok = outcome.is_ok(),
+        travel_time_source = travel_time_source.as_str(),
         "route solved"
     );
     let outcome: RouteOutcome = outcome.map_err(engine_error)?;
+    metrics::counter!(TRAVEL_TIME_SOURCE, "source" => travel_time_source.as_str()).increment(1);
     let nodes = instance.nodes();
     let sequence = outcome
         .sequence
@@ -289,6 +314,7 @@ async fn solve(
         model_version: version,
         solve_ms: elapsed.as_secs_f64() * 1e3,
         warnings: all_warnings,
+        travel_time_source,
     })
 }
 
