@@ -1,7 +1,7 @@
 openapi: 3.1.0
 info:
   title: routelore
-  version: 0.3.0
+  version: 0.4.0
   summary: Delivery stop sequences learned from drivers' history.
   description: |
     Every error is an RFC 9457 `application/problem+json` document; `field` names the bad
@@ -460,13 +460,19 @@ components:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
     Unavailable:
-      description: No model loaded, routing not available, or all solve slots busy (then with `Retry-After`).
+      description: >-
+        No model loaded, routing not available, all solve slots busy (then with
+        `Retry-After`), or, under `serve --engine-fallback error`, the road-routing engine
+        gave no travel times for a route without them (`type`
+        `urn:routelore:problem:travel-times-unavailable`, with `Retry-After`: the circuit
+        breaker's pause, at most 60 s).
       headers:
         Retry-After:
           description: >-
             Seconds to wait (when overloaded): the requests ahead of a retry (those waiting
             for a slot plus those being solved) times the recent mean solve time, divided
-            by the number of solve slots, rounded up; at least 1, at most 60.
+            by the number of solve slots, rounded up; at least 1, at most 60. When the
+            road-routing engine is down: the circuit breaker's pause (1 to 60).
           schema: {type: integer}
       content:
         application/problem+json:
@@ -580,7 +586,10 @@ components:
           description: At most `--max-stops` (1000) stops, besides the station.
           items: {$ref: "#/components/schemas/Stop"}
         travel_times:
-          description: "`null` or absent: the great-circle distance over the model's speed."
+          description: >-
+            `null` or absent: the server's road-routing engine's times when it has one
+            (`serve --osrm-url`), else the great-circle distance over the model's speed
+            (the answer's `travel_time_source` says which).
           oneOf:
             - {$ref: "#/components/schemas/TravelTimes"}
             - {type: "null"}
@@ -789,8 +798,9 @@ components:
         departure: {type: string, format: date-time, description: "Only when the request had `departure_time` (and the time is before the year 10000)."}
     RouteResponse:
       type: object
-      required: [sequence, zone_sequence, total_travel_time_s, transitions, method, model_version, solve_ms, warnings, schedule, duration_s, late_stops, total_late_s]
+      required: [sequence, zone_sequence, total_travel_time_s, transitions, method, model_version, solve_ms, warnings, schedule, duration_s, late_stops, total_late_s, travel_time_source]
       properties:
+        travel_time_source: {$ref: "#/components/schemas/TravelTimeSource"}
         sequence:
           type: array
           description: The station id, then the stop ids in visiting order.
@@ -819,8 +829,22 @@ components:
             not seen (its zones are then ordered from distances and zone ids with the
             weights pooled over the model's stations), zones never seen, and one
             warning per late stop (the first 10 in route order, then one with the count
-            of the rest).
+            of the rest). With a road-routing engine (`serve --osrm-url`): that it gave
+            no times and great-circle times were used instead (`--engine-fallback
+            great-circle`); the node pairs it has no road route for (`null`), planned with
+            great-circle times, the first 10 named `from -> to`; and the nodes it snapped
+            onto a road farther than `--osrm-snap-warn-m` (500 m) away, the first 10
+            named with the distance.
           items: {type: string}
+    TravelTimeSource:
+      type: string
+      enum: [request, osrm, great_circle]
+      description: >-
+        Where the route's travel times came from: `request`, its own `travel_times`
+        (which always win); `osrm`, the server's road-routing engine (`serve
+        --osrm-url`, its `/table` durations); `great_circle`, great-circle distance over
+        the model's speed (no matrix and no engine, or the engine gave no answer, which
+        a warning then says).
     ZoneTransitions:
       type: object
       required: [same, next, next2, prev, prev2, far]
