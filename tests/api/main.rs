@@ -14,6 +14,7 @@ mod history_read;
 mod learn_cycle;
 mod leases;
 mod models;
+mod osrm;
 mod page;
 mod progress;
 mod propagation;

@@ -13,9 +13,10 @@ pub struct Block {
 
 impl Block {
     /// A block on the diagonal has the same locations as sources and destinations, so
-    /// its request sends them once.
+    /// its request sends them once; except a block of one location, since OSRM refuses a
+    /// table of fewer than two coordinates (it is then sent as source and destination).
     pub fn is_diagonal(&self) -> bool {
-        self.rows == self.cols
+        self.rows == self.cols && self.rows.len() > 1
     }
 }
 
@@ -72,5 +73,17 @@ mod tests {
             }]
         );
         assert!(plan(100, 100)[0].is_diagonal());
+        let last = plan(101, 100).pop().unwrap();
+        assert_eq!(
+            last,
+            Block {
+                rows: 100..101,
+                cols: 100..101
+            }
+        );
+        assert!(
+            !last.is_diagonal(),
+            "one location goes as source and destination"
+        );
     }
 }

@@ -1,0 +1,39 @@
+//! Places on the synthetic street grid of scripts/tools/osm_grid.py (its constants, the
+//! contract between the two): metres east and north of the grid's south-west corner.
+
+use serde_json::{json, Value};
+
+const ORIGIN: (f64, f64) = (34.05, -118.25);
+const M_PER_DEG_LAT: f64 = 111_320.0;
+/// Intersections are 100 m apart, 20 x 20 of them.
+pub const SPACING_M: f64 = 100.0;
+/// Street 5 (y = 500 m) is one-way eastbound.
+pub const ONEWAY_STREET_Y: f64 = 500.0;
+/// The river runs between y = 900 and y = 1000; the only bridge is at x = 1500.
+pub const BRIDGE_X: f64 = 1500.0;
+/// The island road (joined to nothing) starts 3 km east of the grid's east edge.
+pub const ISLAND_X: f64 = 1900.0 + 3000.0;
+
+/// `{"lat", "lng"}` of the point `x` m east and `y` m north of the corner.
+pub fn at(x: f64, y: f64) -> (f64, f64) {
+    let lat = ORIGIN.0 + y / M_PER_DEG_LAT;
+    let lng = ORIGIN.1 + x / (M_PER_DEG_LAT * ORIGIN.0.to_radians().cos());
+    (lat, lng)
+}
+
+/// A `POST /route` body: the station at `station`, then stops named by their id.
+pub fn grid_route(station: (f64, f64), stops: &[(&str, f64, f64)]) -> Value {
+    let (lat, lng) = at(station.0, station.1);
+    let stops: Vec<Value> = stops
+        .iter()
+        .map(|&(id, x, y)| {
+            let (lat, lng) = at(x, y);
+            json!({"id": id, "lat": lat, "lng": lng})
+        })
+        .collect();
+    json!({
+        "route_id": "grid",
+        "station": {"id": "ST", "code": "DGRID", "lat": lat, "lng": lng},
+        "stops": stops,
+    })
+}

@@ -1,0 +1,289 @@
+//! Travel times from a real OSRM (`serve --osrm-url`) on the synthetic street grid of
+//! scripts/tools/osm_grid.py: one-way streets, a river with one bridge, an island road.
+//! Each test starts an engine of its own. SQLite only: the route path reads no history.
+
+use crate::helpers::{
+    at, grid_route, spawn_with, test_config, Backend, Osrm, TestApp, TestDb, BRIDGE_X, ISLAND_X,
+    ONEWAY_STREET_Y, SPACING_M,
+};
+use routelore::service::default_engine;
+use routelore::service::travel::{EngineFallback, OsrmConfig};
+use serde_json::{json, Value};
+use std::time::{Duration, Instant};
+
+/// A server routing with the real learning core and an active model, asking `osrm`.
+async fn serve(osrm: &Osrm, tweak: impl FnOnce(&mut OsrmConfig)) -> (TestDb, TestApp) {
+    let db = TestDb::new(Backend::Sqlite).await;
+    let mut config = test_config(&db.url);
+    let mut engine = OsrmConfig::new(&osrm.url);
+    tweak(&mut engine);
+    config.osrm = Some(engine);
+    let app = spawn_with(config, default_engine()).await;
+    app.activate_counts_model().await;
+    (db, app)
+}
+
+async fn route(app: &TestApp, body: &Value) -> Value {
+    app.post_json("/route", body).await.assert_matches_spec()
+}
+
+fn arrival(answer: &Value, id: &str) -> f64 {
+    let entry = answer["schedule"]
+        .as_array()
+        .and_then(|s| s.iter().find(|e| e["id"] == id))
+        .unwrap_or_else(|| panic!("{id} in {answer}"));
+    entry["arrival_s"].as_f64().unwrap()
+}
+
+fn warnings(answer: &Value) -> Vec<String> {
+    serde_json::from_value(answer["warnings"].clone()).unwrap()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn osrm_one_way_asymmetry_shows_in_the_schedule() {
+    let Some(osrm) = Osrm::start() else { return };
+    let (_db, app) = serve(&osrm, |_| {}).await;
+    // The station and one stop on the one-way street: out with it, back around a block.
+    let body = grid_route(
+        (300.0, ONEWAY_STREET_Y),
+        &[("EAST", 950.0, ONEWAY_STREET_Y)],
+    );
+    let table = osrm.table(&body).await;
+    let (out, back) = (
+        table["durations"][0][1].as_f64().unwrap(),
+        table["durations"][1][0].as_f64().unwrap(),
+    );
+    assert!(back > out + 20.0, "one-way: out {out} s, back {back} s");
+    let answer = route(&app, &body).await;
+    assert_eq!(answer["travel_time_source"], "osrm");
+    assert_eq!(arrival(&answer, "EAST"), out);
+    assert!((answer["duration_s"].as_f64().unwrap() - (out + back)).abs() < 1e-6);
+    app.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn osrm_a_stop_across_the_river_is_reached_over_the_bridge() {
+    let Some(osrm) = Osrm::start() else { return };
+    let (_db, app) = serve(&osrm, |_| {}).await;
+    let body = grid_route((0.0, 0.0), &[("NORTH", 300.0, 1500.0)]);
+    let table = osrm.table(&body).await;
+    // Straight up avenue 3 would be 1.8 km; the only way over is the bridge at x = 1.5 km.
+    let detour_m = BRIDGE_X + 1000.0 + (BRIDGE_X - 300.0) + 500.0;
+    let road_m = table["distances"][0][1].as_f64().unwrap();
+    assert!(
+        road_m >= detour_m - SPACING_M,
+        "{road_m} m, not over the bridge"
+    );
+    let answer = route(&app, &body).await;
+    assert_eq!(answer["travel_time_source"], "osrm");
+    assert_eq!(
+        arrival(&answer, "NORTH"),
+        table["durations"][0][1].as_f64().unwrap()
+    );
+    assert!(
+        warnings(&answer).iter().all(|w| !w.contains("OSRM")),
+        "{answer}"
+    );
+    app.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn osrm_a_thousand_stop_route_is_fetched_in_blocks_and_solved() {
+    let Some(osrm) = Osrm::start() else { return };
+    let (_db, app) = serve(&osrm, |c| c.max_table_size = 100).await;
+    // 1,000 distinct places on streets (20 m apart along streets 0-10, over the river for
+    // the last ones), and the station between two of them: 1,001 locations.
+    let stops: Vec<(String, f64, f64)> = (0..1000)
+        .map(|k| {
+            (
+                format!("S{k}"),
+                (k % 95) as f64 * 20.0,
+                (k / 95) as f64 * SPACING_M,
+            )
+        })
+        .collect();
+    let named: Vec<(&str, f64, f64)> = stops
+        .iter()
+        .map(|(id, x, y)| (id.as_str(), *x, *y))
+        .collect();
+    let mut body = grid_route((955.0, 300.0), &named);
+    body["options"] = json!({"iterations": 20, "time_budget_ms": 300});
+    let started = Instant::now();
+    let answer = route(&app, &body).await;
+    assert_eq!(
+        answer["travel_time_source"],
+        "osrm",
+        "{:?}",
+        warnings(&answer)
+    );
+    assert_eq!(answer["sequence"].as_array().unwrap().len(), 1001);
+    // 1,001 locations in blocks of at most 100 x 100: 11 x 11 requests.
+    assert_eq!(osrm.table_requests(), 121);
+    eprintln!(
+        "1,000 stops: {:.2} s with the fetch and the solve",
+        started.elapsed().as_secs_f64()
+    );
+    app.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn osrm_a_matrix_in_the_request_wins_and_batches_source_each_entry() {
+    let Some(osrm) = Osrm::start() else { return };
+    let (_db, app) = serve(&osrm, |_| {}).await;
+    let mut with_matrix = grid_route((0.0, 0.0), &[("A", 500.0, 0.0)]);
+    with_matrix["travel_times"] = json!([[0, 7], [9, 0]]);
+    let answer = route(&app, &with_matrix).await;
+    assert_eq!(answer["travel_time_source"], "request");
+    assert_eq!(arrival(&answer, "A"), 7.0);
+    assert_eq!(osrm.table_requests(), 0);
+    let without = grid_route((0.0, 0.0), &[("B", 0.0, 700.0)]);
+    let batch = app
+        .post_json("/routes", &json!({"routes": [with_matrix, without]}))
+        .await
+        .assert_matches_spec();
+    let sources: Vec<&Value> = batch["results"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| &r["route"]["travel_time_source"])
+        .collect();
+    assert_eq!(sources, [&json!("request"), &json!("osrm")], "{batch}");
+    assert_eq!(osrm.table_requests(), 1);
+    app.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn osrm_unreachable_pairs_and_far_stops_are_named_warnings() {
+    let Some(osrm) = Osrm::start() else { return };
+    let (_db, app) = serve(&osrm, |_| {}).await;
+    let body = grid_route(
+        (0.0, 0.0),
+        &[
+            ("NEAR", 400.0, 0.0),
+            ("ISLAND", ISLAND_X + 50.0, 0.0),
+            ("FAR", 1000.0, 6000.0),
+        ],
+    );
+    let answer = route(&app, &body).await;
+    assert_eq!(answer["travel_time_source"], "osrm");
+    let warnings = warnings(&answer);
+    let null = warnings
+        .iter()
+        .find(|w| w.contains("no road route"))
+        .unwrap_or_else(|| panic!("{warnings:?}"));
+    // Six pairs: the island to and from each of the other three.
+    assert!(
+        null.contains("for 6 node pairs") && null.contains("ST -> ISLAND"),
+        "{null}"
+    );
+    assert!(!null.contains("NEAR -> FAR"), "{null}");
+    let far = warnings
+        .iter()
+        .find(|w| w.contains("from the nearest road"))
+        .unwrap_or_else(|| panic!("{warnings:?}"));
+    assert!(far.contains("FAR (4") && !far.contains("NEAR"), "{far}");
+    // Not a silent 0: the island is planned at great-circle time (about 4.9 km at 8 m/s).
+    let (lat, lng) = at(ISLAND_X + 50.0, 0.0);
+    assert!(lat.is_finite() && lng.is_finite());
+    for entry in answer["schedule"].as_array().unwrap() {
+        if entry["id"] == "ISLAND" {
+            assert!(entry["arrival_s"].as_f64().unwrap() > 100.0, "{entry}");
+        }
+    }
+    app.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn osrm_a_repeated_route_is_served_from_the_cache() {
+    let Some(osrm) = Osrm::start() else { return };
+    let (_db, app) = serve(&osrm, |_| {}).await;
+    let stops = [("A", 200.0, 0.0), ("B", 200.0, 300.0), ("C", 700.0, 1200.0)];
+    let body = grid_route((0.0, 0.0), &stops);
+    let first = route(&app, &body).await;
+    assert_eq!(osrm.table_requests(), 1);
+    let again = route(&app, &body).await;
+    // The same stops in another order are the same sorted locations: the same block.
+    let reversed: Vec<_> = stops.iter().rev().copied().collect();
+    let shuffled = route(&app, &grid_route((0.0, 0.0), &reversed)).await;
+    assert_eq!(osrm.table_requests(), 1, "the engine was asked again");
+    assert_eq!(first["schedule"], again["schedule"]);
+    assert_eq!(shuffled["travel_time_source"], "osrm");
+    assert_eq!(
+        shuffled["total_travel_time_s"],
+        first["total_travel_time_s"]
+    );
+    let metrics = app.get("/metrics").await.text();
+    let hit = metrics
+        .lines()
+        .any(|l| l.starts_with("routelore_osrm_cache_total{result=\"hit\"}"));
+    assert!(hit, "{metrics}");
+    assert!(metrics.contains("routelore_travel_time_source_total{source=\"osrm\"}"));
+    app.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn osrm_a_stopped_engine_falls_back_with_a_warning_fast_once_the_breaker_opens() {
+    let Some(mut osrm) = Osrm::start() else {
+        return;
+    };
+    let (_db, app) = serve(&osrm, |c| c.cache_bytes = 0).await;
+    let body = grid_route((0.0, 0.0), &[("A", 300.0, 0.0), ("B", 300.0, 400.0)]);
+    assert_eq!(route(&app, &body).await["travel_time_source"], "osrm");
+    osrm.stop();
+    let down = route(&app, &body).await;
+    assert_eq!(down["travel_time_source"], "great_circle");
+    let warned = warnings(&down);
+    assert!(
+        warned.iter().any(|w| w.contains("great-circle")),
+        "{warned:?}"
+    );
+    let started = Instant::now();
+    let open = route(&app, &body).await;
+    let took = started.elapsed();
+    assert!(
+        took < Duration::from_secs(1),
+        "{took:?} with the breaker open"
+    );
+    assert_eq!(open["travel_time_source"], "great_circle");
+    assert!(
+        warnings(&open)
+            .iter()
+            .any(|w| w.contains("circuit breaker")),
+        "{open}"
+    );
+    app.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn osrm_a_stopped_engine_is_a_503_with_retry_after_under_the_error_fallback() {
+    let Some(mut osrm) = Osrm::start() else {
+        return;
+    };
+    let (_db, app) = serve(&osrm, |c| c.fallback = EngineFallback::Error).await;
+    osrm.stop();
+    let body = grid_route((0.0, 0.0), &[("A", 300.0, 0.0)]);
+    let refused = app.post_json("/route", &body).await;
+    let problem = refused.assert_problem(503, None);
+    assert_eq!(
+        problem["type"],
+        "urn:routelore:problem:travel-times-unavailable"
+    );
+    let retry: u32 = refused.header("retry-after").unwrap().parse().unwrap();
+    assert!((1..=60).contains(&retry));
+    // A route with its own matrix does not need the engine.
+    let mut own = body.clone();
+    own["travel_times"] = json!([[0, 5], [5, 0]]);
+    assert_eq!(route(&app, &own).await["travel_time_source"], "request");
+    app.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn without_an_engine_a_route_without_times_is_great_circle() {
+    let db = TestDb::new(Backend::Sqlite).await;
+    let app = spawn_with(test_config(&db.url), default_engine()).await;
+    app.activate_counts_model().await;
+    let answer = route(&app, &grid_route((0.0, 0.0), &[("A", 300.0, 0.0)])).await;
+    assert_eq!(answer["travel_time_source"], "great_circle");
+    assert!(warnings(&answer).iter().all(|w| !w.contains("OSRM")));
+    app.stop().await;
+}
