@@ -14,13 +14,13 @@ use super::stage1::{ZoneFeatures, STAGE1_FEATURES};
 use super::stage2::ZoneOrderIndex;
 use super::stop_travel::StopTravel;
 use super::timing::{weighed, RouteTiming, WindowMode};
-use super::zone_model::ZoneModelParams;
 use super::zone_timing::zone_windows;
+use super::zone_model::ZoneModelParams;
 use crate::domain::{HistoricalRoute, RouteZones};
 use crate::rng::{derive_seed, seeded, stream};
 use crate::tsp::{CostMatrix, TimeWindows, TspError, TspSolver};
-use rand::seq::SliceRandom;
 use std::borrow::Cow;
+use rand::seq::SliceRandom;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
@@ -339,12 +339,7 @@ impl Trainer<'_> {
         seed: u64,
         warm: Option<&[usize]>,
     ) -> Result<Vec<usize>, LearnError> {
-        self.solve_from(
-            costs,
-            windows,
-            seed,
-            warm.filter(|_| self.options.warm_start),
-        )
+        self.solve_from(costs, windows, seed, warm.filter(|_| self.options.warm_start))
     }
 
     /// One TSP call from a given start (not a previous prediction: `warm_start` does not

@@ -158,7 +158,7 @@ fn the_checker_rejects_bodies_the_spec_does_not_allow() {
             {"id": "A", "arrival_s": 0.7, "wait_s": 0.0, "departure_s": 0.7, "late_s": 0.0},
             {"id": "ST", "arrival_s": 1.5, "wait_s": 0.0, "departure_s": 1.5, "late_s": 0.0}
         ],
-        "duration_s": 1.5, "late_stops": 0, "total_late_s": 0.0
+        "duration_s": 1.5, "late_stops": 0, "total_late_s": 0.0, "travel_time_source": "osrm"
     });
     assert_eq!(
         check("POST", "/route", 200, "application/json", &route),
@@ -167,6 +167,9 @@ fn the_checker_rejects_bodies_the_spec_does_not_allow() {
     let mut broken = route.clone();
     broken["total_travel_time_s"] = Value::Null;
     assert!(check("POST", "/route", 200, "application/json", &broken).is_err());
+    let mut unsourced = route.clone();
+    unsourced["travel_time_source"] = "valhalla".into();
+    assert!(check("POST", "/route", 200, "application/json", &unsourced).is_err());
     let mut unscheduled = route.clone();
     unscheduled.as_object_mut().unwrap().remove("schedule");
     assert!(check("POST", "/route", 200, "application/json", &unscheduled).is_err());
