@@ -2,10 +2,10 @@
 //! destination coordinates (stations send the same stops day after day; the locations are
 //! sorted before they are split into blocks, so the same stops in another order hit too).
 //!
-//! The bound is in bytes, counted per entry as its durations and snapping distances (8
-//! bytes per number), its coordinates (8 bytes each, held twice: key and order list) and
-//! [`ENTRY_OVERHEAD`]; least recently used entries go first. An entry larger than the
-//! whole bound is not kept.
+//! The bound is in bytes, counted per entry as its durations (16 bytes each: an
+//! `Option<f64>`), its snapping distances (8 bytes each), its coordinates (8 bytes each,
+//! held twice: key and order list) and [`ENTRY_OVERHEAD`]; least recently used entries go
+//! first. An entry larger than the whole bound is not kept.
 
 use super::table::{Coord, TableBlock};
 use std::collections::{BTreeMap, HashMap};
@@ -42,8 +42,9 @@ pub struct BlockCache {
 }
 
 fn cost(key: &BlockKey, block: &TableBlock) -> usize {
-    let numbers = block.durations.len() + block.source_snap_m.len() + block.dest_snap_m.len();
-    ENTRY_OVERHEAD + key.bytes() + 8 * numbers
+    let durations = block.durations.len() * std::mem::size_of::<Option<f64>>();
+    let snaps = 8 * (block.source_snap_m.len() + block.dest_snap_m.len());
+    ENTRY_OVERHEAD + key.bytes() + durations + snaps
 }
 
 impl BlockCache {
