@@ -27,6 +27,10 @@ pub struct OsrmArgs {
     /// Deadline of one /table request, in milliseconds.
     #[arg(long, env = "ROUTELORE_OSRM_TIMEOUT_MS", default_value_t = millis(defaults().timeout))]
     pub osrm_timeout_ms: u64,
+    /// Deadline of a whole route's fetch (every block, retries included), in milliseconds:
+    /// past it the route falls back (`--engine-fallback`).
+    #[arg(long, env = "ROUTELORE_OSRM_DEADLINE_MS", default_value_t = millis(defaults().deadline))]
+    pub osrm_deadline_ms: u64,
     /// Retries of a request after a timeout, a refused connection or a 5xx (jittered
     /// exponential backoff from 50 ms).
     #[arg(long, env = "ROUTELORE_OSRM_RETRIES", default_value_t = defaults().retries)]
@@ -66,6 +70,7 @@ impl OsrmArgs {
             max_table_size: self.osrm_max_table_size,
             concurrency: self.osrm_concurrency,
             timeout: Duration::from_millis(self.osrm_timeout_ms),
+            deadline: Duration::from_millis(self.osrm_deadline_ms),
             retries: self.osrm_retries,
             breaker_failures: self.osrm_breaker_failures,
             breaker_open: Duration::from_millis(self.osrm_breaker_open_ms),

@@ -15,6 +15,7 @@ mod learn_cycle;
 mod leases;
 mod models;
 mod osrm;
+mod osrm_faults;
 mod page;
 mod progress;
 mod propagation;

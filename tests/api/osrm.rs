@@ -1,31 +1,15 @@
 //! Travel times from a real OSRM (`serve --osrm-url`) on the synthetic street grid of
 //! scripts/tools/osm_grid.py: one-way streets, a river with one bridge, an island road.
 //! Each test starts an engine of its own. SQLite only: the route path reads no history.
+//! The engine's faults: osrm_faults.rs.
 
 use crate::helpers::{
-    at, grid_route, spawn_with, test_config, Backend, Osrm, TestApp, TestDb, BRIDGE_X, ISLAND_X,
-    ONEWAY_STREET_Y, SPACING_M,
+    at, grid_route, route_on_grid as route, serve_with_osrm as serve, spawn_with, test_config,
+    warnings, Backend, Osrm, TestDb, BRIDGE_X, ISLAND_X, ONEWAY_STREET_Y, SPACING_M,
 };
 use routelore::service::default_engine;
-use routelore::service::travel::{EngineFallback, OsrmConfig};
 use serde_json::{json, Value};
 use std::time::{Duration, Instant};
-
-/// A server routing with the real learning core and an active model, asking `osrm`.
-async fn serve(osrm: &Osrm, tweak: impl FnOnce(&mut OsrmConfig)) -> (TestDb, TestApp) {
-    let db = TestDb::new(Backend::Sqlite).await;
-    let mut config = test_config(&db.url);
-    let mut engine = OsrmConfig::new(&osrm.url);
-    tweak(&mut engine);
-    config.osrm = Some(engine);
-    let app = spawn_with(config, default_engine()).await;
-    app.activate_counts_model().await;
-    (db, app)
-}
-
-async fn route(app: &TestApp, body: &Value) -> Value {
-    app.post_json("/route", body).await.assert_matches_spec()
-}
 
 fn arrival(answer: &Value, id: &str) -> f64 {
     let entry = answer["schedule"]
@@ -35,14 +19,10 @@ fn arrival(answer: &Value, id: &str) -> f64 {
     entry["arrival_s"].as_f64().unwrap()
 }
 
-fn warnings(answer: &Value) -> Vec<String> {
-    serde_json::from_value(answer["warnings"].clone()).unwrap()
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn osrm_one_way_asymmetry_shows_in_the_schedule() {
     let Some(osrm) = Osrm::start() else { return };
-    let (_db, app) = serve(&osrm, |_| {}).await;
+    let (_db, app) = serve(&osrm.url, |_| {}).await;
     // The station and one stop on the one-way street: out with it, back around a block.
     let body = grid_route(
         (300.0, ONEWAY_STREET_Y),
@@ -64,7 +44,7 @@ async fn osrm_one_way_asymmetry_shows_in_the_schedule() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn osrm_a_stop_across_the_river_is_reached_over_the_bridge() {
     let Some(osrm) = Osrm::start() else { return };
-    let (_db, app) = serve(&osrm, |_| {}).await;
+    let (_db, app) = serve(&osrm.url, |_| {}).await;
     let body = grid_route((0.0, 0.0), &[("NORTH", 300.0, 1500.0)]);
     let table = osrm.table(&body).await;
     // Straight up avenue 3 would be 1.8 km; the only way over is the bridge at x = 1.5 km.
@@ -90,7 +70,12 @@ async fn osrm_a_stop_across_the_river_is_reached_over_the_bridge() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn osrm_a_thousand_stop_route_is_fetched_in_blocks_and_solved() {
     let Some(osrm) = Osrm::start() else { return };
-    let (_db, app) = serve(&osrm, |c| c.max_table_size = 100).await;
+    let (_db, app) = serve(&osrm.url, |c| {
+        c.max_table_size = 100;
+        // 121 requests on one engine thread, on a machine shared with other builds.
+        c.deadline = Duration::from_secs(60);
+    })
+    .await;
     // 1,000 distinct places on streets (20 m apart along streets 0-10, over the river for
     // the last ones), and the station between two of them: 1,001 locations.
     let stops: Vec<(String, f64, f64)> = (0..1000)
@@ -129,7 +114,7 @@ async fn osrm_a_thousand_stop_route_is_fetched_in_blocks_and_solved() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn osrm_a_matrix_in_the_request_wins_and_batches_source_each_entry() {
     let Some(osrm) = Osrm::start() else { return };
-    let (_db, app) = serve(&osrm, |_| {}).await;
+    let (_db, app) = serve(&osrm.url, |_| {}).await;
     let mut with_matrix = grid_route((0.0, 0.0), &[("A", 500.0, 0.0)]);
     with_matrix["travel_times"] = json!([[0, 7], [9, 0]]);
     let answer = route(&app, &with_matrix).await;
@@ -155,7 +140,7 @@ async fn osrm_a_matrix_in_the_request_wins_and_batches_source_each_entry() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn osrm_unreachable_pairs_and_far_stops_are_named_warnings() {
     let Some(osrm) = Osrm::start() else { return };
-    let (_db, app) = serve(&osrm, |_| {}).await;
+    let (_db, app) = serve(&osrm.url, |_| {}).await;
     let body = grid_route(
         (0.0, 0.0),
         &[
@@ -196,7 +181,7 @@ async fn osrm_unreachable_pairs_and_far_stops_are_named_warnings() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn osrm_a_repeated_route_is_served_from_the_cache() {
     let Some(osrm) = Osrm::start() else { return };
-    let (_db, app) = serve(&osrm, |_| {}).await;
+    let (_db, app) = serve(&osrm.url, |_| {}).await;
     let stops = [("A", 200.0, 0.0), ("B", 200.0, 300.0), ("C", 700.0, 1200.0)];
     let body = grid_route((0.0, 0.0), &stops);
     let first = route(&app, &body).await;
@@ -218,62 +203,6 @@ async fn osrm_a_repeated_route_is_served_from_the_cache() {
         .any(|l| l.starts_with("routelore_osrm_cache_total{result=\"hit\"}"));
     assert!(hit, "{metrics}");
     assert!(metrics.contains("routelore_travel_time_source_total{source=\"osrm\"}"));
-    app.stop().await;
-}
-
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn osrm_a_stopped_engine_falls_back_with_a_warning_fast_once_the_breaker_opens() {
-    let Some(mut osrm) = Osrm::start() else {
-        return;
-    };
-    let (_db, app) = serve(&osrm, |c| c.cache_bytes = 0).await;
-    let body = grid_route((0.0, 0.0), &[("A", 300.0, 0.0), ("B", 300.0, 400.0)]);
-    assert_eq!(route(&app, &body).await["travel_time_source"], "osrm");
-    osrm.stop();
-    let down = route(&app, &body).await;
-    assert_eq!(down["travel_time_source"], "great_circle");
-    let warned = warnings(&down);
-    assert!(
-        warned.iter().any(|w| w.contains("great-circle")),
-        "{warned:?}"
-    );
-    let started = Instant::now();
-    let open = route(&app, &body).await;
-    let took = started.elapsed();
-    assert!(
-        took < Duration::from_secs(1),
-        "{took:?} with the breaker open"
-    );
-    assert_eq!(open["travel_time_source"], "great_circle");
-    assert!(
-        warnings(&open)
-            .iter()
-            .any(|w| w.contains("circuit breaker")),
-        "{open}"
-    );
-    app.stop().await;
-}
-
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn osrm_a_stopped_engine_is_a_503_with_retry_after_under_the_error_fallback() {
-    let Some(mut osrm) = Osrm::start() else {
-        return;
-    };
-    let (_db, app) = serve(&osrm, |c| c.fallback = EngineFallback::Error).await;
-    osrm.stop();
-    let body = grid_route((0.0, 0.0), &[("A", 300.0, 0.0)]);
-    let refused = app.post_json("/route", &body).await;
-    let problem = refused.assert_problem(503, None);
-    assert_eq!(
-        problem["type"],
-        "urn:routelore:problem:travel-times-unavailable"
-    );
-    let retry: u32 = refused.header("retry-after").unwrap().parse().unwrap();
-    assert!((1..=60).contains(&retry));
-    // A route with its own matrix does not need the engine.
-    let mut own = body.clone();
-    own["travel_times"] = json!([[0, 5], [5, 0]]);
-    assert_eq!(route(&app, &own).await["travel_time_source"], "request");
     app.stop().await;
 }
 

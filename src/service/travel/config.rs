@@ -41,6 +41,8 @@ pub struct OsrmConfig {
     pub concurrency: usize,
     /// One request's deadline, from sending to the last byte of the answer.
     pub timeout: Duration,
+    /// A whole route's fetch (every block, retries included): past it the route falls back.
+    pub deadline: Duration,
     /// Retries of a request after a transient failure (a timeout, no connection, 5xx).
     pub retries: u32,
     /// First retry's pause ceiling (doubling per retry, fully jittered, at most 1 s).
@@ -65,6 +67,7 @@ impl OsrmConfig {
             max_table_size: 100,
             concurrency: 4,
             timeout: Duration::from_millis(2_000),
+            deadline: Duration::from_millis(10_000),
             retries: 2,
             backoff: Duration::from_millis(50),
             breaker_failures: 3,
@@ -101,8 +104,8 @@ impl OsrmConfig {
         if self.max_table_size == 0 || self.concurrency == 0 {
             return Some("--osrm-max-table-size and --osrm-concurrency must be above zero".into());
         }
-        if self.timeout.is_zero() {
-            return Some("--osrm-timeout-ms must be above zero".into());
+        if self.timeout.is_zero() || self.deadline.is_zero() {
+            return Some("--osrm-timeout-ms and --osrm-deadline-ms must be above zero".into());
         }
         if !(self.snap_warn_m.is_finite() && self.snap_warn_m >= 0.0) {
             return Some("--osrm-snap-warn-m must be a finite number of metres, at least 0".into());

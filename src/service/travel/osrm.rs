@@ -1,7 +1,10 @@
 //! The OSRM travel-time source: a route's locations, deduplicated and sorted, split into
 //! blocks under the engine's table limit, each block from the cache or from `/table`
 //! (bounded concurrency, a deadline per request, retries with jittered backoff, all behind
-//! the circuit breaker), assembled into one matrix over the locations asked for.
+//! the circuit breaker), assembled into one matrix over the locations asked for. The whole
+//! fetch has a deadline of its own (`--osrm-deadline-ms`): each request's timeout is cut
+//! to what is left of it, so a stalled engine costs a route that much at most, and its
+//! timeouts still count for the breaker.
 
 use super::blocks::{self, Block};
 use super::breaker::Breaker;
@@ -46,6 +49,8 @@ impl RoadMatrix {
 pub enum SourceError {
     #[error("the engine failed repeatedly and is not asked for {0:?} (circuit breaker open)")]
     BreakerOpen(Duration),
+    #[error("no complete answer within the fetch deadline of {0:?}")]
+    Deadline(Duration),
     #[error(transparent)]
     Fetch(#[from] FetchError),
 }
@@ -55,7 +60,9 @@ impl SourceError {
     pub fn retry_after(&self, config: &OsrmConfig) -> Duration {
         match self {
             SourceError::BreakerOpen(d) => *d,
-            SourceError::Fetch(_) => config.breaker_open.min(Duration::from_secs(5)),
+            SourceError::Fetch(_) | SourceError::Deadline(_) => {
+                config.breaker_open.min(Duration::from_secs(5))
+            }
         }
     }
 }
@@ -98,6 +105,8 @@ impl OsrmSource {
     /// The travel times between `points`. Dropping the future stops every request in
     /// flight (a client that hung up costs the engine nothing more).
     pub async fn matrix(self: &Arc<Self>, points: &[LatLng]) -> Result<RoadMatrix, SourceError> {
+        let budget = self.config.deadline;
+        let deadline = Instant::now().checked_add(budget).map(|end| (end, budget));
         let coords: Vec<Coord> = points.iter().copied().map(Coord::from).collect();
         let mut unique = coords.clone();
         unique.sort_unstable();
@@ -113,7 +122,7 @@ impl OsrmSource {
             let (source, unique, slots) = (self.clone(), unique.clone(), slots.clone());
             tasks.spawn(async move {
                 let _slot = slots.acquire_owned().await;
-                source.block(&unique, block).await
+                source.block(&unique, block, deadline).await
             });
         }
         let u = unique.len();
@@ -152,7 +161,13 @@ impl OsrmSource {
         })
     }
 
-    async fn block(&self, unique: &[Coord], block: Block) -> Result<Fetched, SourceError> {
+    /// One block, within `deadline` (the instant, and the budget it ends, for the error).
+    async fn block(
+        &self,
+        unique: &[Coord],
+        block: Block,
+        deadline: Option<(Instant, Duration)>,
+    ) -> Result<Fetched, SourceError> {
         let key = BlockKey {
             sources: unique[block.rows.clone()].to_vec(),
             destinations: unique[block.cols.clone()].to_vec(),
@@ -182,13 +197,22 @@ impl OsrmSource {
                 metrics::counter!(OSRM_REQUESTS, "outcome" => "breaker_open").increment(1);
                 return Err(SourceError::BreakerOpen(self.config.breaker_open));
             }
-            requests += 1;
             let started = Instant::now();
-            let answer = self
-                .http
-                .get(&url, self.config.timeout)
-                .await
-                .and_then(|body| table::parse(&body, rows, cols).map_err(FetchError::BadAnswer));
+            let timeout = match deadline {
+                Some((end, budget)) => {
+                    let left = end.saturating_duration_since(started);
+                    if left.is_zero() {
+                        return Err(SourceError::Deadline(budget));
+                    }
+                    left.min(self.config.timeout)
+                }
+                None => self.config.timeout,
+            };
+            requests += 1;
+            let answer =
+                self.http.get(&url, timeout).await.and_then(|body| {
+                    table::parse(&body, rows, cols).map_err(FetchError::BadAnswer)
+                });
             metrics::histogram!(OSRM_REQUEST_DURATION).record(started.elapsed().as_secs_f64());
             match answer {
                 Ok(table) => {
@@ -210,11 +234,13 @@ impl OsrmSource {
                     self.report_breaker();
                     metrics::counter!(OSRM_REQUESTS, "outcome" => "failed").increment(1);
                     let retry = u32::try_from(requests).unwrap_or(u32::MAX);
-                    if retry > self.config.retries {
+                    let pause = backoff(retry, self.config.backoff, BACKOFF_CAP, &mut rng);
+                    let past_deadline =
+                        deadline.is_some_and(|(end, _)| Instant::now() + pause >= end);
+                    if retry > self.config.retries || past_deadline {
                         return Err(err.into());
                     }
-                    tokio::time::sleep(backoff(retry, self.config.backoff, BACKOFF_CAP, &mut rng))
-                        .await;
+                    tokio::time::sleep(pause).await;
                 }
                 Err(err) => {
                     // The engine answered, so it is up: the request itself is the problem,

@@ -6,6 +6,10 @@
 //! Without the engine (no network for the install, say) a test skips, saying so, unless
 //! ROUTELORE_REQUIRE_OSRM=1 (as in CI), which turns that into a failure.
 
+use super::{spawn_with, test_config, Backend, TestApp, TestDb};
+use routelore::service::default_engine;
+use routelore::service::travel::OsrmConfig;
+use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::OnceLock;
@@ -148,4 +152,36 @@ impl Drop for Osrm {
     fn drop(&mut self) {
         self.stop();
     }
+}
+
+/// A server routing with the real learning core and an active model, asking the engine
+/// at `url` (its settings changed by `tweak`). Keep the database while the server runs.
+pub async fn serve_with_osrm(url: &str, tweak: impl FnOnce(&mut OsrmConfig)) -> (TestDb, TestApp) {
+    let db = TestDb::new(Backend::Sqlite).await;
+    let mut config = test_config(&db.url);
+    let mut engine = OsrmConfig::new(url);
+    tweak(&mut engine);
+    config.osrm = Some(engine);
+    let app = spawn_with(config, default_engine()).await;
+    app.activate_counts_model().await;
+    (db, app)
+}
+
+/// `POST /route`, checked against the spec.
+pub async fn route_on_grid(app: &TestApp, body: &Value) -> Value {
+    app.post_json("/route", body).await.assert_matches_spec()
+}
+
+/// A route answer's warnings.
+pub fn warnings(answer: &Value) -> Vec<String> {
+    serde_json::from_value(answer["warnings"].clone()).unwrap_or_default()
+}
+
+/// Fails unless one of the answer's warnings contains `needle`.
+pub fn assert_warned(answer: &Value, needle: &str) {
+    let all = warnings(answer);
+    assert!(
+        all.iter().any(|w| w.contains(needle)),
+        "no `{needle}` in {all:?}"
+    );
 }
