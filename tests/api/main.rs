@@ -14,6 +14,8 @@ mod history_read;
 mod learn_cycle;
 mod leases;
 mod models;
+mod osrm;
+mod osrm_faults;
 mod page;
 mod progress;
 mod propagation;
