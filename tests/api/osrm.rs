@@ -216,3 +216,41 @@ async fn without_an_engine_a_route_without_times_is_great_circle() {
     assert!(warnings(&answer).iter().all(|w| !w.contains("OSRM")));
     app.stop().await;
 }
+
+/// BENCHMARKS.md's matrix fetch times (by hand: `cargo test --test api osrm_fetch_times --
+/// --ignored --nocapture`): 50, 200 and 1,000 stops on the grid, in blocks of 100 (and
+/// 1,000 stops in one block of 1,000), first from the engine and then again from the
+/// cache; wall time and requests made.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "a measurement, not a check"]
+async fn osrm_fetch_times() {
+    use routelore::domain::LatLng;
+    use routelore::service::travel::{OsrmConfig, OsrmSource};
+    let Some(osrm) = Osrm::start() else { return };
+    println!("| stops | block | engine wall (s) | requests | cached wall (s) | requests |");
+    println!("| --- | --- | --- | --- | --- | --- |");
+    for (stops, block) in [(50usize, 100), (200, 100), (1000, 100), (1000, 1000)] {
+        let mut config = OsrmConfig::new(&osrm.url);
+        config.deadline = Duration::from_secs(120);
+        config.max_table_size = block;
+        let source = std::sync::Arc::new(OsrmSource::new(config));
+        let points: Vec<LatLng> = std::iter::once((955.0, 300.0))
+            .chain((0..stops).map(|k| ((k % 95) as f64 * 20.0, (k / 95) as f64 * SPACING_M)))
+            .map(|(x, y)| {
+                let (lat, lng) = at(x, y);
+                LatLng { lat, lng }
+            })
+            .collect();
+        let started = Instant::now();
+        let cold = source.matrix(&points).await.unwrap();
+        let cold_s = started.elapsed().as_secs_f64();
+        let started = Instant::now();
+        let warm = source.matrix(&points).await.unwrap();
+        let warm_s = started.elapsed().as_secs_f64();
+        assert_eq!(cold.durations, warm.durations);
+        println!(
+            "| {stops} | {block} | {cold_s:.3} | {} | {warm_s:.4} | {} |",
+            cold.requests, warm.requests
+        );
+    }
+}
