@@ -10,6 +10,9 @@ mod learn;
 mod learn_synth;
 #[cfg(feature = "cli")]
 mod model_compat;
+// `route --osrm-url` needs the engine client of the `service` layer.
+#[cfg(all(feature = "cli", feature = "service"))]
+mod road_times;
 #[cfg(feature = "cli")]
 mod score;
 #[cfg(feature = "cli")]
