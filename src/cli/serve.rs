@@ -254,6 +254,43 @@ mod tests {
     }
 
     #[test]
+    fn osrm_flags_reach_the_config() {
+        use routelore::service::travel::{EngineFallback, OsrmConfig};
+        let parse = |args: &[&str]| {
+            let cli = Cli::try_parse_from(std::iter::once("serve").chain(args.iter().copied()));
+            cli.unwrap().serve.config().osrm
+        };
+        assert_eq!(parse(&[]), None);
+        let url = "http://127.0.0.1:5000";
+        assert_eq!(parse(&["--osrm-url", url]), Some(OsrmConfig::new(url)));
+        let flags = [
+            "--osrm-url",
+            url,
+            "--osrm-profile",
+            "car",
+            "--osrm-max-table-size",
+            "250",
+            "--osrm-cache-mb",
+            "0",
+            "--osrm-deadline-ms",
+            "1500",
+            "--engine-fallback",
+            "error",
+        ];
+        let expected = OsrmConfig {
+            profile: "car".into(),
+            max_table_size: 250,
+            cache_bytes: 0,
+            deadline: Duration::from_millis(1500),
+            fallback: EngineFallback::Error,
+            ..OsrmConfig::new(url)
+        };
+        assert_eq!(parse(&flags), Some(expected));
+        let bad = Cli::try_parse_from(["serve", "--osrm-url", url, "--engine-fallback", "none"]);
+        assert!(bad.is_err());
+    }
+
+    #[test]
     fn job_lease_flags_reach_the_config() {
         assert_eq!(leases(&[]), JobLeases::default());
         let flags = [
