@@ -207,6 +207,26 @@ async fn osrm_a_repeated_route_is_served_from_the_cache() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn osrm_stops_at_one_address_are_one_location() {
+    let Some(osrm) = Osrm::start() else { return };
+    let (_db, app) = serve(&osrm.url, |_| {}).await;
+    let body = grid_route((0.0, 0.0), &[("A", 600.0, 200.0), ("A2", 600.0, 200.0)]);
+    let answer = route(&app, &body).await;
+    assert_eq!(answer["travel_time_source"], "osrm");
+    // One location in the engine's table, so 0 s between the two (and not a `null`).
+    assert_eq!(arrival(&answer, "A"), arrival(&answer, "A2"));
+    assert!(
+        answer["warnings"]
+            .to_string()
+            .find("no road route")
+            .is_none(),
+        "{answer}"
+    );
+    assert_eq!(osrm.table_requests(), 1);
+    app.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn without_an_engine_a_route_without_times_is_great_circle() {
     let db = TestDb::new(Backend::Sqlite).await;
     let app = spawn_with(test_config(&db.url), default_engine()).await;

@@ -14,8 +14,11 @@ enum State {
     Open {
         until: Instant,
     },
-    /// One probe is in flight; everyone else is refused until it reports.
-    HalfOpen,
+    /// One probe is in flight; everyone else is refused until it reports, or until
+    /// `until` (a probe whose route was dropped never reports: another may go then).
+    HalfOpen {
+        until: Instant,
+    },
 }
 
 #[derive(Debug)]
@@ -45,11 +48,13 @@ impl Breaker {
         let mut state = self.state();
         match *state {
             State::Closed { .. } => true,
-            State::Open { until } if now >= until => {
-                *state = State::HalfOpen;
+            State::Open { until } | State::HalfOpen { until } if now >= until => {
+                *state = State::HalfOpen {
+                    until: now + self.open_for,
+                };
                 true
             }
-            State::Open { .. } | State::HalfOpen => false,
+            State::Open { .. } | State::HalfOpen { .. } => false,
         }
     }
 
@@ -95,6 +100,11 @@ mod tests {
         let later = t0 + Duration::from_secs(5);
         assert!(b.allow(later), "one probe after the pause");
         assert!(!b.allow(later), "only one");
+        let lost = later + Duration::from_secs(5);
+        assert!(
+            b.allow(lost),
+            "a probe that never reported is replaced after the pause"
+        );
         b.failure(later);
         assert!(
             !b.allow(later + Duration::from_secs(1)),
