@@ -207,6 +207,26 @@ async fn osrm_a_repeated_route_is_served_from_the_cache() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn osrm_stops_at_one_address_are_one_location() {
+    let Some(osrm) = Osrm::start() else { return };
+    let (_db, app) = serve(&osrm.url, |_| {}).await;
+    let body = grid_route((0.0, 0.0), &[("A", 600.0, 200.0), ("A2", 600.0, 200.0)]);
+    let answer = route(&app, &body).await;
+    assert_eq!(answer["travel_time_source"], "osrm");
+    // One location in the engine's table, so 0 s between the two (and not a `null`).
+    assert_eq!(arrival(&answer, "A"), arrival(&answer, "A2"));
+    assert!(
+        answer["warnings"]
+            .to_string()
+            .find("no road route")
+            .is_none(),
+        "{answer}"
+    );
+    assert_eq!(osrm.table_requests(), 1);
+    app.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn without_an_engine_a_route_without_times_is_great_circle() {
     let db = TestDb::new(Backend::Sqlite).await;
     let app = spawn_with(test_config(&db.url), default_engine()).await;
@@ -215,4 +235,42 @@ async fn without_an_engine_a_route_without_times_is_great_circle() {
     assert_eq!(answer["travel_time_source"], "great_circle");
     assert!(warnings(&answer).iter().all(|w| !w.contains("OSRM")));
     app.stop().await;
+}
+
+/// BENCHMARKS.md's matrix fetch times (by hand: `cargo test --test api osrm_fetch_times --
+/// --ignored --nocapture`): 50, 200 and 1,000 stops on the grid, in blocks of 100 (and
+/// 1,000 stops in one block of 1,000), first from the engine and then again from the
+/// cache; wall time and requests made.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "a measurement, not a check"]
+async fn osrm_fetch_times() {
+    use routelore::domain::LatLng;
+    use routelore::service::travel::{OsrmConfig, OsrmSource};
+    let Some(osrm) = Osrm::start() else { return };
+    println!("| stops | block | engine wall (s) | requests | cached wall (s) | requests |");
+    println!("| --- | --- | --- | --- | --- | --- |");
+    for (stops, block) in [(50usize, 100), (200, 100), (1000, 100), (1000, 1000)] {
+        let mut config = OsrmConfig::new(&osrm.url);
+        config.deadline = Duration::from_secs(120);
+        config.max_table_size = block;
+        let source = std::sync::Arc::new(OsrmSource::new(config));
+        let points: Vec<LatLng> = std::iter::once((955.0, 300.0))
+            .chain((0..stops).map(|k| ((k % 95) as f64 * 20.0, (k / 95) as f64 * SPACING_M)))
+            .map(|(x, y)| {
+                let (lat, lng) = at(x, y);
+                LatLng { lat, lng }
+            })
+            .collect();
+        let started = Instant::now();
+        let cold = source.matrix(&points).await.unwrap();
+        let cold_s = started.elapsed().as_secs_f64();
+        let started = Instant::now();
+        let warm = source.matrix(&points).await.unwrap();
+        let warm_s = started.elapsed().as_secs_f64();
+        assert_eq!(cold.durations, warm.durations);
+        println!(
+            "| {stops} | {block} | {cold_s:.3} | {} | {warm_s:.4} | {} |",
+            cold.requests, warm.requests
+        );
+    }
 }
