@@ -187,10 +187,7 @@ pub fn parse_lateness_weight(text: &str) -> Result<f64, String> {
     let weight: f64 = text.trim().parse().map_err(|e| format!("`{text}`: {e}"))?;
     check_lateness_weight("lateness_weight", weight)
         .map(|()| weight)
-        .map_err(|e| match e {
-            LearnError::InvalidOption { reason, .. } => reason,
-            other => other.to_string(),
-        })
+        .map_err(LearnError::into_reason)
 }
 
 /// A name of [`EXTRA_FEATURE_NAMES`], as its index.

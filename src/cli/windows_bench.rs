@@ -129,9 +129,7 @@ struct Tally {
 
 impl Tally {
     fn add(&mut self, route: &HistoricalRoute, schedule: &Schedule) {
-        let windowed: BTreeSet<usize> = (1..route.instance().len())
-            .filter(|&v| route.instance().nodes()[v].time_window().is_some())
-            .collect();
+        let windowed: BTreeSet<usize> = route.instance().windowed_stops().collect();
         let late = schedule
             .visits
             .iter()
@@ -191,12 +189,7 @@ pub fn run(args: WindowsBenchArgs) -> Result<(), Box<dyn Error>> {
             .iter()
             .chain(&split.test)
             .filter(timed)
-            .filter(|r| {
-                r.instance()
-                    .stops()
-                    .iter()
-                    .any(|s| s.time_window().is_some())
-            })
+            .filter(|r| r.instance().windowed_stops().next().is_some())
             .cloned()
             .collect(),
     };
@@ -287,11 +280,7 @@ fn measure(
             &TravelTimes::new(instance, model.params().speed_mps),
         )?;
         let driven = timing.windows.schedule(route.driven());
-        let windows = instance
-            .stops()
-            .iter()
-            .filter(|s| s.time_window().is_some())
-            .count();
+        let windows = instance.windowed_stops().count();
         let held = test_ids
             .contains(instance.route_id())
             .then(|| HeldOutRoute::new(route))
@@ -352,9 +341,7 @@ fn route_line(
             .map(|v| v.node)
             .collect()
     };
-    let windowed: Vec<usize> = (1..instance.len())
-        .filter(|&v| instance.nodes()[v].time_window().is_some())
-        .collect();
+    let windowed: Vec<usize> = instance.windowed_stops().collect();
     serde_json::json!({
         "route_id": instance.route_id(),
         "station": instance.station().code(),

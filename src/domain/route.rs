@@ -205,6 +205,11 @@ impl RouteInstance {
         &self.nodes[1..]
     }
 
+    /// The node indices of the stops that have a time window, in node order.
+    pub fn windowed_stops(&self) -> impl Iterator<Item = usize> + '_ {
+        (1..self.nodes.len()).filter(|&v| self.nodes[v].time_window().is_some())
+    }
+
     /// Number of nodes including the station.
     pub fn len(&self) -> usize {
         self.nodes.len()

@@ -20,3 +20,14 @@ pub enum LearnError {
     #[error("invalid option `{field}`: {reason}")]
     InvalidOption { field: &'static str, reason: String },
 }
+
+impl LearnError {
+    /// The reason alone, for a caller that names the field in its own words: an invalid
+    /// option's reason, any other error's message.
+    pub fn into_reason(self) -> String {
+        match self {
+            LearnError::InvalidOption { reason, .. } => reason,
+            other => other.to_string(),
+        }
+    }
+}

@@ -38,20 +38,16 @@ pub(super) struct ZoneExample<'r> {
 impl ZoneExample<'_> {
     /// The zones' windows a stage-1 prediction keeps under `mode` (none under `ignore`).
     pub(super) fn zone_windows(&self, mode: WindowMode) -> Option<&TimeWindows> {
-        let windows = self
-            .windows
-            .as_ref()
-            .filter(|_| mode != WindowMode::Ignore)?;
-        windows.zones.as_ref()
+        self.kept(mode)?.zones.as_ref()
     }
 
     /// The stops' windows a stage-2 prediction keeps under `mode` (none under `ignore`).
     pub(super) fn stop_windows(&self, mode: WindowMode) -> Option<&TimeWindows> {
-        let windows = self
-            .windows
-            .as_ref()
-            .filter(|_| mode != WindowMode::Ignore)?;
-        Some(&windows.stops)
+        Some(&self.kept(mode)?.stops)
+    }
+
+    fn kept(&self, mode: WindowMode) -> Option<&ExampleWindows> {
+        self.windows.as_ref().filter(|_| mode != WindowMode::Ignore)
     }
 }
 

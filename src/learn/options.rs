@@ -6,7 +6,7 @@ use super::solve::SolveBudget;
 use super::split::chronological_cut;
 use super::stage1::EXTRA_FEATURES;
 use super::stage2::{PAPER_PENALTIES, PAPER_PENALTIES_MILD};
-use super::timing::{WindowMode, LATENESS_WEIGHT};
+use super::timing::{keeps_windows, WindowMode, LATENESS_WEIGHT};
 use super::weights::Weights;
 use crate::domain::HistoricalRoute;
 use serde::{Deserialize, Serialize};
@@ -265,7 +265,10 @@ impl TrainOptions {
                     .iter()
                     .filter(|r| r.instance().travel().is_some())
                     .collect();
-                let windowed = scored.iter().filter(|r| has_windows(r)).count();
+                let windowed = scored
+                    .iter()
+                    .filter(|r| keeps_windows(r.instance()))
+                    .count();
                 (fit.len(), held.len(), scored.len(), windowed)
             }
             None => (0, 0, 0, 0),
@@ -273,14 +276,6 @@ impl TrainOptions {
         self.validation_calls(fit, held, scored, windowed)
             + self.final_calls(routes.len(), &self.stage1_default(), &self.stage2_default())
     }
-}
-
-/// Whether a route's windows reach the solver: it has a departure and a windowed stop
-/// (as [`super::timing::RouteTiming`] decides).
-fn has_windows(route: &HistoricalRoute) -> bool {
-    let instance = route.instance();
-    instance.departure_unix().is_some()
-        && instance.stops().iter().any(|s| s.time_window().is_some())
 }
 
 impl Default for TrainOptions {

@@ -57,6 +57,12 @@ impl std::str::FromStr for WindowMode {
     }
 }
 
+/// Whether a route's windows reach the solver: a stop has one and the route has a
+/// departure to place it ([`RouteTiming::has_windows`]).
+pub fn keeps_windows(instance: &RouteInstance) -> bool {
+    instance.departure_unix().is_some() && instance.windowed_stops().next().is_some()
+}
+
 /// The timing of one route.
 pub struct RouteTiming {
     pub windows: TimeWindows,
@@ -75,7 +81,7 @@ impl RouteTiming {
             .iter()
             .map(|s| s.service_time_s().unwrap_or(0.0))
             .collect();
-        let any_window = nodes.iter().skip(1).any(|s| s.time_window().is_some());
+        let any_window = instance.windowed_stops().next().is_some();
         let departure = instance.departure_unix();
         let windows: Vec<Option<(f64, f64)>> = match departure {
             Some(t0) => nodes
@@ -90,7 +96,7 @@ impl RouteTiming {
         };
         Ok(RouteTiming {
             windows: TimeWindows::new(times, service, windows, None)?,
-            has_windows: any_window && departure.is_some(),
+            has_windows: keeps_windows(instance),
             windows_without_departure: any_window && departure.is_none(),
         })
     }

@@ -11,9 +11,7 @@ use crate::domain::time::{format_rfc3339, parse_rfc3339};
 use crate::domain::{DomainError, RouteInstance, Station, Stop, TravelMatrix, ZoneId};
 use crate::learn::bounds::check_lateness_weight;
 use crate::learn::reference::ReferenceWeighting;
-use crate::learn::{
-    Backoff, LearnError, MethodSpec, RouteOptions, SolveBudget, WindowMode, METHOD_ALIASES,
-};
+use crate::learn::{Backoff, MethodSpec, RouteOptions, SolveBudget, WindowMode, METHOD_ALIASES};
 use crate::tsp::Visit;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
@@ -454,10 +452,8 @@ fn route_options(
             None => None,
             Some(weight) => {
                 let field = "options.lateness_weight";
-                check_lateness_weight(field, weight).map_err(|e| match e {
-                    LearnError::InvalidOption { reason, .. } => ApiError::invalid(field, reason),
-                    other => ApiError::invalid(field, other.to_string()),
-                })?;
+                check_lateness_weight(field, weight)
+                    .map_err(|e| ApiError::invalid(field, e.into_reason()))?;
                 Some(weight)
             }
         },
