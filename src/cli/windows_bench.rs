@@ -15,7 +15,7 @@ use routelore::data::{load_dataset, LoadOptions};
 use routelore::domain::HistoricalRoute;
 use routelore::learn::{
     split_routes, HeldOutRoute, Model, RouteOptions, RouteTiming, Router, SplitSpec, TravelTimes,
-    WindowMode,
+    WindowMode, ZoneWindowMethod,
 };
 use routelore::tsp::{DefaultSolver, Schedule};
 use std::collections::{BTreeMap, BTreeSet};
@@ -52,7 +52,8 @@ pub struct WindowsBenchArgs {
     synthetic_history: bool,
     /// The modes to route with (comma-separated): `ignore`, `soft`, `strict`, each also as
     /// `MODE:stops` (stage 1 ignores the windows, stage 2 alone keeps them: the router
-    /// before issue 26).
+    /// before issue 26), and with `:search` or `:detours` at the end, stage 1's zone window
+    /// method (default: the station's validated one). `soft@W` sets the lateness weight.
     #[arg(
         long,
         value_delimiter = ',',
@@ -79,6 +80,9 @@ pub struct WindowsBenchArgs {
 struct BenchMode {
     mode: WindowMode,
     zone_windows: bool,
+    /// How stage 1 keeps zone windows (`MODE:search`, `MODE:detours`; default: the
+    /// station's validated method).
+    method: Option<ZoneWindowMethod>,
     weight: Option<f64>,
 }
 
@@ -86,9 +90,16 @@ impl std::str::FromStr for BenchMode {
     type Err = String;
 
     fn from_str(s: &str) -> Result<Self, String> {
-        let (rest, zone_windows) = match s.strip_suffix(":stops") {
+        let (spec, method) = match s.rsplit_once(':') {
+            Some((rest, name @ ("search" | "detours"))) => {
+                let method = ZoneWindowMethod::ALL.into_iter().find(|m| m.name() == name);
+                (rest, method)
+            }
+            _ => (s, None),
+        };
+        let (rest, zone_windows) = match spec.strip_suffix(":stops") {
             Some(rest) => (rest, false),
-            None => (s, true),
+            None => (spec, true),
         };
         let (name, weight) = match rest.split_once('@') {
             Some((name, w)) => {
@@ -100,6 +111,7 @@ impl std::str::FromStr for BenchMode {
         Ok(BenchMode {
             mode: name.parse()?,
             zone_windows,
+            method,
             weight,
         })
     }
@@ -113,6 +125,9 @@ impl BenchMode {
         }
         if !self.zone_windows {
             name.push_str(":stops");
+        }
+        if let Some(method) = self.method {
+            name = format!("{name}:{}", method.name());
         }
         name
     }
@@ -229,7 +244,10 @@ pub fn run(args: WindowsBenchArgs) -> Result<(), Box<dyn Error>> {
     let chosen: Vec<String> = model
         .stations()
         .iter()
-        .filter_map(|(code, s)| s.lateness_weight.map(|w| format!("{code} {w}")))
+        .filter_map(|(code, s)| {
+            let method = s.zone_window_method.unwrap_or_default().name();
+            s.lateness_weight.map(|w| format!("{code} {w} {method}"))
+        })
         .collect();
     let chosen = if chosen.is_empty() {
         "none (no windowed validation routes)".to_owned()
@@ -237,7 +255,7 @@ pub fn run(args: WindowsBenchArgs) -> Result<(), Box<dyn Error>> {
         chosen.join(", ")
     };
     print!(
-        "windows-bench: `{}`, split {}, seed {}, {windows}, model trained in {train_s:.1} s\nlateness weights validation chose: {chosen}\n\n{report}",
+        "windows-bench: `{}`, split {}, seed {}, {windows}, model trained in {train_s:.1} s\nlateness weights and zone window methods validation chose: {chosen}\n\n{report}",
         args.data.display(),
         args.split,
         args.train.seed
@@ -291,6 +309,7 @@ fn measure(
                 budget,
                 time_windows: mode.mode,
                 zone_windows: mode.zone_windows,
+                zone_window_method: mode.method,
                 lateness_weight: mode.weight,
                 ..RouteOptions::default()
             };

@@ -15,7 +15,7 @@ use super::stage2::ZoneOrderIndex;
 use super::stop_travel::StopTravel;
 use super::timing::{weigh, RouteTiming, WindowMode};
 use super::zone_model::ZoneModelParams;
-use super::zone_timing::zone_windows;
+use super::zone_timing::{zone_windows, ZoneWindowMethod};
 use crate::domain::{HistoricalRoute, RouteZones};
 use crate::rng::{derive_seed, seeded, stream};
 use crate::tsp::{CostMatrix, TimeWindows, TspError, TspSolver};
@@ -220,18 +220,19 @@ impl Trainer<'_> {
     ) -> Result<Vec<Vec<usize>>, LearnError> {
         let (mode, lateness) = (self.options.time_windows, self.options.lateness_weight);
         let examples: Vec<&ZoneExample> = examples.iter().collect();
-        self.predict_zone_orders_at(code, phase, &examples, w, (mode, lateness), seed)
+        let keeping = (mode, lateness, ZoneWindowMethod::Search);
+        self.predict_zone_orders_at(code, phase, &examples, w, keeping, seed)
     }
 
-    /// [`Trainer::predict_zone_orders`] with windows kept under `mode`, weighed at
-    /// `lateness` seconds of travel per second late (under `soft`).
+    /// [`Trainer::predict_zone_orders`] with windows kept under `mode` by `method`, weighed
+    /// at `lateness` seconds of travel per second late (under `soft`).
     pub(super) fn predict_zone_orders_at(
         &mut self,
         code: &str,
         phase: Phase,
         examples: &[&ZoneExample],
         w: [f64; STAGE1_FEATURES],
-        (mode, lateness): (WindowMode, f64),
+        (mode, lateness, method): (WindowMode, f64, ZoneWindowMethod),
         seed: u64,
     ) -> Result<Vec<Vec<usize>>, LearnError> {
         let mut tours = Vec::with_capacity(examples.len());
@@ -239,7 +240,10 @@ impl Trainer<'_> {
             let costs = ex.features.costs_all(&w)?;
             let windows = weigh(ex.zone_windows(mode), &costs, mode, lateness)?;
             let seed = derive_seed(seed, r as u64);
-            tours.push(self.solve(&costs, windows.as_deref(), seed, None)?);
+            let tour = method.keep(&costs, windows.as_deref(), |w| {
+                self.solve(&costs, w, seed, None)
+            })?;
+            tours.push(tour);
             self.tick(code, phase, 0, 0)?;
         }
         Ok(tours)

@@ -67,3 +67,4 @@ pub use training::{assemble_model, planned_totals, train_model, train_station, S
 pub use validation::CHALLENGER_Z;
 pub use weights::Weights;
 pub use zone_model::{Backoff, LabelWeights, ZoneModel, ZoneModelParams};
+pub use zone_timing::ZoneWindowMethod;

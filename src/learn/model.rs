@@ -11,6 +11,7 @@ use super::stage1::{EXTRA_FEATURES, STAGE1_FEATURES};
 use super::stop_travel::StraightLineShare;
 use super::weights::Weights;
 use super::zone_model::{LabelWeights, ZoneModel, ZoneModelParams};
+use super::zone_timing::ZoneWindowMethod;
 use crate::domain::{HistoricalRoute, RouteZones, ZoneId};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -18,6 +19,11 @@ use std::io::{Read, Write};
 use thiserror::Error;
 
 /// The format this build writes. Bump it on any incompatible change.
+///
+/// Version 7: a station may carry how stage 1 keeps its zone windows
+/// (`zone_window_method`, chosen by validation with the lateness weight); a version-6
+/// reader would ignore it and search, which on stations whose drivers detour turns tours
+/// around.
 ///
 /// Version 6: a station may carry the lateness weight validation chose on its history with
 /// windows (`lateness_weight`); a version-5 reader would ignore it and weigh lateness at the
@@ -40,7 +46,7 @@ use thiserror::Error;
 /// Version 2: a station's stage-1 setting may carry the pseudo-count its weights were
 /// learned with, which routing must use; a build that read version 1 only would ignore it
 /// and route with the wrong alpha, so it must refuse these files.
-pub const FORMAT_VERSION: u32 = 6;
+pub const FORMAT_VERSION: u32 = 7;
 
 /// The oldest format this build still reads. A version-1 file has no per-station alpha
 /// and routes exactly as it did.
@@ -134,6 +140,10 @@ pub struct StationModel {
     /// [`super::timing::LATENESS_WEIGHT`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lateness_weight: Option<f64>,
+    /// How stage 1 keeps zone windows on this station's routes: the method validation
+    /// chose with the lateness weight (`None`: no windowed history, and routing searches).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub zone_window_method: Option<ZoneWindowMethod>,
 }
 
 impl StationModel {
@@ -171,6 +181,7 @@ impl StationModel {
             stage2_setting: None,
             references,
             lateness_weight: None,
+            zone_window_method: None,
         }
     }
 
@@ -731,6 +742,37 @@ mod tests {
             value["stations"]["DTS1"]["lateness_weight"] = bad;
             assert!(Model::from_reader(value.to_string().as_bytes()).is_err());
         }
+    }
+
+    #[test]
+    fn a_station_zone_window_method_is_read_back_and_older_files_search() {
+        let model = Model::from_history(&history(), ModelParams::default());
+        let mut value = serde_json::to_value(&model).unwrap();
+        assert!(value["stations"]["DTS1"]
+            .get("zone_window_method")
+            .is_none());
+        value["stations"]["DTS1"]["zone_window_method"] = serde_json::json!("detours");
+        let read = Model::from_reader(value.to_string().as_bytes()).unwrap();
+        let method = read.stations["DTS1"].zone_window_method;
+        assert_eq!(method, Some(ZoneWindowMethod::Detours));
+        let back = serde_json::to_value(&read).unwrap();
+        assert_eq!(back["stations"]["DTS1"]["zone_window_method"], "detours");
+        value["stations"]["DTS1"]["zone_window_method"] = serde_json::json!("reverse");
+        assert!(Model::from_reader(value.to_string().as_bytes()).is_err());
+        // A version-6 file has no method and routes as it did: searching.
+        value["format_version"] = serde_json::json!(6);
+        value["stations"]["DTS1"]
+            .as_object_mut()
+            .unwrap()
+            .remove("zone_window_method");
+        let old = Model::from_reader(value.to_string().as_bytes()).unwrap();
+        assert_eq!(old.stations["DTS1"].zone_window_method, None);
+        let options = crate::learn::RouteOptions::default();
+        let station = old.stations.get("DTS1");
+        assert_eq!(
+            options.zone_window_method_for(station),
+            ZoneWindowMethod::Search
+        );
     }
 
     #[test]

@@ -83,9 +83,11 @@ pub struct Validation {
     /// epochs x averaged); empty: the model parameters' alpha only.
     pub alphas: Vec<f64>,
     /// The lateness weights tried (with `soft` windows, whatever `time_windows` training
-    /// keeps) on the validation routes that have windows; the station keeps the one whose
-    /// plans are closest to its drivers' (ties keep the earlier) and routes `soft` with
-    /// it. Empty, or no windowed history: routing's default.
+    /// keeps), each with both [`crate::learn::ZoneWindowMethod`]s, on the validation routes
+    /// that have windows; the station keeps the pair whose plans are closest to its
+    /// drivers' among those keeping as many windows as the drivers did (ties keep the
+    /// earlier) and routes `soft` with it. Empty, or no windowed history: routing's
+    /// default.
     pub lateness_weights: Vec<f64>,
 }
 
@@ -250,7 +252,9 @@ impl TrainOptions {
             .iter()
             .map(|s| if s.trains(epochs) { epochs * fit } else { 0 } + scored)
             .sum();
-        let lateness = 2 * windowed * v.lateness_weights.len();
+        // Both stages per held windowed route, per weight and zone window method.
+        let methods = crate::learn::ZoneWindowMethod::ALL.len();
+        let lateness = 2 * windowed * v.lateness_weights.len() * methods;
         stage1 + fit + held + stage2 + lateness
     }
 

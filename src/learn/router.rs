@@ -11,7 +11,7 @@ use super::stage2::{travel_costs, ClassCounts, ZoneOrderIndex};
 use super::stop_travel::StopTravel;
 use super::timing::{weigh, RouteTiming, WindowMode, LATENESS_WEIGHT};
 use super::weights::Weights;
-use super::zone_timing::zone_windows;
+use super::zone_timing::{zone_windows, ZoneWindowMethod};
 use crate::domain::{RouteInstance, RouteZones, ZoneId};
 use crate::rng::{derive_seed, stream};
 use crate::tsp::{Schedule, TspSolver};
@@ -77,6 +77,11 @@ pub struct RouteOptions {
     /// only the windows bench sets it, to measure what the zone windows change.
     #[serde(default = "yes")]
     pub zone_windows: bool,
+    /// How stage 1 keeps the zone windows. `None`: the method training validated for the
+    /// route's station ([`StationModel::zone_window_method`]), else
+    /// [`ZoneWindowMethod::Search`].
+    #[serde(default)]
+    pub zone_window_method: Option<ZoneWindowMethod>,
     /// Under [`WindowMode::Soft`]: how many seconds of travel a second of lateness costs.
     /// `None`: the weight training validated for the route's station
     /// ([`StationModel::lateness_weight`]), else [`LATENESS_WEIGHT`].
@@ -112,6 +117,7 @@ impl Default for RouteOptions {
             direction: ZoneDirection::default(),
             time_windows: WindowMode::default(),
             zone_windows: true,
+            zone_window_method: None,
             lateness_weight: None,
         }
     }
@@ -393,15 +399,11 @@ impl<'a> Router<'a> {
         };
         let weight = options.lateness_weight_for(station);
         let zone_windows = weigh(zone_windows.as_ref(), &costs, options.time_windows, weight)?;
-        Ok(solve_timed_tour(
-            self.solver,
-            &costs,
-            zone_windows.as_deref(),
-            &options.budget,
-            cancel,
-            seed,
-            None,
-        )?)
+        let budget = &options.budget;
+        let method = options.zone_window_method_for(station);
+        Ok(method.keep(&costs, zone_windows.as_deref(), |w| {
+            solve_timed_tour(self.solver, &costs, w, budget, cancel, seed, None)
+        })?)
     }
 }
 
@@ -422,6 +424,14 @@ impl RouteOptions {
         self.lateness_weight
             .or_else(|| station.and_then(|s| s.lateness_weight))
             .unwrap_or(LATENESS_WEIGHT)
+    }
+
+    /// How stage 1 keeps the zone windows on a route of `station`: the options' own, else
+    /// the method training validated for the station, else [`ZoneWindowMethod::Search`].
+    pub fn zone_window_method_for(&self, station: Option<&StationModel>) -> ZoneWindowMethod {
+        self.zone_window_method
+            .or_else(|| station.and_then(|s| s.zone_window_method))
+            .unwrap_or_default()
     }
 }
 

@@ -75,6 +75,7 @@ pub fn train_station(
     station.stage1_setting = chosen.stage1;
     station.stage2_setting = chosen.stage2;
     station.lateness_weight = chosen.lateness_weight;
+    station.zone_window_method = chosen.zone_window_method;
     Ok(StationResult {
         code: code.to_owned(),
         model: station,

@@ -17,6 +17,7 @@ use super::stage2::ZoneOrderIndex;
 use super::stop_travel::StopTravel;
 use super::timing::{weigh, WindowMode};
 use super::zone_model::ZoneModelParams;
+use super::zone_timing::ZoneWindowMethod;
 use crate::domain::HistoricalRoute;
 use crate::rng::{derive_seed, stream};
 use crate::score::{route_score, ZoneTimes};
@@ -90,13 +91,22 @@ impl ValidationPart<'_> {
 /// A stage-2 setting and the weights it gives (learned on the fitting part, or its start).
 type Stage2Choice = (Stage2Setting, [f64; 7]);
 
+/// How `soft` keeps a station's windows: the lateness weight and stage 1's method.
+type WindowsChoice = (f64, ZoneWindowMethod);
+
+/// A windows candidate as validation compares it: whether it keeps at least as many
+/// windows as the drivers did, how many it misses, its mean stop score.
+type WindowsKey = (bool, usize, f64);
+
 /// What validation chose for one station (`None`: nothing to validate on).
 #[derive(Default)]
 pub(super) struct Chosen {
     pub(super) stage1: Option<Stage1Setting>,
     pub(super) stage2: Option<Stage2Setting>,
-    /// The lateness weight its windowed history chose ([`Trainer::choose_lateness_weight`]).
+    /// The lateness weight its windowed history chose ([`Trainer::choose_windows`]).
     pub(super) lateness_weight: Option<f64>,
+    /// How stage 1 keeps its zone windows, chosen with the weight.
+    pub(super) zone_window_method: Option<ZoneWindowMethod>,
 }
 
 impl Trainer<'_> {
@@ -153,6 +163,7 @@ impl Trainer<'_> {
                 stage1: Some(setting1),
                 stage2: kept,
                 lateness_weight: None,
+                zone_window_method: None,
             });
         }
         let fallback;
@@ -174,7 +185,7 @@ impl Trainer<'_> {
             validation,
             derive_seed(seed, stream::VALIDATION_STAGE2),
         )?;
-        let lateness_weight = self.choose_lateness_weight(
+        let windows = self.choose_windows(
             code,
             part,
             w1,
@@ -185,7 +196,8 @@ impl Trainer<'_> {
         Ok(Chosen {
             stage1: Some(setting1),
             stage2: Some(setting2),
-            lateness_weight,
+            lateness_weight: windows.map(|(weight, _)| weight),
+            zone_window_method: windows.map(|(_, method)| method),
         })
     }
 
@@ -314,10 +326,24 @@ impl Trainer<'_> {
             }))
     }
 
-    /// The stop scores of the `held` examples with real travel times, each solved from its
-    /// zone tour in `zone_tours` with stage-2 weights `w` and its windows kept under
-    /// `mode`, weighed at `lateness` (under `soft`).
+    /// The stop scores of the `held` examples with real travel times ([`Self::held_plans`]).
     fn held_stop_scores(
+        &mut self,
+        code: &str,
+        held: &[&ZoneExample],
+        zone_tours: &[Vec<usize>],
+        w: &[f64; 7],
+        windows: (WindowMode, f64),
+        seed: u64,
+    ) -> Result<Vec<f64>, LearnError> {
+        let plans = self.held_plans(code, held, zone_tours, w, windows, seed)?;
+        Ok(plans.into_iter().map(|(_, score)| score).collect())
+    }
+
+    /// The plans of the `held` examples with real travel times and their stop scores, each
+    /// solved from its zone tour in `zone_tours` with stage-2 weights `w` and its windows
+    /// kept under `mode`, weighed at `lateness` (under `soft`).
+    fn held_plans(
         &mut self,
         code: &str,
         held: &[&ZoneExample],
@@ -325,9 +351,9 @@ impl Trainer<'_> {
         w: &[f64; 7],
         (mode, lateness): (WindowMode, f64),
         seed: u64,
-    ) -> Result<Vec<f64>, LearnError> {
+    ) -> Result<Vec<(Vec<usize>, f64)>, LearnError> {
         let (speed, share) = (self.params.speed_mps, self.params.straight_line_share);
-        let mut scores = Vec::with_capacity(held.len());
+        let mut plans = Vec::with_capacity(held.len());
         for (r, (ex, zone_tour)) in held.iter().zip(zone_tours).enumerate() {
             let instance = ex.route.instance();
             let Some(matrix) = instance.travel() else {
@@ -341,17 +367,27 @@ impl Trainer<'_> {
             let seed = derive_seed(seed, r as u64);
             let tour = self.solve_from(&costs, windows.as_deref(), seed, Some(&start))?;
             self.tick(code, Phase::Validation, 0, 0)?;
-            scores.push(route_score(ex.route.driven(), &tour, matrix));
+            let score = route_score(ex.route.driven(), &tour, matrix);
+            plans.push((tour, score));
         }
-        Ok(scores)
+        Ok(plans)
     }
 
-    /// The lateness weight of [`Validation::lateness_weights`] whose `soft` plans of the
-    /// held routes with windows (and travel times) are closest to the drivers' (lowest mean
-    /// stop score; ties keep the earlier candidate), with the stage weights already chosen,
-    /// whatever windows training itself kept. `None` when no held route has windows or
-    /// the grid is empty: routing then uses [`super::timing::LATENESS_WEIGHT`].
-    fn choose_lateness_weight(
+    /// How `soft` keeps the windows of this station's routes: the lateness weight of
+    /// [`Validation::lateness_weights`] and the [`ZoneWindowMethod`] whose plans of the held
+    /// routes with windows (and travel times) are closest to the drivers' (lowest mean stop
+    /// score) among those that keep at least as many of the windows as the drivers did on
+    /// the same routes; when none does, the one that keeps the most. Ties keep the earlier
+    /// candidate (weights in the grid's order, searching before detours). The stage
+    /// weights are the ones already chosen, whatever windows training itself kept. `None`
+    /// when no held route has windows or the grid is empty: routing then searches at
+    /// [`super::timing::LATENESS_WEIGHT`].
+    ///
+    /// Why the drivers' rate bounds it: the stop score alone prefers plans that keep
+    /// fewer windows than the drivers do (opening hours the drivers keep with a detour,
+    /// docs/time-windows.md, "Zone detours"), and dispatchers send windows to have them
+    /// kept; the drivers show how many can be kept while driving their way.
+    fn choose_windows(
         &mut self,
         code: &str,
         part: &ValidationPart<'_>,
@@ -359,28 +395,86 @@ impl Trainer<'_> {
         stage2: &[f64; 7],
         validation: &Validation,
         seed: u64,
-    ) -> Result<Option<f64>, LearnError> {
+    ) -> Result<Option<WindowsChoice>, LearnError> {
         let windowed: Vec<&ZoneExample> = part.held.iter().filter(|ex| windowed(ex)).collect();
         if windowed.is_empty() {
             return Ok(None);
         }
-        let mut best: Option<(f64, f64)> = None;
-        for &weight in &validation.lateness_weights {
-            let phase = Phase::Validation;
-            let soft = (WindowMode::Soft, weight);
-            let tours = self.predict_zone_orders_at(code, phase, &windowed, stage1, soft, seed)?;
-            let scores = self.held_stop_scores(code, &windowed, &tours, stage2, soft, seed)?;
-            let mean = scores.iter().sum::<f64>() / scores.len().max(1) as f64;
-            if best.is_none_or(|(b, _)| mean < b) {
-                best = Some((mean, weight));
+        let drivers_late: usize = windowed
+            .iter()
+            .map(|ex| late_windows(ex, ex.route.driven()))
+            .sum();
+        let mut best: Option<(WindowsKey, WindowsChoice)> = None;
+        for method in ZoneWindowMethod::ALL {
+            for &weight in &validation.lateness_weights {
+                let phase = Phase::Validation;
+                let keeping = (WindowMode::Soft, weight, method);
+                let tours =
+                    self.predict_zone_orders_at(code, phase, &windowed, stage1, keeping, seed)?;
+                let soft = (WindowMode::Soft, weight);
+                let plans = self.held_plans(code, &windowed, &tours, stage2, soft, seed)?;
+                let late: usize = windowed
+                    .iter()
+                    .zip(&plans)
+                    .map(|(ex, (tour, _))| late_windows(ex, tour))
+                    .sum();
+                let mean = plans.iter().map(|(_, s)| s).sum::<f64>() / plans.len().max(1) as f64;
+                let key = (late <= drivers_late, late, mean);
+                if best.is_none_or(|(b, _)| preferred(key, b)) {
+                    best = Some((key, (weight, method)));
+                }
             }
         }
-        Ok(best.map(|(_, weight)| weight))
+        Ok(best.map(|(_, chosen)| chosen))
     }
+}
+
+/// Whether candidate `a` beats `b`: meeting the drivers' rate first; among those that meet
+/// it the lower score, among those that do not the fewer late windows (then the lower
+/// score).
+fn preferred(a: WindowsKey, b: WindowsKey) -> bool {
+    match (a.0, b.0) {
+        (true, false) => true,
+        (false, true) => false,
+        (true, true) => a.2 < b.2,
+        (false, false) => a.1 < b.1 || (a.1 == b.1 && a.2 < b.2),
+    }
+}
+
+/// How many of a validation example's windows `tour` misses (served after the window's
+/// end, under the schedule rules).
+fn late_windows(ex: &ZoneExample, tour: &[usize]) -> usize {
+    ex.stop_windows(WindowMode::Strict).map_or(0, |w| {
+        w.schedule(tour)
+            .visits
+            .iter()
+            .filter(|v| v.late_s > 0.0)
+            .count()
+    })
 }
 
 /// Whether a validation example's plans can show what its windows change: it has windows
 /// to keep and real travel times to score with.
 pub(super) fn windowed(ex: &ZoneExample) -> bool {
     ex.windows.is_some() && ex.route.instance().travel().is_some()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::preferred;
+
+    #[test]
+    fn keeping_the_drivers_rate_comes_before_the_score() {
+        // (meets the drivers' rate, late windows, mean stop score)
+        let keeps = (true, 3, 0.05);
+        assert!(preferred(keeps, (false, 10, 0.04)));
+        assert!(!preferred((false, 10, 0.04), keeps));
+        // Among those that keep it, the lower score; ties keep the earlier.
+        assert!(preferred((true, 5, 0.04), keeps));
+        assert!(!preferred((true, 0, 0.05), keeps));
+        // Among those that do not, fewer late windows, then the lower score.
+        assert!(preferred((false, 8, 0.09), (false, 10, 0.04)));
+        assert!(preferred((false, 10, 0.03), (false, 10, 0.04)));
+        assert!(!preferred((false, 10, 0.04), (false, 10, 0.04)));
+    }
 }

@@ -14,7 +14,50 @@
 //!   is the earliest end alone: being late for that stop is what the tour is charged.
 
 use crate::domain::RouteZones;
+use crate::tsp::windows::detour_late_stops;
 use crate::tsp::{CostMatrix, TimeWindows, TspError};
+use serde::{Deserialize, Serialize};
+
+/// How stage 1 keeps the zone windows (docs/time-windows.md, "Zone detours").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ZoneWindowMethod {
+    /// The zone tour is searched against the windows: they may re-order every zone, as
+    /// windows centred on where the driver was at that hour call for.
+    #[default]
+    Search,
+    /// The zone tour is ordered without the windows, then only its late zones move, one at
+    /// a time, to where lateness and cost weigh least: the drivers' detour for a stop that
+    /// closes early. The search instead tends to turn the whole tour around, since stage
+    /// 1's costs barely tell a tour from its reverse.
+    Detours,
+}
+
+impl ZoneWindowMethod {
+    /// Both methods, in the order validation tries them (ties keep the earlier).
+    pub const ALL: [ZoneWindowMethod; 2] = [ZoneWindowMethod::Search, ZoneWindowMethod::Detours];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            ZoneWindowMethod::Search => "search",
+            ZoneWindowMethod::Detours => "detours",
+        }
+    }
+
+    /// The zone tour for `costs` under `windows` (already weighed): `solve` with them, or
+    /// `solve` without them and then its late zones detoured.
+    pub fn keep<E>(
+        self,
+        costs: &CostMatrix,
+        windows: Option<&TimeWindows>,
+        solve: impl FnOnce(Option<&TimeWindows>) -> Result<Vec<usize>, E>,
+    ) -> Result<Vec<usize>, E> {
+        match (self, windows) {
+            (ZoneWindowMethod::Detours, Some(w)) => Ok(detour_late_stops(&solve(None)?, costs, w)),
+            (_, w) => solve(w),
+        }
+    }
+}
 
 /// The zone-level timing of a route: `None` when no zone has a window.
 pub fn zone_windows(
@@ -89,6 +132,36 @@ fn path_estimate(nodes: &[usize], t: impl Fn(usize, usize) -> f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn detours_solve_without_the_windows_then_move_only_late_zones() {
+        // Zones on a line (costs), any zone 10 s from any other (travel); zone 4 closes at
+        // 15 s, so only first place keeps it.
+        let n = 5;
+        let costs = CostMatrix::from_fn(n, |i, j| (i as f64 - j as f64).abs()).unwrap();
+        let times = CostMatrix::from_fn(n, |i, j| if i == j { 0.0 } else { 10.0 }).unwrap();
+        let mut spec = vec![None; n];
+        spec[4] = Some((0.0, 15.0));
+        let w = TimeWindows::new(times, vec![0.0; n], spec, None).unwrap();
+        let mut seen = Vec::new();
+        let mut solve = |w: Option<&TimeWindows>| {
+            seen.push(w.is_some());
+            Ok::<_, TspError>((0..n).collect::<Vec<usize>>())
+        };
+        let detoured = ZoneWindowMethod::Detours
+            .keep(&costs, Some(&w), &mut solve)
+            .unwrap();
+        assert_eq!(detoured, vec![0, 4, 1, 2, 3]);
+        let searched = ZoneWindowMethod::Search
+            .keep(&costs, Some(&w), &mut solve)
+            .unwrap();
+        assert_eq!(searched, vec![0, 1, 2, 3, 4]);
+        // Without windows both just solve.
+        ZoneWindowMethod::Detours
+            .keep(&costs, None, &mut solve)
+            .unwrap();
+        assert_eq!(seen, vec![false, true, false]);
+    }
     use crate::domain::{RouteInstance, Station, Stop, TravelMatrix, ZoneId};
 
     /// The station and four stops: a, b in zone X; c, d in zone Y.

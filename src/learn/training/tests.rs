@@ -283,6 +283,7 @@ fn validation_chooses_the_pseudo_count_and_routing_uses_it() {
         stage2_setting: None,
         references: Vec::new(),
         lateness_weight: None,
+        zone_window_method: None,
     };
     let base = ZoneModelParams::default();
     assert_eq!(station.zone_params(&base), base);
@@ -752,6 +753,10 @@ fn validation_chooses_a_lateness_weight_from_windowed_history_only() {
     let model = train(WindowMode::Soft, &record);
     let weight = model.stations()["DBO1"].lateness_weight;
     assert!(weight.is_some_and(|w| grid.contains(&w)), "{weight:?}");
+    // The zone window method is chosen with the weight, and only with it.
+    for s in model.stations().values() {
+        assert_eq!(s.lateness_weight.is_some(), s.zone_window_method.is_some());
+    }
     // Deterministic, and every call was planned (the total covers the weight's calls).
     assert_eq!(train(WindowMode::Soft, &NoProgress), model);
     assert!(calls.borrow().iter().all(|&(done, total)| done <= total));
@@ -777,5 +782,5 @@ fn validation_chooses_a_lateness_weight_from_windowed_history_only() {
     assert!(plain
         .stations()
         .values()
-        .all(|s| s.lateness_weight.is_none()));
+        .all(|s| s.lateness_weight.is_none() && s.zone_window_method.is_none()));
 }

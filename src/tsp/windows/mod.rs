@@ -11,10 +11,12 @@
 //! instead: lateness is traded against the cost. [`schedule`] is the rule book the answer
 //! is reported by.
 
+mod detour;
 pub mod schedule;
 mod search;
 pub(crate) mod segment;
 
+pub use detour::detour_late_stops;
 pub use schedule::{Schedule, Visit};
 pub use search::{WindowSearch, WindowSearchConfig};
 
