@@ -713,8 +713,8 @@ components:
             Under `time_windows: soft`, how many seconds of travel a second of lateness
             costs, in both stages (turned into each stage's cost units by the ratio of
             its mean arc to the mean travel time). Default: the weight training chose on
-            the station's history with windows (`params.validation.lateness_weights`),
-            else 1. Smaller keeps more zone runs and misses more windows; from about 10
+            the station's history with windows (`params.validation.lateness_weights`,
+            with how its zone order keeps windows), else 1. Smaller keeps more zone runs and misses more windows; from about 10
             up it behaves like `strict` (docs/time-windows.md, "The modes").
     RouteMethod:
       type: string
@@ -1342,12 +1342,16 @@ components:
         lateness_weights:
           type: array
           description: >-
-            Under `time_windows: soft`, the lateness weights tried on the validation
-            routes that have windows and travel times (default [1, 0.1, 0.01]); the
-            station keeps the one whose plans are closest to its drivers' (lowest mean
-            stop score, ties keep the earlier) and routes with it unless a request sets
-            `options.lateness_weight`. Empty, or no windowed validation route: routing
-            weighs lateness at 1.
+            The lateness weights tried with `soft` windows on the validation routes
+            that have windows and travel times (default [1, 0.1, 0.01]), each with both
+            ways stage 1 keeps zone windows (searching the zone tour against them, or
+            ordering the zones without them and moving only the late zones). Among the
+            pairs whose plans keep at least as many of these routes' windows as the
+            drivers did (else the pairs keeping the most), the station keeps the one
+            whose plans are closest to its drivers' (lowest mean stop score, ties keep
+            the earlier) and routes with it unless a request sets
+            `options.lateness_weight` (docs/time-windows.md, "Zone detours"). Empty, or
+            no windowed validation route: routing weighs lateness at 1 and searches.
           items: {type: number, exclusiveMinimum: 0, maximum: 1000000}
           maxItems: 4
     JobStatus:
