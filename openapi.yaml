@@ -1,7 +1,7 @@
 openapi: 3.1.0
 info:
   title: routelore
-  version: 0.4.0
+  version: 0.5.0
   summary: Delivery stop sequences learned from drivers' history.
   description: |
     Every error is an RFC 9457 `application/problem+json` document; `field` names the bad
@@ -210,13 +210,18 @@ paths:
         "503": {$ref: "#/components/responses/UploadsBusy"}
     get:
       operationId: listHistory
-      summary: Stored history routes (without their stops), in route id order, a page at a time.
+      summary: Stored history routes (without their stops), newest first, a page at a time.
       description: >-
         Filters combine: a station, and a date range (inclusive; `from_date` not after
         `to_date`, else 422 naming `to_date`). Routes without a date match no date filter.
-        Pages are keyed by route id: pass the response's `next_cursor` as `cursor` for the
-        next page, until it is `null`. A parameter given twice, unknown, empty or out of
-        range is answered 422 naming it.
+        The order is the route's date, newest first, then its route id (ascending, in the
+        database's text order), and routes without a date come after every dated one (by
+        route id among themselves). Pages are keyed by the last route's (date, route id),
+        not by an offset: pass the response's `next_cursor` as `cursor` for the next page,
+        until it is `null`; a route stored meanwhile neither repeats nor hides another. A
+        parameter given twice, unknown, empty or out of range is answered 422 naming it,
+        and so is a `cursor` that is not a `next_cursor` of this version (a route id, as
+        cursors were before version 0.5 of this document).
       parameters:
         - name: station
           in: query
@@ -240,7 +245,9 @@ paths:
           in: query
           required: false
           schema: {type: string, minLength: 1, pattern: "^[^\\x00]+$"}
-          description: "`next_cursor` of the previous page: the routes after it."
+          description: >-
+            `next_cursor` of the previous page, as it is (its content is not part of the
+            API): the routes after it in the listing's order.
       responses:
         "200":
           description: One page of routes.
@@ -705,6 +712,15 @@ components:
           oneOf:
             - {$ref: "#/components/schemas/TimeWindowPolicy"}
             - {type: "null"}
+        geometry:
+          type: [boolean, "null"]
+          default: false
+          description: >-
+            `true`: the answer's `geometry` is the road path of the planned order, from the
+            server's road-routing engine (OSRM's `/route` service; docs/road-networks.md).
+            When the server has no engine (`serve --osrm-url`) or the engine gives no
+            path, the answer has no `geometry` and a warning says why; the route itself
+            is answered as without it.
         lateness_weight:
           type: [number, "null"]
           exclusiveMinimum: 0
@@ -801,6 +817,7 @@ components:
       required: [sequence, zone_sequence, total_travel_time_s, transitions, method, model_version, solve_ms, warnings, schedule, duration_s, late_stops, total_late_s, travel_time_source]
       properties:
         travel_time_source: {$ref: "#/components/schemas/TravelTimeSource"}
+        geometry: {$ref: "#/components/schemas/LineString"}
         sequence:
           type: array
           description: The station id, then the stop ids in visiting order.
@@ -834,8 +851,31 @@ components:
             great-circle`); the node pairs it has no road route for (`null`), planned with
             great-circle times, the first 10 named `from -> to`; and the nodes it snapped
             onto a road farther than `--osrm-snap-warn-m` (500 m) away, the first 10
-            named with the distance.
+            named with the distance. With `options.geometry`: why the answer has no
+            `geometry` (no engine, or the engine's failure).
           items: {type: string}
+    LineString:
+      type: object
+      required: [type, coordinates]
+      additionalProperties: false
+      description: >-
+        A GeoJSON (RFC 7946) `LineString`: the road path from the station through the stops
+        in `sequence` order and back to the station, as the road-routing engine drives it
+        (each stop where the engine put it on a road; `[longitude, latitude]` pairs,
+        WGS 84). Only with `options.geometry: true` and an engine that answered.
+      properties:
+        type: {$ref: "#/components/schemas/LineStringType"}
+        coordinates:
+          type: array
+          minItems: 2
+          items:
+            type: array
+            minItems: 2
+            maxItems: 2
+            items: {type: number, minimum: -180, maximum: 180}
+    LineStringType:
+      type: string
+      enum: [LineString]
     TravelTimeSource:
       type: string
       enum: [request, osrm, great_circle]

@@ -170,6 +170,22 @@ fn the_checker_rejects_bodies_the_spec_does_not_allow() {
     let mut unsourced = route.clone();
     unsourced["travel_time_source"] = "valhalla".into();
     assert!(check("POST", "/route", 200, "application/json", &unsourced).is_err());
+    // A road path is a GeoJSON LineString of [lon, lat] pairs, two at least.
+    let mut drawn = route.clone();
+    drawn["geometry"] = serde_json::json!({"type": "LineString", "coordinates": [[-118.25, 34.05], [-118.2, 34.0]]});
+    assert_eq!(
+        check("POST", "/route", 200, "application/json", &drawn),
+        Ok(())
+    );
+    for bad in [
+        serde_json::json!({"type": "Point", "coordinates": [[-118.25, 34.05], [-118.2, 34.0]]}),
+        serde_json::json!({"type": "LineString", "coordinates": [[-118.25, 34.05]]}),
+        serde_json::json!({"type": "LineString", "coordinates": [[-118.25], [-118.2, 34.0]]}),
+        serde_json::json!(null),
+    ] {
+        drawn["geometry"] = bad;
+        assert!(check("POST", "/route", 200, "application/json", &drawn).is_err());
+    }
     let mut unscheduled = route.clone();
     unscheduled.as_object_mut().unwrap().remove("schedule");
     assert!(check("POST", "/route", 200, "application/json", &unscheduled).is_err());
