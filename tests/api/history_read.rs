@@ -3,11 +3,12 @@
 
 use crate::backend_tests;
 use crate::helpers::{first_route_id, sample_history, spawn_app, Backend, TestDb};
-use serde_json::Value;
+use serde_json::{json, Value};
 use std::collections::BTreeSet;
 
 backend_tests!(
     history_pages_cover_every_route_once,
+    history_lists_newest_first_across_pages_of_equal_dates,
     history_filters_by_station_and_date,
     bad_history_queries_name_the_parameter,
     a_stored_route_comes_back_as_a_route_request,
@@ -71,6 +72,112 @@ async fn history_pages_cover_every_route_once(backend: Backend) {
     app.stop().await;
 }
 
+/// The sample's routes and copies of its first one under other ids and dates: three on one
+/// day, two on the next, one earlier, two without a date; ids that sort apart from dates
+/// (and alike in any collation: upper case and digits of one length).
+fn dated_history() -> (Value, Vec<(Option<String>, String)>) {
+    let mut body = sample_history();
+    let first = first_route_id(&body);
+    let copies = [
+        ("H05", Some("2018-07-20")),
+        ("H01", Some("2018-07-20")),
+        ("H09", Some("2018-07-20")),
+        ("H02", Some("2018-07-21")),
+        ("H08", Some("2018-07-21")),
+        ("H03", Some("2018-07-19")),
+        ("H07", None),
+        ("H04", None),
+    ];
+    let mut keys: Vec<(Option<String>, String)> = body["route_data"]
+        .as_object()
+        .unwrap()
+        .iter()
+        .map(|(id, entry)| {
+            (
+                entry["date_YYYY_MM_DD"].as_str().map(str::to_owned),
+                id.clone(),
+            )
+        })
+        .collect();
+    for (id, date) in copies {
+        let mut entry = body["route_data"][&first].clone();
+        entry["date_YYYY_MM_DD"] = json!(date);
+        body["route_data"][id] = entry;
+        for part in ["actual_sequences", "travel_times", "package_data"] {
+            body[part][id] = body[part][&first].clone();
+        }
+        keys.push((date.map(str::to_owned), id.to_owned()));
+    }
+    // The documented order: date descending, then route id; undated routes last.
+    keys.sort_by(|a, b| match (&a.0, &b.0) {
+        (Some(x), Some(y)) => y.cmp(x).then(a.1.cmp(&b.1)),
+        (Some(_), None) => std::cmp::Ordering::Less,
+        (None, Some(_)) => std::cmp::Ordering::Greater,
+        (None, None) => a.1.cmp(&b.1),
+    });
+    (body, keys)
+}
+
+async fn history_lists_newest_first_across_pages_of_equal_dates(backend: Backend) {
+    let db = TestDb::new(backend).await;
+    let app = spawn_app(&db).await;
+    let (body, expected) = dated_history();
+    let r = app.post_json("/history", &body).await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let expected_ids: Vec<String> = expected.iter().map(|(_, id)| id.clone()).collect();
+    let all = app.get("/history?limit=500").await.assert_matches_spec();
+    assert_eq!(ids(&all), expected_ids);
+    let dates: Vec<Option<&str>> = all["routes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["date"].as_str())
+        .collect();
+    assert_eq!(
+        dates,
+        expected
+            .iter()
+            .map(|(d, _)| d.as_deref())
+            .collect::<Vec<_>>(),
+        "{all}"
+    );
+    // Pages of 1, 2 and 3 cut through the days of equal dates and the undated routes at
+    // every place: concatenated, each is the whole list, none repeated, none missing.
+    for limit in [1, 2, 3] {
+        let mut paged = Vec::new();
+        let mut path = format!("/history?limit={limit}");
+        loop {
+            let page = app.get(&path).await.assert_matches_spec();
+            assert!(ids(&page).len() <= limit);
+            paged.extend(ids(&page));
+            match page["next_cursor"].as_str() {
+                Some(next) => path = format!("/history?limit={limit}&cursor={next}"),
+                None => break,
+            }
+        }
+        assert_eq!(paged, expected_ids, "limit {limit}");
+    }
+    // A cursor keeps its place under a filter: the routes of 2018-07-20 after H01.
+    let first = app
+        .get("/history?from_date=2018-07-20&to_date=2018-07-20&limit=1")
+        .await
+        .assert_matches_spec();
+    assert_eq!(ids(&first), ["H01"]);
+    let cursor = first["next_cursor"].as_str().unwrap();
+    let rest = app
+        .get(&format!(
+            "/history?from_date=2018-07-20&to_date=2018-07-20&cursor={cursor}"
+        ))
+        .await
+        .assert_matches_spec();
+    assert_eq!(ids(&rest), ["H05", "H09"]);
+    // A cursor of the old listing (a route id) is refused, naming it.
+    app.get("/history?cursor=H05")
+        .await
+        .assert_problem(422, Some("cursor"));
+    app.stop().await;
+}
+
 async fn history_filters_by_station_and_date(backend: Backend) {
     let db = TestDb::new(backend).await;
     let app = spawn_app(&db).await;
@@ -126,6 +233,8 @@ async fn bad_history_queries_name_the_parameter(backend: Backend) {
         ("from_date=2018-07-02&to_date=2018-07-01", "to_date"),
         ("station=", "station"),
         ("cursor=", "cursor"),
+        ("cursor=RouteID_x", "cursor"),
+        ("cursor=n1.2018-13-01.52", "cursor"),
         ("station=A&station=B", "station"),
         ("colour=red", "colour"),
     ] {

@@ -1,6 +1,7 @@
 //! `GET /history` (a page of stored routes) and `GET /history/{route_id}` (one route, as a
 //! `POST /route` request with its driven order): what the web page picks routes from.
 
+use super::history_cursor;
 use crate::domain::time::{format_rfc3339, parse_date};
 use crate::domain::{HistoricalRoute, Stop};
 use crate::service::error::ApiError;
@@ -33,7 +34,7 @@ pub async fn list(
     let page = state.store.history_page(&query).await?;
     Ok(Json(HistoryPageResponse {
         routes: page.routes,
-        next_cursor: page.next_after,
+        next_cursor: page.next_after.as_ref().map(history_cursor::encode),
     }))
 }
 
@@ -60,7 +61,10 @@ fn page_query(pairs: &[(String, String)]) -> Result<HistoryQuery, ApiError> {
             "station" => query.station = Some(value.clone()),
             "from_date" => query.from_date = Some(date(name, value)?),
             "to_date" => query.to_date = Some(date(name, value)?),
-            "cursor" => query.after = Some(value.clone()),
+            "cursor" => {
+                let key = history_cursor::decode(value).map_err(|e| ApiError::invalid(name, e))?;
+                query.after = Some(key);
+            }
             "limit" => query.limit = limit(value)?,
             _ => return Err(ApiError::invalid(
                 name,
@@ -222,12 +226,14 @@ mod tests {
             ("from_date", "2018-07-01"),
             ("to_date", "2018-07-31"),
             ("limit", "20"),
-            ("cursor", "RouteID_x"),
+            ("cursor", "n1.2018-07-02.52"),
         ]))
         .unwrap();
         assert_eq!(q.station.as_deref(), Some("DBO1"));
         assert_eq!(q.limit, 20);
-        assert_eq!(q.after.as_deref(), Some("RouteID_x"));
+        let after = q.after.unwrap();
+        assert_eq!(after.date.as_deref(), Some("2018-07-02"));
+        assert_eq!(after.route_id, "R");
         assert_eq!(page_query(&[]).unwrap().limit, DEFAULT_PAGE_ROUTES);
     }
 
@@ -243,6 +249,7 @@ mod tests {
             (vec![("to_date", "yesterday")], "to_date"),
             (vec![("station", "")], "station"),
             (vec![("cursor", "")], "cursor"),
+            (vec![("cursor", "RouteID_x")], "cursor"),
             (vec![("station", "D\0")], "station"),
             (vec![("colour", "red")], "colour"),
             (vec![("station", "A"), ("station", "B")], "station"),

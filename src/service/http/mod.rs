@@ -2,6 +2,7 @@
 
 mod health;
 pub(crate) mod history;
+mod history_cursor;
 mod history_read;
 mod models;
 mod page;

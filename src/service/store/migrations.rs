@@ -27,6 +27,11 @@ pub(super) const SQLITE: Embedded = &[
         "training_tasks",
         include_str!("../../../migrations/sqlite/0003_training_tasks.sql"),
     ),
+    (
+        4,
+        "history_newest",
+        include_str!("../../../migrations/sqlite/0004_history_newest.sql"),
+    ),
 ];
 
 pub(super) const POSTGRES: Embedded = &[
@@ -44,6 +49,11 @@ pub(super) const POSTGRES: Embedded = &[
         3,
         "training_tasks",
         include_str!("../../../migrations/postgres/0003_training_tasks.sql"),
+    ),
+    (
+        4,
+        "history_newest",
+        include_str!("../../../migrations/postgres/0004_history_newest.sql"),
     ),
 ];
 

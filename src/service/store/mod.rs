@@ -190,7 +190,7 @@ mod tasks;
 
 pub use notify::{Listener, Notice};
 
-pub use history_pages::{HistoryPage, HistoryQuery, HistorySummary};
+pub use history_pages::{HistoryKey, HistoryPage, HistoryQuery, HistorySummary};
 
 const MODEL_COLUMNS: &str =
     "version, created_at_ms, format_version, job_id, metadata, metrics, active";
