@@ -21,6 +21,10 @@ pub struct OsrmArgs {
     /// `--max-table-size` (OSRM's default, 100); larger routes are fetched in blocks.
     #[arg(long, env = "ROUTELORE_OSRM_MAX_TABLE_SIZE", default_value_t = defaults().max_table_size)]
     pub osrm_max_table_size: usize,
+    /// Most waypoints per /route request (a route's road path, `options.geometry`): the
+    /// engine's own `--max-viaroute-size` (OSRM's default, 500); longer orders in chunks.
+    #[arg(long, env = "ROUTELORE_OSRM_MAX_VIAROUTE_SIZE", default_value_t = defaults().max_viaroute_size)]
+    pub osrm_max_viaroute_size: usize,
     /// /table requests of one route in flight at once.
     #[arg(long, env = "ROUTELORE_OSRM_CONCURRENCY", default_value_t = defaults().concurrency)]
     pub osrm_concurrency: usize,
@@ -68,6 +72,7 @@ impl OsrmArgs {
         Some(OsrmConfig {
             profile: self.osrm_profile.clone(),
             max_table_size: self.osrm_max_table_size,
+            max_viaroute_size: self.osrm_max_viaroute_size,
             concurrency: self.osrm_concurrency,
             timeout: Duration::from_millis(self.osrm_timeout_ms),
             deadline: Duration::from_millis(self.osrm_deadline_ms),

@@ -270,6 +270,8 @@ mod tests {
             "car",
             "--osrm-max-table-size",
             "250",
+            "--osrm-max-viaroute-size",
+            "40",
             "--osrm-cache-mb",
             "0",
             "--osrm-deadline-ms",
@@ -280,6 +282,7 @@ mod tests {
         let expected = OsrmConfig {
             profile: "car".into(),
             max_table_size: 250,
+            max_viaroute_size: 40,
             cache_bytes: 0,
             deadline: Duration::from_millis(1500),
             fallback: EngineFallback::Error,

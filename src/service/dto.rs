@@ -83,6 +83,9 @@ pub struct RouteOptionsDto {
     pub time_windows: Option<String>,
     #[serde(default)]
     pub lateness_weight: Option<f64>,
+    /// The road path of the planned order in the answer (`geometry`); off by default.
+    #[serde(default)]
+    pub geometry: Option<bool>,
 }
 
 /// Most solver iterations a request may ask for; the time cap bounds the work anyway, this
@@ -103,6 +106,8 @@ pub struct ValidRoute {
     /// `request` when the request has a matrix, else `great_circle` until an engine's
     /// times are added ([`crate::service::travel::source_times`]).
     pub travel_time_source: TravelTimeSource,
+    /// `options.geometry`: add the engine's road path of the planned order to the answer.
+    pub geometry: bool,
 }
 
 impl TryFrom<RouteRequest> for RouteInstance {
@@ -185,6 +190,11 @@ impl RouteRequest {
                 ),
             ));
         }
+        let geometry = self
+            .options
+            .as_ref()
+            .and_then(|o| o.geometry)
+            .unwrap_or(false);
         let (method, options, warnings) =
             route_options(self.options.clone().unwrap_or_default(), limits)?;
         let instance = RouteInstance::try_from(self)?;
@@ -199,6 +209,7 @@ impl RouteRequest {
             method,
             warnings,
             travel_time_source,
+            geometry,
         })
     }
 }
@@ -477,6 +488,26 @@ pub struct RouteResponse {
     pub late_stops: usize,
     pub total_late_s: f64,
     pub travel_time_source: TravelTimeSource,
+    /// Only when `options.geometry` asked for it and the engine gave it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub geometry: Option<LineString>,
+}
+
+/// A GeoJSON `LineString` (openapi.yaml `LineString`): `[longitude, latitude]` pairs.
+#[derive(Debug, Clone, Serialize)]
+pub struct LineString {
+    #[serde(rename = "type")]
+    kind: &'static str,
+    coordinates: Vec<[f64; 2]>,
+}
+
+impl LineString {
+    pub fn new(coordinates: Vec<[f64; 2]>) -> Self {
+        LineString {
+            kind: "LineString",
+            coordinates,
+        }
+    }
 }
 
 /// 9999-12-31T23:59:59Z, the last second RFC 3339 can write.

@@ -129,11 +129,11 @@ fn describe() {
     );
     metrics::describe_counter!(
         OSRM_REQUESTS,
-        "OSRM /table requests by outcome (ok, failed: timeout, no connection or 5xx; refused: 4xx or an unreadable answer; breaker_open: not sent)"
+        "OSRM requests by service (table, route) and outcome (ok, failed: timeout, no connection or 5xx; refused: 4xx or an unreadable answer; breaker_open: not sent)"
     );
     metrics::describe_histogram!(
         OSRM_REQUEST_DURATION,
-        "One OSRM /table request, answered or not"
+        "One OSRM request (by service: table, route), answered or not"
     );
     metrics::describe_counter!(
         OSRM_CACHE,

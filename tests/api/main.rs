@@ -16,6 +16,7 @@ mod leases;
 mod models;
 mod osrm;
 mod osrm_faults;
+mod osrm_geometry;
 mod page;
 mod progress;
 mod propagation;

@@ -2,7 +2,8 @@
 //! the blocking pool, and the active model read once per request.
 
 use crate::service::dto::{
-    BatchEntry, BatchRequest, BatchResponse, RouteRequest, RouteResponse, ScheduleEntry, ValidRoute,
+    BatchEntry, BatchRequest, BatchResponse, LineString, RouteRequest, RouteResponse,
+    ScheduleEntry, ValidRoute,
 };
 use crate::service::engine::{EngineError, RouteOutcome};
 use crate::service::error::ApiError;
@@ -12,7 +13,7 @@ use crate::service::state::AppState;
 use crate::service::telemetry::{
     SOLVES_ABANDONED, SOLVES_REJECTED, SOLVE_DURATION, TRAVEL_TIME_SOURCE,
 };
-use crate::service::travel::source_times;
+use crate::service::travel::{source_geometry, source_times};
 use axum::extract::State;
 use axum::Json;
 use std::sync::atomic::{AtomicBool, AtomicI64, Ordering};
@@ -248,6 +249,7 @@ async fn solve(
         method,
         warnings,
         travel_time_source,
+        geometry,
     } = valid;
     let version = served.version;
     let joined = tokio::task::spawn_blocking(move || {
@@ -297,6 +299,21 @@ async fn solve(
         })
         .collect::<Option<Vec<_>>>()
         .ok_or_else(|| ApiError::Internal("schedule names a node outside the route".into()))?;
+    // After the solve, outside its slot, like the matrix fetch: the path of the order found,
+    // out from the station and back to it.
+    let geometry = if geometry {
+        let tour: Vec<_> = outcome
+            .sequence
+            .iter()
+            .chain(outcome.sequence.first())
+            .filter_map(|&i| nodes.get(i).map(|s| s.location()))
+            .collect();
+        source_geometry(state.osrm.as_ref(), &tour, &mut all_warnings)
+            .await
+            .map(LineString::new)
+    } else {
+        None
+    };
     Ok(RouteResponse {
         schedule,
         duration_s: plan.duration_s,
@@ -315,6 +332,7 @@ async fn solve(
         solve_ms: elapsed.as_secs_f64() * 1e3,
         warnings: all_warnings,
         travel_time_source,
+        geometry,
     })
 }
 

@@ -37,7 +37,11 @@ pub struct OsrmConfig {
     /// Most sources (and most destinations) per `/table` request: the engine's
     /// `--max-table-size` (OSRM's default is 100).
     pub max_table_size: usize,
-    /// `/table` requests of one route in flight at once.
+    /// Most waypoints per `/route` request (a planned order's road path, `options.geometry`):
+    /// the engine's `--max-viaroute-size` (OSRM's default is 500); a longer order is
+    /// fetched in chunks that overlap by one waypoint.
+    pub max_viaroute_size: usize,
+    /// `/table` (and `/route`) requests of one route in flight at once.
     pub concurrency: usize,
     /// One request's deadline, from sending to the last byte of the answer.
     pub timeout: Duration,
@@ -65,6 +69,7 @@ impl OsrmConfig {
             url: url.into(),
             profile: "driving".into(),
             max_table_size: 100,
+            max_viaroute_size: 500,
             concurrency: 4,
             timeout: Duration::from_millis(2_000),
             deadline: Duration::from_millis(10_000),
@@ -104,6 +109,10 @@ impl OsrmConfig {
         if self.max_table_size == 0 || self.concurrency == 0 {
             return Some("--osrm-max-table-size and --osrm-concurrency must be above zero".into());
         }
+        // A chunk of the road path needs two waypoints, and shares one with the next.
+        if self.max_viaroute_size < 2 {
+            return Some("--osrm-max-viaroute-size must be at least 2".into());
+        }
         if self.timeout.is_zero() || self.deadline.is_zero() {
             return Some("--osrm-timeout-ms and --osrm-deadline-ms must be above zero".into());
         }
@@ -135,6 +144,9 @@ mod tests {
         c.profile = "car".into();
         c.max_table_size = 0;
         assert!(c.problem().unwrap().contains("--osrm-max-table-size"));
+        c.max_table_size = 100;
+        c.max_viaroute_size = 1;
+        assert!(c.problem().unwrap().contains("--osrm-max-viaroute-size"));
         assert_eq!("error".parse(), Ok(EngineFallback::Error));
         assert!("none".parse::<EngineFallback>().is_err());
     }

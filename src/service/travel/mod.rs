@@ -1,12 +1,13 @@
 //! Where a route's travel times come from (docs/road-networks.md): the request's own
 //! matrix, a road-routing engine (OSRM's `/table`), or great-circle distance over the
-//! model's speed. The core only ever sees a [`crate::domain::TravelMatrix`] or none: this
+//! model's speed; and the road path of its planned order (OSRM's `/route`). The core only ever sees a [`crate::domain::TravelMatrix`] or none: this
 //! module, in the service layer, is the only one that talks to an engine.
 
 pub mod blocks;
 pub mod breaker;
 pub mod cache;
 pub mod config;
+pub mod geometry;
 pub mod http;
 pub mod osrm;
 pub mod retry;
@@ -14,8 +15,8 @@ pub mod sourcing;
 pub mod table;
 
 pub use config::{EngineFallback, OsrmConfig};
-pub use osrm::{OsrmSource, RoadMatrix, SourceError};
-pub use sourcing::source_times;
+pub use osrm::{OsrmSource, RoadMatrix, RoadPath, SourceError};
+pub use sourcing::{source_geometry, source_times};
 
 use serde::Serialize;
 

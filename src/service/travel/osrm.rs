@@ -1,15 +1,19 @@
-//! The OSRM travel-time source: a route's locations, deduplicated and sorted, split into
-//! blocks under the engine's table limit, each block from the cache or from `/table`
-//! (bounded concurrency, a deadline per request, retries with jittered backoff, all behind
-//! the circuit breaker), assembled into one matrix over the locations asked for. The whole
-//! fetch has a deadline of its own (`--osrm-deadline-ms`): each request's timeout is cut
-//! to what is left of it, so a stalled engine costs a route that much at most, and its
-//! timeouts still count for the breaker.
+//! The OSRM source: a route's travel times and the road path of its planned order.
+//! Times: the route's locations, deduplicated and sorted, split into blocks under the
+//! engine's table limit, each block from the cache or from `/table`, assembled into one
+//! matrix over the locations asked for. Path: the planned order's waypoints in chunks
+//! under the engine's viaroute limit, each from `/route`, joined. Every request goes the
+//! one way [`OsrmSource::send`] sends it: bounded concurrency, a deadline per request,
+//! retries with jittered backoff, all behind the circuit breaker. A whole fetch has a
+//! deadline of its own (`--osrm-deadline-ms`): each request's timeout is cut to what is
+//! left of it, so a stalled engine costs a route that much at most, and its timeouts still
+//! count for the breaker.
 
 use super::blocks::{self, Block};
 use super::breaker::Breaker;
 use super::cache::{BlockCache, BlockKey};
 use super::config::OsrmConfig;
+use super::geometry::{self, Position};
 use super::http::{FetchError, HttpGet};
 use super::retry::{backoff, jitter_rng};
 use super::table::{self, Coord, TableBlock};
@@ -44,7 +48,18 @@ impl RoadMatrix {
     }
 }
 
-/// Why the engine gave no matrix.
+/// The engine's road path through the waypoints asked for, in their order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RoadPath {
+    pub line: Vec<Position>,
+    /// `/route` requests sent, retries included.
+    pub requests: usize,
+}
+
+/// A fetch's end: the instant, and the budget it closes (for the error).
+type Deadline = Option<(Instant, Duration)>;
+
+/// Why the engine gave no matrix (or no path).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SourceError {
     #[error("the engine failed repeatedly and is not asked for {0:?} (circuit breaker open)")]
@@ -105,8 +120,7 @@ impl OsrmSource {
     /// The travel times between `points`. Dropping the future stops every request in
     /// flight (a client that hung up costs the engine nothing more).
     pub async fn matrix(self: &Arc<Self>, points: &[LatLng]) -> Result<RoadMatrix, SourceError> {
-        let budget = self.config.deadline;
-        let deadline = Instant::now().checked_add(budget).map(|end| (end, budget));
+        let deadline = self.deadline();
         let coords: Vec<Coord> = points.iter().copied().map(Coord::from).collect();
         let mut unique = coords.clone();
         unique.sort_unstable();
@@ -161,12 +175,58 @@ impl OsrmSource {
         })
     }
 
-    /// One block, within `deadline` (the instant, and the budget it ends, for the error).
+    /// The road path through `points` in their order, from `/route` in chunks of at most
+    /// `--osrm-max-viaroute-size` waypoints (fetched at once, as many as the table's blocks
+    /// may be), joined. Not cached: a path is of one order, which rarely comes again.
+    pub async fn route_geometry(
+        self: &Arc<Self>,
+        points: &[LatLng],
+    ) -> Result<RoadPath, SourceError> {
+        let deadline = self.deadline();
+        let coords: Arc<Vec<Coord>> = Arc::new(points.iter().copied().map(Coord::from).collect());
+        let slots = Arc::new(Semaphore::new(self.config.concurrency));
+        let chunks = geometry::chunks(coords.len(), self.config.max_viaroute_size);
+        let mut tasks = JoinSet::new();
+        for (k, chunk) in chunks.iter().cloned().enumerate() {
+            let (source, coords, slots) = (self.clone(), coords.clone(), slots.clone());
+            tasks.spawn(async move {
+                let _slot = slots.acquire_owned().await;
+                let path = geometry::path(&source.config.profile, &coords[chunk]);
+                let sent = source.send("route", &path, deadline, geometry::parse).await;
+                sent.map(|answer| (k, answer))
+            });
+        }
+        let mut parts = vec![Vec::new(); chunks.len()];
+        let mut requests = 0;
+        while let Some(joined) = tasks.join_next().await {
+            let (k, (line, sent)) = joined.map_err(|e| {
+                SourceError::Fetch(FetchError::BadAnswer(format!("route task: {e}")))
+            })??;
+            parts[k] = line;
+            requests += sent;
+        }
+        let line = geometry::join(parts);
+        // A tour always has two waypoints at least (the station, out and back); a shorter
+        // list has no line to draw, which GeoJSON cannot write either.
+        if line.len() < 2 {
+            let why = format!("{} waypoints make no line", points.len());
+            return Err(SourceError::Fetch(FetchError::BadAnswer(why)));
+        }
+        Ok(RoadPath { line, requests })
+    }
+
+    /// A fetch starting now ends at most this much later (`--osrm-deadline-ms`).
+    fn deadline(&self) -> Deadline {
+        let budget = self.config.deadline;
+        Instant::now().checked_add(budget).map(|end| (end, budget))
+    }
+
+    /// One block, from the cache or the engine, within `deadline`.
     async fn block(
         &self,
         unique: &[Coord],
         block: Block,
-        deadline: Option<(Instant, Duration)>,
+        deadline: Deadline,
     ) -> Result<Fetched, SourceError> {
         let key = BlockKey {
             sources: unique[block.rows.clone()].to_vec(),
@@ -188,13 +248,42 @@ impl OsrmSource {
             &key.destinations,
             block.is_diagonal(),
         );
-        let url = format!("{}{path}", self.config.url.trim_end_matches('/'));
         let (rows, cols) = (block.rows.len(), block.cols.len());
+        let (table, requests) = self
+            .send("table", &path, deadline, |body| {
+                table::parse(body, rows, cols)
+            })
+            .await?;
+        let table = Arc::new(table);
+        self.cache.insert(key, table.clone());
+        metrics::gauge!(OSRM_CACHE_BYTES).set(self.cache.bytes() as f64);
+        Ok(Fetched {
+            block,
+            table,
+            requests,
+            hit: false,
+        })
+    }
+
+    /// `GET` of `path` (`/table/...` or `/route/...`, `service` naming it in the metrics)
+    /// through the breaker, with the request timeout cut to `deadline`, retried after a
+    /// transient failure; `read` turns a 200 body into the answer (its refusal is not
+    /// retried: the same request would get the same answer). The answer and the requests
+    /// it took.
+    async fn send<T>(
+        &self,
+        service: &'static str,
+        path: &str,
+        deadline: Deadline,
+        read: impl Fn(&[u8]) -> Result<T, String>,
+    ) -> Result<(T, usize), SourceError> {
+        let url = format!("{}{path}", self.config.url.trim_end_matches('/'));
         let mut rng = jitter_rng();
         let mut requests = 0;
         loop {
             if !self.breaker.allow(Instant::now()) {
-                metrics::counter!(OSRM_REQUESTS, "outcome" => "breaker_open").increment(1);
+                metrics::counter!(OSRM_REQUESTS, "service" => service, "outcome" => "breaker_open")
+                    .increment(1);
                 return Err(SourceError::BreakerOpen(self.config.breaker_open));
             }
             let started = Instant::now();
@@ -209,30 +298,26 @@ impl OsrmSource {
                 None => self.config.timeout,
             };
             requests += 1;
-            let answer =
-                self.http.get(&url, timeout).await.and_then(|body| {
-                    table::parse(&body, rows, cols).map_err(FetchError::BadAnswer)
-                });
-            metrics::histogram!(OSRM_REQUEST_DURATION).record(started.elapsed().as_secs_f64());
+            let answer = self
+                .http
+                .get(&url, timeout)
+                .await
+                .and_then(|body| read(&body).map_err(FetchError::BadAnswer));
+            metrics::histogram!(OSRM_REQUEST_DURATION, "service" => service)
+                .record(started.elapsed().as_secs_f64());
             match answer {
-                Ok(table) => {
+                Ok(value) => {
                     self.breaker.success();
                     self.report_breaker();
-                    metrics::counter!(OSRM_REQUESTS, "outcome" => "ok").increment(1);
-                    let table = Arc::new(table);
-                    self.cache.insert(key, table.clone());
-                    metrics::gauge!(OSRM_CACHE_BYTES).set(self.cache.bytes() as f64);
-                    return Ok(Fetched {
-                        block,
-                        table,
-                        requests,
-                        hit: false,
-                    });
+                    metrics::counter!(OSRM_REQUESTS, "service" => service, "outcome" => "ok")
+                        .increment(1);
+                    return Ok((value, requests));
                 }
                 Err(err) if err.is_transient() => {
                     self.breaker.failure(Instant::now());
                     self.report_breaker();
-                    metrics::counter!(OSRM_REQUESTS, "outcome" => "failed").increment(1);
+                    metrics::counter!(OSRM_REQUESTS, "service" => service, "outcome" => "failed")
+                        .increment(1);
                     let retry = u32::try_from(requests).unwrap_or(u32::MAX);
                     let pause = backoff(retry, self.config.backoff, BACKOFF_CAP, &mut rng);
                     let past_deadline =
@@ -247,7 +332,8 @@ impl OsrmSource {
                     // and sending it again would get the same answer.
                     self.breaker.success();
                     self.report_breaker();
-                    metrics::counter!(OSRM_REQUESTS, "outcome" => "refused").increment(1);
+                    metrics::counter!(OSRM_REQUESTS, "service" => service, "outcome" => "refused")
+                        .increment(1);
                     return Err(err.into());
                 }
             }

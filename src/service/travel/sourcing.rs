@@ -1,11 +1,13 @@
-//! A route's travel times from the engine when the request brought none: the one place
-//! that turns an engine's answer (or its silence) into a [`TravelMatrix`], warnings and a
+//! A route's travel times from the engine when the request brought none, and the road
+//! path of its planned order when the request asks for it: the one place that turns an
+//! engine's answer (or its silence) into a [`TravelMatrix`] or a line, warnings and a
 //! [`TravelTimeSource`].
 
 use super::config::EngineFallback;
+use super::geometry::Position;
 use super::osrm::{OsrmSource, RoadMatrix};
 use super::TravelTimeSource;
-use crate::domain::{haversine_m, RouteInstance, TravelMatrix};
+use crate::domain::{haversine_m, LatLng, RouteInstance, TravelMatrix};
 use crate::learn::instance::DEFAULT_SPEED_MPS;
 use crate::service::error::ApiError;
 use std::sync::Arc;
@@ -63,6 +65,31 @@ pub async fn source_times(
                     .clamp(1, 60),
             }),
         },
+    }
+}
+
+/// The road path through `points` (the planned order, back to the station) for an answer
+/// that asked for one (`options.geometry`), or none with a warning saying why. Never an
+/// error, whatever `--engine-fallback` says: the route is answered without its path.
+pub async fn source_geometry(
+    engine: Option<&Arc<OsrmSource>>,
+    points: &[LatLng],
+    warnings: &mut Vec<String>,
+) -> Option<Vec<Position>> {
+    let Some(engine) = engine else {
+        warnings.push(
+            "no geometry: this server has no road-routing engine (serve --osrm-url), so it has no road path to draw; the route is planned without one".into(),
+        );
+        return None;
+    };
+    match engine.route_geometry(points).await {
+        Ok(path) => Some(path.line),
+        Err(err) => {
+            warnings.push(format!(
+                "no geometry: the road-routing engine (OSRM) gave no road path for the planned order ({err})"
+            ));
+            None
+        }
     }
 }
 

@@ -80,17 +80,23 @@ struct Waypoint {
     distance: Option<f64>,
 }
 
+/// Every OSRM answer's `code` (with a `message` when it is not `Ok`): anything but `Ok` is
+/// the engine's refusal, said with its words.
+pub fn answered_ok(service: &str, code: &str, message: Option<&str>) -> Result<(), String> {
+    if code == "Ok" {
+        return Ok(());
+    }
+    Err(format!(
+        "/{service} answered {code}: {}",
+        message.unwrap_or_default()
+    ))
+}
+
 /// Reads a `/table` answer of `rows` x `cols`; the error says what was wrong with it.
 pub fn parse(body: &[u8], rows: usize, cols: usize) -> Result<TableBlock, String> {
     let answer: Answer =
         serde_json::from_slice(body).map_err(|e| format!("unreadable /table answer: {e}"))?;
-    if answer.code != "Ok" {
-        return Err(format!(
-            "/table answered {}: {}",
-            answer.code,
-            answer.message.unwrap_or_default()
-        ));
-    }
+    answered_ok("table", &answer.code, answer.message.as_deref())?;
     let table = answer.durations.ok_or("/table answer without durations")?;
     if table.len() != rows || table.iter().any(|r| r.len() != cols) {
         return Err(format!("/table answer is not {rows} x {cols}"));

@@ -135,8 +135,18 @@ impl Osrm {
 
     /// The `/table` requests it has answered so far (its log has one line per request).
     pub fn table_requests(&self) -> usize {
+        self.requests("table")
+    }
+
+    /// The `/route` requests it has answered so far.
+    pub fn route_requests(&self) -> usize {
+        self.requests("route")
+    }
+
+    fn requests(&self, service: &str) -> usize {
         let text = std::fs::read_to_string(self.log.path()).unwrap_or_default();
-        text.lines().filter(|l| l.contains(" /table/v1/")).count()
+        let needle = format!(" /{service}/v1/");
+        text.lines().filter(|l| l.contains(&needle)).count()
     }
 
     /// Kills the process by its PID and reaps it.

@@ -11,6 +11,8 @@ pub const SPACING_M: f64 = 100.0;
 pub const ONEWAY_STREET_Y: f64 = 500.0;
 /// The river runs between y = 900 and y = 1000; the only bridge is at x = 1500.
 pub const BRIDGE_X: f64 = 1500.0;
+/// The river's middle: a path crosses the river where it crosses this line.
+pub const RIVER_MID_Y: f64 = 950.0;
 /// The island road (joined to nothing) starts 3 km east of the grid's east edge.
 pub const ISLAND_X: f64 = 1900.0 + 3000.0;
 
@@ -19,6 +21,14 @@ pub fn at(x: f64, y: f64) -> (f64, f64) {
     let lat = ORIGIN.0 + y / M_PER_DEG_LAT;
     let lng = ORIGIN.1 + x / (M_PER_DEG_LAT * ORIGIN.0.to_radians().cos());
     (lat, lng)
+}
+
+/// The inverse of [`at`]: metres (east, north) of the corner of a GeoJSON `[lon, lat]`.
+pub fn grid_xy(position: &serde_json::Value) -> (f64, f64) {
+    let (lng, lat) = (position[0].as_f64().unwrap(), position[1].as_f64().unwrap());
+    let y = (lat - ORIGIN.0) * M_PER_DEG_LAT;
+    let x = (lng - ORIGIN.1) * M_PER_DEG_LAT * ORIGIN.0.to_radians().cos();
+    (x, y)
 }
 
 /// A `POST /route` body: the station at `station`, then stops named by their id.
