@@ -191,9 +191,19 @@
     }
   }
 
+  /** Whether this server has a road-routing engine, so POST /route can give road paths. */
+  function roadPaths() {
+    return document.querySelector('meta[name="routelore-road-geometry"]').content === "osrm";
+  }
+
   async function routeAndDraw(request, actual, title) {
     const body = Object.assign({}, request);
     body.options = Object.assign({}, request.options || {}, { method: $("method").value });
+    // The road path of the order when the server can give one (a request that says
+    // otherwise, pasted with its own options.geometry, keeps its choice).
+    if (roadPaths() && (body.options.geometry === undefined || body.options.geometry === null)) {
+      body.options.geometry = true;
+    }
     showStatus("routing...", "info");
     const response = await api("POST", "/route", body);
     current = { request: body, actual, response, title, score: null };
@@ -242,7 +252,9 @@
       const n = nodes.get(id);
       return [n.lat, n.lng];
     };
-    // Runs of consecutive stops in one zone, in that zone's colour, under the path.
+    const road = response.geometry && Array.isArray(response.geometry.coordinates) ? response.geometry.coordinates : null;
+    // Runs of consecutive stops in one zone, in that zone's colour, under the straight path
+    // (over a road path they would cut across the blocks; the markers keep the zones).
     let run = [];
     const flush = () => {
       if (run.length > 1) {
@@ -250,7 +262,7 @@
         L.polyline(run.map(point), { color: zoneColour(zone), weight: 7, opacity: 0.55, className: "rl-zone-run", interactive: false }).addTo(layers.proposed);
       }
     };
-    for (const id of sequence) {
+    for (const id of road ? [] : sequence) {
       const zone = nodes.get(id).zone;
       if (run.length && nodes.get(run[run.length - 1]).zone !== zone) {
         flush();
@@ -259,9 +271,17 @@
       run.push(id);
     }
     flush();
-    // The proposed path: one vertex per node, in the order POST /route returned. No
+    // The proposed path: the engine's road path (GeoJSON [lon, lat], out and back) when
+    // the answer has one, else one vertex per node, in the order POST /route returned. No
     // smoothing or clipping, so the drawn path keeps every vertex.
-    L.polyline(sequence.map(point), { color: "#1f3b4d", weight: 2, smoothFactor: 0, noClip: true, className: "rl-proposed", interactive: false }).addTo(layers.proposed);
+    if (road) {
+      L.polyline(road.map(([lng, lat]) => [lat, lng]), { color: "#1f3b4d", weight: 3, smoothFactor: 0, noClip: true, className: "rl-proposed rl-road", interactive: false }).addTo(layers.proposed);
+    } else {
+      L.polyline(sequence.map(point), { color: "#1f3b4d", weight: 2, smoothFactor: 0, noClip: true, className: "rl-proposed", interactive: false }).addTo(layers.proposed);
+    }
+    $("legend").textContent = road
+      ? "Proposed order: along the roads (the routing engine's path, out and back). Driven order: dashed. Station: black."
+      : "Proposed order: solid, coloured by zone. Driven order: dashed. Station: black.";
     if (actual) {
       L.polyline(actual.map(point), { color: "#c2185b", weight: 2, dashArray: "6 5", smoothFactor: 0, noClip: true, className: "rl-driven", interactive: false }).addTo(layers.driven);
     }
@@ -330,6 +350,14 @@
     row("method", response.method);
     row("model version", response.model_version === null ? "none" : response.model_version);
     row("total travel time", `${seconds(response.total_travel_time_s)} (${Math.round(response.total_travel_time_s)} s)`);
+    const sources = {
+      request: "the request's own travel_times",
+      osrm: "the road network (OSRM)",
+      great_circle: "great-circle distance at the model's speed",
+    };
+    const source = response.travel_time_source;
+    if (source) row("travel times from", `${source} (${sources[source] || "?"})`);
+    row("path drawn", response.geometry ? "along the roads" : "straight lines between stops");
     row("solve", `${response.solve_ms.toFixed(1)} ms`);
     if (actual) {
       let text = "scoring...";

@@ -1,14 +1,18 @@
 """The web page in headless Chromium (Debian's), driven by Playwright for Python, against a
 live routelore server that has history and a trained model (scripts/ci/browser.sh starts one).
 
-It opens the page, picks a history route, waits for the map, checks that the drawn path
-has one vertex per stop in the order POST /route returned (each vertex at its stop's
-marker), toggles the driven order, starts a training job and watches its progress reach
-success, then activates the new version. Any console error, uncaught exception, failed
+It opens the page, checks the history list is newest first, picks a history route, waits
+for the map, checks that the drawn path has one vertex per stop in the order POST /route
+returned (each vertex at its stop's marker) and that the route view names the answer's
+`travel_time_source`, toggles the driven order, routes a pasted request that asks for a
+road path (`options.geometry`) from a server without an engine (the answer's warning is
+shown, the straight path still matches the markers), starts a training job and watches
+its progress reach success, then activates the new version. Any console error, uncaught exception, failed
 request or 4xx/5xx response fails the test. Screenshots go to --screenshots.
 """
 
 import argparse
+import json
 import re
 import sys
 import time
@@ -40,6 +44,7 @@ def main():
         page.on("response", lambda r: r.status >= 400 and problems.append(f"{r.status}: {r.request.method} {r.url}"))
         try:
             check_route_view(page, args.base, shots)
+            check_geometry_warning(page, shots)
             check_training_and_models(page, shots)
         finally:
             page.screenshot(path=str(shots / "last.png"), full_page=True)
@@ -59,21 +64,8 @@ def is_call(method, path):
     return matches
 
 
-def check_route_view(page, base, shots):
-    page.goto(base + "/")
-    page.wait_for_selector("#h-routes button")
-    first = page.locator("#h-routes button").first
-    with page.expect_response(is_call("GET", r"/history/[^/]+$")) as got_history:
-        with page.expect_response(is_call("POST", r"/route$")) as got_route:
-            first.click()
-    actual = got_history.value.json()["actual_sequence"]
-    route = got_route.value
-    assert route.status == 200, route.text()
-    sequence = route.json()["sequence"]
-    page.wait_for_selector("path.rl-proposed")
-    assert sorted(sequence) == sorted(actual), "the proposal and the driven order have other stops"
-
-    # The drawn path: one vertex per node, at each node's marker, in the order returned.
+def check_straight_path(page, sequence):
+    """The drawn path: one vertex per node, at each node's marker, in the order returned."""
     drawn = page.evaluate(
         """(sequence) => {
             const d = document.querySelector('path.rl-proposed').getAttribute('d');
@@ -103,6 +95,67 @@ def check_route_view(page, base, shots):
             continue
         dx, dy = vertex[0] - marker[0], vertex[1] - marker[1]
         assert (dx * dx + dy * dy) ** 0.5 <= PIXEL_TOLERANCE, f"vertex {i} is not at stop {stop}: {vertex} vs {marker}"
+
+
+def check_source_shown(page, answer):
+    """The route view names where the answer's travel times came from."""
+    source = answer["travel_time_source"]
+    page.wait_for_function(
+        "(source) => document.querySelector('#route-summary').innerText.split(/\\s+/).join(' ')"
+        ".includes('travel times from ' + source + ' ')",
+        arg=source,
+    )
+
+
+def check_geometry_warning(page, shots):
+    """A pasted request asking for a road path, on a server without an engine: the answer
+    has no geometry and says why, the page shows that warning without a console error, and
+    the straight path still runs through the markers."""
+    request = page.evaluate("() => fetch('/history?limit=1').then((r) => r.json())")
+    route_id = request["routes"][0]["route_id"]
+    stored = page.evaluate("(id) => fetch('/history/' + encodeURIComponent(id)).then((r) => r.json())", route_id)
+    body = stored["request"]
+    body.pop("travel_times", None)
+    body["options"] = {"geometry": True}
+    page.fill("#paste", json.dumps(body))
+    with page.expect_response(is_call("POST", r"/route$")) as got_route:
+        page.click("#paste-route")
+    answer = got_route.value
+    assert answer.status == 200, answer.text()
+    answer = answer.json()
+    assert "geometry" not in answer, "a geometry without an engine"
+    assert any(w.startswith("no geometry") for w in answer["warnings"]), answer["warnings"]
+    page.wait_for_function(
+        "() => document.querySelector('#route-summary').innerText.includes('no geometry')"
+    )
+    check_source_shown(page, answer)
+    assert answer["travel_time_source"] == "great_circle", answer["travel_time_source"]
+    assert page.locator("path.rl-road").count() == 0
+    check_straight_path(page, answer["sequence"])
+    page.screenshot(path=str(shots / "geometry-warning.png"), full_page=True)
+
+
+def check_route_view(page, base, shots):
+    page.goto(base + "/")
+    page.wait_for_selector("#h-routes button")
+    # Newest first: each listed date on or before the one above it, undated routes last.
+    labels = page.eval_on_selector_all("#h-routes button", "bs => bs.map((b) => b.textContent)")
+    dates = [label.split(" ")[0] for label in labels]
+    dated = [d for d in dates if d != "no"]
+    assert dated == sorted(dated, reverse=True), f"the history list is not newest first: {dates}"
+    assert dates[: len(dated)] == dated, f"an undated route before a dated one: {dates}"
+    first = page.locator("#h-routes button").first
+    with page.expect_response(is_call("GET", r"/history/[^/]+$")) as got_history:
+        with page.expect_response(is_call("POST", r"/route$")) as got_route:
+            first.click()
+    actual = got_history.value.json()["actual_sequence"]
+    route = got_route.value
+    assert route.status == 200, route.text()
+    sequence = route.json()["sequence"]
+    page.wait_for_selector("path.rl-proposed")
+    assert sorted(sequence) == sorted(actual), "the proposal and the driven order have other stops"
+    check_straight_path(page, sequence)
+    check_source_shown(page, route.json())
 
     # The score against the driven order, the zone sequence and the transition counts.
     page.wait_for_function(

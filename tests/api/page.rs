@@ -32,6 +32,8 @@ async fn the_page_and_its_files_are_served_with_their_headers() {
     assert_page_headers(&page);
     let html = page.text();
     assert!(html.contains(r#"<meta name="routelore-map-tiles" content="">"#));
+    // No engine: the page is told not to ask for road paths.
+    assert!(html.contains(r#"<meta name="routelore-road-geometry" content="">"#));
     assert!(page
         .header("content-security-policy")
         .unwrap()
@@ -81,5 +83,22 @@ async fn map_tiles_add_their_origin_and_template() {
     assert!(page
         .text()
         .contains(r#"content="https://{s}.tiles.example/{z}/{x}/{y}.png?a=1&amp;b=2""#));
+    app.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn with_an_engine_the_page_is_told_it_can_ask_for_road_paths() {
+    let db = TestDb::new(Backend::Sqlite).await;
+    let mut config = test_config(&db.url);
+    // Named, not asked: the page is served whether the engine answers or not.
+    config.osrm = Some(routelore::service::travel::OsrmConfig::new(
+        "http://127.0.0.1:9",
+    ));
+    let app = spawn_with(config, Arc::new(TestEngine::default())).await;
+    let html = app.get("/").await.text();
+    assert!(
+        html.contains(r#"<meta name="routelore-road-geometry" content="osrm">"#),
+        "{html}"
+    );
     app.stop().await;
 }

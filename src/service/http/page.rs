@@ -11,6 +11,9 @@ use axum::response::{IntoResponse, Response};
 const INDEX_HTML: &str = include_str!("../../../web/index.html");
 /// Where `index.html` takes the tile URL template (an attribute value, HTML-escaped).
 const TILES_PLACEHOLDER: &str = "{{MAP_TILES}}";
+/// Where it learns whether routes can have road paths (`osrm` with an engine, else empty),
+/// so the page asks for `options.geometry` only where that can work.
+const ROAD_GEOMETRY_PLACEHOLDER: &str = "{{ROAD_GEOMETRY}}";
 
 /// (name under `/ui/`, content type, content).
 const ASSETS: &[(&str, &str, &str)] = &[
@@ -47,7 +50,10 @@ pub async fn index(State(state): State<AppState>) -> Response {
         .map_tiles
         .as_ref()
         .map_or(String::new(), |t| html_escape(t.template()));
-    let html = INDEX_HTML.replace(TILES_PLACEHOLDER, &tiles);
+    let roads = if state.osrm.is_some() { "osrm" } else { "" };
+    let html = INDEX_HTML
+        .replace(TILES_PLACEHOLDER, &tiles)
+        .replace(ROAD_GEOMETRY_PLACEHOLDER, roads);
     with_headers(&state, "text/html; charset=utf-8", html)
 }
 
@@ -128,6 +134,7 @@ mod tests {
     #[test]
     fn the_page_loads_only_its_own_files() {
         assert!(INDEX_HTML.contains(TILES_PLACEHOLDER));
+        assert!(INDEX_HTML.contains(ROAD_GEOMETRY_PLACEHOLDER));
         // No inline script or style: everything the policy would block is in a file.
         assert!(!INDEX_HTML.contains("<script>"));
         assert!(!INDEX_HTML.contains("<style"));
