@@ -7,7 +7,8 @@ the field (tests/api/errors.rs): distinct node ids and a travel-time matrix cove
 POST /route, time windows that do not end before they start and come with a
 `departure_time`, a scorable reference side on
 POST /score, `from_date` not after `to_date` and one body per Idempotency-Key on POST /train,
-and `from_date` not after `to_date` in GET /history's query.
+and in GET /history's query `from_date` not after `to_date` and a `cursor` that is a
+`next_cursor` of the server's (in the server's form, around the generated text).
 Negative cases are left alone, and no check is switched off. Two kinds of failure are judged
 by the spec's own words instead (`filter_failure`): POST /routes validates each entry on its
 own, so a batch whose only invalid parts are entries is answered 200 with an `error` result
@@ -186,6 +187,13 @@ def _history_query(case):
     start, end = query.get("from_date"), query.get("to_date")
     if isinstance(start, str) and isinstance(end, str) and start > end:
         query["from_date"], query["to_date"] = end, start
+    # `cursor` is a `next_cursor` the server gave (its description); any other text is
+    # rightly a 422. A positive case gets the server's form around the generated text as
+    # the last route id (n1.<no date>.<its UTF-8 in hex>: src/service/http/history_cursor.rs),
+    # so the keyset query still meets arbitrary route ids.
+    cursor = query.get("cursor")
+    if isinstance(cursor, str) and cursor:
+        query["cursor"] = "n1.." + cursor.encode("utf-8").hex()
 
 
 _QUERY_REPAIRS = {
