@@ -9,6 +9,11 @@ road path (`options.geometry`) from a server without an engine (the answer's war
 shown, the straight path still matches the markers), starts a training job and watches
 its progress reach success, then activates the new version. Any console error, uncaught exception, failed
 request or 4xx/5xx response fails the test. Screenshots go to --screenshots.
+
+With --road (a server with OSRM on the test street grid, scripts/ci/browser.sh starts one)
+it instead routes a pasted request on the grid, across its river, and checks that the page
+drew the answer's road path: more vertices than stops, starting at the station's marker and
+passing every stop's marker in the order returned, and says so in the route view.
 """
 
 import argparse
@@ -17,6 +22,9 @@ import re
 import sys
 import time
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
+from osm_grid import lat_lon  # noqa: E402  (the test grid's own coordinates)
 
 from playwright.sync_api import sync_playwright
 
@@ -29,6 +37,7 @@ def main():
     parser.add_argument("--base", required=True)
     parser.add_argument("--chromium", default="/usr/bin/chromium")
     parser.add_argument("--screenshots", default="target/browser")
+    parser.add_argument("--road", action="store_true", help="the road-path check (a server with OSRM on the grid)")
     args = parser.parse_args()
     shots = Path(args.screenshots)
     shots.mkdir(parents=True, exist_ok=True)
@@ -43,9 +52,12 @@ def main():
         page.on("requestfailed", lambda r: problems.append(f"request failed: {r.method} {r.url} {r.failure}"))
         page.on("response", lambda r: r.status >= 400 and problems.append(f"{r.status}: {r.request.method} {r.url}"))
         try:
-            check_route_view(page, args.base, shots)
-            check_geometry_warning(page, shots)
-            check_training_and_models(page, shots)
+            if args.road:
+                check_road_path(page, args.base, shots)
+            else:
+                check_route_view(page, args.base, shots)
+                check_geometry_warning(page, shots)
+                check_training_and_models(page, shots)
         finally:
             page.screenshot(path=str(shots / "last.png"), full_page=True)
             browser.close()
@@ -133,6 +145,59 @@ def check_geometry_warning(page, shots):
     assert page.locator("path.rl-road").count() == 0
     check_straight_path(page, answer["sequence"])
     page.screenshot(path=str(shots / "geometry-warning.png"), full_page=True)
+
+
+def check_road_path(page, base, shots):
+    """The page on a server with an engine asks for the road path and draws it."""
+    page.goto(base + "/")
+    page.wait_for_selector("#h-routes button")
+    assert page.get_attribute('meta[name="routelore-road-geometry"]', "content") == "osrm"
+
+    def node(node_id, x, y):
+        lat, lng = lat_lon(x, y)
+        return {"id": node_id, "lat": lat, "lng": lng}
+
+    station = node("ST", 0.0, 0.0)
+    station["code"] = "DGRID"
+    # On streets both sides of the river (the tour crosses it at the bridge, x = 1,500 m).
+    stops = [node("A", 300.0, 0.0), node("B", 700.0, 400.0), node("N1", 1200.0, 1500.0), node("N2", 400.0, 1300.0)]
+    page.fill("#paste", json.dumps({"route_id": "grid", "station": station, "stops": stops}))
+    with page.expect_response(is_call("POST", r"/route$")) as got_route:
+        page.click("#paste-route")
+    answer = got_route.value
+    assert answer.status == 200, answer.text()
+    assert json.loads(answer.request.post_data)["options"].get("geometry") is True, "the page did not ask"
+    answer = answer.json()
+    assert answer["travel_time_source"] == "osrm", answer
+    line = answer["geometry"]["coordinates"]
+    page.wait_for_selector("path.rl-road")
+    check_source_shown(page, answer)
+    page.wait_for_function("() => document.querySelector('#route-summary').innerText.includes('along the roads')")
+    drawn = page.evaluate(
+        """(sequence) => {
+            const d = document.querySelector('path.rl-road').getAttribute('d');
+            const numbers = d.match(/-?[0-9.]+/g).map(Number);
+            const vertices = [];
+            for (let i = 0; i + 1 < numbers.length; i += 2) vertices.push([numbers[i], numbers[i + 1]]);
+            const markers = sequence.map((id) => {
+                const b = document.querySelector(`path[data-stop="${CSS.escape(id)}"]`).getBBox();
+                return [b.x + b.width / 2, b.y + b.height / 2];
+            });
+            return {vertices, markers, straight: document.querySelectorAll('path.rl-proposed:not(.rl-road)').length};
+        }""",
+        answer["sequence"],
+    )
+    vertices, markers = drawn["vertices"], drawn["markers"]
+    assert drawn["straight"] == 0, "straight segments drawn beside the road path"
+    assert len(vertices) > len(answer["sequence"]), f"{len(vertices)} vertices for a {len(line)}-position line"
+    # (The station's marker is the first; the stops snap onto their streets, within a pixel.)
+    at = 0
+    for stop, marker in zip(answer["sequence"], markers):
+        near = [k for k in range(at, len(vertices)) if ((vertices[k][0] - marker[0]) ** 2 + (vertices[k][1] - marker[1]) ** 2) ** 0.5 <= 2.0]
+        assert near, f"the drawn road path does not pass {stop} after vertex {at}"
+        assert stop != "ST" or near[0] == 0, "the path does not start at the station"
+        at = near[0]
+    page.screenshot(path=str(shots / "road-path.png"), full_page=True)
 
 
 def check_route_view(page, base, shots):
