@@ -215,3 +215,42 @@ async fn osrm_geometry_to_a_stop_without_a_road_route_is_a_warning() {
     assert_warned(&answer, "NoRoute");
     app.stop().await;
 }
+
+/// BENCHMARKS.md's road-path fetch times (by hand: `cargo test --test api
+/// osrm_geometry_fetch_times -- --ignored --nocapture`): tours of 50, 200 and 1,000 stops
+/// on the grid (the fetch-time test's places, in that order), in chunks of the default 500
+/// waypoints and of 100; wall time, requests and the line's positions.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "a measurement, not a check"]
+async fn osrm_geometry_fetch_times() {
+    use crate::helpers::{at, SPACING_M};
+    use routelore::domain::LatLng;
+    use routelore::service::travel::{OsrmConfig, OsrmSource};
+    use std::time::Instant;
+    let Some(osrm) = Osrm::start() else { return };
+    println!("| stops | chunk | wall (s) | requests | positions |");
+    println!("| --- | --- | --- | --- | --- |");
+    for (stops, chunk) in [(50usize, 500), (200, 500), (1000, 500), (1000, 100)] {
+        let mut config = OsrmConfig::new(&osrm.url);
+        config.max_viaroute_size = chunk;
+        config.deadline = std::time::Duration::from_secs(120);
+        let source = std::sync::Arc::new(OsrmSource::new(config));
+        let place = |(x, y): (f64, f64)| {
+            let (lat, lng) = at(x, y);
+            LatLng { lat, lng }
+        };
+        let station = place((955.0, 300.0));
+        let tour: Vec<LatLng> = std::iter::once(station)
+            .chain((0..stops).map(|k| place(((k % 95) as f64 * 20.0, (k / 95) as f64 * SPACING_M))))
+            .chain(std::iter::once(station))
+            .collect();
+        let started = Instant::now();
+        let path = source.route_geometry(&tour).await.unwrap();
+        println!(
+            "| {stops} | {chunk} | {:.3} | {} | {} |",
+            started.elapsed().as_secs_f64(),
+            path.requests,
+            path.line.len()
+        );
+    }
+}
