@@ -216,6 +216,46 @@ async fn osrm_geometry_to_a_stop_without_a_road_route_is_a_warning() {
     app.stop().await;
 }
 
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn osrm_geometry_of_a_thousand_stops_comes_in_chunks_the_engine_accepts() {
+    use crate::helpers::SPACING_M;
+    let Some(osrm) = Osrm::start() else { return };
+    // The fetch-time test's 1,000 places on streets; osrm-routed keeps its default
+    // --max-viaroute-size of 500, the client's default too.
+    let stops: Vec<(String, f64, f64)> = (0..1000)
+        .map(|k| {
+            let (x, y) = ((k % 95) as f64 * 20.0, (k / 95) as f64 * SPACING_M);
+            (format!("S{k}"), x, y)
+        })
+        .collect();
+    let named: Vec<(&str, f64, f64)> = stops
+        .iter()
+        .map(|(id, x, y)| (id.as_str(), *x, *y))
+        .collect();
+    let mut body = grid_route((955.0, 300.0), &named);
+    body["options"] = json!({"geometry": true, "iterations": 20, "time_budget_ms": 300});
+    let wide = |c: &mut routelore::service::travel::OsrmConfig| {
+        c.max_table_size = 1000;
+        c.deadline = std::time::Duration::from_secs(60);
+    };
+    let (_db, app) = serve(&osrm.url, wide).await;
+    let answer = route(&app, &body).await;
+    // 1,002 waypoints (the station at both ends): 0-499, 499-998, 998-1001.
+    assert_eq!(osrm.route_requests(), 3, "{:?}", warnings(&answer));
+    assert_passes_in_order(&body, &answer, &line(&answer));
+    app.stop().await;
+    // One request of all 1,002 is what the engine refuses, and the answer says so.
+    let (_db2, unchunked) = serve(&osrm.url, |c| {
+        wide(c);
+        c.max_viaroute_size = 2000;
+    })
+    .await;
+    let refused = route(&unchunked, &body).await;
+    assert!(refused.get("geometry").is_none());
+    assert_warned(&refused, "TooBig");
+    unchunked.stop().await;
+}
+
 /// BENCHMARKS.md's road-path fetch times (by hand: `cargo test --test api
 /// osrm_geometry_fetch_times -- --ignored --nocapture`): tours of 50, 200 and 1,000 stops
 /// on the grid (the fetch-time test's places, in that order), in chunks of the default 500
