@@ -4,8 +4,9 @@
 //! The engine's faults: osrm_faults.rs.
 
 use crate::helpers::{
-    at, grid_route, route_on_grid as route, serve_with_osrm as serve, spawn_with, test_config,
-    warnings, Backend, Osrm, TestDb, BRIDGE_X, ISLAND_X, ONEWAY_STREET_Y, SPACING_M,
+    at, grid_route, large_grid_route, route_on_grid as route, serve_with_osrm as serve, spawn_with,
+    street_places, test_config, warnings, Backend, Osrm, TestDb, BRIDGE_X, ISLAND_X, LARGE_STATION,
+    ONEWAY_STREET_Y, SPACING_M,
 };
 use routelore::service::default_engine;
 use serde_json::{json, Value};
@@ -78,20 +79,7 @@ async fn osrm_a_thousand_stop_route_is_fetched_in_blocks_and_solved() {
     .await;
     // 1,000 distinct places on streets (20 m apart along streets 0-10, over the river for
     // the last ones), and the station between two of them: 1,001 locations.
-    let stops: Vec<(String, f64, f64)> = (0..1000)
-        .map(|k| {
-            (
-                format!("S{k}"),
-                (k % 95) as f64 * 20.0,
-                (k / 95) as f64 * SPACING_M,
-            )
-        })
-        .collect();
-    let named: Vec<(&str, f64, f64)> = stops
-        .iter()
-        .map(|(id, x, y)| (id.as_str(), *x, *y))
-        .collect();
-    let mut body = grid_route((955.0, 300.0), &named);
+    let mut body = large_grid_route(1000);
     body["options"] = json!({"iterations": 20, "time_budget_ms": 300});
     let started = Instant::now();
     let answer = route(&app, &body).await;
@@ -254,8 +242,8 @@ async fn osrm_fetch_times() {
         config.deadline = Duration::from_secs(120);
         config.max_table_size = block;
         let source = std::sync::Arc::new(OsrmSource::new(config));
-        let points: Vec<LatLng> = std::iter::once((955.0, 300.0))
-            .chain((0..stops).map(|k| ((k % 95) as f64 * 20.0, (k / 95) as f64 * SPACING_M)))
+        let points: Vec<LatLng> = std::iter::once(LARGE_STATION)
+            .chain(street_places(stops))
             .map(|(x, y)| {
                 let (lat, lng) = at(x, y);
                 LatLng { lat, lng }

@@ -218,24 +218,16 @@ async fn osrm_geometry_to_a_stop_without_a_road_route_is_a_warning() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn osrm_geometry_of_a_thousand_stops_comes_in_chunks_the_engine_accepts() {
-    use crate::helpers::SPACING_M;
     let Some(osrm) = Osrm::start() else { return };
-    // The fetch-time test's 1,000 places on streets; osrm-routed keeps its default
+    // The 1,000-stop test's places on streets; osrm-routed keeps its default
     // --max-viaroute-size of 500, the client's default too.
-    let stops: Vec<(String, f64, f64)> = (0..1000)
-        .map(|k| {
-            let (x, y) = ((k % 95) as f64 * 20.0, (k / 95) as f64 * SPACING_M);
-            (format!("S{k}"), x, y)
-        })
-        .collect();
-    let named: Vec<(&str, f64, f64)> = stops
-        .iter()
-        .map(|(id, x, y)| (id.as_str(), *x, *y))
-        .collect();
-    let mut body = grid_route((955.0, 300.0), &named);
+    let mut body = crate::helpers::large_grid_route(1000);
     body["options"] = json!({"geometry": true, "iterations": 20, "time_budget_ms": 300});
+    // The matrix in 4 requests (one of 1,000 x 1,000, about 1.5 s on one engine thread,
+    // more beside the other tests): request timeouts long enough for it.
     let wide = |c: &mut routelore::service::travel::OsrmConfig| {
         c.max_table_size = 1000;
+        c.timeout = std::time::Duration::from_secs(30);
         c.deadline = std::time::Duration::from_secs(60);
     };
     let (_db, app) = serve(&osrm.url, wide).await;
@@ -263,7 +255,7 @@ async fn osrm_geometry_of_a_thousand_stops_comes_in_chunks_the_engine_accepts() 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "a measurement, not a check"]
 async fn osrm_geometry_fetch_times() {
-    use crate::helpers::{at, SPACING_M};
+    use crate::helpers::{at, street_places, LARGE_STATION};
     use routelore::domain::LatLng;
     use routelore::service::travel::{OsrmConfig, OsrmSource};
     use std::time::Instant;
@@ -279,9 +271,9 @@ async fn osrm_geometry_fetch_times() {
             let (lat, lng) = at(x, y);
             LatLng { lat, lng }
         };
-        let station = place((955.0, 300.0));
+        let station = place(LARGE_STATION);
         let tour: Vec<LatLng> = std::iter::once(station)
-            .chain((0..stops).map(|k| place(((k % 95) as f64 * 20.0, (k / 95) as f64 * SPACING_M))))
+            .chain(street_places(stops).into_iter().map(place))
             .chain(std::iter::once(station))
             .collect();
         let started = Instant::now();

@@ -47,3 +47,26 @@ pub fn grid_route(station: (f64, f64), stops: &[(&str, f64, f64)]) -> Value {
         "stops": stops,
     })
 }
+
+/// Where the large-route tests put their station: between two of [`street_places`].
+pub const LARGE_STATION: (f64, f64) = (955.0, 300.0);
+
+/// `n` distinct places on streets, 20 m apart along streets 0, 1, ... (95 a street; from
+/// street 10 on, over the river): the large-route tests' stops.
+pub fn street_places(n: usize) -> Vec<(f64, f64)> {
+    (0..n)
+        .map(|k| ((k % 95) as f64 * 20.0, (k / 95) as f64 * SPACING_M))
+        .collect()
+}
+
+/// A `POST /route` body of `n` stops `S0`, `S1`, ... at [`street_places`], the station at
+/// [`LARGE_STATION`].
+pub fn large_grid_route(n: usize) -> Value {
+    let ids: Vec<String> = (0..n).map(|k| format!("S{k}")).collect();
+    let stops: Vec<(&str, f64, f64)> = ids
+        .iter()
+        .zip(street_places(n))
+        .map(|(id, (x, y))| (id.as_str(), x, y))
+        .collect();
+    grid_route(LARGE_STATION, &stops)
+}
