@@ -1,18 +1,30 @@
 """The web page in headless Chromium (Debian's), driven by Playwright for Python, against a
 live routelore server that has history and a trained model (scripts/ci/browser.sh starts one).
 
-It opens the page, picks a history route, waits for the map, checks that the drawn path
-has one vertex per stop in the order POST /route returned (each vertex at its stop's
-marker), toggles the driven order, starts a training job and watches its progress reach
-success, then activates the new version. Any console error, uncaught exception, failed
+It opens the page, checks the history list is newest first, picks a history route, waits
+for the map, checks that the drawn path has one vertex per stop in the order POST /route
+returned (each vertex at its stop's marker) and that the route view names the answer's
+`travel_time_source`, toggles the driven order, routes a pasted request that asks for a
+road path (`options.geometry`) from a server without an engine (the answer's warning is
+shown, the straight path still matches the markers), starts a training job and watches
+its progress reach success, then activates the new version. Any console error, uncaught exception, failed
 request or 4xx/5xx response fails the test. Screenshots go to --screenshots.
+
+With --road (a server with OSRM on the test street grid, scripts/ci/browser.sh starts one)
+it instead routes a pasted request on the grid, across its river, and checks that the page
+drew the answer's road path: more vertices than stops, starting at the station's marker and
+passing every stop's marker in the order returned, and says so in the route view.
 """
 
 import argparse
+import json
 import re
 import sys
 import time
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
+from osm_grid import lat_lon  # noqa: E402  (the test grid's own coordinates)
 
 from playwright.sync_api import sync_playwright
 
@@ -25,6 +37,7 @@ def main():
     parser.add_argument("--base", required=True)
     parser.add_argument("--chromium", default="/usr/bin/chromium")
     parser.add_argument("--screenshots", default="target/browser")
+    parser.add_argument("--road", action="store_true", help="the road-path check (a server with OSRM on the grid)")
     args = parser.parse_args()
     shots = Path(args.screenshots)
     shots.mkdir(parents=True, exist_ok=True)
@@ -39,8 +52,12 @@ def main():
         page.on("requestfailed", lambda r: problems.append(f"request failed: {r.method} {r.url} {r.failure}"))
         page.on("response", lambda r: r.status >= 400 and problems.append(f"{r.status}: {r.request.method} {r.url}"))
         try:
-            check_route_view(page, args.base, shots)
-            check_training_and_models(page, shots)
+            if args.road:
+                check_road_path(page, args.base, shots)
+            else:
+                check_route_view(page, args.base, shots)
+                check_geometry_warning(page, shots)
+                check_training_and_models(page, shots)
         finally:
             page.screenshot(path=str(shots / "last.png"), full_page=True)
             browser.close()
@@ -59,21 +76,8 @@ def is_call(method, path):
     return matches
 
 
-def check_route_view(page, base, shots):
-    page.goto(base + "/")
-    page.wait_for_selector("#h-routes button")
-    first = page.locator("#h-routes button").first
-    with page.expect_response(is_call("GET", r"/history/[^/]+$")) as got_history:
-        with page.expect_response(is_call("POST", r"/route$")) as got_route:
-            first.click()
-    actual = got_history.value.json()["actual_sequence"]
-    route = got_route.value
-    assert route.status == 200, route.text()
-    sequence = route.json()["sequence"]
-    page.wait_for_selector("path.rl-proposed")
-    assert sorted(sequence) == sorted(actual), "the proposal and the driven order have other stops"
-
-    # The drawn path: one vertex per node, at each node's marker, in the order returned.
+def check_straight_path(page, sequence):
+    """The drawn path: one vertex per node, at each node's marker, in the order returned."""
     drawn = page.evaluate(
         """(sequence) => {
             const d = document.querySelector('path.rl-proposed').getAttribute('d');
@@ -103,6 +107,120 @@ def check_route_view(page, base, shots):
             continue
         dx, dy = vertex[0] - marker[0], vertex[1] - marker[1]
         assert (dx * dx + dy * dy) ** 0.5 <= PIXEL_TOLERANCE, f"vertex {i} is not at stop {stop}: {vertex} vs {marker}"
+
+
+def check_source_shown(page, answer):
+    """The route view names where the answer's travel times came from."""
+    source = answer["travel_time_source"]
+    page.wait_for_function(
+        "(source) => document.querySelector('#route-summary').innerText.split(/\\s+/).join(' ')"
+        ".includes('travel times from ' + source + ' ')",
+        arg=source,
+    )
+
+
+def check_geometry_warning(page, shots):
+    """A pasted request asking for a road path, on a server without an engine: the answer
+    has no geometry and says why, the page shows that warning without a console error, and
+    the straight path still runs through the markers."""
+    request = page.evaluate("() => fetch('/history?limit=1').then((r) => r.json())")
+    route_id = request["routes"][0]["route_id"]
+    stored = page.evaluate("(id) => fetch('/history/' + encodeURIComponent(id)).then((r) => r.json())", route_id)
+    body = stored["request"]
+    body.pop("travel_times", None)
+    body["options"] = {"geometry": True}
+    page.fill("#paste", json.dumps(body))
+    with page.expect_response(is_call("POST", r"/route$")) as got_route:
+        page.click("#paste-route")
+    answer = got_route.value
+    assert answer.status == 200, answer.text()
+    answer = answer.json()
+    assert "geometry" not in answer, "a geometry without an engine"
+    assert any(w.startswith("no geometry") for w in answer["warnings"]), answer["warnings"]
+    page.wait_for_function(
+        "() => document.querySelector('#route-summary').innerText.includes('no geometry')"
+    )
+    check_source_shown(page, answer)
+    assert answer["travel_time_source"] == "great_circle", answer["travel_time_source"]
+    assert page.locator("path.rl-road").count() == 0
+    check_straight_path(page, answer["sequence"])
+    page.screenshot(path=str(shots / "geometry-warning.png"), full_page=True)
+
+
+def check_road_path(page, base, shots):
+    """The page on a server with an engine asks for the road path and draws it."""
+    page.goto(base + "/")
+    page.wait_for_selector("#h-routes button")
+    assert page.get_attribute('meta[name="routelore-road-geometry"]', "content") == "osrm"
+
+    def node(node_id, x, y):
+        lat, lng = lat_lon(x, y)
+        return {"id": node_id, "lat": lat, "lng": lng}
+
+    station = node("ST", 0.0, 0.0)
+    station["code"] = "DGRID"
+    # On streets both sides of the river (the tour crosses it at the bridge, x = 1,500 m).
+    stops = [node("A", 300.0, 0.0), node("B", 700.0, 400.0), node("N1", 1200.0, 1500.0), node("N2", 400.0, 1300.0)]
+    page.fill("#paste", json.dumps({"route_id": "grid", "station": station, "stops": stops}))
+    with page.expect_response(is_call("POST", r"/route$")) as got_route:
+        page.click("#paste-route")
+    answer = got_route.value
+    assert answer.status == 200, answer.text()
+    assert json.loads(answer.request.post_data)["options"].get("geometry") is True, "the page did not ask"
+    answer = answer.json()
+    assert answer["travel_time_source"] == "osrm", answer
+    line = answer["geometry"]["coordinates"]
+    page.wait_for_selector("path.rl-road")
+    check_source_shown(page, answer)
+    page.wait_for_function("() => document.querySelector('#route-summary').innerText.includes('along the roads')")
+    drawn = page.evaluate(
+        """(sequence) => {
+            const d = document.querySelector('path.rl-road').getAttribute('d');
+            const numbers = d.match(/-?[0-9.]+/g).map(Number);
+            const vertices = [];
+            for (let i = 0; i + 1 < numbers.length; i += 2) vertices.push([numbers[i], numbers[i + 1]]);
+            const markers = sequence.map((id) => {
+                const b = document.querySelector(`path[data-stop="${CSS.escape(id)}"]`).getBBox();
+                return [b.x + b.width / 2, b.y + b.height / 2];
+            });
+            return {vertices, markers, straight: document.querySelectorAll('path.rl-proposed:not(.rl-road)').length};
+        }""",
+        answer["sequence"],
+    )
+    vertices, markers = drawn["vertices"], drawn["markers"]
+    assert drawn["straight"] == 0, "straight segments drawn beside the road path"
+    assert len(vertices) > len(answer["sequence"]), f"{len(vertices)} vertices for a {len(line)}-position line"
+    # (The station's marker is the first; the stops snap onto their streets, within a pixel.)
+    at = 0
+    for stop, marker in zip(answer["sequence"], markers):
+        near = [k for k in range(at, len(vertices)) if ((vertices[k][0] - marker[0]) ** 2 + (vertices[k][1] - marker[1]) ** 2) ** 0.5 <= 2.0]
+        assert near, f"the drawn road path does not pass {stop} after vertex {at}"
+        assert stop != "ST" or near[0] == 0, "the path does not start at the station"
+        at = near[0]
+    page.screenshot(path=str(shots / "road-path.png"), full_page=True)
+
+
+def check_route_view(page, base, shots):
+    page.goto(base + "/")
+    page.wait_for_selector("#h-routes button")
+    # Newest first: each listed date on or before the one above it, undated routes last.
+    labels = page.eval_on_selector_all("#h-routes button", "bs => bs.map((b) => b.textContent)")
+    dates = [label.split(" ")[0] for label in labels]
+    dated = [d for d in dates if d != "no"]
+    assert dated == sorted(dated, reverse=True), f"the history list is not newest first: {dates}"
+    assert dates[: len(dated)] == dated, f"an undated route before a dated one: {dates}"
+    first = page.locator("#h-routes button").first
+    with page.expect_response(is_call("GET", r"/history/[^/]+$")) as got_history:
+        with page.expect_response(is_call("POST", r"/route$")) as got_route:
+            first.click()
+    actual = got_history.value.json()["actual_sequence"]
+    route = got_route.value
+    assert route.status == 200, route.text()
+    sequence = route.json()["sequence"]
+    page.wait_for_selector("path.rl-proposed")
+    assert sorted(sequence) == sorted(actual), "the proposal and the driven order have other stops"
+    check_straight_path(page, sequence)
+    check_source_shown(page, route.json())
 
     # The score against the driven order, the zone sequence and the transition counts.
     page.wait_for_function(

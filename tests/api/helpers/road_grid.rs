@@ -11,6 +11,8 @@ pub const SPACING_M: f64 = 100.0;
 pub const ONEWAY_STREET_Y: f64 = 500.0;
 /// The river runs between y = 900 and y = 1000; the only bridge is at x = 1500.
 pub const BRIDGE_X: f64 = 1500.0;
+/// The river's middle: a path crosses the river where it crosses this line.
+pub const RIVER_MID_Y: f64 = 950.0;
 /// The island road (joined to nothing) starts 3 km east of the grid's east edge.
 pub const ISLAND_X: f64 = 1900.0 + 3000.0;
 
@@ -19,6 +21,14 @@ pub fn at(x: f64, y: f64) -> (f64, f64) {
     let lat = ORIGIN.0 + y / M_PER_DEG_LAT;
     let lng = ORIGIN.1 + x / (M_PER_DEG_LAT * ORIGIN.0.to_radians().cos());
     (lat, lng)
+}
+
+/// The inverse of [`at`]: metres (east, north) of the corner of a GeoJSON `[lon, lat]`.
+pub fn grid_xy(position: &serde_json::Value) -> (f64, f64) {
+    let (lng, lat) = (position[0].as_f64().unwrap(), position[1].as_f64().unwrap());
+    let y = (lat - ORIGIN.0) * M_PER_DEG_LAT;
+    let x = (lng - ORIGIN.1) * M_PER_DEG_LAT * ORIGIN.0.to_radians().cos();
+    (x, y)
 }
 
 /// A `POST /route` body: the station at `station`, then stops named by their id.
@@ -36,4 +46,27 @@ pub fn grid_route(station: (f64, f64), stops: &[(&str, f64, f64)]) -> Value {
         "station": {"id": "ST", "code": "DGRID", "lat": lat, "lng": lng},
         "stops": stops,
     })
+}
+
+/// Where the large-route tests put their station: between two of [`street_places`].
+pub const LARGE_STATION: (f64, f64) = (955.0, 300.0);
+
+/// `n` distinct places on streets, 20 m apart along streets 0, 1, ... (95 a street; from
+/// street 10 on, over the river): the large-route tests' stops.
+pub fn street_places(n: usize) -> Vec<(f64, f64)> {
+    (0..n)
+        .map(|k| ((k % 95) as f64 * 20.0, (k / 95) as f64 * SPACING_M))
+        .collect()
+}
+
+/// A `POST /route` body of `n` stops `S0`, `S1`, ... at [`street_places`], the station at
+/// [`LARGE_STATION`].
+pub fn large_grid_route(n: usize) -> Value {
+    let ids: Vec<String> = (0..n).map(|k| format!("S{k}")).collect();
+    let stops: Vec<(&str, f64, f64)> = ids
+        .iter()
+        .zip(street_places(n))
+        .map(|(id, (x, y))| (id.as_str(), x, y))
+        .collect();
+    grid_route(LARGE_STATION, &stops)
 }
