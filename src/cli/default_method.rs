@@ -146,12 +146,14 @@ struct Row {
 }
 
 impl DefaultOnly<'_> {
+    /// Trains on `train`, plans and scores `held`, prints the tables; returns the means per
+    /// group (`all` and each station: routes, stop, zone, true zone order, ms per route).
     pub fn run(
         &self,
         train: &[HistoricalRoute],
         held: &[HeldOutRoute],
         started: Instant,
-    ) -> Result<(), Box<dyn Error>> {
+    ) -> Result<Map<String, Value>, Box<dyn Error>> {
         let train_started = Instant::now();
         let options = self.train.options();
         let bar = progress_bar(training_calls(train, &options), "training TSP calls");
@@ -204,7 +206,7 @@ impl DefaultOnly<'_> {
         rows: &[Row],
         train_seconds: f64,
         started: Instant,
-    ) -> Result<(), Box<dyn Error>> {
+    ) -> Result<Map<String, Value>, Box<dyn Error>> {
         let mut groups: BTreeMap<String, Vec<&Row>> = BTreeMap::new();
         for r in rows {
             let (all, station) = match r.estimated {
@@ -259,6 +261,7 @@ impl DefaultOnly<'_> {
             "\nTraining {train_seconds:.1} s; total {:.1} s.",
             started.elapsed().as_secs_f64()
         );
+        let means = doc.clone();
         if let Some(path) = self.json {
             let mut doc = Value::Object(doc);
             doc["train_seconds"] = json!(train_seconds);
@@ -271,7 +274,7 @@ impl DefaultOnly<'_> {
             std::fs::write(path, serde_json::to_string_pretty(&doc)?)
                 .map_err(|e| format!("{}: {e}", path.display()))?;
         }
-        Ok(())
+        Ok(means)
     }
 }
 

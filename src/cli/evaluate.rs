@@ -66,6 +66,13 @@ pub struct EvaluateArgs {
     /// look at or re-score the plans the figures come from.
     #[arg(long)]
     plans: Option<PathBuf>,
+    /// With `--default-only`: train once per value D (comma-separated days), each station
+    /// on its last D days of training routes only, and score the same test routes: how
+    /// much history a station needs. Each D is at least 1: a new station's line is
+    /// `--split leave-station-out` (the other stations' pooled weights). Ends with a table of
+    /// the stop score against D (`--json` writes it).
+    #[arg(long, value_delimiter = ',', requires = "default_only")]
+    history_days: Option<Vec<u32>>,
 }
 
 /// Every score of one test route.
@@ -162,6 +169,36 @@ pub fn run(args: EvaluateArgs) -> Result<(), Box<dyn Error>> {
         held.len() - estimated,
         started.elapsed().as_secs_f64()
     );
+    if let Some(days) = &args.history_days {
+        if days.contains(&0) {
+            return Err("--history-days: each value is at least 1 day (a station with no history is what `--split leave-station-out` measures)".into());
+        }
+        let run = DefaultOnly {
+            train: &args.train,
+            split: args.split.to_string(),
+            budget: solve_budget(args.iterations, args.budget_ms),
+            direction: args.direction,
+            json: None,
+            plans: None,
+        };
+        let mut curve = Vec::new();
+        for &d in days {
+            let train = super::history_days::last_days(&split.train, d);
+            println!(
+                "\n### The last {d} days of history: {} training routes\n",
+                train.len()
+            );
+            let means = run.run(&train, &held, started)?;
+            curve.push(json!({"days": d, "training_routes": train.len(), "means": means}));
+        }
+        print_history_curve(&curve);
+        if let Some(path) = &args.json {
+            let doc = json!({"split": args.split.to_string(), "history_days": curve});
+            std::fs::write(path, serde_json::to_string_pretty(&doc)?)
+                .map_err(|e| format!("{}: {e}", path.display()))?;
+        }
+        return Ok(());
+    }
     if args.default_only {
         let run = DefaultOnly {
             train: &args.train,
@@ -171,7 +208,8 @@ pub fn run(args: EvaluateArgs) -> Result<(), Box<dyn Error>> {
             json: args.json.as_deref(),
             plans: args.plans.as_deref(),
         };
-        return run.run(&split.train, &held, started);
+        run.run(&split.train, &held, started)?;
+        return Ok(());
     }
     let train_started = Instant::now();
     let models = train_models(&split.train, &args.train)?;
@@ -220,6 +258,33 @@ pub fn run(args: EvaluateArgs) -> Result<(), Box<dyn Error>> {
             .map_err(|e| format!("{}: {e}", path.display()))?;
     }
     Ok(())
+}
+
+/// The stop score against the days of history, one row per D, a column per group.
+fn print_history_curve(curve: &[Value]) {
+    let Some(groups) = curve.first().and_then(|c| c["means"].as_object()) else {
+        return;
+    };
+    let names: Vec<&String> = groups.keys().collect();
+    let head: Vec<String> = names.iter().map(|n| format!("stop {n}")).collect();
+    println!("\n### Stop score against days of history\n");
+    println!("| days | training routes | {} |", head.join(" | "));
+    println!("| ---: | ---: |{}", " ---: |".repeat(names.len()));
+    for c in curve {
+        let cells: Vec<String> = names
+            .iter()
+            .map(|n| match c["means"][n.as_str()]["stop"].as_f64() {
+                Some(v) => format!("{v:.4}"),
+                None => "-".to_owned(),
+            })
+            .collect();
+        println!(
+            "| {} | {} | {} |",
+            c["days"],
+            c["training_routes"],
+            cells.join(" | ")
+        );
+    }
 }
 
 /// One model per training-label set: all labels train both stages, the others stage 1

@@ -3,6 +3,7 @@
 pub mod default_method;
 pub mod evaluate;
 pub mod healthcheck;
+pub mod history_days;
 pub mod inspect;
 pub mod learning;
 pub mod leave_station_out;

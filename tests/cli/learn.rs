@@ -305,3 +305,53 @@ fn evaluate_scores_routes_without_travel_times_on_the_estimate_apart() {
     );
     assert!(tables.contains("| all, estimated times | 4 |"), "{tables}");
 }
+
+#[test]
+fn history_days_train_on_the_last_days_and_report_a_curve() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    synth(&data);
+    let json = tmp.path().join("days.json");
+    let extra = ["--default-only", "--history-days", "1,5,3650"];
+    let (tables, doc) = evaluate(&data, &json, &extra);
+    assert!(
+        tables.contains("### Stop score against days of history"),
+        "{tables}"
+    );
+    let curve = doc["history_days"].as_array().unwrap();
+    let days: Vec<u64> = curve.iter().map(|c| c["days"].as_u64().unwrap()).collect();
+    assert_eq!(days, [1, 5, 3650]);
+    // More days never train fewer routes, and all of them train every training route.
+    let routes: Vec<u64> = curve
+        .iter()
+        .map(|c| c["training_routes"].as_u64().unwrap())
+        .collect();
+    assert!(routes.windows(2).all(|w| w[0] <= w[1]), "{routes:?}");
+    assert!(routes[0] > 0);
+    // The same test routes are scored whatever the history.
+    for c in curve {
+        let all = &c["means"]["all"];
+        assert_eq!(all["routes"], curve[0]["means"]["all"]["routes"], "{c}");
+        assert!(all["stop"]
+            .as_f64()
+            .is_some_and(|v| v.is_finite() && v >= 0.0));
+    }
+    // The full history is the plain `--default-only` run's training set.
+    let plain = tmp.path().join("plain.json");
+    let (_, whole) = evaluate(&data, &plain, &["--default-only"]);
+    assert_eq!(curve[2]["means"]["all"]["stop"], whole["all"]["stop"]);
+    // Zero days is refused, naming what measures a station without history.
+    let refused = routelore_command()
+        .args([
+            "evaluate",
+            "--default-only",
+            "--history-days",
+            "0,7",
+            "--data",
+        ])
+        .arg(&data)
+        .output()
+        .unwrap();
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("leave-station-out"));
+}
