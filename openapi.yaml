@@ -1,7 +1,7 @@
 openapi: 3.1.0
 info:
   title: routelore
-  version: 0.5.0
+  version: 0.6.0
   summary: Delivery stop sequences learned from drivers' history.
   description: |
     Every error is an RFC 9457 `application/problem+json` document; `field` names the bad
@@ -190,6 +190,17 @@ paths:
     post:
       operationId: storeHistory
       summary: Store driven routes for training, in the challenge's file shapes; idempotent by route id.
+      description: >-
+        A route without `travel_times` is given the road-routing engine's (`serve
+        --osrm-url`, OSRM's `/table`) when the server has one, fetched here once and stored
+        with the route (`travel_time_source: osrm`), so training reads it as if it had been
+        sent and never asks the engine. A pair the engine has no route for gets the
+        great-circle time at 8 m/s and a warning naming it. When the engine gives no
+        answer: under `--engine-fallback great-circle` the route is stored without a matrix
+        (training times it with great-circle distances, as without an engine) and a warning
+        names it; under `error` the answer is 503 `travel-times-unavailable` with
+        `Retry-After`, and nothing of the request is stored. Without an engine, routes
+        are stored as sent.
       requestBody:
         required: true
         content:
@@ -488,10 +499,15 @@ components:
       description: >-
         All upload slots are busy: `--max-concurrent-uploads` (default 2) `POST /history`
         bodies are being read and stored already. Answered as soon as the headers are
-        read, before any of the body; retry after `Retry-After`.
+        read, before any of the body; retry after `Retry-After`. Or, under `serve
+        --engine-fallback error`, the road-routing engine gave no travel times for a
+        route that came without them (`type` `urn:routelore:problem:travel-times-unavailable`):
+        nothing of the request is stored.
       headers:
         Retry-After:
-          description: Seconds to wait before retrying (5).
+          description: >-
+            Seconds to wait before retrying: 5 when the slots are busy; the circuit
+            breaker's pause (1 to 60) when the engine is down.
           required: true
           schema: {type: integer, minimum: 1}
       content:
@@ -1017,10 +1033,21 @@ components:
         reason: {type: [string, "null"]}
     HistoryResponse:
       type: object
-      required: [stored, unchanged, rejected]
+      required: [stored, unchanged, rejected, engine_travel_times, warnings]
       properties:
         stored: {type: integer}
         unchanged: {type: integer}
+        engine_travel_times:
+          type: integer
+          description: >-
+            Routes of this request (stored or unchanged) given the road-routing engine's
+            travel times because they came without any; 0 on a server without an engine.
+        warnings:
+          type: array
+          description: >-
+            Routes stored without the engine's times because it gave none (named), and
+            the engine's unreachable pairs and far-snapped stops, each naming its route.
+          items: {type: string}
         rejected:
           type: array
           description: >-
@@ -1052,13 +1079,22 @@ components:
         low: {type: integer}
         first_date: {type: [string, "null"]}
         last_date: {type: [string, "null"]}
+    StoredTravelTimeSource:
+      type: string
+      enum: [request, osrm]
+      description: >-
+        Where a stored route's travel times came from: `request`, its upload's own
+        `travel_times`; `osrm`, the road-routing engine's, fetched at upload. A route
+        without travel times has `null` (training times it with great-circle distances).
+        Routes stored before version 0.6 of this document read `request` when they have
+        travel times, else `null`.
     RouteLabel:
       type: string
       enum: [High, Medium, Low]
       description: The route's `route_score` in the challenge's data.
     HistorySummary:
       type: object
-      required: [route_id, station_code, date, label, stop_count, has_travel_times]
+      required: [route_id, station_code, date, label, stop_count, has_travel_times, travel_time_source]
       properties:
         route_id: {type: string}
         station_code: {type: string}
@@ -1069,6 +1105,10 @@ components:
             - {type: "null"}
         stop_count: {type: integer, description: The route's nodes, the station included.}
         has_travel_times: {type: boolean}
+        travel_time_source:
+          oneOf:
+            - {$ref: "#/components/schemas/StoredTravelTimeSource"}
+            - {type: "null"}
     HistoryPage:
       type: object
       required: [routes, next_cursor]
@@ -1081,7 +1121,7 @@ components:
           description: The `cursor` of the next page; `null` on the last one.
     HistoryRoute:
       type: object
-      required: [route_id, station_code, date, departure_time, label, stop_count, has_travel_times, request, actual_sequence]
+      required: [route_id, station_code, date, departure_time, label, stop_count, has_travel_times, travel_time_source, request, actual_sequence]
       properties:
         route_id: {type: string}
         station_code: {type: string}
@@ -1093,6 +1133,10 @@ components:
             - {type: "null"}
         stop_count: {type: integer}
         has_travel_times: {type: boolean}
+        travel_time_source:
+          oneOf:
+            - {$ref: "#/components/schemas/StoredTravelTimeSource"}
+            - {type: "null"}
         request: {$ref: "#/components/schemas/RouteRequest"}
         actual_sequence:
           type: array

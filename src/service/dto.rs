@@ -614,6 +614,9 @@ pub struct HistoryResponse {
     pub stored: usize,
     pub unchanged: usize,
     pub rejected: Vec<Rejected>,
+    /// Routes given the road-routing engine's travel times at this upload.
+    pub engine_travel_times: usize,
+    pub warnings: Vec<String>,
 }
 
 #[derive(Debug, Clone, Serialize)]

@@ -10,6 +10,7 @@ mod errors;
 mod health;
 mod helpers;
 mod history;
+mod history_osrm;
 mod history_read;
 mod learn_cycle;
 mod leases;

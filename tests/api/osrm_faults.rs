@@ -3,7 +3,8 @@
 //! its warning, the 503 of `--engine-fallback error`, the circuit breaker, the budget.
 
 use crate::helpers::{
-    assert_warned, grid_route, route_on_grid as route, serve_with_osrm as serve, Osrm,
+    assert_engine_unavailable, assert_warned, grid_route, route_on_grid as route,
+    serve_with_osrm as serve, Osrm,
 };
 use routelore::service::travel::EngineFallback;
 use serde_json::json;
@@ -41,14 +42,7 @@ async fn osrm_a_stopped_engine_is_a_503_with_retry_after_under_the_error_fallbac
     let (_db, app) = serve(&osrm.url, |c| c.fallback = EngineFallback::Error).await;
     osrm.stop();
     let body = grid_route((0.0, 0.0), &[("A", 300.0, 0.0)]);
-    let refused = app.post_json("/route", &body).await;
-    let problem = refused.assert_problem(503, None);
-    assert_eq!(
-        problem["type"],
-        "urn:routelore:problem:travel-times-unavailable"
-    );
-    let retry: u32 = refused.header("retry-after").unwrap().parse().unwrap();
-    assert!((1..=60).contains(&retry));
+    assert_engine_unavailable(&app.post_json("/route", &body).await);
     // A route with its own matrix does not need the engine.
     let mut own = body.clone();
     own["travel_times"] = json!([[0, 5], [5, 0]]);

@@ -83,15 +83,7 @@ async fn train(app: &TestApp, body: Value) -> Value {
 
 /// Runs a training job to success and returns the job and its model artifact.
 async fn train_job(app: &TestApp, body: Value) -> (Value, Value) {
-    let r = app.post_json("/train", &body).await;
-    assert_eq!(r.status, 202, "{}", r.text());
-    let id = r.json()["job_id"].as_str().unwrap().to_owned();
-    let done = app
-        .poll(&format!("/train/{id}"), |j| {
-            j["status"] == "succeeded" || j["status"] == "failed"
-        })
-        .await;
-    assert_eq!(done["status"], "succeeded", "{done}");
+    let done = app.train_to_success(&body).await;
     let version = done["model_version"].as_i64().unwrap();
     let artifact = app.store.model_artifact(version).await.unwrap().unwrap();
     (done, serde_json::from_str(&artifact).unwrap())

@@ -1,5 +1,6 @@
 //! `POST /history` (driven routes, in the challenge's own file shapes) and its statistics.
 
+use super::history_times::add_engine_times;
 use crate::data::stored::read_stored_route;
 use crate::domain::time::{parse_date, parse_time_of_day, TimeError};
 use crate::domain::Quality;
@@ -10,6 +11,7 @@ use crate::service::error::ApiError;
 use crate::service::extract::{parse_json, JsonBody};
 use crate::service::state::AppState;
 use crate::service::store::{HistoryRecord, PutOutcome};
+use crate::service::travel::TravelTimeSource;
 use axum::extract::{Request, State};
 use axum::Json;
 use serde_json::value::RawValue;
@@ -45,9 +47,16 @@ pub async fn store(
         drop(bytes);
         route_records(request).map(|records| (records, slot))
     });
-    let ((records, rejected), _slot) = checked
+    let ((mut records, rejected), _slot) = checked
         .await
         .map_err(|err| ApiError::Internal(format!("history task: {err}")))??;
+    // Still holding the slot: at most `--max-concurrent-uploads` uploads ask the engine.
+    let engine = add_engine_times(
+        state.osrm.as_ref(),
+        &mut records,
+        state.config.limits.max_body_bytes,
+    )
+    .await?;
     let outcomes = state.store.put_history(&records).await?;
     let stored = outcomes
         .iter()
@@ -57,6 +66,8 @@ pub async fn store(
         stored,
         unchanged: outcomes.len() - stored,
         rejected,
+        engine_travel_times: engine.routes,
+        warnings: engine.warnings,
     }))
 }
 
@@ -268,6 +279,7 @@ fn checked_record(
         stop_count: i64::try_from(instance.len()).unwrap_or(i64::MAX),
         // A matrix the readers drop (e.g. other stops) leaves a route training uses without one.
         has_travel_times: instance.travel().is_some(),
+        travel_time_source: instance.travel().map(|_| TravelTimeSource::Request),
         content,
     })
 }

@@ -3,7 +3,7 @@
 
 use super::history_cursor;
 use crate::domain::time::{format_rfc3339, parse_date};
-use crate::domain::{HistoricalRoute, Stop};
+use crate::domain::{HistoricalRoute, RouteInstance, Stop};
 use crate::service::error::ApiError;
 use crate::service::state::AppState;
 use crate::service::store::{HistoryQuery, HistoryRecord, HistorySummary};
@@ -142,6 +142,7 @@ fn route_view(record: &HistoryRecord) -> Result<Value, ApiError> {
         "label": record.label,
         "stop_count": record.stop_count,
         "has_travel_times": record.has_travel_times,
+        "travel_time_source": record.travel_time_source,
         "request": route_request(&route),
         "actual_sequence": actual,
     }))
@@ -167,23 +168,30 @@ fn route_request(route: &HistoricalRoute) -> Value {
     if let Some(departure) = departure {
         request["departure_time"] = json!(departure);
     }
-    if let Some(travel) = instance.travel() {
-        let nodes = instance.nodes();
-        let rows: Map<String, Value> = nodes
-            .iter()
-            .enumerate()
-            .map(|(i, from)| {
-                let row: Map<String, Value> = nodes
-                    .iter()
-                    .enumerate()
-                    .map(|(j, to)| (to.id().to_owned(), json!(travel.get(i, j))))
-                    .collect();
-                (from.id().to_owned(), Value::Object(row))
-            })
-            .collect();
-        request["travel_times"] = Value::Object(rows);
+    if let Some(rows) = travel_times_by_id(instance) {
+        request["travel_times"] = rows;
     }
     request
+}
+
+/// The instance's matrix keyed by node ids, from id to id (the challenge's `travel_times`
+/// shape for one route, which `POST /route` also takes), or `None` without one.
+pub(super) fn travel_times_by_id(instance: &RouteInstance) -> Option<Value> {
+    let travel = instance.travel()?;
+    let nodes = instance.nodes();
+    let rows: Map<String, Value> = nodes
+        .iter()
+        .enumerate()
+        .map(|(i, from)| {
+            let row: Map<String, Value> = nodes
+                .iter()
+                .enumerate()
+                .map(|(j, to)| (to.id().to_owned(), json!(travel.get(i, j))))
+                .collect();
+            (from.id().to_owned(), Value::Object(row))
+        })
+        .collect();
+    Some(Value::Object(rows))
 }
 
 fn stop(stop: &Stop, with_windows: bool) -> Value {

@@ -4,6 +4,7 @@ mod health;
 pub(crate) mod history;
 mod history_cursor;
 mod history_read;
+mod history_times;
 mod models;
 mod page;
 mod route;

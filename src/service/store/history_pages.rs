@@ -42,9 +42,19 @@ pub struct HistorySummary {
     pub label: Option<String>,
     pub stop_count: i64,
     pub has_travel_times: bool,
+    /// `request`, `osrm`, or `null` without travel times (openapi's StoredTravelTimeSource).
+    pub travel_time_source: Option<TravelTimeSource>,
 }
 
-type SummaryTuple = (String, String, Option<String>, Option<String>, i64, bool);
+type SummaryTuple = (
+    String,
+    String,
+    Option<String>,
+    Option<String>,
+    i64,
+    bool,
+    Option<String>,
+);
 
 impl From<SummaryTuple> for HistorySummary {
     fn from(t: SummaryTuple) -> Self {
@@ -55,6 +65,7 @@ impl From<SummaryTuple> for HistorySummary {
             label: t.3,
             stop_count: t.4,
             has_travel_times: t.5,
+            travel_time_source: t.6.as_deref().and_then(TravelTimeSource::stored),
         }
     }
 }
@@ -68,7 +79,7 @@ impl Store {
     /// order, and the (station, date) index serves the filters.
     pub async fn history_page(&self, query: &HistoryQuery) -> Result<HistoryPage, StoreError> {
         const SQL: &str = "SELECT route_id, station_code, route_date, label, stop_count, \
-             has_travel_times FROM history_routes \
+             has_travel_times, travel_time_source FROM history_routes \
              WHERE ($1 IS NULL OR station_code = $1) \
              AND ($2 IS NULL OR route_date >= $2) AND ($3 IS NULL OR route_date <= $3) \
              AND ($4 IS NULL OR COALESCE(route_date, '') < $4 \

@@ -32,6 +32,11 @@ pub(super) const SQLITE: Embedded = &[
         "history_newest",
         include_str!("../../../migrations/sqlite/0004_history_newest.sql"),
     ),
+    (
+        5,
+        "history_travel_time_source",
+        include_str!("../../../migrations/sqlite/0005_history_travel_time_source.sql"),
+    ),
 ];
 
 pub(super) const POSTGRES: Embedded = &[
@@ -54,6 +59,11 @@ pub(super) const POSTGRES: Embedded = &[
         4,
         "history_newest",
         include_str!("../../../migrations/postgres/0004_history_newest.sql"),
+    ),
+    (
+        5,
+        "history_travel_time_source",
+        include_str!("../../../migrations/postgres/0005_history_travel_time_source.sql"),
     ),
 ];
 
@@ -120,7 +130,14 @@ mod tests {
          attempts, created_at_ms, started_at_ms, updated_at_ms) \
          VALUES ('old', 'running', '{}', '{}', 1, 1, 1, 1)";
 
-    /// Applies only 0001 to `$pool`, writes [`OLD_RUNNING_JOB`] and closes the pool.
+    /// Two routes stored before travel_time_source (0005): one with its upload's matrix,
+    /// one without.
+    const OLD_ROUTES: &str = "INSERT INTO history_routes (route_id, station_code, stop_count, \
+         has_travel_times, content, created_at_ms, updated_at_ms) \
+         VALUES ('with', 'D1', 2, TRUE, '{}', 1, 1), ('without', 'D1', 2, FALSE, '{}', 1, 1)";
+
+    /// Applies only 0001 to `$pool`, writes [`OLD_RUNNING_JOB`] and [`OLD_ROUTES`] and
+    /// closes the pool.
     macro_rules! at_0001 {
         ($pool:expr, $embedded:expr) => {
             migrator(&$embedded[..1])
@@ -130,14 +147,21 @@ mod tests {
                 .await
                 .unwrap();
             sqlx::query(OLD_RUNNING_JOB).execute(&$pool).await.unwrap();
+            sqlx::query(OLD_ROUTES).execute(&$pool).await.unwrap();
             $pool.close().await;
         };
     }
 
     /// The current store opens a database that only 0001 was applied to: the job it holds
-    /// reads back without a lease, and is recovered as one whose replica is gone.
+    /// reads back without a lease, and is recovered as one whose replica is gone; its
+    /// routes' matrices read as their uploads' own (every matrix stored then was).
     async fn check_upgraded(url: &str) {
+        use crate::service::travel::TravelTimeSource;
         let store = crate::service::store::Store::connect(url).await.unwrap();
+        for (id, source) in [("with", Some(TravelTimeSource::Request)), ("without", None)] {
+            let route = store.history_route(id).await.unwrap().unwrap();
+            assert_eq!(route.travel_time_source, source, "{id}");
+        }
         let job = store.get_job("old").await.unwrap().unwrap();
         assert_eq!((job.lease_owner, job.lease_expires_at_ms), (None, None));
         let recovery = store.recover_jobs(3).await.unwrap();

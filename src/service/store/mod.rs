@@ -11,6 +11,7 @@ mod types;
 pub use types::*;
 
 use crate::service::time::now_ms;
+use crate::service::travel::TravelTimeSource;
 use sqlx::postgres::{PgConnectOptions, PgPool, PgPoolOptions};
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions};
 use std::str::FromStr;
@@ -195,7 +196,7 @@ pub use history_pages::{HistoryKey, HistoryPage, HistoryQuery, HistorySummary};
 const MODEL_COLUMNS: &str =
     "version, created_at_ms, format_version, job_id, metadata, metrics, active";
 const HISTORY_COLUMNS: &str =
-    "route_id, station_code, route_date, label, stop_count, has_travel_times, content";
+    "route_id, station_code, route_date, label, stop_count, has_travel_times, travel_time_source, content";
 
 impl Store {
     /// Connects (creating a SQLite file if missing) and applies the migrations.
@@ -274,11 +275,13 @@ impl Store {
         routes: &[HistoryRecord],
     ) -> Result<Vec<PutOutcome>, StoreError> {
         const UPSERT: &str = "INSERT INTO history_routes (route_id, station_code, route_date, \
-             label, stop_count, has_travel_times, content, created_at_ms, updated_at_ms) \
-             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $8) \
+             label, stop_count, has_travel_times, travel_time_source, content, created_at_ms, \
+             updated_at_ms) \
+             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $9) \
              ON CONFLICT (route_id) DO UPDATE SET station_code = excluded.station_code, \
              route_date = excluded.route_date, label = excluded.label, \
              stop_count = excluded.stop_count, has_travel_times = excluded.has_travel_times, \
+             travel_time_source = excluded.travel_time_source, \
              content = excluded.content, updated_at_ms = excluded.updated_at_ms \
              WHERE history_routes.content <> excluded.content";
         let now = now_ms();
@@ -293,6 +296,7 @@ impl Store {
                     .bind(&r.label)
                     .bind(r.stop_count)
                     .bind(r.has_travel_times)
+                    .bind(r.travel_time_source.map(TravelTimeSource::as_str))
                     .bind(&r.content)
                     .bind(now)
                     .execute(&mut *tx)

@@ -4,6 +4,7 @@
 use super::StoreError;
 use crate::data::stored::{read_stored_route, read_stored_routes, RouteRejected, StoredRouteError};
 use crate::domain::HistoricalRoute;
+use crate::service::travel::TravelTimeSource;
 
 /// The progress of a job that has not started.
 pub const INITIAL_PROGRESS: &str =
@@ -20,6 +21,9 @@ pub struct HistoryRecord {
     pub label: Option<String>,
     pub stop_count: i64,
     pub has_travel_times: bool,
+    /// Where its `travel_times` came from: [`TravelTimeSource::Request`] (its upload's own)
+    /// or [`TravelTimeSource::Osrm`] (the engine's, fetched at upload); `None` without.
+    pub travel_time_source: Option<TravelTimeSource>,
     /// The route's slice of the challenge files, as JSON: `{"route_data": {...},
     /// "actual_sequences": {...}, "travel_times": {...}?, "package_data": {...}?}`.
     pub content: String,
@@ -54,6 +58,7 @@ pub(super) type HistoryTuple = (
     Option<String>,
     i64,
     bool,
+    Option<String>,
     String,
 );
 
@@ -66,7 +71,8 @@ impl From<HistoryTuple> for HistoryRecord {
             label: t.3,
             stop_count: t.4,
             has_travel_times: t.5,
-            content: t.6,
+            travel_time_source: t.6.as_deref().and_then(TravelTimeSource::stored),
+            content: t.7,
         }
     }
 }

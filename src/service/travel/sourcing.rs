@@ -5,7 +5,7 @@
 
 use super::config::EngineFallback;
 use super::geometry::Position;
-use super::osrm::{OsrmSource, RoadMatrix};
+use super::osrm::{OsrmSource, RoadMatrix, SourceError};
 use super::TravelTimeSource;
 use crate::domain::{haversine_m, LatLng, RouteInstance, TravelMatrix};
 use crate::learn::instance::DEFAULT_SPEED_MPS;
@@ -30,22 +30,9 @@ pub async fn source_times(
     let Some(engine) = engine else {
         return Ok(TravelTimeSource::GreatCircle);
     };
-    // As the core does for a route without a matrix (`learn::instance::TravelTimes`).
-    let speed_mps = if speed_mps > 0.0 {
-        speed_mps
-    } else {
-        DEFAULT_SPEED_MPS
-    };
-    let points: Vec<_> = instance.nodes().iter().map(|s| s.location()).collect();
-    match engine.matrix(&points).await {
-        Ok(road) => {
-            let matrix = road_matrix(
-                instance,
-                &road,
-                speed_mps,
-                engine.config().snap_warn_m,
-                warnings,
-            )?;
+    let speed_mps = fallback_speed(speed_mps);
+    match engine_times(engine, instance, speed_mps, warnings).await? {
+        Ok(matrix) => {
             instance
                 .set_travel(matrix)
                 .map_err(|e| ApiError::Internal(format!("engine matrix: {e}")))?;
@@ -58,13 +45,51 @@ pub async fn source_times(
                 ));
                 Ok(TravelTimeSource::GreatCircle)
             }
-            EngineFallback::Error => Err(ApiError::EngineUnavailable {
-                detail: format!("the road-routing engine (OSRM) gave no travel times: {err}"),
-                retry_after_s: u32::try_from(err.retry_after(engine.config()).as_secs())
-                    .unwrap_or(60)
-                    .clamp(1, 60),
-            }),
+            EngineFallback::Error => Err(unavailable(engine, &err)),
         },
+    }
+}
+
+/// As the core does for a route without a matrix (`learn::instance::TravelTimes`): a
+/// speed that cannot time anything is the default one.
+pub fn fallback_speed(speed_mps: f64) -> f64 {
+    if speed_mps > 0.0 {
+        speed_mps
+    } else {
+        DEFAULT_SPEED_MPS
+    }
+}
+
+/// The engine's matrix over `instance`'s nodes (its own times ignored), with the warnings
+/// of its unreachable pairs (timed at `speed_mps`) and far-snapped nodes; or why the engine
+/// gave none (`Ok(Err)`: the caller's fallback decides). `Err` is a server fault.
+pub async fn engine_times(
+    engine: &Arc<OsrmSource>,
+    instance: &RouteInstance,
+    speed_mps: f64,
+    warnings: &mut Vec<String>,
+) -> Result<Result<TravelMatrix, SourceError>, ApiError> {
+    let points: Vec<_> = instance.nodes().iter().map(|s| s.location()).collect();
+    match engine.matrix(&points).await {
+        Ok(road) => road_matrix(
+            instance,
+            &road,
+            speed_mps,
+            engine.config().snap_warn_m,
+            warnings,
+        )
+        .map(Ok),
+        Err(err) => Ok(Err(err)),
+    }
+}
+
+/// The 503 of `--engine-fallback error`: `Retry-After` the breaker's pause (1 to 60 s).
+pub fn unavailable(engine: &OsrmSource, err: &SourceError) -> ApiError {
+    ApiError::EngineUnavailable {
+        detail: format!("the road-routing engine (OSRM) gave no travel times: {err}"),
+        retry_after_s: u32::try_from(err.retry_after(engine.config()).as_secs())
+            .unwrap_or(60)
+            .clamp(1, 60),
     }
 }
 

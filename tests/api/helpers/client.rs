@@ -64,6 +64,20 @@ impl Client {
         format!("/train/{}", r.json()["job_id"].as_str().unwrap())
     }
 
+    /// Posts a training job and polls it to its end, which must be success; its status.
+    pub async fn train_to_success(&self, body: &Value) -> Value {
+        let r = self.post_json("/train", body).await;
+        assert_eq!(r.status, 202, "{}", r.text());
+        let id = r.json()["job_id"].as_str().unwrap().to_owned();
+        let done = self
+            .poll(&format!("/train/{id}"), |j| {
+                j["status"] == "succeeded" || j["status"] == "failed"
+            })
+            .await;
+        assert_eq!(done["status"], "succeeded", "{done}");
+        done
+    }
+
     /// Polls `GET path` until `done` holds for its JSON body (60 s at most: real training
     /// on a loaded 2-core machine).
     pub async fn poll(&self, path: &str, done: impl Fn(&Value) -> bool) -> Value {

@@ -167,7 +167,16 @@ impl Drop for Osrm {
 /// A server routing with the real learning core and an active model, asking the engine
 /// at `url` (its settings changed by `tweak`). Keep the database while the server runs.
 pub async fn serve_with_osrm(url: &str, tweak: impl FnOnce(&mut OsrmConfig)) -> (TestDb, TestApp) {
-    let db = TestDb::new(Backend::Sqlite).await;
+    serve_with_osrm_on(Backend::Sqlite, url, tweak).await
+}
+
+/// [`serve_with_osrm`] on either database (the history tests run on both).
+pub async fn serve_with_osrm_on(
+    backend: Backend,
+    url: &str,
+    tweak: impl FnOnce(&mut OsrmConfig),
+) -> (TestDb, TestApp) {
+    let db = TestDb::new(backend).await;
     let mut config = test_config(&db.url);
     let mut engine = OsrmConfig::new(url);
     tweak(&mut engine);
@@ -194,4 +203,15 @@ pub fn assert_warned(answer: &Value, needle: &str) {
         all.iter().any(|w| w.contains(needle)),
         "no `{needle}` in {all:?}"
     );
+}
+
+/// Fails unless `refused` is the 503 of `--engine-fallback error` with its `Retry-After`.
+pub fn assert_engine_unavailable(refused: &super::Response) {
+    let problem = refused.assert_problem(503, None);
+    assert_eq!(
+        problem["type"],
+        "urn:routelore:problem:travel-times-unavailable"
+    );
+    let retry: u32 = refused.header("retry-after").unwrap().parse().unwrap();
+    assert!((1..=60).contains(&retry));
 }

@@ -70,3 +70,45 @@ pub fn large_grid_route(n: usize) -> Value {
         .collect();
     grid_route(LARGE_STATION, &stops)
 }
+
+/// A `POST /history` body of `routes` driven routes `G0`, `G1`, ... of `stops` stops each
+/// at the station [`LARGE_STATION`], on [`street_places`] (route k takes the places from
+/// k x `stops`), driven in the order of their ids, without travel times; dated a day apart.
+pub fn grid_history(routes: usize, stops: usize) -> Value {
+    let (st_lat, st_lng) = at(LARGE_STATION.0, LARGE_STATION.1);
+    let places = street_places(routes * stops);
+    let mut route_data = serde_json::Map::new();
+    let mut actual = serde_json::Map::new();
+    for r in 0..routes {
+        let id = format!("G{r}");
+        let mut nodes = serde_json::Map::new();
+        let mut order = serde_json::Map::new();
+        nodes.insert(
+            "ST".into(),
+            json!({"lat": st_lat, "lng": st_lng, "type": "Station", "zone_id": null}),
+        );
+        order.insert("ST".into(), json!(0));
+        for (k, &(x, y)) in places[r * stops..(r + 1) * stops].iter().enumerate() {
+            let (lat, lng) = at(x, y);
+            let stop = format!("S{k:02}");
+            let zone = format!("A-{}.{}A", 1 + k / 4, 1 + r % 3);
+            nodes.insert(
+                stop.clone(),
+                json!({"lat": lat, "lng": lng, "type": "Dropoff", "zone_id": zone}),
+            );
+            order.insert(stop, json!(k + 1));
+        }
+        route_data.insert(
+            id.clone(),
+            json!({
+                "station_code": "DGRID",
+                "date_YYYY_MM_DD": format!("2026-01-{:02}", 1 + r),
+                "departure_time_utc": "08:00:00",
+                "route_score": "High",
+                "stops": nodes,
+            }),
+        );
+        actual.insert(id, json!({"actual": order}));
+    }
+    json!({"route_data": route_data, "actual_sequences": actual})
+}
