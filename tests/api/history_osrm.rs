@@ -264,3 +264,34 @@ async fn history_beyond_the_engine_bound_is_refused_before_any_request() {
     assert_eq!(stats["total_routes"], 0);
     app.stop().await;
 }
+
+/// Upload wall time of 100 routes of 15 stops without travel times, with the engine (cold
+/// cache, then again from it) and without one: what the fetch adds to an upload
+/// (BENCHMARKS.md). `cargo test --test api history_osrm_upload_times -- --ignored --nocapture`
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "a measurement, not a check"]
+async fn history_osrm_upload_times() {
+    let Some(osrm) = Osrm::start() else { return };
+    let body = grid_history(100, 15);
+    let (_db, app) = serve(Backend::Sqlite, &osrm.url, |_| {}).await;
+    for pass in ["cold cache", "from the cache"] {
+        let started = std::time::Instant::now();
+        let answer = upload(&app, &body).await;
+        assert_eq!(answer["engine_travel_times"], 100, "{answer}");
+        eprintln!(
+            "100 routes x 15 stops with OSRM, {pass}: {:.3} s, {} /table requests so far",
+            started.elapsed().as_secs_f64(),
+            osrm.table_requests()
+        );
+    }
+    app.stop().await;
+    let db = TestDb::new(Backend::Sqlite).await;
+    let app = spawn_with(test_config(&db.url), default_engine()).await;
+    let started = std::time::Instant::now();
+    upload(&app, &body).await;
+    eprintln!(
+        "100 routes x 15 stops without an engine: {:.3} s",
+        started.elapsed().as_secs_f64()
+    );
+    app.stop().await;
+}

@@ -84,7 +84,8 @@ async fn history_train_activate_route_cycle(backend: Backend) {
         .await
         .assert_matches_spec();
     assert!(model["metadata"]["weights"]["DBO1"].is_object(), "{model}");
-    assert_eq!(app.get("/readyz").await.status, 200);
+    let ready = app.get("/readyz").await;
+    assert_eq!(ready.status, 200, "{}", ready.text());
 
     let route_id = first_route_id(&history);
     let (body, n) = route_request(&history, &route_id);

@@ -73,7 +73,8 @@ pub fn large_grid_route(n: usize) -> Value {
 
 /// A `POST /history` body of `routes` driven routes `G0`, `G1`, ... of `stops` stops each
 /// at the station [`LARGE_STATION`], on [`street_places`] (route k takes the places from
-/// k x `stops`), driven in the order of their ids, without travel times; dated a day apart.
+/// k x `stops`), driven in the order of their ids, without travel times; dated a day apart
+/// (28 days a month, up to 336 routes).
 pub fn grid_history(routes: usize, stops: usize) -> Value {
     let (st_lat, st_lng) = at(LARGE_STATION.0, LARGE_STATION.1);
     let places = street_places(routes * stops);
@@ -102,7 +103,7 @@ pub fn grid_history(routes: usize, stops: usize) -> Value {
             id.clone(),
             json!({
                 "station_code": "DGRID",
-                "date_YYYY_MM_DD": format!("2026-01-{:02}", 1 + r),
+                "date_YYYY_MM_DD": format!("2026-{:02}-{:02}", 1 + r / 28, 1 + r % 28),
                 "departure_time_utc": "08:00:00",
                 "route_score": "High",
                 "stops": nodes,
