@@ -10,8 +10,7 @@ use crate::service::dto::{
 use crate::service::error::ApiError;
 use crate::service::extract::{parse_json, JsonBody};
 use crate::service::state::AppState;
-use crate::service::store::{HistoryRecord, PutOutcome};
-use crate::service::travel::TravelTimeSource;
+use crate::service::store::{HistoryRecord, PutOutcome, StoredTimes};
 use axum::extract::{Request, State};
 use axum::Json;
 use serde_json::value::RawValue;
@@ -279,7 +278,7 @@ fn checked_record(
         stop_count: i64::try_from(instance.len()).unwrap_or(i64::MAX),
         // A matrix the readers drop (e.g. other stops) leaves a route training uses without one.
         has_travel_times: instance.travel().is_some(),
-        travel_time_source: instance.travel().map(|_| TravelTimeSource::Request),
+        travel_time_source: instance.travel().map(|_| StoredTimes::Request),
         content,
     })
 }

@@ -11,9 +11,9 @@ use crate::data::stored::read_stored_route;
 use crate::domain::RouteInstance;
 use crate::learn::instance::DEFAULT_SPEED_MPS;
 use crate::service::error::ApiError;
-use crate::service::store::HistoryRecord;
+use crate::service::store::{HistoryRecord, StoredTimes};
 use crate::service::travel::sourcing::{engine_times, unavailable};
-use crate::service::travel::{EngineFallback, OsrmSource, SourceError, TravelTimeSource};
+use crate::service::travel::{EngineFallback, OsrmSource, SourceError};
 use serde_json::{Map, Value};
 use std::sync::Arc;
 
@@ -149,7 +149,7 @@ fn with_matrix(
     }
     record.content = content;
     record.has_travel_times = true;
-    record.travel_time_source = Some(TravelTimeSource::Osrm);
+    record.travel_time_source = Some(StoredTimes::Osrm);
     Ok(record)
 }
 

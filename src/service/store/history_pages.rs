@@ -43,7 +43,7 @@ pub struct HistorySummary {
     pub stop_count: i64,
     pub has_travel_times: bool,
     /// `request`, `osrm`, or `null` without travel times (openapi's StoredTravelTimeSource).
-    pub travel_time_source: Option<TravelTimeSource>,
+    pub travel_time_source: Option<StoredTimes>,
 }
 
 type SummaryTuple = (
@@ -65,7 +65,7 @@ impl From<SummaryTuple> for HistorySummary {
             label: t.3,
             stop_count: t.4,
             has_travel_times: t.5,
-            travel_time_source: t.6.as_deref().and_then(TravelTimeSource::stored),
+            travel_time_source: t.6.as_deref().and_then(StoredTimes::parse),
         }
     }
 }

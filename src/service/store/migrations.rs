@@ -156,9 +156,9 @@ mod tests {
     /// reads back without a lease, and is recovered as one whose replica is gone; its
     /// routes' matrices read as their uploads' own (every matrix stored then was).
     async fn check_upgraded(url: &str) {
-        use crate::service::travel::TravelTimeSource;
+        use crate::service::store::StoredTimes;
         let store = crate::service::store::Store::connect(url).await.unwrap();
-        for (id, source) in [("with", Some(TravelTimeSource::Request)), ("without", None)] {
+        for (id, source) in [("with", Some(StoredTimes::Request)), ("without", None)] {
             let route = store.history_route(id).await.unwrap().unwrap();
             assert_eq!(route.travel_time_source, source, "{id}");
         }

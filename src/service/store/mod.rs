@@ -11,7 +11,6 @@ mod types;
 pub use types::*;
 
 use crate::service::time::now_ms;
-use crate::service::travel::TravelTimeSource;
 use sqlx::postgres::{PgConnectOptions, PgPool, PgPoolOptions};
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions};
 use std::str::FromStr;
@@ -296,7 +295,7 @@ impl Store {
                     .bind(&r.label)
                     .bind(r.stop_count)
                     .bind(r.has_travel_times)
-                    .bind(r.travel_time_source.map(TravelTimeSource::as_str))
+                    .bind(r.travel_time_source.map(StoredTimes::as_str))
                     .bind(&r.content)
                     .bind(now)
                     .execute(&mut *tx)

@@ -4,7 +4,6 @@
 use super::StoreError;
 use crate::data::stored::{read_stored_route, read_stored_routes, RouteRejected, StoredRouteError};
 use crate::domain::HistoricalRoute;
-use crate::service::travel::TravelTimeSource;
 
 /// The progress of a job that has not started.
 pub const INITIAL_PROGRESS: &str =
@@ -21,9 +20,8 @@ pub struct HistoryRecord {
     pub label: Option<String>,
     pub stop_count: i64,
     pub has_travel_times: bool,
-    /// Where its `travel_times` came from: [`TravelTimeSource::Request`] (its upload's own)
-    /// or [`TravelTimeSource::Osrm`] (the engine's, fetched at upload); `None` without.
-    pub travel_time_source: Option<TravelTimeSource>,
+    /// Where its `travel_times` came from; `None` without.
+    pub travel_time_source: Option<StoredTimes>,
     /// The route's slice of the challenge files, as JSON: `{"route_data": {...},
     /// "actual_sequences": {...}, "travel_times": {...}?, "package_data": {...}?}`.
     pub content: String,
@@ -51,6 +49,35 @@ pub fn historical_routes(
     Ok((dataset.routes, rejected))
 }
 
+/// Where a stored route's travel times came from (its `travel_time_source` column; the
+/// store's own names, so the store needs nothing of the travel-time sources).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StoredTimes {
+    /// Its upload's own `travel_times`.
+    Request,
+    /// The road-routing engine's, fetched at upload.
+    Osrm,
+}
+
+impl StoredTimes {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            StoredTimes::Request => "request",
+            StoredTimes::Osrm => "osrm",
+        }
+    }
+
+    /// The column's text read back; anything else reads as none.
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "request" => Some(StoredTimes::Request),
+            "osrm" => Some(StoredTimes::Osrm),
+            _ => None,
+        }
+    }
+}
+
 pub(super) type HistoryTuple = (
     String,
     String,
@@ -71,7 +98,7 @@ impl From<HistoryTuple> for HistoryRecord {
             label: t.3,
             stop_count: t.4,
             has_travel_times: t.5,
-            travel_time_source: t.6.as_deref().and_then(TravelTimeSource::stored),
+            travel_time_source: t.6.as_deref().and_then(StoredTimes::parse),
             content: t.7,
         }
     }

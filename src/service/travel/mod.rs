@@ -42,14 +42,4 @@ impl TravelTimeSource {
             TravelTimeSource::GreatCircle => "great_circle",
         }
     }
-
-    /// A stored route's source read back from its column: `request` or `osrm` (a stored
-    /// route without a matrix has none, and great-circle times are never stored).
-    pub fn stored(name: &str) -> Option<Self> {
-        match name {
-            "request" => Some(TravelTimeSource::Request),
-            "osrm" => Some(TravelTimeSource::Osrm),
-            _ => None,
-        }
-    }
 }
