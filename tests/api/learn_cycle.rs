@@ -84,8 +84,10 @@ async fn history_train_activate_route_cycle(backend: Backend) {
         .await
         .assert_matches_spec();
     assert!(model["metadata"]["weights"]["DBO1"].is_object(), "{model}");
-    let ready = app.get("/readyz").await;
-    assert_eq!(ready.status, 200, "{}", ready.text());
+    // The activated model reaches the server's own state through the model sync (a
+    // notification or the periodic check), a moment after the job says succeeded.
+    let ready = app.poll("/readyz", |r| r["ready"] == true).await;
+    assert_eq!(ready["model_loaded"], true, "{ready}");
 
     let route_id = first_route_id(&history);
     let (body, n) = route_request(&history, &route_id);
